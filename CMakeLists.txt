@@ -1,0 +1,31 @@
+cmake_minimum_required(VERSION 3.25)
+project(Keylight VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(KEYLIGHT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(KEYLIGHT_NATIVE "Tune for the build machine (-march=native)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(KeylightDependencies)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(KEYLIGHT_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+# Layers, bottom up: camera_paths -> render -> (dp) -> planner (+ the keylight CLI).
+add_subdirectory(camera_paths)
+add_subdirectory(render)
+add_subdirectory(planner)
+
+if(KEYLIGHT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,75 @@
+#pragma once
+// Camera animations: ParaView-style keyframes interpolated C1, or an analytic orbit,
+// sampled at a frame rate into per-frame cameras.
+
+#include <keylight/camera_paths/camera.h>
+
+#include <filesystem>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace keylight {
+
+// ParaView camera keyframe fields: KeyTime, Position, FocalPoint, ViewUp, ViewAngle.
+struct CameraKeyframe {
+  double time = 0.0;  // seconds
+  Camera camera;
+};
+
+// Orbit around focal_point about axis: the eye sits at distance from the focal point,
+// elevation_deg above the plane perpendicular to axis, at azimuth
+// azimuth_start_deg + azimuth_sweep_deg * (t / duration_s), azimuth 0 being the
+// direction `front` projected onto that plane. View-up is the axis.
+struct OrbitSpec {
+  glm::dvec3 focal_point{0.0};
+  glm::dvec3 axis{0.0, 0.0, 1.0};
+  glm::dvec3 front{0.0, -1.0, 0.0};
+  double distance = 1.0;
+  double elevation_deg = 0.0;
+  double azimuth_start_deg = 0.0;
+  double azimuth_sweep_deg = 360.0;
+  double duration_s = 1.0;
+  double view_angle_deg = 30.0;
+};
+
+class CameraPath {
+ public:
+  // Keyframes sorted by time; a single keyframe gives a still camera. Throws
+  // std::invalid_argument for an empty list, decreasing or duplicate key times, or an
+  // invalid camera (see normalizedCamera). Interpolation: cubic Hermite with
+  // Catmull-Rom tangents (non-uniform times) on position, focal point, view-up and view
+  // angle, view-up re-orthogonalised after interpolation: C1 at the keyframes.
+  static CameraPath fromKeyframes(std::vector<CameraKeyframe> keyframes);
+  static CameraPath orbit(const OrbitSpec& spec);
+
+  double startTime() const;
+  double endTime() const;
+  double duration() const { return endTime() - startTime(); }
+
+  // Camera at time t (clamped to [startTime, endTime]); always a valid, normalised camera.
+  Camera sample(double t) const;
+  // Frame k at time startTime + k / fps, k = 0 .. floor(duration * fps + 1e-9); at least one.
+  std::vector<Camera> sampleFrames(double fps) const;
+  std::vector<double> frameTimes(double fps) const;
+
+  bool isOrbit() const { return is_orbit_; }
+  const std::vector<CameraKeyframe>& keyframes() const { return keyframes_; }
+  const OrbitSpec& orbitSpec() const { return orbit_; }
+
+ private:
+  bool is_orbit_ = false;
+  std::vector<CameraKeyframe> keyframes_;
+  OrbitSpec orbit_;
+};
+
+// JSON format: docs/file-formats.md "Camera path". source_name names the file in errors.
+CameraPath cameraPathFromJson(const nlohmann::json& json, std::string_view source_name);
+nlohmann::json cameraPathToJson(const CameraPath& path);
+Camera cameraFromJson(const nlohmann::json& json, std::string_view source_name);
+nlohmann::json cameraToJson(const Camera& camera);
+// Reads a camera path file; throws std::runtime_error "FILE: problem".
+CameraPath loadCameraPath(const std::filesystem::path& file);
+
+}  // namespace keylight

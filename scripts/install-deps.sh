@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Installs the Debian packages Keylight needs to build and test.
+# Usage: scripts/install-deps.sh [--bench]   (--bench adds VTK/Xvfb for the peer benchmark)
+set -euo pipefail
+pkgs=(cmake g++ make pkg-config
+      libglm-dev libeigen3-dev libopenexr-dev libopenimageio-dev libtbb-dev
+      nlohmann-json3-dev libcli11-dev zlib1g-dev libgtest-dev
+      # Debian's CMake configs of OpenImageIO and Imath name files from these two;
+      # without them find_package fails ("references the file ... but this file does not exist").
+      openimageio-tools python3-imath)
+if [[ "${1:-}" == "--bench" ]]; then
+  pkgs+=(python3-vtk9 python3-numpy xvfb xauth)
+fi
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  SUDO=""; [[ $(id -u) -ne 0 ]] && SUDO=sudo
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

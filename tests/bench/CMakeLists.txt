@@ -1,0 +1,1 @@
+# Benchmarks: built on request (not part of ctest). See docs/benchmarks.md.
