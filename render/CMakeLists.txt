@@ -7,7 +7,9 @@ add_library(keylight_render
   src/ray_caster.cpp
   src/lights.cpp
   src/image_io.cpp
-  src/scene.cpp)
+  src/scene.cpp
+  src/classified_volume.cpp
+  src/renderer.cpp)
 add_library(keylight::render ALIAS keylight_render)
 target_include_directories(keylight_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(keylight_render

@@ -1,1 +1,201 @@
-// placeholder
+#include <keylight/render/light_volume.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <stdexcept>
+#include <utility>
+
+namespace keylight {
+namespace {
+
+// A weighted gather from integer offsets of the previous slice.
+struct SliceKernel {
+  std::vector<std::pair<int, int>> offsets;  // (db, dc) in nodes
+  std::vector<float> weights;                // sums to 1
+  int reach = 0;                             // max |offset| component
+};
+
+// Bilinear splat of points (in slice grid units) into integer-offset weights.
+SliceKernel kernelFromPoints(const std::vector<glm::dvec2>& points) {
+  std::map<std::pair<int, int>, double> w;
+  const double each = 1.0 / static_cast<double>(points.size());
+  for (const auto& p : points) {
+    const double fb = std::floor(p.x), fc = std::floor(p.y);
+    const double tb = p.x - fb, tc = p.y - fc;
+    const int ib = static_cast<int>(fb), ic = static_cast<int>(fc);
+    w[{ib, ic}] += each * (1 - tb) * (1 - tc);
+    w[{ib + 1, ic}] += each * tb * (1 - tc);
+    w[{ib, ic + 1}] += each * (1 - tb) * tc;
+    w[{ib + 1, ic + 1}] += each * tb * tc;
+  }
+  SliceKernel k;
+  for (const auto& [offset, weight] : w) {
+    if (weight <= 1e-9) continue;
+    k.offsets.push_back(offset);
+    k.weights.push_back(static_cast<float>(weight));
+    k.reach = std::max({k.reach, std::abs(offset.first), std::abs(offset.second)});
+  }
+  float total = 0.0f;
+  for (float x : k.weights) total += x;
+  for (float& x : k.weights) x /= total;
+  return k;
+}
+
+}  // namespace
+
+ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolution) {
+  if (resolution < 2) throw std::invalid_argument("light-volume resolution must be at least 2");
+  ExtinctionGrid grid;
+  grid.dims = glm::min(volume.dims, glm::ivec3(resolution));
+  grid.origin = volume.boundsMin();
+  grid.spacing = (volume.boundsMax() - volume.boundsMin()) / glm::dvec3(grid.dims - 1);
+  grid.tau.resize(static_cast<std::size_t>(grid.dims.x) * grid.dims.y * grid.dims.z);
+
+  // Node n sits at voxel coordinate n * ratio; it averages the voxels within one node
+  // spacing with tent weights (separable), which for ratio 1 is the voxel itself.
+  const glm::dvec3 ratio = glm::dvec3(volume.dims - 1) / glm::dvec3(grid.dims - 1);
+  auto tentTaps = [](int n, double r, int voxels) {
+    std::vector<std::vector<std::pair<int, float>>> taps(n);
+    for (int i = 0; i < n; ++i) {
+      const double c = i * r;
+      const double half = std::max(r, 1.0);
+      const int lo = std::max(0, static_cast<int>(std::ceil(c - half + 1e-9)));
+      const int hi = std::min(voxels - 1, static_cast<int>(std::floor(c + half - 1e-9)));
+      double total = 0.0;
+      for (int v = lo; v <= hi; ++v) total += 1.0 - std::abs(v - c) / half;
+      for (int v = lo; v <= hi; ++v)
+        taps[i].push_back({v, static_cast<float>((1.0 - std::abs(v - c) / half) / total)});
+      if (taps[i].empty()) taps[i].push_back({std::clamp(static_cast<int>(std::lround(c)), 0, voxels - 1), 1.0f});
+    }
+    return taps;
+  };
+  const auto tx = tentTaps(grid.dims.x, ratio.x, volume.dims.x);
+  const auto ty = tentTaps(grid.dims.y, ratio.y, volume.dims.y);
+  const auto tz = tentTaps(grid.dims.z, ratio.z, volume.dims.z);
+  const auto voxel = [&](int x, int y, int z) {
+    return volume.voxel_extinction[(static_cast<std::size_t>(z) * volume.dims.y + y) * volume.dims.x + x];
+  };
+  tbb::parallel_for(0, grid.dims.z, [&](int k) {
+    for (int j = 0; j < grid.dims.y; ++j) {
+      for (int i = 0; i < grid.dims.x; ++i) {
+        double sum = 0.0;
+        for (const auto& [z, wz] : tz[k])
+          for (const auto& [y, wy] : ty[j])
+            for (const auto& [x, wx] : tx[i]) sum += static_cast<double>(wx * wy * wz) * voxel(x, y, z);
+        grid.tau[(static_cast<std::size_t>(k) * grid.dims.y + j) * grid.dims.x + i] = static_cast<float>(sum);
+      }
+    }
+  });
+  return grid;
+}
+
+float LightVolume::illuminanceAt(const glm::dvec3& world) const {
+  const glm::dvec3 g = gridCoordinate(world);
+  if (glm::any(glm::lessThan(g, glm::dvec3(0.0))) || glm::any(glm::greaterThan(g, glm::dvec3(dims - 1))))
+    return 1.0f;
+  return sampleTrilinear(view(), glm::vec3(g));
+}
+
+LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3& to_light_in,
+                             double aperture) {
+  const double length = glm::length(to_light_in);
+  if (!(length > 0.0) || !std::isfinite(length)) throw std::invalid_argument("light direction must be a non-zero vector");
+  if (!(aperture >= 0.0) || aperture >= std::numbers::pi) throw std::invalid_argument("cone aperture must lie in [0, pi)");
+  const glm::dvec3 l = to_light_in / length;
+
+  LightVolume lv;
+  lv.dims = extinction.dims;
+  lv.origin = extinction.origin;
+  lv.spacing = extinction.spacing;
+  lv.to_light = l;
+  lv.aperture = aperture;
+  lv.ill.assign(extinction.tau.size(), 1.0f);
+
+  // Sweep along the axis most aligned with the light, from the face that sees it.
+  const glm::dvec3 al = glm::abs(l);
+  const int a = (al.x >= al.y && al.x >= al.z) ? 0 : (al.y >= al.z ? 1 : 2);
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  const int na = lv.dims[a], nb = lv.dims[b], nc = lv.dims[c];
+  const std::size_t stride[3] = {1, static_cast<std::size_t>(lv.dims.x),
+                                 static_cast<std::size_t>(lv.dims.x) * lv.dims.y};
+  const int first = l[a] > 0.0 ? na - 1 : 0;
+  const int step = l[a] > 0.0 ? -1 : 1;
+
+  // Upstream point one slice toward the light: path length ds, in-slice shift (grid units).
+  const double ds = lv.spacing[a] / al[a];
+  const glm::dvec2 shift(l[b] * ds / lv.spacing[b], l[c] * ds / lv.spacing[c]);
+
+  // Cone cross-section: a disk of radius ds tan(aperture/2) perpendicular to the light,
+  // sampled on a sunflower pattern (uniform in area) and projected along the light onto
+  // the previous slice, around the upstream node.
+  std::vector<glm::dvec2> cone_points;
+  const double radius = ds * std::tan(0.5 * aperture);
+  if (radius <= 0.0) {
+    cone_points.push_back(glm::dvec2(0.0));
+  } else {
+    const glm::dvec3 helper = std::abs(l.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    const glm::dvec3 u = glm::normalize(glm::cross(l, helper));
+    const glm::dvec3 v = glm::cross(l, u);
+    const int n = 96;
+    const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+    for (int k = 0; k < n; ++k) {
+      const double rho = radius * std::sqrt((k + 0.5) / n);
+      const double phi = k * golden;
+      const glm::dvec3 o = rho * (std::cos(phi) * u + std::sin(phi) * v);
+      const double t = -o[a] / l[a];  // slide along the light back onto the slice plane
+      cone_points.push_back(glm::dvec2((o[b] + l[b] * t) / lv.spacing[b], (o[c] + l[c] * t) / lv.spacing[c]));
+    }
+  }
+  const SliceKernel spread = kernelFromPoints(cone_points);
+
+  // The upstream point is followed Bresenham-style: slice k reads the node at the
+  // rounded accumulated shift, so a chain of reads stays within half a node of the true
+  // light ray and a hard shadow (aperture 0) is not blurred by repeated bilinear
+  // resampling (numerical diffusion), while a homogeneous medium stays exact.
+  const int max_step_b = static_cast<int>(std::ceil(std::abs(shift.x))) + 1;
+  const int max_step_c = static_cast<int>(std::ceil(std::abs(shift.y))) + 1;
+  const int pad = spread.reach + std::max(max_step_b, max_step_c);
+  const int pb = nb + 2 * pad, pc = nc + 2 * pad;
+  // Padded slice buffers: outside the grid Ill = 1 and tau = 0 (empty space), so the
+  // inner loop needs no bounds checks.
+  std::vector<float> prev_ill(static_cast<std::size_t>(pb) * pc, 1.0f), cur_ill = prev_ill;
+  std::vector<float> prev_tau(static_cast<std::size_t>(pb) * pc, 0.0f), cur_tau = prev_tau;
+  auto padded = [&](int ib, int ic) { return static_cast<std::size_t>(ic + pad) * pb + (ib + pad); };
+  auto gatherTau = [&](int s, std::vector<float>& out) {
+    for (int ic = 0; ic < nc; ++ic)
+      for (int ib = 0; ib < nb; ++ib)
+        out[padded(ib, ic)] = extinction.tau[s * stride[a] + ib * stride[b] + ic * stride[c]];
+  };
+
+  gatherTau(first, prev_tau);  // the face slice receives Ill = 1 (already set)
+  const float half_ds = static_cast<float>(0.5 * ds);
+  std::vector<std::ptrdiff_t> offsets(spread.offsets.size());
+  int k = 1;
+  for (int s = first + step; s >= 0 && s < na; s += step, ++k) {
+    const int db = static_cast<int>(std::lround(k * shift.x) - std::lround((k - 1) * shift.x));
+    const int dc = static_cast<int>(std::lround(k * shift.y) - std::lround((k - 1) * shift.y));
+    const std::ptrdiff_t upstream = static_cast<std::ptrdiff_t>(dc) * pb + db;
+    for (std::size_t t = 0; t < offsets.size(); ++t)
+      offsets[t] = upstream + static_cast<std::ptrdiff_t>(spread.offsets[t].second) * pb + spread.offsets[t].first;
+    gatherTau(s, cur_tau);
+    tbb::parallel_for(0, nc, [&](int ic) {
+      for (int ib = 0; ib < nb; ++ib) {
+        const std::size_t p = padded(ib, ic);
+        float gathered = 0.0f;
+        for (std::size_t t = 0; t < offsets.size(); ++t) gathered += spread.weights[t] * prev_ill[p + offsets[t]];
+        const float ill = gathered * std::exp(-half_ds * (prev_tau[p + upstream] + cur_tau[p]));
+        cur_ill[p] = ill;
+        lv.ill[s * stride[a] + ib * stride[b] + ic * stride[c]] = ill;
+      }
+    });
+    std::swap(prev_ill, cur_ill);
+    std::swap(prev_tau, cur_tau);
+  }
+  return lv;
+}
+
+}  // namespace keylight

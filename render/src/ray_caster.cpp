@@ -1,1 +1,289 @@
-// placeholder
+#include <keylight/render/ray_caster.h>
+#include <keylight/render/sampling.h>
+#include <keylight/render/shading.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace keylight {
+namespace {
+
+constexpr int kTileSize = 16;
+
+// A light prepared for the inner loop: direction in world, grid-coordinate scale from
+// the volume's grid to its light volume's grid.
+struct PreparedLight {
+  glm::vec3 to_light;
+  float intensity;
+  LightRole role;
+  GridView<float> ill;
+  glm::vec3 grid_scale;  // volume grid coordinate -> light grid coordinate
+  bool has_volume;
+};
+
+struct Accumulator {
+  glm::vec3 color{0.0f};
+  float transmittance = 1.0f;
+  float ill_sum = 0.0f, ratio_sum = 0.0f, vis_sum = 0.0f;
+  float dominant_vis = 0.0f;
+  glm::vec3 dominant_normal{0.0f};
+  float dominant_depth = std::numeric_limits<float>::infinity();
+  float half_depth = std::numeric_limits<float>::infinity();
+};
+
+}  // namespace
+
+glm::vec3 RenderResult::over(std::size_t pixel, const glm::dvec3& background) const {
+  const glm::vec4 c = rgba[pixel];
+  return glm::vec3(c) + (1.0f - c.a) * glm::vec3(background);
+}
+
+glm::dvec3 worldLightDirection(const Camera& camera, const LonLat& direction) {
+  return worldFromEye(eyeFrame(camera), eyeVectorFromLonLat(direction));
+}
+
+Ray pixelRay(const Camera& camera, int width, int height, double x, double y) {
+  const Camera cam = normalizedCamera(camera);
+  const EyeFrame frame = eyeFrame(cam);
+  const double tan_half = std::tan(0.5 * cam.view_angle_deg * 3.14159265358979323846 / 180.0);
+  const double aspect = static_cast<double>(width) / static_cast<double>(height);
+  const double sx = (2.0 * (x + 0.5) / width - 1.0) * tan_half * aspect;
+  const double sy = (1.0 - 2.0 * (y + 0.5) / height) * tan_half;
+  return {cam.position, glm::normalize(-frame.back + sx * frame.right + sy * frame.up)};
+}
+
+RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_in,
+                          const std::vector<LitLight>& lights, const RayCastSettings& settings) {
+  if (settings.width <= 0 || settings.height <= 0) throw std::invalid_argument("image size must be positive");
+  if (!(settings.sample_step > 0.0)) throw std::invalid_argument("sample step must be positive");
+  const Camera camera = normalizedCamera(camera_in);
+  const EyeFrame frame = eyeFrame(camera);
+
+  std::vector<PreparedLight> prepared;
+  float key_intensity_total = 0.0f;
+  for (const auto& lit : lights) {
+    if (!(lit.light.intensity >= 0.0)) throw std::invalid_argument("light intensity must be non-negative");
+    PreparedLight p;
+    p.to_light = glm::vec3(worldFromEye(frame, eyeVectorFromLonLat(lit.light.direction)));
+    p.intensity = static_cast<float>(lit.light.intensity);
+    p.role = lit.light.role;
+    p.has_volume = lit.light_volume != nullptr;
+    if (p.has_volume) {
+      p.ill = lit.light_volume->view();
+      p.grid_scale = glm::vec3(glm::dvec3(lit.light_volume->dims - 1) / glm::dvec3(volume.dims - 1));
+    }
+    if (p.role == LightRole::Key) key_intensity_total += p.intensity;
+    prepared.push_back(p);
+  }
+  if (!(key_intensity_total > 0.0f)) throw std::invalid_argument("a light rig needs a key light with positive intensity");
+
+  const int W = settings.width, H = settings.height;
+  const double step_world = settings.sample_step * volume.minSpacing();
+  const float ambient = static_cast<float>(settings.ambient);
+  const float t_stop = static_cast<float>(settings.early_termination);
+  const GridView<glm::vec4> grid{volume.value_gradient.data(), volume.dims};
+  const glm::dvec3 view_dir = -frame.back;
+  // Gradient magnitudes below this are "no surface" (ratio 1): a millionth of the value
+  // range per voxel.
+  const float min_gradient =
+      1e-6f * std::max(1e-12f, volume.max_value - volume.min_value) / static_cast<float>(volume.minSpacing());
+
+  // Opacity of a full step, tabulated beside the colour so the inner loop needs no exp.
+  const TransferTable& tf = volume.transfer;
+  std::vector<glm::vec4> step_table(tf.entries.size());
+  for (std::size_t i = 0; i < step_table.size(); ++i)
+    step_table[i] = glm::vec4(glm::vec3(tf.entries[i]), 1.0f - std::exp(-tf.entries[i].w * static_cast<float>(step_world)));
+  TransferTable step_lookup{tf.x_min, tf.x_max, tf.inv_bin, std::move(step_table), {}};
+
+  RenderResult result;
+  result.width = W;
+  result.height = H;
+  const std::size_t n_pixels = static_cast<std::size_t>(W) * H;
+  result.rgba.assign(n_pixels, glm::vec4(0.0f));
+  result.depth.assign(n_pixels, std::numeric_limits<float>::infinity());
+  result.illuminance.assign(n_pixels, 0.0f);
+  result.ratio.assign(n_pixels, 0.0f);
+  result.normal.assign(n_pixels, glm::vec3(0.0f));
+  result.opacity.assign(n_pixels, 0.0f);
+
+  const int tiles_x = (W + kTileSize - 1) / kTileSize, tiles_y = (H + kTileSize - 1) / kTileSize;
+  const int n_tiles = tiles_x * tiles_y;
+  std::vector<std::vector<ViewSample>> tile_samples(settings.collect_samples ? n_tiles : 0);
+  std::vector<PixelComposite> composites(settings.collect_samples ? n_pixels : 0);
+
+  const glm::dvec3 box_max(volume.dims - 1);
+  const double tan_half = std::tan(0.5 * camera.view_angle_deg * 3.14159265358979323846 / 180.0);
+  const double aspect = static_cast<double>(W) / static_cast<double>(H);
+  const int cell = ClassifiedVolume::kMacrocellSize;
+
+  tbb::parallel_for(0, n_tiles, [&](int tile) {
+    const int tx0 = (tile % tiles_x) * kTileSize, ty0 = (tile / tiles_x) * kTileSize;
+    for (int py = ty0; py < std::min(ty0 + kTileSize, H); ++py) {
+      for (int px = tx0; px < std::min(tx0 + kTileSize, W); ++px) {
+        const std::size_t pixel = static_cast<std::size_t>(py) * W + px;
+        const double sx = (2.0 * (px + 0.5) / W - 1.0) * tan_half * aspect;
+        const double sy = (1.0 - 2.0 * (py + 0.5) / H) * tan_half;
+        const glm::dvec3 dir = glm::normalize(view_dir + sx * frame.right + sy * frame.up);
+        // The ray in grid coordinates: g(t) = og + t * dg, t in world units.
+        const glm::dvec3 og = (camera.position - volume.origin) / volume.spacing;
+        const glm::dvec3 dg = dir / volume.spacing;
+        double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
+        bool hit = true;
+        for (int a = 0; a < 3 && hit; ++a) {
+          if (std::abs(dg[a]) < 1e-300) {
+            if (og[a] < 0.0 || og[a] > box_max[a]) hit = false;
+          } else {
+            double ta = (0.0 - og[a]) / dg[a], tb = (box_max[a] - og[a]) / dg[a];
+            if (ta > tb) std::swap(ta, tb);
+            t0 = std::max(t0, ta);
+            t1 = std::min(t1, tb);
+          }
+        }
+        if (!hit || !(t1 > t0)) {
+          if (settings.collect_samples) composites[pixel].depth = std::numeric_limits<float>::infinity();
+          continue;
+        }
+        const double cos_view = glm::dot(dir, view_dir);  // world t -> eye-space depth
+        const long n_steps = static_cast<long>(std::ceil((t1 - t0) / step_world - 1e-9));
+        Accumulator acc;
+        std::vector<ViewSample>* out = settings.collect_samples ? &tile_samples[tile] : nullptr;
+        const std::uint32_t first_sample = out ? static_cast<std::uint32_t>(out->size()) : 0;
+
+        for (long k = 0; k < n_steps; ++k) {
+          const double seg0 = t0 + k * step_world;
+          const double seg1 = std::min(t0 + (k + 1) * step_world, t1);
+          const double t = 0.5 * (seg0 + seg1);
+          const glm::dvec3 gd = glm::clamp(og + t * dg, glm::dvec3(0.0), box_max);
+          // Empty-space skipping: jump to the first sample past an invisible macrocell.
+          const glm::ivec3 c = glm::min(glm::ivec3(gd) / cell, volume.macrocell_dims - 1);
+          if (!volume.macrocellVisible(c.x, c.y, c.z)) {
+            double t_exit = t1;
+            for (int a = 0; a < 3; ++a) {
+              if (dg[a] > 0.0) t_exit = std::min(t_exit, ((c[a] + 1) * cell - og[a]) / dg[a]);
+              else if (dg[a] < 0.0) t_exit = std::min(t_exit, (c[a] * cell - og[a]) / dg[a]);
+            }
+            const long next = static_cast<long>(std::ceil((t_exit - t0) / step_world - 0.5));
+            k = std::max(k, next - 1);  // the loop's ++k makes it max(k + 1, next)
+            continue;
+          }
+          const glm::vec3 g(gd);
+          const glm::vec4 vg = sampleTrilinear(grid, g);
+          glm::vec4 sample = lookupTransfer(step_lookup, vg.x);
+          if (sample.w <= 0.0f) continue;
+          const double seg = seg1 - seg0;
+          if (seg < step_world * (1.0 - 1e-9)) {  // the ray's last, shorter step
+            sample.w = 1.0f - std::pow(1.0f - sample.w, static_cast<float>(seg / step_world));
+          }
+          const float alpha = sample.w;
+          const glm::vec3 grad(vg.y, vg.z, vg.w);
+          const float gmag = glm::length(grad);
+          const bool has_normal = gmag > min_gradient;
+          const glm::vec3 n = has_normal ? -grad / gmag : glm::vec3(0.0f);
+
+          // Section 3 shading with light roles.
+          AccessoryTerms accessories;
+          float key_ill[8], key_ratio[8], key_int[8];
+          int n_keys = 0;
+          for (const auto& L : prepared) {
+            const float ill = L.has_volume ? sampleTrilinear(L.ill, g * L.grid_scale) : 1.0f;
+            const float ratio = diffuseRatio(glm::dot(n, L.to_light), has_normal);
+            switch (L.role) {
+              case LightRole::Key:
+                if (n_keys < 8) {
+                  key_ill[n_keys] = ill;
+                  key_ratio[n_keys] = ratio;
+                  key_int[n_keys] = L.intensity;
+                  ++n_keys;
+                }
+                break;
+              case LightRole::Fill:
+                accessories.fill_weighted_ill += L.intensity * ill;
+                accessories.fill_intensity += L.intensity;
+                break;
+              case LightRole::Detail:
+                accessories.detail_weighted_ratio += L.intensity * ratio;
+                accessories.detail_intensity += L.intensity;
+                break;
+            }
+          }
+          float diffuse = 0.0f, ill_after = 0.0f, ratio_after = 0.0f;
+          for (int j = 0; j < n_keys; ++j) {
+            const float w = key_int[j] / key_intensity_total;
+            const float ia = illuminanceAfter(key_int[j], key_ill[j], accessories);
+            const float ra = ratioAfter(key_int[j], key_ratio[j], accessories);
+            diffuse += w * ia * ra;
+            ill_after += w * ia;
+            ratio_after += w * ra;
+          }
+          const float vis = acc.transmittance * alpha;
+          acc.color += vis * shadeFactor(diffuse, ambient) * glm::vec3(sample);
+          acc.ill_sum += vis * ill_after;
+          acc.ratio_sum += vis * ratio_after;
+          acc.vis_sum += vis;
+          const float depth = static_cast<float>(t * cos_view);
+          if (vis > acc.dominant_vis) {
+            acc.dominant_vis = vis;
+            acc.dominant_normal = n;
+            acc.dominant_depth = depth;
+          }
+          const float before = acc.transmittance;
+          acc.transmittance *= 1.0f - alpha;
+          if (before > 0.5f && acc.transmittance <= 0.5f) acc.half_depth = depth;
+          if (out && vis >= settings.min_sample_visibility) {
+            out->push_back(ViewSample{glm::vec3(volume.origin + glm::dvec3(g) * volume.spacing), n,
+                                      glm::vec3(sample), vis, alpha, depth, gmag});
+          }
+          if (acc.transmittance < t_stop) break;
+        }
+
+        result.rgba[pixel] = glm::vec4(acc.color, 1.0f - acc.transmittance);
+        result.opacity[pixel] = 1.0f - acc.transmittance;
+        const float depth = std::isfinite(acc.half_depth) ? acc.half_depth : acc.dominant_depth;
+        result.depth[pixel] = depth;
+        result.normal[pixel] = acc.dominant_normal;
+        if (acc.vis_sum > 0.0f) {
+          result.illuminance[pixel] = acc.ill_sum / acc.vis_sum;
+          result.ratio[pixel] = acc.ratio_sum / acc.vis_sum;
+        }
+        if (out) {
+          PixelComposite& pc = composites[pixel];
+          pc.opacity = 1.0f - acc.transmittance;
+          pc.depth = depth;
+          pc.dominant_normal = acc.dominant_normal;
+          pc.dominant_visibility = acc.dominant_vis;
+          pc.first_sample = first_sample;
+          pc.sample_count = static_cast<std::uint32_t>(out->size()) - first_sample;
+        }
+      }
+    }
+  });
+
+  if (settings.collect_samples) {
+    // Concatenate the tiles in tile order: the layout is the same for any thread count.
+    ViewSamples vs;
+    vs.width = W;
+    vs.height = H;
+    std::size_t total = 0;
+    std::vector<std::size_t> tile_base(n_tiles);
+    for (int t = 0; t < n_tiles; ++t) {
+      tile_base[t] = total;
+      total += tile_samples[t].size();
+    }
+    vs.samples.reserve(total);
+    for (auto& s : tile_samples) vs.samples.insert(vs.samples.end(), s.begin(), s.end());
+    for (int py = 0; py < H; ++py)
+      for (int px = 0; px < W; ++px) {
+        const int tile = (py / kTileSize) * tiles_x + px / kTileSize;
+        composites[static_cast<std::size_t>(py) * W + px].first_sample += static_cast<std::uint32_t>(tile_base[tile]);
+      }
+    vs.pixels = std::move(composites);
+    result.samples = std::move(vs);
+  }
+  return result;
+}
+
+}  // namespace keylight

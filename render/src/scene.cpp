@@ -1,1 +1,174 @@
-// placeholder
+#include <keylight/render/scene.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <numbers>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+namespace keylight {
+namespace fs = std::filesystem;
+namespace {
+
+[[noreturn]] void fail(const std::string& source, const std::string& problem) {
+  throw std::runtime_error(source + ": " + problem);
+}
+
+nlohmann::json parseJsonFile(const fs::path& file, const char* what) {
+  std::ifstream in(file);
+  if (!in) fail(file.string(), std::string("cannot open ") + what);
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    fail(file.string(), std::string("malformed JSON: ") + e.what());
+  }
+}
+
+double numberField(const nlohmann::json& j, const char* key, const std::string& source) {
+  const auto& v = j.at(key);
+  if (!v.is_number() || !std::isfinite(v.get<double>())) fail(source, std::string("\"") + key + "\" must be a finite number");
+  return v.get<double>();
+}
+
+int positiveInt(const nlohmann::json& j, const char* key, const std::string& source) {
+  const auto& v = j.at(key);
+  if (!v.is_number_integer() || v.get<long long>() <= 0 || v.get<long long>() > 65536)
+    fail(source, std::string("\"") + key + "\" must be a positive integer (got " + v.dump() + ")");
+  return static_cast<int>(v.get<long long>());
+}
+
+fs::path resolvePath(const std::string& raw, const fs::path& base_dir, const nlohmann::json& scene) {
+  std::string text = raw;
+  const std::string var = "${KEYLIGHT_DATA_DIR}";
+  if (auto at = text.find(var); at != std::string::npos) {
+    std::string dir;
+    if (const char* env = std::getenv("KEYLIGHT_DATA_DIR"); env && *env) {
+      dir = env;
+    } else if (scene.contains("data_dir") && scene.at("data_dir").is_string()) {
+      dir = scene.at("data_dir").get<std::string>();  // relative to base_dir, joined below
+    } else {
+      dir = "../../shared/data";
+    }
+    text.replace(at, var.size(), dir);
+  }
+  fs::path p(text);
+  return p.is_absolute() ? p : base_dir / p;
+}
+
+}  // namespace
+
+Camera frameVolume(const Volume& volume, double view_angle_deg, double azimuth_deg, double elevation_deg,
+                   double fill) {
+  const double deg = std::numbers::pi / 180.0;
+  const glm::dvec3 center = volume.center();
+  const double radius = 0.5 * glm::length(volume.boundsMax() - volume.boundsMin());
+  const double distance = radius / std::sin(0.5 * view_angle_deg * deg * fill);
+  const double az = azimuth_deg * deg, el = elevation_deg * deg;
+  const glm::dvec3 from(std::sin(az) * std::cos(el), -std::cos(az) * std::cos(el), std::sin(el));
+  Camera camera;
+  camera.focal_point = center;
+  camera.position = center + distance * from;
+  camera.view_up = {0.0, 0.0, 1.0};
+  camera.view_angle_deg = view_angle_deg;
+  return normalizedCamera(camera);  // handles a vertical view
+}
+
+Scene sceneFromJson(const nlohmann::json& j, const fs::path& base_dir, const std::string& source) {
+  if (!j.is_object()) fail(source, "a scene must be a JSON object");
+  Scene scene;
+  try {
+    if (!j.contains("volume") || !j.at("volume").is_string()) fail(source, "scene needs \"volume\" (a path)");
+    scene.volume_path = resolvePath(j.at("volume").get<std::string>(), base_dir, j);
+
+    if (!j.contains("transfer_function")) fail(source, "scene needs \"transfer_function\" (a path or a preset object)");
+    const auto& tf = j.at("transfer_function");
+    if (tf.is_string()) {
+      scene.transfer_function = loadTransferFunction(resolvePath(tf.get<std::string>(), base_dir, j));
+    } else {
+      scene.transfer_function = transferFunctionFromJson(tf, source);
+    }
+
+    if (j.contains("camera")) {
+      const auto& cam = j.at("camera");
+      if (cam.is_object() && cam.contains("auto")) {
+        const auto& a = cam.at("auto");
+        Scene::AutoCamera ac;
+        if (a.contains("azimuth")) ac.azimuth_deg = numberField(a, "azimuth", source);
+        if (a.contains("elevation")) ac.elevation_deg = numberField(a, "elevation", source);
+        if (a.contains("view_angle")) ac.view_angle_deg = numberField(a, "view_angle", source);
+        if (!(ac.view_angle_deg > 0.0 && ac.view_angle_deg < 180.0)) fail(source, "camera view_angle must lie in (0, 180)");
+        scene.auto_camera = ac;
+      } else {
+        scene.camera = cameraFromJson(cam, source);
+        normalizedCamera(*scene.camera);  // validates
+      }
+    }
+    if (j.contains("camera_path")) {
+      const auto& path = j.at("camera_path");
+      scene.camera_path = path.is_string() ? loadCameraPath(resolvePath(path.get<std::string>(), base_dir, j))
+                                           : cameraPathFromJson(path, source);
+    }
+
+    if (j.contains("image")) {
+      const auto& img = j.at("image");
+      if (img.contains("width")) scene.render.width = positiveInt(img, "width", source);
+      if (img.contains("height")) scene.render.height = positiveInt(img, "height", source);
+    }
+    if (j.contains("sample_step")) {
+      scene.render.sample_step = numberField(j, "sample_step", source);
+      if (!(scene.render.sample_step > 0.0)) fail(source, "\"sample_step\" must be positive");
+    }
+    if (j.contains("ambient")) {
+      scene.render.ambient = numberField(j, "ambient", source);
+      if (scene.render.ambient < 0.0 || scene.render.ambient > 1.0) fail(source, "\"ambient\" must lie in [0, 1]");
+    }
+    if (j.contains("background")) {
+      const auto& bg = j.at("background");
+      if (!bg.is_array() || bg.size() != 3) fail(source, "\"background\" must be [r, g, b]");
+      for (int k = 0; k < 3; ++k) {
+        if (!bg[k].is_number()) fail(source, "\"background\" must hold numbers");
+        scene.render.background[k] = bg[k].get<double>();
+      }
+    }
+    if (j.contains("light_volume")) {
+      const auto& lv = j.at("light_volume");
+      if (lv.contains("resolution")) {
+        scene.lighting.light_volume_resolution = positiveInt(lv, "resolution", source);
+        if (scene.lighting.light_volume_resolution < 2) fail(source, "light_volume resolution must be at least 2");
+      }
+      if (lv.contains("aperture_deg")) {
+        const double a = numberField(lv, "aperture_deg", source);
+        if (a < 0.0 || a >= 180.0) fail(source, "light_volume aperture_deg must lie in [0, 180)");
+        scene.lighting.cone_aperture = a * std::numbers::pi / 180.0;
+      }
+    }
+    if (j.contains("preset")) {
+      if (!j.at("preset").is_string()) fail(source, "\"preset\" must be a name");
+      scene.lights = lightPreset(j.at("preset").get<std::string>());
+    }
+    if (j.contains("lights")) scene.lights = lightsFromJson(j.at("lights"), source);
+  } catch (const nlohmann::json::exception& e) {
+    fail(source, std::string("bad scene: ") + e.what());
+  } catch (const std::invalid_argument& e) {
+    fail(source, e.what());
+  }
+  return scene;
+}
+
+Scene loadScene(const fs::path& file) {
+  const nlohmann::json j = parseJsonFile(file, "scene");
+  Scene scene = sceneFromJson(j, file.has_parent_path() ? file.parent_path() : fs::path("."), file.string());
+  scene.file = file;
+  return scene;
+}
+
+Camera sceneCamera(const Scene& scene, const Volume& volume) {
+  if (scene.camera) return normalizedCamera(*scene.camera);
+  if (scene.camera_path) return scene.camera_path->sample(scene.camera_path->startTime());
+  const Scene::AutoCamera ac = scene.auto_camera.value_or(Scene::AutoCamera{});
+  return frameVolume(volume, ac.view_angle_deg, ac.azimuth_deg, ac.elevation_deg);
+}
+
+}  // namespace keylight

@@ -1,7 +1,7 @@
 #pragma once
 // A scalar volume on a regular grid with (possibly anisotropic) spacing.
 
-#include <glm/vec3.hpp>
+#include <glm/glm.hpp>
 
 #include <cstddef>
 #include <string>

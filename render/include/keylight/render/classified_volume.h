@@ -1,0 +1,45 @@
+#pragma once
+// A volume prepared for rendering with one transfer function: value and world-space
+// gradient packed per voxel, the transfer table, and a min-max macrocell grid that
+// tells the ray caster where the transfer function makes the volume empty.
+
+#include <keylight/render/transfer_function.h>
+#include <keylight/render/volume.h>
+
+
+#include <vector>
+
+namespace keylight {
+
+struct ClassifiedVolume {
+  static constexpr int kMacrocellSize = 8;  // voxels per macrocell edge
+
+  glm::ivec3 dims{0};
+  glm::dvec3 spacing{1.0};
+  glm::dvec3 origin{0.0};
+  float min_value = 0.0f;
+  float max_value = 0.0f;
+  // (value, d/dx, d/dy, d/dz) per voxel: central differences in world units (spacing
+  // included), one-sided at the border. Interpolating one vec4 gives value and gradient
+  // in a single trilinear fetch.
+  std::vector<glm::vec4> value_gradient;
+  // Per-voxel extinction of the transfer function (per world unit), used to build the
+  // light volumes' extinction grids.
+  std::vector<float> voxel_extinction;
+  TransferTable transfer;
+  glm::ivec3 macrocell_dims{0};
+  std::vector<unsigned char> macrocell_visible;  // 1 where some value in the cell has tau > 0
+
+  glm::dvec3 boundsMin() const { return origin; }
+  glm::dvec3 boundsMax() const { return origin + glm::dvec3(dims - 1) * spacing; }
+  double minSpacing() const;
+  bool macrocellVisible(int cx, int cy, int cz) const {
+    return macrocell_visible[(static_cast<std::size_t>(cz) * macrocell_dims.y + cy) * macrocell_dims.x + cx] != 0;
+  }
+};
+
+// Throws std::invalid_argument for a volume with fewer than 2 voxels along any axis
+// (nothing to interpolate) or whose values do not match its dims.
+ClassifiedVolume classifyVolume(const Volume& volume, const TransferFunction& tf);
+
+}  // namespace keylight

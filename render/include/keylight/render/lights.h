@@ -1,0 +1,44 @@
+#pragma once
+// Directional lights with the paper's roles, and the baseline rigs.
+
+#include <keylight/camera_paths/camera.h>
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace keylight {
+
+// Section 3 / NOTES.md "Shading model": the key light gives global (Ill) and local
+// (ratio) effects, a fill light only global, a detail light only local.
+enum class LightRole { Key, Fill, Detail };
+
+std::string lightRoleName(LightRole role);
+LightRole lightRoleFromName(std::string_view name);  // throws std::invalid_argument
+
+struct Light {
+  LonLat direction;  // eye frame, radians
+  double intensity = 1.0;
+  LightRole role = LightRole::Key;
+};
+
+// Baseline rigs (docs/lighting.md cites each): "headlight", "lightkit" (vtkLightKit's
+// defaults), "four" (four consistent lights of equal intensity), "butterfly" (key high
+// above the view axis). Throws std::invalid_argument for an unknown name.
+std::vector<Light> lightPreset(std::string_view name);
+std::vector<std::string> lightPresetNames();
+
+// Parses "lon,lat,intensity,role" (degrees), the CLI's --light.
+Light parseLightSpec(std::string_view spec);
+
+// JSON: {"longitude": deg, "latitude": deg, "intensity": I, "role": "key"}; a rig file is
+// {"lights": [...]} (docs/file-formats.md).
+Light lightFromJson(const nlohmann::json& json, std::string_view source);
+nlohmann::json lightToJson(const Light& light);
+std::vector<Light> lightsFromJson(const nlohmann::json& array, std::string_view source);
+nlohmann::json rigToJson(const std::vector<Light>& lights);
+std::vector<Light> loadRig(const std::string& file);
+
+}  // namespace keylight

@@ -1,0 +1,67 @@
+#pragma once
+// CPU ray caster: perspective camera, front-to-back emission-absorption with trilinear
+// sampling, opacity correction for the step length, early ray termination, empty-space
+// skipping over the macrocell grid, multidirectional-occlusion lighting through one
+// light volume per light, multithreaded over image tiles (deterministic: every pixel is
+// computed by one thread in a fixed order, whatever the thread count).
+
+#include <keylight/camera_paths/camera.h>
+#include <keylight/render/classified_volume.h>
+#include <keylight/render/light_volume.h>
+#include <keylight/render/lights.h>
+#include <keylight/render/view_samples.h>
+
+#include <glm/glm.hpp>
+
+#include <optional>
+#include <vector>
+
+namespace keylight {
+
+struct RayCastSettings {
+  int width = 512;
+  int height = 512;
+  double sample_step = 0.5;          // in units of the smallest voxel spacing
+  double early_termination = 0.002;  // stop when visibility_acc falls below this
+  double ambient = 0.0;
+  glm::dvec3 background{0.0};
+  bool collect_samples = false;      // fill RenderResult::samples
+  float min_sample_visibility = 1e-4f;  // samples kept in ViewSamples
+};
+
+// A light with its light volume (nullptr light volume: Ill = 1, no shadows).
+struct LitLight {
+  Light light;
+  const LightVolume* light_volume = nullptr;
+};
+
+// Per-pixel images; row 0 is the top of the image.
+struct RenderResult {
+  int width = 0;
+  int height = 0;
+  std::vector<glm::vec4> rgba;             // linear, premultiplied by opacity, no background
+  std::vector<float> depth;                // PixelComposite::depth
+  std::vector<float> illuminance;          // visibility-weighted mean Ill_after
+  std::vector<float> ratio;                // visibility-weighted mean ratio_after
+  std::vector<glm::vec3> normal;           // dominant sample's normal
+  std::vector<float> opacity;              // accumulated opacity
+  std::optional<ViewSamples> samples;      // when RayCastSettings::collect_samples
+
+  // Composited over a background colour, linear RGB.
+  glm::vec3 over(std::size_t pixel, const glm::dvec3& background) const;
+};
+
+// World direction toward each light from its eye-frame longitude/latitude.
+glm::dvec3 worldLightDirection(const Camera& camera, const LonLat& direction);
+
+RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera,
+                          const std::vector<LitLight>& lights, const RayCastSettings& settings);
+
+// Ray through the centre of pixel (x, y): origin at the eye, unit direction.
+struct Ray {
+  glm::dvec3 origin;
+  glm::dvec3 direction;
+};
+Ray pixelRay(const Camera& camera, int width, int height, double x, double y);
+
+}  // namespace keylight

@@ -1,0 +1,57 @@
+#pragma once
+// The scene file (docs/file-formats.md "Scene"): volume, transfer function, camera or
+// camera path, image and sampling settings, light volumes, background and lights.
+
+#include <keylight/camera_paths/camera_path.h>
+#include <keylight/render/lights.h>
+#include <keylight/render/ray_caster.h>
+#include <keylight/render/transfer_function.h>
+#include <keylight/render/volume.h>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+namespace keylight {
+
+struct LightingSettings {
+  int light_volume_resolution = 128;  // per axis, capped by the volume's own size
+  double cone_aperture = 1.0471975511965976;  // pi / 3, full angle (radians)
+};
+
+// Camera looking at the volume's centre from `azimuth_deg`/`elevation_deg` (azimuth 0 =
+// from -y, elevation from the x-y plane toward +z, view-up +z unless the view is
+// vertical), far enough that the bounding sphere fills `fill` of the view angle.
+Camera frameVolume(const Volume& volume, double view_angle_deg = 30.0, double azimuth_deg = 0.0,
+                   double elevation_deg = 0.0, double fill = 0.9);
+
+struct Scene {
+  std::filesystem::path file;  // the scene file itself ("" for scenes built in code)
+  std::filesystem::path volume_path;
+  TransferFunction transfer_function;
+  std::optional<Camera> camera;          // absent: frameVolume(volume) (or the path's start)
+  struct AutoCamera {
+    double azimuth_deg = 0.0, elevation_deg = 0.0, view_angle_deg = 30.0;
+  };
+  std::optional<AutoCamera> auto_camera;
+  std::optional<CameraPath> camera_path;
+  RayCastSettings render;
+  LightingSettings lighting;
+  std::vector<Light> lights;  // empty: the headlight
+};
+
+// Reads and validates a scene; paths inside are relative to the scene file, and
+// "${KEYLIGHT_DATA_DIR}" in a path is replaced by that environment variable, or by the
+// scene's "data_dir" (relative to the scene file) when it is unset. Throws
+// std::runtime_error "FILE: problem".
+Scene loadScene(const std::filesystem::path& file);
+Scene sceneFromJson(const nlohmann::json& json, const std::filesystem::path& base_dir,
+                    const std::string& source);
+
+// The camera the scene asks for, given its volume.
+Camera sceneCamera(const Scene& scene, const Volume& volume);
+
+}  // namespace keylight

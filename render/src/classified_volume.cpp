@@ -1,0 +1,74 @@
+#include <keylight/render/classified_volume.h>
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace keylight {
+
+double ClassifiedVolume::minSpacing() const { return std::min({spacing.x, spacing.y, spacing.z}); }
+
+ClassifiedVolume classifyVolume(const Volume& volume, const TransferFunction& tf) {
+  if (volume.dims.x < 2 || volume.dims.y < 2 || volume.dims.z < 2) {
+    throw std::invalid_argument("volume must have at least 2 voxels along each axis");
+  }
+  if (volume.values.size() != volume.voxelCount()) {
+    throw std::invalid_argument("volume values do not match its dimensions");
+  }
+  ClassifiedVolume cv;
+  cv.dims = volume.dims;
+  cv.spacing = volume.spacing;
+  cv.origin = volume.origin;
+  cv.min_value = volume.min_value;
+  cv.max_value = volume.max_value;
+  cv.transfer = buildTransferTable(tf, volume.min_value, volume.max_value);
+
+  const glm::ivec3 d = volume.dims;
+  const glm::vec3 inv_spacing = glm::vec3(1.0 / volume.spacing);
+  cv.value_gradient.resize(volume.voxelCount());
+  cv.voxel_extinction.resize(volume.voxelCount());
+  tbb::parallel_for(0, d.z, [&](int z) {
+    for (int y = 0; y < d.y; ++y) {
+      for (int x = 0; x < d.x; ++x) {
+        // Central differences, one-sided at the border; divided by the world distance.
+        const int x0 = std::max(x - 1, 0), x1 = std::min(x + 1, d.x - 1);
+        const int y0 = std::max(y - 1, 0), y1 = std::min(y + 1, d.y - 1);
+        const int z0 = std::max(z - 1, 0), z1 = std::min(z + 1, d.z - 1);
+        const glm::vec3 g((volume.at(x1, y, z) - volume.at(x0, y, z)) / static_cast<float>(x1 - x0),
+                          (volume.at(x, y1, z) - volume.at(x, y0, z)) / static_cast<float>(y1 - y0),
+                          (volume.at(x, y, z1) - volume.at(x, y, z0)) / static_cast<float>(z1 - z0));
+        const std::size_t i = volume.index(x, y, z);
+        const float v = volume.values[i];
+        cv.value_gradient[i] = glm::vec4(v, g * inv_spacing);
+        cv.voxel_extinction[i] = lookupTransfer(cv.transfer, v).w;
+      }
+    }
+  });
+
+  // Macrocell c covers grid coordinates [8c, 8c + 8]; a trilinear sample there reads
+  // voxels up to 8c + 8, so the range includes that far face.
+  const int m = ClassifiedVolume::kMacrocellSize;
+  cv.macrocell_dims = (d - 2) / m + 1;
+  cv.macrocell_visible.assign(static_cast<std::size_t>(cv.macrocell_dims.x) * cv.macrocell_dims.y *
+                                  cv.macrocell_dims.z, 0);
+  tbb::parallel_for(0, cv.macrocell_dims.z, [&](int cz) {
+    for (int cy = 0; cy < cv.macrocell_dims.y; ++cy) {
+      for (int cx = 0; cx < cv.macrocell_dims.x; ++cx) {
+        float lo = volume.max_value, hi = volume.min_value;
+        for (int z = cz * m; z <= std::min(cz * m + m, d.z - 1); ++z)
+          for (int y = cy * m; y <= std::min(cy * m + m, d.y - 1); ++y)
+            for (int x = cx * m; x <= std::min(cx * m + m, d.x - 1); ++x) {
+              const float v = volume.at(x, y, z);
+              lo = std::min(lo, v);
+              hi = std::max(hi, v);
+            }
+        cv.macrocell_visible[(static_cast<std::size_t>(cz) * cv.macrocell_dims.y + cy) * cv.macrocell_dims.x + cx] =
+            maxExtinctionInRange(cv.transfer, lo, hi) > 0.0f ? 1 : 0;
+      }
+    }
+  });
+  return cv;
+}
+
+}  // namespace keylight

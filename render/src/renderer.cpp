@@ -1,0 +1,38 @@
+#include <keylight/render/renderer.h>
+
+#include <chrono>
+#include <memory>
+
+namespace keylight {
+
+RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& extinction,
+                         const Camera& camera, const std::vector<Light>& lights,
+                         const RayCastSettings& settings, const LightingSettings& lighting,
+                         FrameTimings* timings) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  std::vector<std::unique_ptr<LightVolume>> volumes;
+  std::vector<LitLight> lit;
+  for (const Light& light : lights) {
+    const glm::dvec3 dir = worldLightDirection(camera, light.direction);
+    const LightVolume* shared = nullptr;
+    for (const auto& lv : volumes) {
+      if (glm::length(lv->to_light - dir) < 1e-12) shared = lv.get();
+    }
+    if (!shared) {
+      volumes.push_back(std::make_unique<LightVolume>(buildLightVolume(extinction, dir, lighting.cone_aperture)));
+      shared = volumes.back().get();
+    }
+    lit.push_back({light, shared});
+  }
+  const auto t1 = Clock::now();
+  RenderResult result = renderVolume(volume, camera, lit, settings);
+  const auto t2 = Clock::now();
+  if (timings) {
+    timings->light_volumes_s = std::chrono::duration<double>(t1 - t0).count();
+    timings->ray_cast_s = std::chrono::duration<double>(t2 - t1).count();
+  }
+  return result;
+}
+
+}  // namespace keylight

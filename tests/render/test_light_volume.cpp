@@ -1,0 +1,169 @@
+// Multidirectional-occlusion light volumes against analytic answers.
+
+#include <keylight/render/classified_volume.h>
+#include <keylight/render/light_volume.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "analytic_scenes.h"
+
+namespace keylight {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TEST(LightVolume, HomogeneousMediumFollowsBeerLambertAlongAnAxis) {
+  const Volume v = test::makeVolume({33, 33, 33}, glm::dvec3(1.0), [](const glm::dvec3&) { return 1.0f; });
+  const double opacity = 0.05;
+  const double tau = -std::log(1.0 - opacity);
+  const ClassifiedVolume cv = classifyVolume(v, test::stepTransferFunction(opacity));
+  const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
+  ASSERT_EQ(grid.dims, glm::ivec3(33));
+  for (double aperture : {0.0, kPi / 3}) {
+    const LightVolume lv = buildLightVolume(grid, {0.0, 0.0, 1.0}, aperture);
+    double worst = 0.0;
+    // With a cone, light reaches nodes near the side faces through the open sides (Ill
+    // rises there, as it should); the interior sees the slab only.
+    const int margin = aperture > 0.0 ? 8 : 0;
+    for (int z = 0; z < 33; ++z)
+      for (int y = margin; y < 33 - margin; ++y)
+        for (int x = margin; x < 33 - margin; ++x) {
+          const double expected = std::exp(-tau * (32 - z));
+          worst = std::max(worst, std::abs(lv.ill[(z * 33 + y) * 33 + x] - expected));
+        }
+    EXPECT_LT(worst, 1e-3) << "aperture " << aperture;
+  }
+}
+
+TEST(LightVolume, HomogeneousMediumFollowsBeerLambertObliquely) {
+  // Anisotropic spacing: the path length inside the medium is measured in world units.
+  const glm::dvec3 spacing(1.0, 1.5, 0.75);
+  const Volume v = test::makeVolume({41, 31, 49}, spacing, [](const glm::dvec3&) { return 1.0f; });
+  const double opacity = 0.04;
+  const double tau = -std::log(1.0 - opacity);
+  const ClassifiedVolume cv = classifyVolume(v, test::stepTransferFunction(opacity));
+  const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
+  const glm::dvec3 l = glm::normalize(glm::dvec3(0.4, -0.3, 1.0));
+  const LightVolume lv = buildLightVolume(grid, l, 0.0);
+  const glm::dvec3 top = v.boundsMax();
+  int checked = 0;
+  double worst = 0.0;
+  for (int z = 0; z < 49; ++z)
+    for (int y = 0; y < 31; ++y)
+      for (int x = 0; x < 41; ++x) {
+        const glm::dvec3 p = glm::dvec3(x, y, z) * spacing;
+        // Distance to the top face along l; keep nodes whose light ray leaves through the
+        // top face with a margin of two nodes from the side faces.
+        const double t = (top.z - p.z) / l.z;
+        const glm::dvec3 exit = p + t * l;
+        if (exit.x > top.x - 2 * spacing.x || exit.y < 2 * spacing.y) continue;
+        const double expected = std::exp(-tau * t);
+        worst = std::max(worst, std::abs(lv.ill[(z * 31 + y) * 41 + x] - expected));
+        ++checked;
+      }
+  EXPECT_GT(checked, 10000);
+  EXPECT_LT(worst, 1e-3);
+}
+
+// Sphere of radius 8 at height 30 above a plane whose top is z = 8.
+struct SphereScene {
+  static constexpr double kRadius = 8.0;
+  static constexpr double kPlaneTop = 8.0;
+  static inline const glm::dvec3 kCenter{40.0, 32.0, 30.0};
+  Volume volume = test::sphereAbovePlane({80, 64, 48}, kCenter, kRadius, kPlaneTop);
+  ClassifiedVolume classified = classifyVolume(volume, test::stepTransferFunction(1.0));
+  ExtinctionGrid grid = buildExtinctionGrid(classified, 128);
+
+  // Ill one node above the plane's top.
+  float illAbovePlane(const LightVolume& lv, double x, double y) const {
+    return lv.illuminanceAt({x, y, kPlaneTop + 1.0});
+  }
+};
+
+TEST(LightVolume, HardShadowOfASphereLiesWhereGeometrySays) {
+  const SphereScene s;
+  for (double elevation_deg : {90.0, 60.0}) {
+    const double theta = (90.0 - elevation_deg) * kPi / 180.0;  // from the vertical
+    const glm::dvec3 l(std::sin(theta), 0.0, std::cos(theta));  // light toward +x, up
+    const LightVolume lv = buildLightVolume(s.grid, l, 0.0);
+    const double h = SphereScene::kCenter.z - (SphereScene::kPlaneTop + 1.0);
+    // The sphere's shadow on the plane: an ellipse centred below the sphere, displaced
+    // away from the light, semi-axes R / cos(theta) along x and R along y.
+    const double cx = SphereScene::kCenter.x - h * std::tan(theta), cy = SphereScene::kCenter.y;
+    const double ax = SphereScene::kRadius / std::cos(theta), ay = SphereScene::kRadius;
+    int inside = 0, outside = 0;
+    for (int y = 0; y < 64; ++y)
+      for (int x = 0; x < 80; ++x) {
+        const double e = std::hypot((x - cx) / ax, (y - cy) / ay);
+        const float ill = s.illAbovePlane(lv, x, y);
+        if (e < 0.75) {
+          EXPECT_LT(ill, 0.02f) << "umbra at " << x << "," << y << " elevation " << elevation_deg;
+          ++inside;
+        } else if (e > 1.3) {
+          EXPECT_GT(ill, 0.98f) << "lit at " << x << "," << y << " elevation " << elevation_deg;
+          ++outside;
+        }
+      }
+    EXPECT_GT(inside, 50);
+    EXPECT_GT(outside, 2000);
+  }
+}
+
+// Width (in voxels) of the transition 0.1 < Ill < 0.9 along the x line through the
+// shadow centre, light from straight above.
+double penumbraWidth(const SphereScene& s, double aperture) {
+  const LightVolume lv = buildLightVolume(s.grid, {0.0, 0.0, 1.0}, aperture);
+  int width = 0;
+  for (double x = SphereScene::kCenter.x; x < 80.0; x += 0.25) {
+    const float ill = s.illAbovePlane(lv, x, SphereScene::kCenter.y);
+    if (ill > 0.1f && ill < 0.9f) ++width;
+  }
+  return width * 0.25;
+}
+
+TEST(LightVolume, PenumbraWidensMonotonicallyWithAperture) {
+  const SphereScene s;
+  double previous = -1.0;
+  for (double aperture_deg : {0.0, 15.0, 30.0, 60.0, 90.0}) {
+    const double w = penumbraWidth(s, aperture_deg * kPi / 180.0);
+    EXPECT_GT(w, previous) << "aperture " << aperture_deg;
+    previous = w;
+  }
+  EXPECT_LT(penumbraWidth(s, 0.0), 1.5);  // hard: about one node of interpolation
+}
+
+TEST(LightVolume, SoftShadowStillDarkensTheCentre) {
+  const SphereScene s;
+  const LightVolume lv = buildLightVolume(s.grid, {0.0, 0.0, 1.0}, kPi / 3);
+  EXPECT_LT(s.illAbovePlane(lv, SphereScene::kCenter.x, SphereScene::kCenter.y), 0.5f);
+  EXPECT_GT(s.illAbovePlane(lv, 2.0, 2.0), 0.95f);
+}
+
+TEST(LightVolume, CoarserGridKeepsOpticalDepth) {
+  // A thin dense sheet, finer than the light grid: the tent filter keeps its optical
+  // depth, so the light below it is attenuated as through the full-resolution sheet.
+  const Volume v = test::makeVolume({64, 64, 64}, glm::dvec3(1.0),
+                                    [](const glm::dvec3& p) { return p.z == 33.0 ? 1.0f : 0.0f; });
+  const double opacity = 0.5;
+  const ClassifiedVolume cv = classifyVolume(v, test::stepTransferFunction(opacity));
+  const LightVolume fine = buildLightVolume(buildExtinctionGrid(cv, 64), {0, 0, 1}, 0.0);
+  const LightVolume coarse = buildLightVolume(buildExtinctionGrid(cv, 22), {0, 0, 1}, 0.0);
+  const glm::dvec3 below(31.5, 31.5, 5.0);
+  EXPECT_NEAR(fine.illuminanceAt(below), coarse.illuminanceAt(below), 0.02);
+  EXPECT_LT(fine.illuminanceAt(below), 0.9f);
+}
+
+TEST(LightVolume, RejectsBadArguments) {
+  const Volume v = test::makeVolume({8, 8, 8}, glm::dvec3(1.0), [](const glm::dvec3&) { return 1.0f; });
+  const ClassifiedVolume cv = classifyVolume(v, test::stepTransferFunction(0.1));
+  const ExtinctionGrid grid = buildExtinctionGrid(cv, 8);
+  EXPECT_THROW(buildLightVolume(grid, {0, 0, 0}, 0.0), std::invalid_argument);
+  EXPECT_THROW(buildLightVolume(grid, {0, 0, 1}, -0.1), std::invalid_argument);
+  EXPECT_THROW(buildExtinctionGrid(cv, 1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace keylight

@@ -1,0 +1,49 @@
+#pragma once
+// Small analytic volumes built in code, where the right answer is known exactly.
+
+#include <keylight/render/transfer_function.h>
+#include <keylight/render/volume.h>
+
+#include <glm/glm.hpp>
+
+#include <functional>
+
+namespace keylight::test {
+
+// A volume whose voxel (i, j, k) holds f(world position of its centre).
+inline Volume makeVolume(glm::ivec3 dims, glm::dvec3 spacing,
+                         const std::function<float(const glm::dvec3&)>& f) {
+  Volume v;
+  v.dims = dims;
+  v.spacing = spacing;
+  v.source_type = ScalarType::Float32;
+  v.values.resize(v.voxelCount());
+  for (int z = 0; z < dims.z; ++z)
+    for (int y = 0; y < dims.y; ++y)
+      for (int x = 0; x < dims.x; ++x) v.values[v.index(x, y, z)] = f(glm::dvec3(x, y, z) * spacing);
+  updateValueRange(v);
+  return v;
+}
+
+// Transfer function with constant colour and opacity `opacity_at_one` for value 1,
+// opacity 0 for value 0, linear in between; so value 1 has extinction
+// -ln(1 - opacity_at_one) per world unit.
+inline TransferFunction stepTransferFunction(double opacity_at_one, glm::dvec3 color = glm::dvec3(1.0)) {
+  TransferFunction tf;
+  tf.name = "test";
+  tf.color = {{0.0, color}, {1.0, color}};
+  tf.opacity = {{0.0, 0.0, 0.5, 0.0}, {1.0, opacity_at_one, 0.5, 0.0}};
+  return tf;
+}
+
+// Opaque sphere (value 1) of `radius` centred at `center` above an opaque slab
+// occupying z < plane_top, both inside a box of `dims` voxels with unit spacing.
+inline Volume sphereAbovePlane(glm::ivec3 dims, glm::dvec3 center, double radius, double plane_top) {
+  return makeVolume(dims, glm::dvec3(1.0), [&](const glm::dvec3& p) {
+    const bool in_sphere = glm::length(p - center) <= radius;
+    const bool in_plane = p.z <= plane_top;
+    return (in_sphere || in_plane) ? 1.0f : 0.0f;
+  });
+}
+
+}  // namespace keylight::test
