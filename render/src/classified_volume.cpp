@@ -27,6 +27,7 @@ ClassifiedVolume classifyVolume(const Volume& volume, const TransferFunction& tf
   const glm::ivec3 d = volume.dims;
   const glm::vec3 inv_spacing = glm::vec3(1.0 / volume.spacing);
   cv.value_gradient.resize(volume.voxelCount());
+  cv.values = volume.values;
   cv.voxel_extinction.resize(volume.voxelCount());
   tbb::parallel_for(0, d.z, [&](int z) {
     for (int y = 0; y < d.y; ++y) {

@@ -86,6 +86,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   const float ambient = static_cast<float>(settings.ambient);
   const float t_stop = static_cast<float>(settings.early_termination);
   const GridView<glm::vec4> grid{volume.value_gradient.data(), volume.dims};
+  const GridView<float> values{volume.values.data(), volume.dims};
   const glm::dvec3 view_dir = -frame.back;
   // Gradient magnitudes below this are "no surface" (ratio 1): a millionth of the value
   // range per voxel.
@@ -118,7 +119,9 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   const glm::dvec3 box_max(volume.dims - 1);
   const double tan_half = std::tan(0.5 * camera.view_angle_deg * 3.14159265358979323846 / 180.0);
   const double aspect = static_cast<double>(W) / static_cast<double>(H);
-  const int cell = ClassifiedVolume::kMacrocellSize;
+  static_assert(ClassifiedVolume::kMacrocellSize == 8, "cell_shift assumes 8-voxel macrocells");
+  const int cell_shift = 3;
+  const glm::vec3 grid_max(volume.dims - 1);
 
   tbb::parallel_for(0, n_tiles, [&](int tile) {
     const int tx0 = (tile % tiles_x) * kTileSize, ty0 = (tile / tiles_x) * kTileSize;
@@ -153,30 +156,38 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
         std::vector<ViewSample>* out = settings.collect_samples ? &tile_samples[tile] : nullptr;
         const std::uint32_t first_sample = out ? static_cast<std::uint32_t>(out->size()) : 0;
 
+        // March in float grid coordinates: sample k sits at the midpoint of its segment,
+        // u = k + 0.5 steps from the entry point (the last, shorter segment at its own
+        // midpoint).
+        const glm::vec3 p0(og + t0 * dg);
+        const glm::vec3 dp(dg * step_world);
+        const glm::vec3 inv_dp(dp.x != 0.0f ? 1.0f / dp.x : INFINITY, dp.y != 0.0f ? 1.0f / dp.y : INFINITY,
+                               dp.z != 0.0f ? 1.0f / dp.z : INFINITY);
+        const float last_fraction = static_cast<float>((t1 - t0) / step_world - (n_steps - 1));
         for (long k = 0; k < n_steps; ++k) {
-          const double seg0 = t0 + k * step_world;
-          const double seg1 = std::min(t0 + (k + 1) * step_world, t1);
-          const double t = 0.5 * (seg0 + seg1);
-          const glm::dvec3 gd = glm::clamp(og + t * dg, glm::dvec3(0.0), box_max);
-          // Empty-space skipping: jump to the first sample past an invisible macrocell.
-          const glm::ivec3 c = glm::min(glm::ivec3(gd) / cell, volume.macrocell_dims - 1);
+          const bool last_step = k == n_steps - 1;
+          const float u = last_step ? static_cast<float>(k) + 0.5f * last_fraction : static_cast<float>(k) + 0.5f;
+          const glm::vec3 g = glm::clamp(p0 + u * dp, glm::vec3(0.0f), grid_max);
+          // Empty-space skipping: jump to the first sample past an invisible macrocell
+          // (exact: the transfer function is zero for every value the cell can produce).
+          const glm::ivec3 c = glm::min(glm::ivec3(g) >> cell_shift, volume.macrocell_dims - 1);
           if (!volume.macrocellVisible(c.x, c.y, c.z)) {
-            double t_exit = t1;
+            float u_exit = INFINITY;
             for (int a = 0; a < 3; ++a) {
-              if (dg[a] > 0.0) t_exit = std::min(t_exit, ((c[a] + 1) * cell - og[a]) / dg[a]);
-              else if (dg[a] < 0.0) t_exit = std::min(t_exit, (c[a] * cell - og[a]) / dg[a]);
+              if (dp[a] > 0.0f) u_exit = std::min(u_exit, (static_cast<float>((c[a] + 1) << cell_shift) - p0[a]) * inv_dp[a]);
+              else if (dp[a] < 0.0f) u_exit = std::min(u_exit, (static_cast<float>(c[a] << cell_shift) - p0[a]) * inv_dp[a]);
             }
-            const long next = static_cast<long>(std::ceil((t_exit - t0) / step_world - 0.5));
+            if (!(u_exit < static_cast<float>(n_steps))) break;
+            const long next = static_cast<long>(std::ceil(u_exit - 0.5f));
             k = std::max(k, next - 1);  // the loop's ++k makes it max(k + 1, next)
             continue;
           }
-          const glm::vec3 g(gd);
-          const glm::vec4 vg = sampleTrilinear(grid, g);
-          glm::vec4 sample = lookupTransfer(step_lookup, vg.x);
+          const double t = t0 + static_cast<double>(u) * step_world;
+          glm::vec4 sample = lookupTransfer(step_lookup, sampleTrilinear(values, g));
           if (sample.w <= 0.0f) continue;
-          const double seg = seg1 - seg0;
-          if (seg < step_world * (1.0 - 1e-9)) {  // the ray's last, shorter step
-            sample.w = 1.0f - std::pow(1.0f - sample.w, static_cast<float>(seg / step_world));
+          const glm::vec4 vg = sampleTrilinear(grid, g);
+          if (last_step && last_fraction < 1.0f) {  // the ray's last, shorter step
+            sample.w = 1.0f - std::pow(1.0f - sample.w, last_fraction);
           }
           const float alpha = sample.w;
           const glm::vec3 grad(vg.y, vg.z, vg.w);

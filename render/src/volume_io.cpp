@@ -96,19 +96,18 @@ std::optional<T> parseNumber(string_view s) {
 
 // One "KEY: problem" line per header field, so every reader reports the same way.
 template <typename T>
-std::vector<T> parseList(const fs::path& file, string_view field, string_view value,
-                         std::size_t count) {
+std::vector<T> parseList(const fs::path& file, string_view field, string_view value, std::size_t count) {
   const auto parts = words(value);
   if (parts.size() != count) {
-    fail(file, fmt("'%.*s' needs %zu values, found %zu", int(field.size()), field.data(),
-                      count, parts.size()));
+    fail(file,
+         fmt("'%.*s' needs %zu values, found %zu", int(field.size()), field.data(), count, parts.size()));
   }
   std::vector<T> out;
   for (const auto part : parts) {
     const auto parsed = parseNumber<T>(part);
     if (!parsed) {
-      fail(file, fmt("'%.*s' has a bad value '%s'", int(field.size()), field.data(),
-                        printable(part).c_str()));
+      fail(file,
+           fmt("'%.*s' has a bad value '%s'", int(field.size()), field.data(), printable(part).c_str()));
     }
     out.push_back(*parsed);
   }
@@ -117,7 +116,8 @@ std::vector<T> parseList(const fs::path& file, string_view field, string_view va
 
 glm::ivec3 parseSizes(const fs::path& file, string_view field, const std::vector<long long>& sizes) {
   for (const long long size : sizes) {
-    if (size <= 0) fail(file, fmt("size %lld in '%.*s' is zero or negative", size, int(field.size()), field.data()));
+    if (size <= 0)
+      fail(file, fmt("size %lld in '%.*s' is zero or negative", size, int(field.size()), field.data()));
     if (size > std::numeric_limits<int>::max()) fail(file, fmt("size %lld is too large", size));
   }
   return {int(sizes[0]), int(sizes[1]), int(sizes[2])};
@@ -270,7 +270,7 @@ Volume volumeFromText(const fs::path& file, const Layout& layout, string_view te
   }
   if (volume.values.size() < n) {
     fail(file, fmt("truncated data or sizes do not match: %zu values expected, found %zu", n,
-                      volume.values.size()));
+                   volume.values.size()));
   }
   finish(file, volume);
   return volume;
@@ -278,12 +278,11 @@ Volume volumeFromText(const fs::path& file, const Layout& layout, string_view te
 
 void checkRawSize(const fs::path& file, std::size_t present, std::size_t expected) {
   if (present < expected) {
-    fail(file, fmt("truncated data or sizes do not match: %zu bytes expected, found %zu",
-                      expected, present));
+    fail(file, fmt("truncated data or sizes do not match: %zu bytes expected, found %zu", expected, present));
   }
   if (present > expected) {
-    fail(file, fmt("sizes do not match the data: %zu bytes expected, found %zu (%zu extra)",
-                      expected, present, present - expected));
+    fail(file, fmt("sizes do not match the data: %zu bytes expected, found %zu (%zu extra)", expected,
+                   present, present - expected));
   }
 }
 
@@ -292,8 +291,8 @@ void checkRawSize(const fs::path& file, std::size_t present, std::size_t expecte
 std::unique_ptr<char[]> inflateExactly(const fs::path& file, string_view in, std::size_t expected) {
   // Deflate cannot compress better than about 1032:1, so larger sizes are a lie.
   if (expected / 1100 > in.size() + 64) {
-    fail(file, fmt("sizes do not match the data: %zu compressed bytes cannot hold %zu bytes",
-                      in.size(), expected));
+    fail(file,
+         fmt("sizes do not match the data: %zu compressed bytes cannot hold %zu bytes", in.size(), expected));
   }
   auto out = std::make_unique_for_overwrite<char[]>(expected + 1);
   z_stream s{};
@@ -328,7 +327,7 @@ std::unique_ptr<char[]> inflateExactly(const fs::path& file, string_view in, std
   }
   if (produced < expected) {
     fail(file, fmt("sizes do not match the data: the compressed stream holds %zu bytes, %zu expected",
-                      produced, expected));
+                   produced, expected));
   }
   return out;
 }
@@ -336,7 +335,8 @@ std::unique_ptr<char[]> inflateExactly(const fs::path& file, string_view in, std
 // gzip = true writes a gzip member (NRRD), false a zlib stream (MetaImage).
 std::string deflateBytes(string_view in, bool gzip) {
   z_stream s{};
-  if (deflateInit2(&s, Z_DEFAULT_COMPRESSION, Z_DEFLATED, gzip ? 15 + 16 : 15, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
+  if (deflateInit2(&s, Z_DEFAULT_COMPRESSION, Z_DEFLATED, gzip ? 15 + 16 : 15, 8, Z_DEFAULT_STRATEGY) !=
+      Z_OK) {
     throw std::runtime_error("zlib: cannot start compression");
   }
   std::string out;
@@ -369,8 +369,8 @@ std::string encodeSamples(const Volume& volume, ScalarType type) {
     throw std::invalid_argument("cannot write an empty volume");
   }
   if (volume.values.size() != volume.voxelCount()) {
-    throw std::invalid_argument(fmt("volume has %zu values for %zu voxels", volume.values.size(),
-                                       volume.voxelCount()));
+    throw std::invalid_argument(
+        fmt("volume has %zu values for %zu voxels", volume.values.size(), volume.voxelCount()));
   }
   for (int axis = 0; axis < 3; ++axis) {
     if (!std::isfinite(volume.spacing[axis]) || volume.spacing[axis] <= 0.0 ||
@@ -389,8 +389,7 @@ std::string encodeSamples(const Volume& volume, ScalarType type) {
       const std::size_t y = i / std::size_t(volume.dims.x) % std::size_t(volume.dims.y);
       const std::size_t z = i / (std::size_t(volume.dims.x) * std::size_t(volume.dims.y));
       throw std::invalid_argument(fmt("value %g at voxel (%zu, %zu, %zu) cannot be stored as %s",
-                                         double(volume.values[i]), x, y, z,
-                                         scalarTypeName(type).c_str()));
+                                      double(volume.values[i]), x, y, z, scalarTypeName(type).c_str()));
     }
     char* dst = out.data() + i * size;
     auto store = [&](auto sample, auto bits) {
@@ -434,15 +433,15 @@ std::optional<ScalarType> nrrdType(string_view value) {
     name += lower(word);
   }
   static const std::map<std::string, ScalarType> kNames = {
-      {"uchar", ScalarType::UInt8},          {"unsigned char", ScalarType::UInt8},
-      {"uint8", ScalarType::UInt8},          {"uint8_t", ScalarType::UInt8},
-      {"signed char", ScalarType::Int8},     {"int8", ScalarType::Int8},
-      {"int8_t", ScalarType::Int8},          {"ushort", ScalarType::UInt16},
+      {"uchar", ScalarType::UInt8},           {"unsigned char", ScalarType::UInt8},
+      {"uint8", ScalarType::UInt8},           {"uint8_t", ScalarType::UInt8},
+      {"signed char", ScalarType::Int8},      {"int8", ScalarType::Int8},
+      {"int8_t", ScalarType::Int8},           {"ushort", ScalarType::UInt16},
       {"unsigned short", ScalarType::UInt16}, {"unsigned short int", ScalarType::UInt16},
-      {"uint16", ScalarType::UInt16},        {"uint16_t", ScalarType::UInt16},
-      {"short", ScalarType::Int16},          {"short int", ScalarType::Int16},
-      {"signed short", ScalarType::Int16},   {"signed short int", ScalarType::Int16},
-      {"int16", ScalarType::Int16},          {"int16_t", ScalarType::Int16},
+      {"uint16", ScalarType::UInt16},         {"uint16_t", ScalarType::UInt16},
+      {"short", ScalarType::Int16},           {"short int", ScalarType::Int16},
+      {"signed short", ScalarType::Int16},    {"signed short int", ScalarType::Int16},
+      {"int16", ScalarType::Int16},           {"int16_t", ScalarType::Int16},
       {"float", ScalarType::Float32}};
   const auto it = kNames.find(name);
   if (it == kNames.end()) return std::nullopt;
@@ -480,7 +479,8 @@ std::optional<std::vector<std::vector<double>>> parseVectors(string_view s) {
 
 Volume readNrrd(const fs::path& file) {
   const std::string text = readBytes(file, file, "");
-  if (text.size() < 8 || text.compare(0, 7, "NRRD000") != 0 || !std::isdigit(static_cast<unsigned char>(text[7]))) {
+  if (text.size() < 8 || text.compare(0, 7, "NRRD000") != 0 ||
+      !std::isdigit(static_cast<unsigned char>(text[7]))) {
     fail(file, "not a NRRD file (it does not start with NRRD000x)");
   }
 
@@ -539,14 +539,16 @@ Volume readNrrd(const fs::path& file) {
   // A 4-D file is accepted only as a 3-D volume with a leading channel axis of size 1.
   const std::size_t first = axes - 3;
   if (first == 1 && sizes[0] != 1) {
-    fail(file, fmt("dimension 4 with %lld values per voxel is not supported (scalar volumes only)", sizes[0]));
+    fail(file,
+         fmt("dimension 4 with %lld values per voxel is not supported (scalar volumes only)", sizes[0]));
   }
   layout.dims = parseSizes(file, "sizes", {sizes.begin() + first, sizes.end()});
   checkSize(file, layout);
 
   if (const auto directions = field("spacedirections")) {
     const auto vectors = parseVectors(*directions);
-    if (!vectors || vectors->size() != axes) fail(file, "bad 'space directions' '" + printable(*directions) + "'");
+    if (!vectors || vectors->size() != axes)
+      fail(file, "bad 'space directions' '" + printable(*directions) + "'");
     for (int axis = 0; axis < 3; ++axis) {
       const auto& v = (*vectors)[first + std::size_t(axis)];
       if (v.empty()) fail(file, "'space directions' has 'none' for a spatial axis");
@@ -605,7 +607,8 @@ Volume readNrrd(const fs::path& file) {
   string_view data;
   if (const auto name = field("datafile")) {
     const auto parts = words(*name);
-    if (!parts.empty() && parts[0] == "LIST") fail(file, "'data file: LIST' (several data files) is not supported");
+    if (!parts.empty() && parts[0] == "LIST")
+      fail(file, "'data file: LIST' (several data files) is not supported");
     if (name->find('%') != npos || (parts.size() >= 4 && parseNumber<long long>(parts[1]))) {
       fail(file, "'data file' with a file name pattern (several data files) is not supported");
     }
@@ -634,8 +637,7 @@ Volume readNrrd(const fs::path& file) {
 void writeNrrd(const fs::path& file, const Volume& volume, ScalarType type, NrrdEncoding encoding) {
   std::string data = encodeSamples(volume, type);
   if (encoding == NrrdEncoding::Gzip) data = deflateBytes(data, true);
-  std::string header = "NRRD0004\n# written by keylight\ntype: " + scalarTypeName(type) +
-                       "\ndimension: 3\n" +
+  std::string header = "NRRD0004\n# written by keylight\ntype: " + scalarTypeName(type) + "\ndimension: 3\n" +
                        fmt("sizes: %d %d %d\n", volume.dims.x, volume.dims.y, volume.dims.z);
   const glm::dvec3& s = volume.spacing;
   const glm::dvec3& o = volume.origin;
@@ -644,9 +646,8 @@ void writeNrrd(const fs::path& file, const Volume& volume, ScalarType type, Nrrd
   if (o == glm::dvec3(0.0)) {
     header += "spacings: " + num(s.x) + " " + num(s.y) + " " + num(s.z) + "\n";
   } else {
-    header += "space dimension: 3\nspace directions: (" + num(s.x) + ",0,0) (0," + num(s.y) +
-              ",0) (0,0," + num(s.z) + ")\nspace origin: (" + num(o.x) + "," + num(o.y) + "," +
-              num(o.z) + ")\n";
+    header += "space dimension: 3\nspace directions: (" + num(s.x) + ",0,0) (0," + num(s.y) + ",0) (0,0," +
+              num(s.z) + ")\nspace origin: (" + num(o.x) + "," + num(o.y) + "," + num(o.z) + ")\n";
   }
   header += std::string("kinds: domain domain domain\nendian: little\nencoding: ") +
             (encoding == NrrdEncoding::Gzip ? "gzip" : "raw") + "\n\n";
@@ -713,16 +714,18 @@ Volume readMetaImage(const fs::path& file) {
   if (!ndims || *ndims != 3) {
     fail(file, "NDims '" + printable(*key("NDims")) + "' is not supported (only 3-D volumes)");
   }
-  if (const auto channels = key("ElementNumberOfChannels"); channels && parseNumber<long long>(*channels) != 1) {
+  if (const auto channels = key("ElementNumberOfChannels");
+      channels && parseNumber<long long>(*channels) != 1) {
     fail(file, "ElementNumberOfChannels " + printable(*channels) + " is not supported (scalar volumes only)");
   }
 
   Layout layout;
   layout.dims = parseSizes(file, "DimSize", parseList<long long>(file, "DimSize", need("DimSize"), 3));
-  static const std::map<std::string, ScalarType, std::less<>> kTypes = {
-      {"MET_UCHAR", ScalarType::UInt8},   {"MET_CHAR", ScalarType::Int8},
-      {"MET_USHORT", ScalarType::UInt16}, {"MET_SHORT", ScalarType::Int16},
-      {"MET_FLOAT", ScalarType::Float32}};
+  static const std::map<std::string, ScalarType, std::less<>> kTypes = {{"MET_UCHAR", ScalarType::UInt8},
+                                                                        {"MET_CHAR", ScalarType::Int8},
+                                                                        {"MET_USHORT", ScalarType::UInt16},
+                                                                        {"MET_SHORT", ScalarType::Int16},
+                                                                        {"MET_FLOAT", ScalarType::Float32}};
   const string_view type_name = need("ElementType");
   const auto type = kTypes.find(type_name);
   if (type == kTypes.end()) {
@@ -773,9 +776,11 @@ Volume readMetaImage(const fs::path& file) {
     detached = readBytes(path, file, "data file " + path.string());
     data = detached;
     // HeaderSize -1 means "the data is at the end of the file" (raw data only).
-    if (header_size == -1 && (compressed || !binary)) fail(file, "HeaderSize -1 needs uncompressed binary data");
-    const std::size_t skip = header_size == -1 ? (data.size() > layout.bytes() ? data.size() - layout.bytes() : 0)
-                                               : std::size_t(header_size);
+    if (header_size == -1 && (compressed || !binary))
+      fail(file, "HeaderSize -1 needs uncompressed binary data");
+    const std::size_t skip = header_size == -1
+                                 ? (data.size() > layout.bytes() ? data.size() - layout.bytes() : 0)
+                                 : std::size_t(header_size);
     if (skip > data.size()) checkRawSize(file, 0, layout.bytes());
     data.remove_prefix(skip);
   }
@@ -786,8 +791,8 @@ Volume readMetaImage(const fs::path& file) {
       const auto size = parseNumber<long long>(*value);
       if (!size || *size <= 0) fail(file, "bad CompressedDataSize '" + printable(*value) + "'");
       if (std::size_t(*size) > data.size()) {
-        fail(file, fmt("truncated compressed data: CompressedDataSize is %lld, only %zu bytes present",
-                          *size, data.size()));
+        fail(file, fmt("truncated compressed data: CompressedDataSize is %lld, only %zu bytes present", *size,
+                       data.size()));
       }
       data = data.substr(0, std::size_t(*size));
     }
@@ -809,7 +814,8 @@ void writeMetaImage(const fs::path& file, const Volume& volume, ScalarType type,
   const glm::dvec3& s = volume.spacing;
   const glm::dvec3& o = volume.origin;
   std::string header = std::string("ObjectType = Image\nNDims = 3\nBinaryData = True\n") +
-                       "BinaryDataByteOrderMSB = False\nCompressedData = " + (compressed ? "True" : "False") + "\n";
+                       "BinaryDataByteOrderMSB = False\nCompressedData = " + (compressed ? "True" : "False") +
+                       "\n";
   if (compressed) header += fmt("CompressedDataSize = %zu\n", data.size());
   header += "TransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = " + num(o.x) + " " + num(o.y) + " " + num(o.z) +
             "\nCenterOfRotation = 0 0 0\nElementSpacing = " + num(s.x) + " " + num(s.y) + " " + num(s.z) +
@@ -817,14 +823,17 @@ void writeMetaImage(const fs::path& file, const Volume& volume, ScalarType type,
             "ElementType = " + kTypeNames[static_cast<int>(type)] + "\n";
   if (extension == ".mha") {
     header += "ElementDataFile = LOCAL\n";
-    writeFileAtomically(file, [&](const fs::path& temporary) { writeParts(temporary, file, {header, data}); });
+    writeFileAtomically(file, [&](const fs::path& temporary) {
+      writeParts(temporary, file, {header, data});
+    });
     return;
   }
   // Data file first, so a header never names a data file that is not there yet.
   fs::path data_file = file;
   data_file.replace_extension(compressed ? ".zraw" : ".raw");
   header += "ElementDataFile = " + data_file.filename().string() + "\n";
-  writeFileAtomically(data_file, [&](const fs::path& temporary) { writeParts(temporary, data_file, {data}); });
+  writeFileAtomically(data_file,
+                      [&](const fs::path& temporary) { writeParts(temporary, data_file, {data}); });
   try {
     writeFileAtomically(file, [&](const fs::path& temporary) { writeParts(temporary, file, {header}); });
   } catch (...) {
@@ -846,13 +855,13 @@ std::string describeVolume(const Volume& volume, const std::string& source_name,
   if (bins < 1) throw std::invalid_argument("describeVolume: bins must be at least 1");
   const glm::dvec3 extent = glm::dvec3(volume.dims - 1) * volume.spacing;
   std::string out = "file:     " + source_name + "\n" +
-                    fmt("dims:     %d x %d x %d (%zu voxels)\n", volume.dims.x, volume.dims.y,
-                           volume.dims.z, volume.voxelCount()) +
+                    fmt("dims:     %d x %d x %d (%zu voxels)\n", volume.dims.x, volume.dims.y, volume.dims.z,
+                        volume.voxelCount()) +
                     "type:     " + scalarTypeName(volume.source_type) + "\n" +
                     fmt("spacing:  %g x %g x %g\n", volume.spacing.x, volume.spacing.y, volume.spacing.z) +
                     fmt("extent:   %g x %g x %g (bounds %g %g %g to %g %g %g)\n", extent.x, extent.y,
-                           extent.z, volume.origin.x, volume.origin.y, volume.origin.z,
-                           volume.boundsMax().x, volume.boundsMax().y, volume.boundsMax().z);
+                        extent.z, volume.origin.x, volume.origin.y, volume.origin.z, volume.boundsMax().x,
+                        volume.boundsMax().y, volume.boundsMax().z);
   const std::size_t n = volume.values.size();
   if (n == 0) return out + "values:   none\n";
   // Computed here rather than trusted from min_value/max_value, which callers may not update.
@@ -868,7 +877,8 @@ std::string describeVolume(const Volume& volume, const std::string& source_name,
     counts[std::min(std::size_t(bins) - 1, std::size_t((v - lo) * scale))]++;
   }
   out += fmt("range:    %g to %g\n", lo, hi) + fmt("mean:     %g\n", sum / double(n)) +
-         fmt("minimum:  %.1f %% of voxels equal %g (air, usually transparent)\n", 100.0 * at_min / n, lo) +
+         fmt("minimum:  %.1f %% of voxels equal the minimum %g (the air, in most scans)\n",
+             100.0 * at_min / n, lo) +
          fmt("histogram (%d bins over [%g, %g], bars scaled to the fullest bin):\n", bins, lo, hi);
   const std::size_t fullest = *std::max_element(counts.begin(), counts.end());
   const double width = (hi - lo) / bins;
@@ -876,8 +886,8 @@ std::string describeVolume(const Volume& volume, const std::string& source_name,
     const std::size_t count = counts[std::size_t(i)];
     // A non-empty bin shows at least one mark so small structures stay visible beside the air.
     const std::size_t bar = count == 0 ? 0 : std::max<std::size_t>(1, (count * 40 + fullest / 2) / fullest);
-    out += fmt("  %10g .. %-10g %10zu %5.1f %% ", lo + i * width, i + 1 == bins ? hi : lo + (i + 1) * width,
-                  count, 100.0 * count / n) +
+    out += fmt("  %10g .. %-10g %10zu %6.2f %% ", lo + i * width, i + 1 == bins ? hi : lo + (i + 1) * width,
+               count, 100.0 * count / n) +
            std::string(bar, '#') + "\n";
   }
   return out;

@@ -71,10 +71,26 @@ Volume makeVolume(ScalarType type, glm::dvec3 origin) {
   // Extremes of each type, where the conversions would overflow or lose the sign.
   auto& v = volume.values;
   switch (type) {
-    case ScalarType::UInt8: v[0] = 0; v[1] = 255; v[2] = 128; break;
-    case ScalarType::Int8: v[0] = -128; v[1] = 127; v[2] = -1; break;
-    case ScalarType::UInt16: v[0] = 0; v[1] = 65535; v[2] = 32768; break;
-    case ScalarType::Int16: v[0] = -32768; v[1] = 32767; v[2] = -1; break;
+    case ScalarType::UInt8:
+      v[0] = 0;
+      v[1] = 255;
+      v[2] = 128;
+      break;
+    case ScalarType::Int8:
+      v[0] = -128;
+      v[1] = 127;
+      v[2] = -1;
+      break;
+    case ScalarType::UInt16:
+      v[0] = 0;
+      v[1] = 65535;
+      v[2] = 32768;
+      break;
+    case ScalarType::Int16:
+      v[0] = -32768;
+      v[1] = 32767;
+      v[2] = -1;
+      break;
     case ScalarType::Float32:
       v[0] = std::numeric_limits<float>::lowest();
       v[1] = std::numeric_limits<float>::max();
@@ -89,7 +105,8 @@ Volume makeVolume(ScalarType type, glm::dvec3 origin) {
 const ScalarType kTypes[] = {ScalarType::UInt8, ScalarType::Int8, ScalarType::UInt16, ScalarType::Int16,
                              ScalarType::Float32};
 
-void roundTrip(const std::string& name, const std::function<void(const fs::path&, const Volume&, ScalarType)>& write) {
+void roundTrip(const std::string& name,
+               const std::function<void(const fs::path&, const Volume&, ScalarType)>& write) {
   const fs::path dir = test::scratchDir("volume-io-" + name);
   int index = 0;
   for (const ScalarType type : kTypes) {
@@ -163,15 +180,19 @@ TEST(VolumeIoNrrd, BigEndian) {
   const fs::path dir = test::scratchDir("volume-io-big");
   // int16 -2, 1000, -32768, 258 big endian; then float 1.5, -0.25 big endian.
   const std::string shorts("\xff\xfe\x03\xe8\x80\x00\x01\x02", 8);
-  writeText(dir / "s.nrrd", "NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 1\nendian: big\n"
-                            "encoding: raw\n\n" + shorts);
+  writeText(dir / "s.nrrd",
+            "NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 1\nendian: big\n"
+            "encoding: raw\n\n" +
+                shorts);
   const Volume s = readVolume(dir / "s.nrrd");
   EXPECT_EQ(s.values, (std::vector<float>{-2, 1000, -32768, 258}));
   EXPECT_EQ(s.min_value, -32768.0f);
   EXPECT_EQ(s.max_value, 1000.0f);
   const std::string floats("\x3f\xc0\x00\x00\xbe\x80\x00\x00", 8);
-  writeText(dir / "f.nrrd", "NRRD0005\ntype: float\ndimension: 3\nsizes: 1 2 1\nendian: big\n"
-                            "encoding: raw\n\n" + floats);
+  writeText(dir / "f.nrrd",
+            "NRRD0005\ntype: float\ndimension: 3\nsizes: 1 2 1\nendian: big\n"
+            "encoding: raw\n\n" +
+                floats);
   EXPECT_EQ(readVolume(dir / "f.nrrd").values, (std::vector<float>{1.5f, -0.25f}));
   fs::remove_all(dir);
 }
@@ -197,8 +218,9 @@ TEST(VolumeIoNrrd, DetachedHeaders) {
   fs::create_directories(dir / "sub");
   // Raw data after 5 bytes of junk, in a subfolder, named relative to the header.
   writeText(dir / "sub" / "v.raw", std::string("JUNK!") + std::string("\x01\x00\x02\x00", 4));
-  writeText(dir / "raw.nhdr", "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 1 1 2\nspacings: 1 1 2\n"
-                              "endian: little\nencoding: raw\nbyte skip: 5\ndata file: sub/v.raw\n");
+  writeText(dir / "raw.nhdr",
+            "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 1 1 2\nspacings: 1 1 2\n"
+            "endian: little\nencoding: raw\nbyte skip: 5\ndata file: sub/v.raw\n");
   Volume v = readVolume(dir / "raw.nhdr");
   EXPECT_EQ(v.values, (std::vector<float>{1, 2}));
   EXPECT_EQ(v.spacing, glm::dvec3(1, 1, 2));
@@ -206,35 +228,40 @@ TEST(VolumeIoNrrd, DetachedHeaders) {
   // gzip data, Teem's "datafile" spelling, two lines skipped before the stream.
   const Volume in = makeVolume(ScalarType::Int16, glm::dvec3(0.0));
   writeText(dir / "v.gz", "line one\nline two\n" + gzipOf(in, ScalarType::Int16, dir));
-  writeText(dir / "gz.nhdr", "NRRD0004\ntype: int16\ndimension: 3\nsizes: 5 4 3\nendian: little\n"
-                             "encoding: gz\nline skip: 2\ndatafile: v.gz\n");
+  writeText(dir / "gz.nhdr",
+            "NRRD0004\ntype: int16\ndimension: 3\nsizes: 5 4 3\nendian: little\n"
+            "encoding: gz\nline skip: 2\ndatafile: v.gz\n");
   EXPECT_EQ(readVolume(dir / "gz.nhdr").values, in.values);
 
-  writeText(dir / "list.nhdr", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n"
-                               "data file: LIST\nv.raw\n");
+  writeText(dir / "list.nhdr",
+            "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n"
+            "data file: LIST\nv.raw\n");
   expectReadError(dir / "list.nhdr", "LIST");
-  writeText(dir / "pattern.nhdr", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1 1 2\nencoding: raw\n"
-                                  "data file: slice%03d.raw 1 2 1\n");
+  writeText(dir / "pattern.nhdr",
+            "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1 1 2\nencoding: raw\n"
+            "data file: slice%03d.raw 1 2 1\n");
   expectReadError(dir / "pattern.nhdr", "pattern");
-  writeText(dir / "gone.nhdr", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n"
-                               "data file: gone.raw\n");
+  writeText(dir / "gone.nhdr",
+            "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n"
+            "data file: gone.raw\n");
   expectReadError(dir / "gone.nhdr", "data file");
   fs::remove_all(dir);
 }
 
 TEST(VolumeIoNrrd, SpellingsChannelAxisAndText) {
   const fs::path dir = test::scratchDir("volume-io-spell");
-  writeText(dir / "a.nrrd", "NRRD0004\n# a comment\ntype: unsigned short int\ndimension: 4\n"
-                            "sizes: 1 2 1 2\nspacings: nan 0.5 1 2\nkinds: scalar domain domain domain\n"
-                            "note:=anything: goes\nencoding: ascii\n\n1 2\n65535\n0\n");
+  writeText(dir / "a.nrrd",
+            "NRRD0004\n# a comment\ntype: unsigned short int\ndimension: 4\n"
+            "sizes: 1 2 1 2\nspacings: nan 0.5 1 2\nkinds: scalar domain domain domain\n"
+            "note:=anything: goes\nencoding: ascii\n\n1 2\n65535\n0\n");
   const Volume v = readVolume(dir / "a.nrrd");
   EXPECT_EQ(v.dims, glm::ivec3(2, 1, 2));
   EXPECT_EQ(v.spacing, glm::dvec3(0.5, 1, 2));
   EXPECT_EQ(v.source_type, ScalarType::UInt16);
   EXPECT_EQ(v.values, (std::vector<float>{1, 2, 65535, 0}));
 
-  for (const char* type : {"uchar", "unsigned char", "uint8_t", "signed char", "int8_t", "ushort",
-                           "uint16_t", "short int", "signed short", "int16_t", "float"}) {
+  for (const char* type : {"uchar", "unsigned char", "uint8_t", "signed char", "int8_t", "ushort", "uint16_t",
+                           "short int", "signed short", "int16_t", "float"}) {
     writeText(dir / "t.nrrd", std::string("NRRD0004\ntype: ") + type +
                                   "\ndimension: 3\nsizes: 1 1 1\nendian: little\nencoding: text\n\n1\n");
     EXPECT_EQ(readVolume(dir / "t.nrrd").values, std::vector<float>{1}) << type;
@@ -247,10 +274,11 @@ TEST(VolumeIoNrrd, SpellingsChannelAxisAndText) {
 TEST(VolumeIoMetaImage, HandWrittenHeaders) {
   const fs::path dir = test::scratchDir("volume-io-meta");
   // Big endian, ElementSize fallback, Origin, no spaces around '='.
-  writeText(dir / "b.mha", "ObjectType=Image\nNDims = 3\nDimSize=2 1 1\nElementSize = 0.5 0.5 4\n"
-                           "Origin = 1 2 3\nElementByteOrderMSB = True\nElementType = MET_SHORT\n"
-                           "ElementNumberOfChannels = 1\nElementDataFile = LOCAL\n" +
-                           std::string("\x80\x00\x01\x00", 4));
+  writeText(dir / "b.mha",
+            "ObjectType=Image\nNDims = 3\nDimSize=2 1 1\nElementSize = 0.5 0.5 4\n"
+            "Origin = 1 2 3\nElementByteOrderMSB = True\nElementType = MET_SHORT\n"
+            "ElementNumberOfChannels = 1\nElementDataFile = LOCAL\n" +
+                std::string("\x80\x00\x01\x00", 4));
   const Volume b = readVolume(dir / "b.mha");
   EXPECT_EQ(b.values, (std::vector<float>{-32768, 256}));
   EXPECT_EQ(b.spacing, glm::dvec3(0.5, 0.5, 4));
@@ -259,18 +287,27 @@ TEST(VolumeIoMetaImage, HandWrittenHeaders) {
   // CompressedData holding a gzip (not zlib) stream, in a data file with a space in its name.
   const Volume in = makeVolume(ScalarType::UInt8, glm::dvec3(0.0));
   writeText(dir / "my data.zraw", gzipOf(in, ScalarType::UInt8, dir));
-  writeText(dir / "g.mhd", "ObjectType = Image\nNDims = 3\nDimSize = 5 4 3\nElementType = MET_UCHAR\n"
-                           "CompressedData = True\nElementDataFile = my data.zraw\n");
+  writeText(dir / "g.mhd",
+            "ObjectType = Image\nNDims = 3\nDimSize = 5 4 3\nElementType = MET_UCHAR\n"
+            "CompressedData = True\nElementDataFile = my data.zraw\n");
   EXPECT_EQ(readVolume(dir / "g.mhd").values, in.values);
 
   // HeaderSize -1: the samples are the last bytes of the data file.
   writeText(dir / "tail.raw", "some header\x05\x06");
-  writeText(dir / "t.mhd", "NDims = 3\nDimSize = 1 2 1\nElementType = MET_CHAR\nHeaderSize = -1\n"
-                           "ElementDataFile = tail.raw\n");
+  writeText(dir / "t.mhd",
+            "NDims = 3\nDimSize = 1 2 1\nElementType = MET_CHAR\nHeaderSize = -1\n"
+            "ElementDataFile = tail.raw\n");
   EXPECT_EQ(readVolume(dir / "t.mhd").values, (std::vector<float>{5, 6}));
 
+  // Text samples, CRLF line ends.
+  writeText(dir / "text.mha",
+            "NDims = 3\r\nDimSize = 3 1 1\r\nElementType = MET_FLOAT\r\nBinaryData = False\r\n"
+            "ElementDataFile = LOCAL\r\n0.5 -2\r\n1e3\r\n");
+  EXPECT_EQ(readVolume(dir / "text.mha").values, (std::vector<float>{0.5f, -2.0f, 1000.0f}));
+
   const std::string base = "ObjectType = Image\nNDims = 3\nDimSize = 1 1 1\n";
-  writeText(dir / "ch.mha", base + "ElementType = MET_UCHAR\nElementNumberOfChannels = 3\nElementDataFile = LOCAL\nabc");
+  writeText(dir / "ch.mha",
+            base + "ElementType = MET_UCHAR\nElementNumberOfChannels = 3\nElementDataFile = LOCAL\nabc");
   expectReadError(dir / "ch.mha", "ElementNumberOfChannels");
   writeText(dir / "list.mhd", base + "ElementType = MET_UCHAR\nElementDataFile = LIST\na.raw\n");
   expectReadError(dir / "list.mhd", "LIST");
@@ -282,11 +319,12 @@ TEST(VolumeIoMetaImage, HandWrittenHeaders) {
   expectReadError(dir / "notype.mha", "missing required field 'ElementType'");
   writeText(dir / "dbl.mha", base + "ElementType = MET_DOUBLE\nElementDataFile = LOCAL\n12345678");
   expectReadError(dir / "dbl.mha", "ElementType");
-  writeText(dir / "empty.mha", "ObjectType = Image\nNDims = 3\nDimSize = 4 0 4\nElementType = MET_UCHAR\n"
-                               "ElementDataFile = LOCAL\n");
+  writeText(dir / "empty.mha",
+            "ObjectType = Image\nNDims = 3\nDimSize = 4 0 4\nElementType = MET_UCHAR\n"
+            "ElementDataFile = LOCAL\n");
   expectReadError(dir / "empty.mha", "zero");
-  writeText(dir / "inf.mha", base + "ElementType = MET_FLOAT\nElementDataFile = LOCAL\n" +
-                                 std::string("\x00\x00\x80\x7f", 4));
+  writeText(dir / "inf.mha",
+            base + "ElementType = MET_FLOAT\nElementDataFile = LOCAL\n" + std::string("\x00\x00\x80\x7f", 4));
   expectReadError(dir / "inf.mha", "non-finite");
   writeText(dir / "mesh.mha", "ObjectType = Mesh\nNDims = 3\nElementDataFile = LOCAL\n");
   expectReadError(dir / "mesh.mha", "Image");
@@ -320,8 +358,8 @@ TEST(VolumeIoErrors, BadNrrdFilesAreRefused) {
       {"zip.nrrd", {replaced(kHeader, "raw", "zip") + eight, "unknown encoding"}},
       {"zero.nrrd", {replaced(kHeader, "2 2 2", "2 0 2") + eight, "zero"}},
       {"negative.nrrd", {replaced(kHeader, "2 2 2", "2 -2 2") + eight, "negative"}},
-      {"dimension2.nrrd", {replaced(replaced(kHeader, "2 2 2", "4 2"), "dimension: 3", "dimension: 2") + eight,
-                           "dimension 2"}},
+      {"dimension2.nrrd",
+       {replaced(replaced(kHeader, "2 2 2", "4 2"), "dimension: 3", "dimension: 2") + eight, "dimension 2"}},
       {"few-sizes.nrrd", {replaced(kHeader, "2 2 2", "2 2") + eight, "sizes"}},
       {"no-sizes.nrrd", {replaced(kHeader, "sizes: 2 2 2\n", "") + eight, "missing required field 'sizes'"}},
       {"no-type.nrrd", {replaced(kHeader, "type: uint8\n", "") + eight, "missing required field 'type'"}},
@@ -333,8 +371,10 @@ TEST(VolumeIoErrors, BadNrrdFilesAreRefused) {
       {"empty.nrrd", {"", "not a NRRD"}},
       {"garbage.nrrd", {std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR garbage", 25), "not a NRRD"}},
       {"garbage.mha", {std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR garbage", 25), "not a MetaImage"}},
-      {"nan.nrrd", {"NRRD0004\ntype: float\ndimension: 3\nsizes: 1 1 1\nendian: little\nencoding: raw\n\n" +
-                        std::string("\x00\x00\xc0\x7f", 4), "non-finite"}},
+      {"nan.nrrd",
+       {"NRRD0004\ntype: float\ndimension: 3\nsizes: 1 1 1\nendian: little\nencoding: raw\n\n" +
+            std::string("\x00\x00\xc0\x7f", 4),
+        "non-finite"}},
       {"text-range.nrrd", {replaced(kHeader, "raw", "ascii") + "1 2 3 4 5 6 7 256", "uint8"}},
       {"text-short.nrrd", {replaced(kHeader, "raw", "ascii") + "1 2 3 4 5 6 7", "truncated"}},
       {"volume.vtk", {kHeader + eight, "extension"}},
@@ -377,13 +417,15 @@ TEST(VolumeIoWriters, LeaveNoFileWhenTheyFail) {
   const fs::path dir = test::scratchDir("volume-io-fail");
   Volume volume = makeVolume(ScalarType::Float32, glm::dvec3(0.0));
   volume.values[7] = 255.6f;  // rounds to 256: out of range for uint8
-  EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Gzip), std::invalid_argument);
+  EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Gzip),
+               std::invalid_argument);
   EXPECT_THROW(writeMetaImage(dir / "a.mha", volume, ScalarType::UInt8, false), std::invalid_argument);
   EXPECT_THROW(writeMetaImage(dir / "a.mhd", volume, ScalarType::UInt8, true), std::invalid_argument);
   volume.values[7] = -129.0f;
   EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::Int8, NrrdEncoding::Raw), std::invalid_argument);
   volume.values[7] = std::nanf("");
-  EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::Float32, NrrdEncoding::Raw), std::invalid_argument);
+  EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::Float32, NrrdEncoding::Raw),
+               std::invalid_argument);
   EXPECT_EQ(fileCount(dir), 0u);
 
   // A failed write leaves an existing file as it was.
@@ -391,19 +433,22 @@ TEST(VolumeIoWriters, LeaveNoFileWhenTheyFail) {
   writeNrrd(dir / "keep.nrrd", volume, ScalarType::Float32, NrrdEncoding::Raw);
   const std::string before = readText(dir / "keep.nrrd");
   volume.values[7] = 70000.0f;
-  EXPECT_THROW(writeNrrd(dir / "keep.nrrd", volume, ScalarType::UInt16, NrrdEncoding::Raw), std::invalid_argument);
+  EXPECT_THROW(writeNrrd(dir / "keep.nrrd", volume, ScalarType::UInt16, NrrdEncoding::Raw),
+               std::invalid_argument);
   EXPECT_EQ(readText(dir / "keep.nrrd"), before);
   EXPECT_EQ(fileCount(dir), 1u);
 
   volume = makeVolume(ScalarType::UInt8, glm::dvec3(0.0));
   const fs::path missing = dir / "no-such-folder";
-  EXPECT_THROW(writeNrrd(missing / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Raw), std::runtime_error);
+  EXPECT_THROW(writeNrrd(missing / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Raw),
+               std::runtime_error);
   EXPECT_THROW(writeMetaImage(missing / "a.mhd", volume, ScalarType::UInt8, false), std::runtime_error);
   EXPECT_FALSE(fs::exists(missing));
   if (::geteuid() != 0) {  // root writes anywhere, so only an ordinary user can test this
     fs::create_directories(dir / "locked");
     fs::permissions(dir / "locked", fs::perms::owner_read | fs::perms::owner_exec);
-    EXPECT_THROW(writeMetaImage(dir / "locked" / "a.mhd", volume, ScalarType::UInt8, false), std::runtime_error);
+    EXPECT_THROW(writeMetaImage(dir / "locked" / "a.mhd", volume, ScalarType::UInt8, false),
+                 std::runtime_error);
     EXPECT_THROW(writeNrrd(dir / "locked" / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Gzip),
                  std::runtime_error);
     EXPECT_EQ(fileCount(dir / "locked"), 0u);
@@ -432,7 +477,7 @@ TEST(VolumeIoDescribe, ReportsRangeHistogramAndAir) {
   EXPECT_NE(text.find("3 x 1 x 2"), std::string::npos);  // extent: (dims - 1) * spacing
   EXPECT_NE(text.find("0 to 200"), std::string::npos);
   EXPECT_NE(text.find("mean:     37.5"), std::string::npos);
-  EXPECT_NE(text.find("75.0 % of voxels equal 0"), std::string::npos);
+  EXPECT_NE(text.find("75.0 % of voxels equal the minimum 0"), std::string::npos);
   // 4 bins over [0, 200]: 12 zeros, 0, 2 at 100, 2 at 200 (the last bin is closed).
   std::istringstream lines(text.substr(text.find("histogram")));
   std::string line;
@@ -440,11 +485,11 @@ TEST(VolumeIoDescribe, ReportsRangeHistogramAndAir) {
   std::vector<std::string> bins;
   while (std::getline(lines, line)) bins.push_back(line);
   ASSERT_EQ(bins.size(), 4u);
-  EXPECT_NE(bins[0].find("12  75.0 % " + std::string(40, '#')), std::string::npos) << bins[0];
-  EXPECT_NE(bins[1].find(" 0   0.0 % "), std::string::npos) << bins[1];
+  EXPECT_NE(bins[0].find("12  75.00 % " + std::string(40, '#')), std::string::npos) << bins[0];
+  EXPECT_NE(bins[1].find(" 0   0.00 % "), std::string::npos) << bins[1];
   EXPECT_EQ(bins[1].find('#'), std::string::npos) << bins[1];
-  EXPECT_NE(bins[2].find("2  12.5 % " + std::string(7, '#')), std::string::npos) << bins[2];
-  EXPECT_NE(bins[3].find("2  12.5 % "), std::string::npos) << bins[3];
+  EXPECT_NE(bins[2].find("2  12.50 % " + std::string(7, '#')), std::string::npos) << bins[2];
+  EXPECT_NE(bins[3].find("2  12.50 % "), std::string::npos) << bins[3];
   EXPECT_THROW(describeVolume(volume, "toy", 0), std::invalid_argument);
 }
 
@@ -452,13 +497,12 @@ TEST(VolumeIoRealData, ReadsEverySharedNrrd) {
   const fs::path dir = test::dataDir();
   if (!fs::is_directory(dir)) GTEST_SKIP() << "no data folder " << dir;
   // From the data README: maxima, spacings and the share of zeros where it is stated.
-  const std::map<std::string, float> maxima = {{"aneurism", 255}, {"cthead", 3272}, {"engine", 255},
-                                               {"chest_ct_lidc", 255}, {"neghip", 255}};
-  const std::map<std::string, glm::dvec3> spacings = {{"cthead", {1, 1, 2}},
-                                                      {"chest_ct_lidc", {1.40625, 1.40625, 2.5}},
-                                                      {"mrbrain", {1, 1, 1.5}}};
-  const std::map<std::string, double> zero_share = {{"aneurism", 0.990}, {"chest_ct_lidc", 0.836},
-                                                    {"neghip", 0.577}, {"boston_teapot", 0.577}};
+  const std::map<std::string, float> maxima = {
+      {"aneurism", 255}, {"cthead", 3272}, {"engine", 255}, {"chest_ct_lidc", 255}, {"neghip", 255}};
+  const std::map<std::string, glm::dvec3> spacings = {
+      {"cthead", {1, 1, 2}}, {"chest_ct_lidc", {1.40625, 1.40625, 2.5}}, {"mrbrain", {1, 1, 1.5}}};
+  const std::map<std::string, double> zero_share = {
+      {"aneurism", 0.990}, {"chest_ct_lidc", 0.836}, {"neghip", 0.577}, {"boston_teapot", 0.577}};
   const std::regex pattern(R"(^(.*)_(\d+)x(\d+)x(\d+)_(\w+)\.nrrd$)");
   int count = 0;
   for (const auto& entry : fs::directory_iterator(dir)) {
@@ -490,7 +534,8 @@ TEST(VolumeIoRealData, ReadsEverySharedNrrd) {
       EXPECT_LE(v.max_value, 254.0f);
     }
     if (zero_share.count(key)) {
-      const double zeros = double(std::count(v.values.begin(), v.values.end(), 0.0f)) / double(v.voxelCount());
+      const double zeros =
+          double(std::count(v.values.begin(), v.values.end(), 0.0f)) / double(v.voxelCount());
       EXPECT_NEAR(zeros, zero_share.at(key), 0.0006);
     }
   }

@@ -23,6 +23,9 @@ struct ClassifiedVolume {
   // included), one-sided at the border. Interpolating one vec4 gives value and gradient
   // in a single trilinear fetch.
   std::vector<glm::vec4> value_gradient;
+  // The values alone: the ray caster classifies a sample from one float fetch and reads
+  // the gradient only where the sample is visible.
+  std::vector<float> values;
   // Per-voxel extinction of the transfer function (per world unit), used to build the
   // light volumes' extinction grids.
   std::vector<float> voxel_extinction;
