@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace keylight {
@@ -27,7 +28,12 @@ ClassifiedVolume classifyVolume(const Volume& volume, const TransferFunction& tf
   const glm::ivec3 d = volume.dims;
   const glm::vec3 inv_spacing = glm::vec3(1.0 / volume.spacing);
   cv.value_gradient.resize(volume.voxelCount());
-  cv.values = volume.values;
+  const double range = static_cast<double>(volume.max_value) - volume.min_value;
+  cv.quantum = range > 0.0 ? static_cast<float>(range / 65535.0) : 1.0f;
+  cv.quantized_values.resize(volume.voxelCount());
+  for (std::size_t i = 0; i < volume.values.size(); ++i)
+    cv.quantized_values[i] = static_cast<std::uint16_t>(
+        std::lround(range > 0.0 ? (volume.values[i] - volume.min_value) / range * 65535.0 : 0.0));
   cv.voxel_extinction.resize(volume.voxelCount());
   tbb::parallel_for(0, d.z, [&](int z) {
     for (int y = 0; y < d.y; ++y) {

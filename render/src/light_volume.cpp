@@ -97,7 +97,7 @@ float LightVolume::illuminanceAt(const glm::dvec3& world) const {
   const glm::dvec3 g = gridCoordinate(world);
   if (glm::any(glm::lessThan(g, glm::dvec3(0.0))) || glm::any(glm::greaterThan(g, glm::dvec3(dims - 1))))
     return 1.0f;
-  return sampleTrilinear(view(), glm::vec3(g));
+  return sampleLightVolume(view(), glm::vec3(g));
 }
 
 LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3& to_light_in,
@@ -153,12 +153,12 @@ LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3&
   const SliceKernel spread = kernelFromPoints(cone_points);
 
   // The upstream point is followed Bresenham-style: slice k reads the node at the
-  // rounded accumulated shift, so a chain of reads stays within half a node of the true
-  // light ray and a hard shadow (aperture 0) is not blurred by repeated bilinear
-  // resampling (numerical diffusion), while a homogeneous medium stays exact.
+  // rounded accumulated shift, so illuminance is never resampled between slices and a
+  // hard shadow (aperture 0) is not blurred by repeated bilinear interpolation
+  // (numerical diffusion).
   const int max_step_b = static_cast<int>(std::ceil(std::abs(shift.x))) + 1;
   const int max_step_c = static_cast<int>(std::ceil(std::abs(shift.y))) + 1;
-  const int pad = spread.reach + std::max(max_step_b, max_step_c);
+  const int pad = spread.reach + std::max(max_step_b, max_step_c) + 2;
   const int pb = nb + 2 * pad, pc = nc + 2 * pad;
   // Padded slice buffers: outside the grid Ill = 1 and tau = 0 (empty space), so the
   // inner loop needs no bounds checks.
@@ -171,9 +171,33 @@ LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3&
         out[padded(ib, ic)] = extinction.tau[s * stride[a] + ib * stride[b] + ic * stride[c]];
   };
 
+  // The chain of rounded reads from node p at step k is the exact light ray through
+  // p + eps_k, eps_k = round(k shift) - k shift, as long as extinction is read on that
+  // ray (below); lookups undo the per-slice offset eps_k, which would otherwise show as
+  // slice-periodic stripes on thin layers.
+  lv.axis = a;
+  lv.slice_offset.assign(na, glm::vec2(0.0f));
+  for (int k = 0; k < na; ++k) {
+    const int s = first + k * step;
+    lv.slice_offset[s] = glm::vec2(static_cast<float>(std::lround(k * shift.x) - k * shift.x),
+                                   static_cast<float>(std::lround(k * shift.y) - k * shift.y));
+  }
+
   gatherTau(first, prev_tau);  // the face slice receives Ill = 1 (already set)
   const float half_ds = static_cast<float>(0.5 * ds);
   std::vector<std::ptrdiff_t> offsets(spread.offsets.size());
+  // Bilinear taps at a fractional in-slice offset (relative to the node).
+  struct Taps {
+    std::ptrdiff_t at[4];
+    float w[4];
+  };
+  auto bilinearTaps = [&](glm::dvec2 o) {
+    const double fb = std::floor(o.x), fc = std::floor(o.y);
+    const float tb = static_cast<float>(o.x - fb), tc = static_cast<float>(o.y - fc);
+    const std::ptrdiff_t base = static_cast<std::ptrdiff_t>(fc) * pb + static_cast<std::ptrdiff_t>(fb);
+    return Taps{{base, base + 1, base + pb, base + pb + 1},
+                {(1 - tb) * (1 - tc), tb * (1 - tc), (1 - tb) * tc, tb * tc}};
+  };
   int k = 1;
   for (int s = first + step; s >= 0 && s < na; s += step, ++k) {
     const int db = static_cast<int>(std::lround(k * shift.x) - std::lround((k - 1) * shift.x));
@@ -181,13 +205,19 @@ LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3&
     const std::ptrdiff_t upstream = static_cast<std::ptrdiff_t>(dc) * pb + db;
     for (std::size_t t = 0; t < offsets.size(); ++t)
       offsets[t] = upstream + static_cast<std::ptrdiff_t>(spread.offsets[t].second) * pb + spread.offsets[t].first;
+    // Extinction is read on the exact light ray (bilinear), which passes this slice at
+    // p + eps_k and the previous one at p + eps_k + shift.
+    const glm::dvec2 eps(std::lround(k * shift.x) - k * shift.x, std::lround(k * shift.y) - k * shift.y);
+    const Taps here = bilinearTaps(eps), there = bilinearTaps(eps + shift);
     gatherTau(s, cur_tau);
     tbb::parallel_for(0, nc, [&](int ic) {
       for (int ib = 0; ib < nb; ++ib) {
         const std::size_t p = padded(ib, ic);
         float gathered = 0.0f;
         for (std::size_t t = 0; t < offsets.size(); ++t) gathered += spread.weights[t] * prev_ill[p + offsets[t]];
-        const float ill = gathered * std::exp(-half_ds * (prev_tau[p + upstream] + cur_tau[p]));
+        float tau = 0.0f;
+        for (int t = 0; t < 4; ++t) tau += here.w[t] * cur_tau[p + here.at[t]] + there.w[t] * prev_tau[p + there.at[t]];
+        const float ill = gathered * std::exp(-half_ds * tau);
         cur_ill[p] = ill;
         lv.ill[s * stride[a] + ib * stride[b] + ic * stride[c]] = ill;
       }

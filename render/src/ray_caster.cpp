@@ -20,10 +20,28 @@ struct PreparedLight {
   glm::vec3 to_light;
   float intensity;
   LightRole role;
-  GridView<float> ill;
+  LightVolumeView ill;
   glm::vec3 grid_scale;  // volume grid coordinate -> light grid coordinate
+  glm::vec3 lookup_offset;  // light grid units, toward the light (see below)
   bool has_volume;
 };
+
+// Colour and opacity of one full step, indexed by the 16-bit quantised value.
+struct StepTable {
+  std::vector<glm::vec4> entries;  // rgb, alpha for the step length
+  float bins_per_quantum;
+  float bin_offset;
+};
+
+inline glm::vec4 lookupQuantized(const StepTable& table, float q) {
+  const float u = q * table.bins_per_quantum + table.bin_offset;
+  const int last = static_cast<int>(table.entries.size()) - 1;
+  if (u <= 0.0f) return table.entries.front();
+  if (u >= static_cast<float>(last)) return table.entries.back();
+  const int i = static_cast<int>(u);
+  const float f = u - static_cast<float>(i);
+  return table.entries[i] * (1.0f - f) + table.entries[i + 1] * f;
+}
 
 struct Accumulator {
   glm::vec3 color{0.0f};
@@ -63,7 +81,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   const Camera camera = normalizedCamera(camera_in);
   const EyeFrame frame = eyeFrame(camera);
 
-  std::vector<PreparedLight> prepared;
+  std::vector<PreparedLight> keys, fills, details;
   float key_intensity_total = 0.0f;
   for (const auto& lit : lights) {
     if (!(lit.light.intensity >= 0.0)) throw std::invalid_argument("light intensity must be non-negative");
@@ -75,9 +93,21 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
     if (p.has_volume) {
       p.ill = lit.light_volume->view();
       p.grid_scale = glm::vec3(glm::dvec3(lit.light_volume->dims - 1) / glm::dvec3(volume.dims - 1));
+      // Illuminance is read one light-grid cell toward the light, so that a surface is
+      // not shadowed by its own voxels (self-shadowing "acne", which shows the data's
+      // slice terraces as stripes); shadows move by at most one cell.
+      const glm::dvec3 to_light = lit.light_volume->to_light;
+      const double cell = std::max({lit.light_volume->spacing.x, lit.light_volume->spacing.y, lit.light_volume->spacing.z});
+      p.lookup_offset = glm::vec3(settings.shadow_offset_cells * cell * to_light / lit.light_volume->spacing);
     }
-    if (p.role == LightRole::Key) key_intensity_total += p.intensity;
-    prepared.push_back(p);
+    switch (p.role) {
+      case LightRole::Key:
+        key_intensity_total += p.intensity;
+        keys.push_back(p);
+        break;
+      case LightRole::Fill: fills.push_back(p); break;
+      case LightRole::Detail: details.push_back(p); break;
+    }
   }
   if (!(key_intensity_total > 0.0f)) throw std::invalid_argument("a light rig needs a key light with positive intensity");
 
@@ -86,7 +116,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   const float ambient = static_cast<float>(settings.ambient);
   const float t_stop = static_cast<float>(settings.early_termination);
   const GridView<glm::vec4> grid{volume.value_gradient.data(), volume.dims};
-  const GridView<float> values{volume.values.data(), volume.dims};
+  const GridView<std::uint16_t> quantized{volume.quantized_values.data(), volume.dims};
   const glm::dvec3 view_dir = -frame.back;
   // Gradient magnitudes below this are "no surface" (ratio 1): a millionth of the value
   // range per voxel.
@@ -98,7 +128,9 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   std::vector<glm::vec4> step_table(tf.entries.size());
   for (std::size_t i = 0; i < step_table.size(); ++i)
     step_table[i] = glm::vec4(glm::vec3(tf.entries[i]), 1.0f - std::exp(-tf.entries[i].w * static_cast<float>(step_world)));
-  TransferTable step_lookup{tf.x_min, tf.x_max, tf.inv_bin, std::move(step_table), {}};
+  const StepTable step_lookup{std::move(step_table),
+                              static_cast<float>(volume.quantum * tf.inv_bin),
+                              static_cast<float>((volume.min_value - tf.x_min) * tf.inv_bin)};
 
   RenderResult result;
   result.width = W;
@@ -119,8 +151,8 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   const glm::dvec3 box_max(volume.dims - 1);
   const double tan_half = std::tan(0.5 * camera.view_angle_deg * 3.14159265358979323846 / 180.0);
   const double aspect = static_cast<double>(W) / static_cast<double>(H);
-  static_assert(ClassifiedVolume::kMacrocellSize == 8, "cell_shift assumes 8-voxel macrocells");
-  const int cell_shift = 3;
+  static_assert(ClassifiedVolume::kMacrocellSize == 16, "cell_shift assumes 16-voxel macrocells");
+  const int cell_shift = 4;
   const glm::vec3 grid_max(volume.dims - 1);
 
   tbb::parallel_for(0, n_tiles, [&](int tile) {
@@ -183,7 +215,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
             continue;
           }
           const double t = t0 + static_cast<double>(u) * step_world;
-          glm::vec4 sample = lookupTransfer(step_lookup, sampleTrilinear(values, g));
+          glm::vec4 sample = lookupQuantized(step_lookup, sampleTrilinear(quantized, g));
           if (sample.w <= 0.0f) continue;
           const glm::vec4 vg = sampleTrilinear(grid, g);
           if (last_step && last_fraction < 1.0f) {  // the ray's last, shorter step
@@ -191,41 +223,29 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
           }
           const float alpha = sample.w;
           const glm::vec3 grad(vg.y, vg.z, vg.w);
-          const float gmag = glm::length(grad);
+          const float gmag = std::sqrt(glm::dot(grad, grad));
           const bool has_normal = gmag > min_gradient;
-          const glm::vec3 n = has_normal ? -grad / gmag : glm::vec3(0.0f);
+          const glm::vec3 n = has_normal ? grad * (-1.0f / gmag) : glm::vec3(0.0f);
 
-          // Section 3 shading with light roles.
+          // Section 3 shading with light roles: accessories first (fill lights add Ill,
+          // detail lights add ratio), then each key light mixes them in.
+          auto illAt = [&](const PreparedLight& L) {
+            return L.has_volume ? sampleLightVolume(L.ill, g * L.grid_scale + L.lookup_offset) : 1.0f;
+          };
           AccessoryTerms accessories;
-          float key_ill[8], key_ratio[8], key_int[8];
-          int n_keys = 0;
-          for (const auto& L : prepared) {
-            const float ill = L.has_volume ? sampleTrilinear(L.ill, g * L.grid_scale) : 1.0f;
-            const float ratio = diffuseRatio(glm::dot(n, L.to_light), has_normal);
-            switch (L.role) {
-              case LightRole::Key:
-                if (n_keys < 8) {
-                  key_ill[n_keys] = ill;
-                  key_ratio[n_keys] = ratio;
-                  key_int[n_keys] = L.intensity;
-                  ++n_keys;
-                }
-                break;
-              case LightRole::Fill:
-                accessories.fill_weighted_ill += L.intensity * ill;
-                accessories.fill_intensity += L.intensity;
-                break;
-              case LightRole::Detail:
-                accessories.detail_weighted_ratio += L.intensity * ratio;
-                accessories.detail_intensity += L.intensity;
-                break;
-            }
+          for (const auto& L : fills) {
+            accessories.fill_weighted_ill += L.intensity * illAt(L);
+            accessories.fill_intensity += L.intensity;
+          }
+          for (const auto& L : details) {
+            accessories.detail_weighted_ratio += L.intensity * diffuseRatio(glm::dot(n, L.to_light), has_normal);
+            accessories.detail_intensity += L.intensity;
           }
           float diffuse = 0.0f, ill_after = 0.0f, ratio_after = 0.0f;
-          for (int j = 0; j < n_keys; ++j) {
-            const float w = key_int[j] / key_intensity_total;
-            const float ia = illuminanceAfter(key_int[j], key_ill[j], accessories);
-            const float ra = ratioAfter(key_int[j], key_ratio[j], accessories);
+          for (const auto& L : keys) {
+            const float w = L.intensity / key_intensity_total;
+            const float ia = illuminanceAfter(L.intensity, illAt(L), accessories);
+            const float ra = ratioAfter(L.intensity, diffuseRatio(glm::dot(n, L.to_light), has_normal), accessories);
             diffuse += w * ia * ra;
             ill_after += w * ia;
             ratio_after += w * ra;

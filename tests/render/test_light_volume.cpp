@@ -60,8 +60,9 @@ TEST(LightVolume, HomogeneousMediumFollowsBeerLambertObliquely) {
         const double t = (top.z - p.z) / l.z;
         const glm::dvec3 exit = p + t * l;
         if (exit.x > top.x - 2 * spacing.x || exit.y < 2 * spacing.y) continue;
+        if (x < 1 || y > 29) continue;  // nodes on a side face the light enters through
         const double expected = std::exp(-tau * t);
-        worst = std::max(worst, std::abs(lv.ill[(z * 31 + y) * 41 + x] - expected));
+        worst = std::max(worst, std::abs(lv.illuminanceAt(p) - expected));
         ++checked;
       }
   EXPECT_GT(checked, 10000);

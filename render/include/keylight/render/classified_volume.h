@@ -7,12 +7,13 @@
 #include <keylight/render/volume.h>
 
 
+#include <cstdint>
 #include <vector>
 
 namespace keylight {
 
 struct ClassifiedVolume {
-  static constexpr int kMacrocellSize = 8;  // voxels per macrocell edge
+  static constexpr int kMacrocellSize = 16;  // voxels per macrocell edge
 
   glm::ivec3 dims{0};
   glm::dvec3 spacing{1.0};
@@ -23,9 +24,12 @@ struct ClassifiedVolume {
   // included), one-sided at the border. Interpolating one vec4 gives value and gradient
   // in a single trilinear fetch.
   std::vector<glm::vec4> value_gradient;
-  // The values alone: the ray caster classifies a sample from one float fetch and reads
-  // the gradient only where the sample is visible.
-  std::vector<float> values;
+  // The values alone, quantised to 16 bits over [min_value, max_value] (exact for the
+  // 8- and 16-bit sources): the ray caster classifies a sample from this compact copy,
+  // which stays in cache far better than the vec4 grid, and reads the gradient only
+  // where the sample is visible.
+  std::vector<std::uint16_t> quantized_values;
+  float quantum = 1.0f;  // value = min_value + q * quantum
   // Per-voxel extinction of the transfer function (per world unit), used to build the
   // light volumes' extinction grids.
   std::vector<float> voxel_extinction;

@@ -8,6 +8,7 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
 #include <vector>
 
 namespace keylight {
@@ -26,6 +27,41 @@ struct ExtinctionGrid {
 // spacing wide), so thin structures keep their optical depth when the grid is coarser.
 ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolution);
 
+// Read-only view of a light volume for the per-sample lookup (plain data, so a CUDA
+// kernel can take it by value). Slice k (along `axis`) holds the light of rays through
+// its nodes displaced by slice_offset[k] in the slice plane (see buildLightVolume), so a
+// lookup at in-slice position y reads slice k at y - slice_offset[k].
+struct LightVolumeView {
+  const float* ill = nullptr;
+  glm::ivec3 dims{0};
+  int axis = 2;                            // propagation axis a; b = a+1, c = a+2 (mod 3)
+  const glm::vec2* slice_offset = nullptr;  // per slice, in (b, c) grid units
+};
+
+// Trilinear illuminance at light-grid coordinate g (inside [0, dims - 1]), honouring the
+// per-slice offsets: bilinear in the two slices around g, then linear between them.
+inline float sampleLightVolume(const LightVolumeView& v, const glm::vec3& g) {
+  const int a = v.axis, b = (a + 1) % 3, c = (a + 2) % 3;
+  const std::size_t stride[3] = {1, static_cast<std::size_t>(v.dims.x),
+                                 static_cast<std::size_t>(v.dims.x) * static_cast<std::size_t>(v.dims.y)};
+  const int na = v.dims[a], nb = v.dims[b], nc = v.dims[c];
+  const float ga = std::clamp(g[a], 0.0f, static_cast<float>(na - 1));
+  const int k0 = std::min(static_cast<int>(ga), na - 2 < 0 ? 0 : na - 2);
+  const float fa = ga - static_cast<float>(k0);
+  auto slice = [&](int k) {
+    const float ub = std::clamp(g[b] - v.slice_offset[k].x, 0.0f, static_cast<float>(nb - 1));
+    const float uc = std::clamp(g[c] - v.slice_offset[k].y, 0.0f, static_cast<float>(nc - 1));
+    const int ib = std::min(static_cast<int>(ub), nb - 2), ic = std::min(static_cast<int>(uc), nc - 2);
+    const float fb = ub - static_cast<float>(ib), fc = uc - static_cast<float>(ic);
+    const float* p = v.ill + k * stride[a] + ib * stride[b] + ic * stride[c];
+    const float r0 = p[0] + (p[stride[b]] - p[0]) * fb;
+    const float r1 = p[stride[c]] + (p[stride[c] + stride[b]] - p[stride[c]]) * fb;
+    return r0 + (r1 - r0) * fc;
+  };
+  const float s0 = slice(k0);
+  return na > 1 ? s0 + (slice(k0 + 1) - s0) * fa : s0;
+}
+
 // Illuminance in [0, 1] on the extinction grid's nodes for one directional light.
 struct LightVolume {
   glm::ivec3 dims{0};
@@ -34,8 +70,10 @@ struct LightVolume {
   glm::dvec3 to_light{0.0, 0.0, 1.0};  // world unit vector toward the light
   double aperture = 0.0;                // full cone angle, radians
   std::vector<float> ill;
+  int axis = 2;                          // the propagation axis
+  std::vector<glm::vec2> slice_offset;  // per slice along axis (LightVolumeView)
 
-  GridView<float> view() const { return {ill.data(), dims}; }
+  LightVolumeView view() const { return {ill.data(), dims, axis, slice_offset.data()}; }
   // Grid coordinate of a world point.
   glm::dvec3 gridCoordinate(const glm::dvec3& world) const { return (world - origin) / spacing; }
   // Trilinear Ill at a world point; 1 outside the grid (nothing attenuates out there).

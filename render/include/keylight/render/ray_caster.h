@@ -22,8 +22,11 @@ struct RayCastSettings {
   int width = 512;
   int height = 512;
   double sample_step = 0.5;          // in units of the smallest voxel spacing
-  double early_termination = 0.002;  // stop when visibility_acc falls below this
+  double early_termination = 0.02;  // stop when visibility_acc falls below this
   double ambient = 0.0;
+  // Illuminance is looked up this many light-grid cells toward the light (against
+  // self-shadowing of surfaces by their own voxels).
+  double shadow_offset_cells = 1.0;
   glm::dvec3 background{0.0};
   bool collect_samples = false;      // fill RenderResult::samples
   float min_sample_visibility = 1e-4f;  // samples kept in ViewSamples

@@ -5,7 +5,9 @@
 #include <glm/glm.hpp>
 
 #include <cmath>
+#include <algorithm>
 #include <cstddef>
+#include <cstdint>
 
 namespace keylight {
 
@@ -45,6 +47,23 @@ inline T sampleTrilinear(const GridView<T>& grid, const glm::vec3& p) {
   const T c0 = c00 + (c10 - c00) * fy;
   const T c1 = c01 + (c11 - c01) * fy;
   return c0 + (c1 - c0) * fz;
+}
+
+// Trilinear interpolation of a 16-bit grid, in float (same clipping contract).
+inline float sampleTrilinear(const GridView<std::uint16_t>& grid, const glm::vec3& p) {
+  const int x0 = std::min(static_cast<int>(p.x), grid.dims.x - 2);
+  const int y0 = std::min(static_cast<int>(p.y), grid.dims.y - 2);
+  const int z0 = std::min(static_cast<int>(p.z), grid.dims.z - 2);
+  const float fx = p.x - static_cast<float>(x0);
+  const float fy = p.y - static_cast<float>(y0);
+  const float fz = p.z - static_cast<float>(z0);
+  const std::size_t sy = static_cast<std::size_t>(grid.dims.x);
+  const std::size_t sz = sy * static_cast<std::size_t>(grid.dims.y);
+  const std::uint16_t* c = grid.data + grid.index(x0, y0, z0);
+  auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
+  const float c00 = lerp(c[0], c[1], fx), c10 = lerp(c[sy], c[sy + 1], fx);
+  const float c01 = lerp(c[sz], c[sz + 1], fx), c11 = lerp(c[sz + sy], c[sz + sy + 1], fx);
+  return lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
 }
 
 }  // namespace keylight
