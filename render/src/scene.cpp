@@ -60,7 +60,7 @@ fs::path resolvePath(const std::string& raw, const fs::path& base_dir, const nlo
 }  // namespace
 
 Camera frameVolume(const Volume& volume, double view_angle_deg, double azimuth_deg, double elevation_deg,
-                   double fill) {
+                   double fill, const glm::dvec3& view_up) {
   const double deg = std::numbers::pi / 180.0;
   const glm::dvec3 center = volume.center();
   const double radius = 0.5 * glm::length(volume.boundsMax() - volume.boundsMin());
@@ -70,7 +70,7 @@ Camera frameVolume(const Volume& volume, double view_angle_deg, double azimuth_d
   Camera camera;
   camera.focal_point = center;
   camera.position = center + distance * from;
-  camera.view_up = {0.0, 0.0, 1.0};
+  camera.view_up = view_up;
   camera.view_angle_deg = view_angle_deg;
   return normalizedCamera(camera);  // handles a vertical view
 }
@@ -98,6 +98,15 @@ Scene sceneFromJson(const nlohmann::json& j, const fs::path& base_dir, const std
         if (a.contains("azimuth")) ac.azimuth_deg = numberField(a, "azimuth", source);
         if (a.contains("elevation")) ac.elevation_deg = numberField(a, "elevation", source);
         if (a.contains("view_angle")) ac.view_angle_deg = numberField(a, "view_angle", source);
+        if (a.contains("view_up")) {
+          const auto& up = a.at("view_up");
+          if (!up.is_array() || up.size() != 3) fail(source, "camera auto view_up must be [x, y, z]");
+          for (int k = 0; k < 3; ++k) {
+            if (!up[k].is_number()) fail(source, "camera auto view_up must hold numbers");
+            ac.view_up[k] = up[k].get<double>();
+          }
+          if (glm::length(ac.view_up) == 0.0) fail(source, "camera auto view_up must not be zero");
+        }
         if (!(ac.view_angle_deg > 0.0 && ac.view_angle_deg < 180.0)) fail(source, "camera view_angle must lie in (0, 180)");
         scene.auto_camera = ac;
       } else {
@@ -168,7 +177,7 @@ Camera sceneCamera(const Scene& scene, const Volume& volume) {
   if (scene.camera) return normalizedCamera(*scene.camera);
   if (scene.camera_path) return scene.camera_path->sample(scene.camera_path->startTime());
   const Scene::AutoCamera ac = scene.auto_camera.value_or(Scene::AutoCamera{});
-  return frameVolume(volume, ac.view_angle_deg, ac.azimuth_deg, ac.elevation_deg);
+  return frameVolume(volume, ac.view_angle_deg, ac.azimuth_deg, ac.elevation_deg, 0.9, ac.view_up);
 }
 
 }  // namespace keylight

@@ -23,10 +23,12 @@ struct LightingSettings {
 };
 
 // Camera looking at the volume's centre from `azimuth_deg`/`elevation_deg` (azimuth 0 =
-// from -y, elevation from the x-y plane toward +z, view-up +z unless the view is
-// vertical), far enough that the bounding sphere fills `fill` of the view angle.
+// from -y, elevation from the x-y plane toward +z), with the given view-up (re-
+// orthogonalised; a vertical view falls back as normalizedCamera does), far enough that
+// the bounding sphere spans `fill` of the view angle.
 Camera frameVolume(const Volume& volume, double view_angle_deg = 30.0, double azimuth_deg = 0.0,
-                   double elevation_deg = 0.0, double fill = 0.9);
+                   double elevation_deg = 0.0, double fill = 0.9,
+                   const glm::dvec3& view_up = glm::dvec3(0.0, 0.0, 1.0));
 
 struct Scene {
   std::filesystem::path file;  // the scene file itself ("" for scenes built in code)
@@ -35,6 +37,7 @@ struct Scene {
   std::optional<Camera> camera;          // absent: frameVolume(volume) (or the path's start)
   struct AutoCamera {
     double azimuth_deg = 0.0, elevation_deg = 0.0, view_angle_deg = 30.0;
+    glm::dvec3 view_up{0.0, 0.0, 1.0};
   };
   std::optional<AutoCamera> auto_camera;
   std::optional<CameraPath> camera_path;

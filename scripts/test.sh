@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Fresh machine to green tests: installs the Debian packages, builds, runs the suite.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/install-deps.sh
+scripts/build.sh
+ctest --test-dir build --output-on-failure -j"$(nproc)" --timeout 300

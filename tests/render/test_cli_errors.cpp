@@ -1,0 +1,254 @@
+// The keylight program on bad input: every failure must exit non-zero with exactly one
+// line "keylight: error: ..." on stderr that names the offending file (or option value),
+// and must leave no output (nor a hidden temporary file) behind. Plus one success run
+// of `render` and `info` on a small analytic volume.
+
+#include <keylight/render/image_io.h>
+#include <keylight/render/volume_io.h>
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "analytic_scenes.h"
+#include "test_data.h"
+
+namespace keylight {
+namespace {
+namespace fs = std::filesystem;
+
+std::string quoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string readText(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void writeText(const fs::path& file, const std::string& text) {
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  out << text;
+}
+
+struct CliResult {
+  int status = -1;  // exit status, or -1 when the program did not exit normally
+  std::string out, err;
+};
+
+// Inputs live in dir/in, outputs in dir/out (which the checks expect to stay clean).
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = test::scratchDir("cli");
+    in = dir / "in";
+    out = dir / "out";
+    fs::create_directories(in);
+    fs::create_directories(out);
+    png = out / "image.png";
+    exr = out / "image.exr";
+    // A 16^3 ball of value 1 in air (0); the step transfer function makes it opaque.
+    const Volume ball = test::makeVolume({16, 16, 16}, glm::dvec3(1.0), [](const glm::dvec3& p) {
+      return glm::length(p - glm::dvec3(7.5)) < 5.0 ? 1.0f : 0.0f;
+    });
+    writeNrrd(in / "ball.nrrd", ball, ScalarType::UInt8, NrrdEncoding::Raw);
+    writeText(in / "tf.json", R"({"Name": "step", "RGBPoints": [0, 1, 1, 1, 1, 0.9, 0.8, 0.7],
+                                  "Points": [0, 0, 0.5, 0, 1, 0.9, 0.5, 0]})");
+  }
+  void TearDown() override {
+    std::error_code ec;
+    if (!HasFailure()) fs::remove_all(dir, ec);
+  }
+
+  CliResult run(const std::vector<std::string>& args) const {
+    std::string cmd = quoted(test::cliPath().string());
+    for (const auto& a : args) cmd += " " + quoted(a);
+    cmd += " >" + quoted((dir / "stdout.txt").string()) + " 2>" + quoted((dir / "stderr.txt").string());
+    const int raw = std::system(cmd.c_str());
+    CliResult r;
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.out = readText(dir / "stdout.txt");
+    r.err = readText(dir / "stderr.txt");
+    return r;
+  }
+
+  // A scene file in `in` with the given volume/TF names and extra JSON members.
+  fs::path scene(const std::string& volume = "ball.nrrd", const std::string& tf = "tf.json",
+                 const std::string& extra = R"("image": {"width": 40, "height": 30})") const {
+    const fs::path file = in / "scene.json";
+    writeText(file, "{\"volume\": \"" + volume + "\", \"transfer_function\": \"" + tf +
+                        "\", \"light_volume\": {\"resolution\": 16}" + (extra.empty() ? "" : ", " + extra) +
+                        "}\n");
+    return file;
+  }
+
+  // render SCENE -o out/image.png --exr out/image.exr -q [extra...]
+  CliResult render(const fs::path& scene_file, std::vector<std::string> extra = {}) const {
+    std::vector<std::string> args = {"render", scene_file.string(), "-o", png.string(), "--exr", exr.string(), "-q"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return run(args);
+  }
+
+  // The error contract; `names` must appear in the message.
+  void expectCleanFailure(const CliResult& r, const std::string& names) const {
+    EXPECT_NE(r.status, 0) << "stderr: " << r.err;
+    EXPECT_EQ(r.err.rfind("keylight: error: ", 0), 0u) << "stderr: " << r.err;
+    ASSERT_FALSE(r.err.empty());
+    EXPECT_EQ(r.err.back(), '\n') << "stderr: " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "not one line: " << r.err;
+    EXPECT_NE(r.err.find(names), std::string::npos) << "does not name \"" << names << "\": " << r.err;
+    EXPECT_FALSE(fs::exists(png)) << "PNG left behind";
+    EXPECT_FALSE(fs::exists(exr)) << "EXR left behind";
+    for (const auto& e : fs::directory_iterator(out)) {
+      EXPECT_NE(e.path().filename().string().front(), '.') << "temporary left: " << e.path();
+    }
+  }
+
+  // The ball NRRD's header with one line replaced, and `data` bytes after it.
+  void writeNrrdText(const fs::path& file, const std::string& from, const std::string& to,
+                     std::size_t data_bytes = 16 * 16 * 16) const {
+    std::string header = "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 16 16 16\nendian: little\nencoding: raw\n";
+    header.replace(header.find(from), from.size(), to);
+    writeText(file, header + "\n" + std::string(data_bytes, '\0'));
+  }
+
+  fs::path dir, in, out, png, exr;
+};
+
+TEST_F(CliTest, MissingSceneFile) { expectCleanFailure(render(in / "nope.json"), "nope.json"); }
+
+TEST_F(CliTest, MalformedSceneJson) {
+  const fs::path file = in / "broken.json";
+  writeText(file, "{\"volume\": \"ball.nrrd\",\n \"image\": {\"width\": 40,,}\n");
+  expectCleanFailure(render(file), "broken.json");
+}
+
+TEST_F(CliTest, SceneVolumeFileMissing) { expectCleanFailure(render(scene("gone.nrrd")), "gone.nrrd"); }
+
+TEST_F(CliTest, TruncatedVolume) {
+  const fs::path file = in / "cut.nrrd";
+  fs::copy_file(in / "ball.nrrd", file);
+  fs::resize_file(file, fs::file_size(file) - 100);
+  expectCleanFailure(render(scene("cut.nrrd")), "cut.nrrd");
+}
+
+TEST_F(CliTest, NrrdSizesDoNotMatchData) {
+  // Header says 16x16x15, data holds 16x16x16 bytes.
+  writeNrrdText(in / "sizes.nrrd", "sizes: 16 16 16", "sizes: 16 16 15");
+  expectCleanFailure(render(scene("sizes.nrrd")), "sizes.nrrd");
+}
+
+TEST_F(CliTest, NrrdUnknownType) {
+  writeNrrdText(in / "type.nrrd", "type: uint8", "type: complex128");
+  expectCleanFailure(render(scene("type.nrrd")), "type.nrrd");
+}
+
+TEST_F(CliTest, NrrdUnknownEncoding) {
+  writeNrrdText(in / "enc.nrrd", "encoding: raw", "encoding: base64");
+  expectCleanFailure(render(scene("enc.nrrd")), "enc.nrrd");
+}
+
+TEST_F(CliTest, VolumeWithZeroSize) {
+  writeNrrdText(in / "zero.nrrd", "sizes: 16 16 16", "sizes: 16 0 16", 0);
+  expectCleanFailure(render(scene("zero.nrrd")), "zero.nrrd");
+}
+
+TEST_F(CliTest, OneVoxelThickVolumeCannotBeInterpolated) {
+  const Volume flat = test::makeVolume({8, 8, 1}, glm::dvec3(1.0), [](const glm::dvec3&) { return 1.0f; });
+  writeNrrd(in / "flat.nrrd", flat, ScalarType::UInt8, NrrdEncoding::Raw);
+  expectCleanFailure(render(scene("flat.nrrd")), "flat.nrrd");
+}
+
+TEST_F(CliTest, TransferFunctionWithUnsortedPoints) {
+  writeText(in / "unsorted.json", R"({"RGBPoints": [0, 1, 1, 1, 1, 1, 1, 1],
+                                      "Points": [0.6, 0, 0.5, 0, 0.2, 0.9, 0.5, 0]})");
+  expectCleanFailure(render(scene("ball.nrrd", "unsorted.json")), "unsorted.json");
+}
+
+TEST_F(CliTest, TransferFunctionWithNaN) {
+  // JSON has no NaN: as a string it is not a number, as a bare literal the file is malformed.
+  writeText(in / "nan_string.json", R"({"RGBPoints": [0, 1, 1, 1, 1, 1, 1, 1],
+                                        "Points": [0, 0, 0.5, 0, 1, "nan", 0.5, 0]})");
+  expectCleanFailure(render(scene("ball.nrrd", "nan_string.json")), "nan_string.json");
+  writeText(in / "nan_literal.json", R"({"RGBPoints": [0, 1, 1, 1, 1, 1, 1, 1],
+                                         "Points": [0, 0, 0.5, 0, 1, NaN, 0.5, 0]})");
+  expectCleanFailure(render(scene("ball.nrrd", "nan_literal.json")), "nan_literal.json");
+}
+
+TEST_F(CliTest, ImageWidthZeroOrNegative) {
+  expectCleanFailure(render(scene("ball.nrrd", "tf.json", R"("image": {"width": 0, "height": 30})")), "scene.json");
+  expectCleanFailure(render(scene("ball.nrrd", "tf.json", R"("image": {"width": -8, "height": 30})")), "scene.json");
+}
+
+TEST_F(CliTest, OutputFolderDoesNotExist) {
+  const fs::path missing = out / "no_such_folder" / "image.png";
+  const CliResult r = run({"render", scene().string(), "-o", missing.string(), "-q"});
+  expectCleanFailure(r, "no_such_folder");
+  EXPECT_FALSE(fs::exists(missing.parent_path()));
+}
+
+TEST_F(CliTest, OutputWithUnsupportedExtension) {
+  const fs::path jpg = out / "image.jpg";
+  expectCleanFailure(run({"render", scene().string(), "-o", jpg.string(), "-q"}), "image.jpg");
+  EXPECT_FALSE(fs::exists(jpg));
+  // The EXR option is held to its own extension.
+  expectCleanFailure(run({"render", scene().string(), "-o", png.string(), "--exr", (out / "x.tif").string()}),
+                     "x.tif");
+}
+
+TEST_F(CliTest, UnknownPreset) { expectCleanFailure(render(scene(), {"--preset", "studio"}), "studio"); }
+
+TEST_F(CliTest, MalformedLight) {
+  expectCleanFailure(render(scene(), {"--light", "45,abc,1"}), "45,abc,1");
+  expectCleanFailure(render(scene(), {"--light", "45,30"}), "45,30");
+}
+
+TEST_F(CliTest, ExrTargetIsAFolderLeavesNoPng) {
+  // The EXR can only fail when written, after the PNG: the PNG must not stay behind
+  // without its EXR.
+  std::error_code ec;
+  fs::create_directories(exr);
+  const CliResult r = render(scene());
+  fs::remove(exr, ec);  // the folder this test made; expectCleanFailure checks nothing is there
+  expectCleanFailure(r, "image.exr");
+}
+
+// Success: a small analytic scene renders to a PNG of the requested size, and `info`
+// describes the volume.
+TEST_F(CliTest, RendersSmallSceneAndDescribesVolume) {
+  const CliResult r = render(scene());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "");  // -q: no timing line
+  const ImageData image = readImage(png);
+  EXPECT_EQ(image.width, 40);
+  EXPECT_EQ(image.height, 30);
+  EXPECT_TRUE(fs::exists(exr));
+  float max_value = 0.0f;
+  for (float v : image.pixels) max_value = std::max(max_value, v);
+  EXPECT_GT(max_value, 0.2f) << "the ball should be visible";
+  for (const auto& e : fs::directory_iterator(out)) EXPECT_NE(e.path().filename().string().front(), '.');
+
+  const CliResult info = run({"info", (in / "ball.nrrd").string()});
+  ASSERT_EQ(info.status, 0) << info.err;
+  EXPECT_NE(info.out.find("16 x 16 x 16"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("uint8"), std::string::npos) << info.out;
+}
+
+TEST_F(CliTest, InfoOnMissingVolume) {
+  const CliResult r = run({"info", (in / "absent.nrrd").string()});
+  expectCleanFailure(r, "absent.nrrd");
+}
+
+}  // namespace
+}  // namespace keylight
