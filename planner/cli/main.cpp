@@ -33,6 +33,7 @@ void checkOutputPath(const fs::path& file, const std::vector<std::string>& exten
   std::error_code ec;
   if (!fs::is_directory(folder, ec))
     throw std::runtime_error(file.string() + ": cannot write: folder " + folder.string() + " does not exist");
+  if (fs::is_directory(file, ec)) throw std::runtime_error(file.string() + ": cannot write: it is a folder");
   std::string ext = file.extension().string();
   for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   bool known = false;
@@ -101,8 +102,14 @@ int runRender(const RenderOptions& opt) {
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(opt.scene + ": " + e.what());
   }
-  writePng(opt.output, image, scene.render.background);
+  // Both outputs or neither: the EXR first, and if the PNG then fails, the EXR goes too.
   if (!opt.exr.empty()) writeExr(opt.exr, image);
+  try {
+    writePng(opt.output, image, scene.render.background);
+  } catch (...) {
+    if (!opt.exr.empty()) removeQuietly(opt.exr);
+    throw;
+  }
 
   if (!opt.quiet) {
     auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
@@ -127,7 +134,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Keylight: automatic lighting design for direct volume rendering (Wang & Kaufman 2013)"};
   app.require_subcommand(1);
   int threads = 0;
-  app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
 
   RenderOptions render;
   auto* render_cmd = app.add_subcommand("render", "render a scene to PNG (and EXR)");
@@ -137,7 +144,7 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--preset", render.preset, "light rig preset: headlight, lightkit, four, butterfly");
   render_cmd->add_option("--rig", render.rig, "light rig JSON file ({\"lights\": [...]})");
   render_cmd->add_option("--light", render.lights, "a light as lon,lat,intensity[,role] (degrees; role key|fill|detail)");
-  render_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  render_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   render_cmd->add_flag("-q,--quiet", render.quiet, "no timing line");
 
   std::string info_file;
@@ -148,9 +155,14 @@ int main(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    // One line, like every other error; usage errors exit 2.
+    std::fprintf(stderr, "keylight: error: %s (see keylight --help)\n", e.what());
+    return 2;
   }
 
   std::optional<tbb::global_control> thread_limit;

@@ -3,6 +3,8 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <cmath>
 #include <map>
 #include <numbers>
@@ -43,6 +45,26 @@ SliceKernel kernelFromPoints(const std::vector<glm::dvec2>& points) {
   for (float x : k.weights) total += x;
   for (float& x : k.weights) x /= total;
   return k;
+}
+
+// exp(x) for x <= 0 to a relative error below 2e-7, as plain arithmetic that the
+// compiler vectorises (std::exp does not): x = n ln 2 + r, |r| <= ln 2 / 2, a degree-6
+// polynomial for e^r, and 2^n through the exponent bits. Underflows to 0 below -87.
+inline float expNonPositive(float x) {
+  x = std::max(x, -87.0f);
+  const float n = std::nearbyint(x * 1.44269504088896341f);
+  const float r = x - n * 0.693145751953125f - n * 1.42860682030941723212e-6f;
+  float p = 1.0f / 720.0f;
+  p = p * r + 1.0f / 120.0f;
+  p = p * r + 1.0f / 24.0f;
+  p = p * r + 1.0f / 6.0f;
+  p = p * r + 0.5f;
+  p = p * r + 1.0f;
+  p = p * r + 1.0f;
+  const std::int32_t bits = (static_cast<std::int32_t>(n) + 127) << 23;
+  float scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
 }
 
 }  // namespace
@@ -211,15 +233,17 @@ LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3&
     const Taps here = bilinearTaps(eps), there = bilinearTaps(eps + shift);
     gatherTau(s, cur_tau);
     tbb::parallel_for(0, nc, [&](int ic) {
+      const std::size_t row = padded(0, ic);
+      float* out = cur_ill.data() + row;
+      float* dst = lv.ill.data() + s * stride[a] + ic * stride[c];
       for (int ib = 0; ib < nb; ++ib) {
-        const std::size_t p = padded(ib, ic);
+        const std::size_t p = row + ib;
         float gathered = 0.0f;
         for (std::size_t t = 0; t < offsets.size(); ++t) gathered += spread.weights[t] * prev_ill[p + offsets[t]];
         float tau = 0.0f;
         for (int t = 0; t < 4; ++t) tau += here.w[t] * cur_tau[p + here.at[t]] + there.w[t] * prev_tau[p + there.at[t]];
-        const float ill = gathered * std::exp(-half_ds * tau);
-        cur_ill[p] = ill;
-        lv.ill[s * stride[a] + ib * stride[b] + ic * stride[c]] = ill;
+        out[ib] = gathered * expNonPositive(-half_ds * tau);
+        dst[ib * stride[b]] = out[ib];
       }
     });
     std::swap(prev_ill, cur_ill);

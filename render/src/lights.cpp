@@ -97,8 +97,15 @@ Light parseLightSpec(std::string_view spec) {
     return v;
   };
   Light light{{num(parts[0]) * kDeg, num(parts[1]) * kDeg}, num(parts[2]), LightRole::Key};
-  if (light.intensity < 0.0) throw std::invalid_argument("--light: intensity must be non-negative");
-  if (parts.size() == 4) light.role = lightRoleFromName(parts[3]);
+  if (light.intensity < 0.0)
+    throw std::invalid_argument("--light: intensity must be non-negative in \"" + std::string(spec) + "\"");
+  if (parts.size() == 4) {
+    try {
+      light.role = lightRoleFromName(parts[3]);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("--light \"" + std::string(spec) + "\": " + e.what());
+    }
+  }
   return light;
 }
 

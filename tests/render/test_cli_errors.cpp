@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -26,8 +27,12 @@ namespace fs = std::filesystem;
 
 std::string quoted(const std::string& s) {
   std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
+  for (char c : s) {
+    if (c == '\'') out += "'\\''";
+    else out += c;
+  }
+  out += '\'';
+  return out;
 }
 
 std::string readText(const fs::path& file) {
@@ -51,7 +56,10 @@ struct CliResult {
 class CliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir = test::scratchDir("cli");
+    // Named by test and process: scratchDir's unseeded rand() alone repeats across the
+    // one-process-per-test runs of ctest -j.
+    dir = test::scratchDir(std::string("cli-") + ::testing::UnitTest::GetInstance()->current_test_info()->name() +
+                           "-" + std::to_string(::getpid()));
     in = dir / "in";
     out = dir / "out";
     fs::create_directories(in);
@@ -68,13 +76,19 @@ class CliTest : public ::testing::Test {
   }
   void TearDown() override {
     std::error_code ec;
-    if (!HasFailure()) fs::remove_all(dir, ec);
+    fs::remove_all(dir, ec);
   }
 
   CliResult run(const std::vector<std::string>& args) const {
     std::string cmd = quoted(test::cliPath().string());
-    for (const auto& a : args) cmd += " " + quoted(a);
-    cmd += " >" + quoted((dir / "stdout.txt").string()) + " 2>" + quoted((dir / "stderr.txt").string());
+    for (const auto& a : args) {
+      cmd += ' ';
+      cmd += quoted(a);
+    }
+    cmd += " >";
+    cmd += quoted((dir / "stdout.txt").string());
+    cmd += " 2>";
+    cmd += quoted((dir / "stderr.txt").string());
     const int raw = std::system(cmd.c_str());
     CliResult r;
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -214,6 +228,9 @@ TEST_F(CliTest, MalformedLight) {
   expectCleanFailure(render(scene(), {"--light", "45,30"}), "45,30");
 }
 
+// Option values CLI11 rejects go through the same one-line error contract.
+TEST_F(CliTest, BadThreadsValue) { expectCleanFailure(render(scene(), {"--threads", "abc"}), "abc"); }
+
 TEST_F(CliTest, ExrTargetIsAFolderLeavesNoPng) {
   // The EXR can only fail when written, after the PNG: the PNG must not stay behind
   // without its EXR.
@@ -234,9 +251,10 @@ TEST_F(CliTest, RendersSmallSceneAndDescribesVolume) {
   EXPECT_EQ(image.width, 40);
   EXPECT_EQ(image.height, 30);
   EXPECT_TRUE(fs::exists(exr));
-  float max_value = 0.0f;
-  for (float v : image.pixels) max_value = std::max(max_value, v);
-  EXPECT_GT(max_value, 0.2f) << "the ball should be visible";
+  // The ball in the middle is lit; the corner shows the black background.
+  const std::size_t channels = image.channels.size();
+  ASSERT_EQ(image.pixels.size(), std::size_t(40 * 30) * channels);
+  EXPECT_GT(image.pixels[(15 * 40 + 20) * channels], image.pixels[0] + 0.2f) << "the ball should be visible";
   for (const auto& e : fs::directory_iterator(out)) EXPECT_NE(e.path().filename().string().front(), '.');
 
   const CliResult info = run({"info", (in / "ball.nrrd").string()});
