@@ -52,7 +52,8 @@ SliceKernel kernelFromPoints(const std::vector<glm::dvec2>& points) {
 // polynomial for e^r, and 2^n through the exponent bits. Underflows to 0 below -87.
 inline float expNonPositive(float x) {
   x = std::max(x, -87.0f);
-  const float n = std::nearbyint(x * 1.44269504088896341f);
+  // Round to nearest for y <= 0 with one truncating conversion (no libm call).
+  const float n = -static_cast<float>(static_cast<int>(0.5f - x * 1.44269504088896341f));
   const float r = x - n * 0.693145751953125f - n * 1.42860682030941723212e-6f;
   float p = 1.0f / 720.0f;
   p = p * r + 1.0f / 120.0f;
@@ -66,6 +67,8 @@ inline float expNonPositive(float x) {
   std::memcpy(&scale, &bits, sizeof scale);
   return p * scale;
 }
+
+constexpr int kMaxRow = 256;  // row chunk of the sweep's inner loops
 
 }  // namespace
 
@@ -112,6 +115,20 @@ ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolutio
       }
     }
   });
+  // The same values slice-major along each axis, so that a sweep reads whole rows.
+  for (int a = 0; a < 3; ++a) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const std::size_t stride[3] = {1, static_cast<std::size_t>(grid.dims.x),
+                                   static_cast<std::size_t>(grid.dims.x) * grid.dims.y};
+    auto& out = grid.tau_by_axis[a];
+    out.resize(grid.tau.size());
+    tbb::parallel_for(0, grid.dims[a], [&](int s) {
+      for (int ic = 0; ic < grid.dims[c]; ++ic)
+        for (int ib = 0; ib < grid.dims[b]; ++ib)
+          out[(static_cast<std::size_t>(s) * grid.dims[c] + ic) * grid.dims[b] + ib] =
+              grid.tau[s * stride[a] + ib * stride[b] + ic * stride[c]];
+    });
+  }
   return grid;
 }
 
@@ -142,8 +159,6 @@ LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3&
   const int a = (al.x >= al.y && al.x >= al.z) ? 0 : (al.y >= al.z ? 1 : 2);
   const int b = (a + 1) % 3, c = (a + 2) % 3;
   const int na = lv.dims[a], nb = lv.dims[b], nc = lv.dims[c];
-  const std::size_t stride[3] = {1, static_cast<std::size_t>(lv.dims.x),
-                                 static_cast<std::size_t>(lv.dims.x) * lv.dims.y};
   const int first = l[a] > 0.0 ? na - 1 : 0;
   const int step = l[a] > 0.0 ? -1 : 1;
 
@@ -187,10 +202,10 @@ LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3&
   std::vector<float> prev_ill(static_cast<std::size_t>(pb) * pc, 1.0f), cur_ill = prev_ill;
   std::vector<float> prev_tau(static_cast<std::size_t>(pb) * pc, 0.0f), cur_tau = prev_tau;
   auto padded = [&](int ib, int ic) { return static_cast<std::size_t>(ic + pad) * pb + (ib + pad); };
+  const std::vector<float>& tau_sweep = extinction.tau_by_axis[a];
   auto gatherTau = [&](int s, std::vector<float>& out) {
     for (int ic = 0; ic < nc; ++ic)
-      for (int ib = 0; ib < nb; ++ib)
-        out[padded(ib, ic)] = extinction.tau[s * stride[a] + ib * stride[b] + ic * stride[c]];
+      std::memcpy(&out[padded(0, ic)], &tau_sweep[(static_cast<std::size_t>(s) * nc + ic) * nb], sizeof(float) * nb);
   };
 
   // The chain of rounded reads from node p at step k is the exact light ray through
@@ -233,18 +248,29 @@ LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3&
     const Taps here = bilinearTaps(eps), there = bilinearTaps(eps + shift);
     gatherTau(s, cur_tau);
     tbb::parallel_for(0, nc, [&](int ic) {
+      // One row at a time, tap by tap, so that every inner loop runs over contiguous
+      // floats and vectorises.
       const std::size_t row = padded(0, ic);
       float* out = cur_ill.data() + row;
-      float* dst = lv.ill.data() + s * stride[a] + ic * stride[c];
-      for (int ib = 0; ib < nb; ++ib) {
-        const std::size_t p = row + ib;
-        float gathered = 0.0f;
-        for (std::size_t t = 0; t < offsets.size(); ++t) gathered += spread.weights[t] * prev_ill[p + offsets[t]];
-        float tau = 0.0f;
-        for (int t = 0; t < 4; ++t) tau += here.w[t] * cur_tau[p + here.at[t]] + there.w[t] * prev_tau[p + there.at[t]];
-        out[ib] = gathered * expNonPositive(-half_ds * tau);
-        dst[ib * stride[b]] = out[ib];
+      float tau[kMaxRow];
+      for (int ib0 = 0; ib0 < nb; ib0 += kMaxRow) {
+        const int n = std::min(kMaxRow, nb - ib0);
+        float* o = out + ib0;
+        for (int ib = 0; ib < n; ++ib) o[ib] = 0.0f, tau[ib] = 0.0f;
+        for (std::size_t t = 0; t < offsets.size(); ++t) {
+          const float w = spread.weights[t];
+          const float* src = prev_ill.data() + row + ib0 + offsets[t];
+          for (int ib = 0; ib < n; ++ib) o[ib] += w * src[ib];
+        }
+        for (int t = 0; t < 4; ++t) {
+          const float wh = here.w[t], wt = there.w[t];
+          const float* h = cur_tau.data() + row + ib0 + here.at[t];
+          const float* u = prev_tau.data() + row + ib0 + there.at[t];
+          for (int ib = 0; ib < n; ++ib) tau[ib] += wh * h[ib] + wt * u[ib];
+        }
+        for (int ib = 0; ib < n; ++ib) o[ib] *= expNonPositive(-half_ds * tau[ib]);
       }
+      std::memcpy(lv.ill.data() + (static_cast<std::size_t>(s) * nc + ic) * nb, out, sizeof(float) * nb);
     });
     std::swap(prev_ill, cur_ill);
     std::swap(prev_tau, cur_tau);

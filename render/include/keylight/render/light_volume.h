@@ -9,6 +9,7 @@
 #include <glm/glm.hpp>
 
 #include <algorithm>
+#include <array>
 #include <vector>
 
 namespace keylight {
@@ -20,7 +21,9 @@ struct ExtinctionGrid {
   glm::ivec3 dims{0};
   glm::dvec3 origin{0.0};   // world position of node (0, 0, 0) = volume bounds min
   glm::dvec3 spacing{1.0};  // world distance between nodes
-  std::vector<float> tau;
+  std::vector<float> tau;  // x fastest
+  // tau slice-major along each axis a (LightVolumeView's layout), for the sweeps.
+  std::array<std::vector<float>, 3> tau_by_axis;
 };
 
 // Each node averages the voxel extinctions within its cell (a tent filter one node
@@ -28,9 +31,11 @@ struct ExtinctionGrid {
 ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolution);
 
 // Read-only view of a light volume for the per-sample lookup (plain data, so a CUDA
-// kernel can take it by value). Slice k (along `axis`) holds the light of rays through
-// its nodes displaced by slice_offset[k] in the slice plane (see buildLightVolume), so a
-// lookup at in-slice position y reads slice k at y - slice_offset[k].
+// kernel can take it by value). Storage is slice-major along the propagation axis a:
+// node (i_a, i_b, i_c) at (i_a * n_c + i_c) * n_b + i_b, b = a+1, c = a+2 (mod 3), so
+// the sweep writes contiguously. Slice k holds the light of rays through its nodes
+// displaced by slice_offset[k] in the slice plane (see buildLightVolume), so a lookup
+// at in-slice position y reads slice k at y - slice_offset[k].
 struct LightVolumeView {
   const float* ill = nullptr;
   glm::ivec3 dims{0};
@@ -42,9 +47,9 @@ struct LightVolumeView {
 // per-slice offsets: bilinear in the two slices around g, then linear between them.
 inline float sampleLightVolume(const LightVolumeView& v, const glm::vec3& g) {
   const int a = v.axis, b = (a + 1) % 3, c = (a + 2) % 3;
-  const std::size_t stride[3] = {1, static_cast<std::size_t>(v.dims.x),
-                                 static_cast<std::size_t>(v.dims.x) * static_cast<std::size_t>(v.dims.y)};
   const int na = v.dims[a], nb = v.dims[b], nc = v.dims[c];
+  const std::size_t stride_b = 1, stride_c = static_cast<std::size_t>(nb),
+                    stride_a = static_cast<std::size_t>(nb) * static_cast<std::size_t>(nc);
   const float ga = std::clamp(g[a], 0.0f, static_cast<float>(na - 1));
   const int k0 = std::min(static_cast<int>(ga), na - 2 < 0 ? 0 : na - 2);
   const float fa = ga - static_cast<float>(k0);
@@ -53,9 +58,9 @@ inline float sampleLightVolume(const LightVolumeView& v, const glm::vec3& g) {
     const float uc = std::clamp(g[c] - v.slice_offset[k].y, 0.0f, static_cast<float>(nc - 1));
     const int ib = std::min(static_cast<int>(ub), nb - 2), ic = std::min(static_cast<int>(uc), nc - 2);
     const float fb = ub - static_cast<float>(ib), fc = uc - static_cast<float>(ic);
-    const float* p = v.ill + k * stride[a] + ib * stride[b] + ic * stride[c];
-    const float r0 = p[0] + (p[stride[b]] - p[0]) * fb;
-    const float r1 = p[stride[c]] + (p[stride[c] + stride[b]] - p[stride[c]]) * fb;
+    const float* p = v.ill + k * stride_a + ib * stride_b + ic * stride_c;
+    const float r0 = p[0] + (p[stride_b] - p[0]) * fb;
+    const float r1 = p[stride_c] + (p[stride_c + stride_b] - p[stride_c]) * fb;
     return r0 + (r1 - r0) * fc;
   };
   const float s0 = slice(k0);
@@ -69,7 +74,7 @@ struct LightVolume {
   glm::dvec3 spacing{1.0};
   glm::dvec3 to_light{0.0, 0.0, 1.0};  // world unit vector toward the light
   double aperture = 0.0;                // full cone angle, radians
-  std::vector<float> ill;
+  std::vector<float> ill;  // slice-major along `axis` (LightVolumeView)
   int axis = 2;                          // the propagation axis
   std::vector<glm::vec2> slice_offset;  // per slice along axis (LightVolumeView)
 
