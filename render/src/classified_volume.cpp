@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 namespace keylight {
@@ -57,11 +58,15 @@ ClassifiedVolume classifyVolume(const Volume& volume, const TransferFunction& tf
   // voxels up to 8c + 8, so the range includes that far face.
   const int m = ClassifiedVolume::kMacrocellSize;
   cv.macrocell_dims = (d - 2) / m + 1;
-  cv.macrocell_visible.assign(static_cast<std::size_t>(cv.macrocell_dims.x) * cv.macrocell_dims.y *
-                                  cv.macrocell_dims.z, 0);
-  tbb::parallel_for(0, cv.macrocell_dims.z, [&](int cz) {
-    for (int cy = 0; cy < cv.macrocell_dims.y; ++cy) {
-      for (int cx = 0; cx < cv.macrocell_dims.x; ++cx) {
+  const glm::ivec3 md = cv.macrocell_dims;
+  auto cellIndex = [&](int cx, int cy, int cz) {
+    return (static_cast<std::size_t>(cz) * md.y + cy) * md.x + cx;
+  };
+  std::vector<std::uint8_t>& dist = cv.macrocell_empty_distance;
+  dist.assign(static_cast<std::size_t>(md.x) * md.y * md.z, 255);
+  tbb::parallel_for(0, md.z, [&](int cz) {
+    for (int cy = 0; cy < md.y; ++cy) {
+      for (int cx = 0; cx < md.x; ++cx) {
         float lo = volume.max_value, hi = volume.min_value;
         for (int z = cz * m; z <= std::min(cz * m + m, d.z - 1); ++z)
           for (int y = cy * m; y <= std::min(cy * m + m, d.y - 1); ++y)
@@ -70,11 +75,32 @@ ClassifiedVolume classifyVolume(const Volume& volume, const TransferFunction& tf
               lo = std::min(lo, v);
               hi = std::max(hi, v);
             }
-        cv.macrocell_visible[(static_cast<std::size_t>(cz) * cv.macrocell_dims.y + cy) * cv.macrocell_dims.x + cx] =
-            maxExtinctionInRange(cv.transfer, lo, hi) > 0.0f ? 1 : 0;
+        if (maxExtinctionInRange(cv.transfer, lo, hi) > 0.0f) dist[cellIndex(cx, cy, cz)] = 0;
       }
     }
   });
+  // Chebyshev distance transform: two raster passes over the 26-neighbourhood with unit
+  // weights are exact for the max-norm.
+  auto relax = [&](int cx, int cy, int cz, int sign) {
+    int best = dist[cellIndex(cx, cy, cz)];
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          // Only neighbours already visited in this pass's raster order.
+          const int order = (dz * 3 + dy) * 3 + dx;
+          if (sign * order >= 0) continue;
+          const int nx = cx + dx, ny = cy + dy, nz = cz + dz;
+          if (nx < 0 || ny < 0 || nz < 0 || nx >= md.x || ny >= md.y || nz >= md.z) continue;
+          best = std::min(best, dist[cellIndex(nx, ny, nz)] + 1);
+        }
+    dist[cellIndex(cx, cy, cz)] = static_cast<std::uint8_t>(std::min(best, 255));
+  };
+  for (int cz = 0; cz < md.z; ++cz)
+    for (int cy = 0; cy < md.y; ++cy)
+      for (int cx = 0; cx < md.x; ++cx) relax(cx, cy, cz, +1);
+  for (int cz = md.z - 1; cz >= 0; --cz)
+    for (int cy = md.y - 1; cy >= 0; --cy)
+      for (int cx = md.x - 1; cx >= 0; --cx) relax(cx, cy, cz, -1);
   return cv;
 }
 

@@ -151,15 +151,46 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   const glm::dvec3 box_max(volume.dims - 1);
   const double tan_half = std::tan(0.5 * camera.view_angle_deg * 3.14159265358979323846 / 180.0);
   const double aspect = static_cast<double>(W) / static_cast<double>(H);
-  static_assert(ClassifiedVolume::kMacrocellSize == 16, "cell_shift assumes 16-voxel macrocells");
-  const int cell_shift = 4;
+  const int cell_shift = ClassifiedVolume::kMacrocellShift;
   const glm::vec3 grid_max(volume.dims - 1);
+
+  // Pixels outside the image rectangle of the volume's projected box see only the
+  // background (a cheap cull before any per-ray work; disabled when the eye is close
+  // enough that a corner lies behind it).
+  int cull_x0 = 0, cull_x1 = W - 1, cull_y0 = 0, cull_y1 = H - 1;
+  {
+    bool all_in_front = true;
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (int corner = 0; corner < 8; ++corner) {
+      const glm::dvec3 w = volume.origin + glm::dvec3(corner & 1 ? box_max.x : 0.0, corner & 2 ? box_max.y : 0.0,
+                                                      corner & 4 ? box_max.z : 0.0) * volume.spacing;
+      const glm::dvec3 e = w - camera.position;
+      const double depth = glm::dot(e, view_dir);
+      if (depth <= 1e-9) {
+        all_in_front = false;
+        break;
+      }
+      const double sx = glm::dot(e, frame.right) / depth / (tan_half * aspect);
+      const double sy = glm::dot(e, frame.up) / depth / tan_half;
+      x0 = std::min(x0, (sx + 1.0) * 0.5 * W);
+      x1 = std::max(x1, (sx + 1.0) * 0.5 * W);
+      y0 = std::min(y0, (1.0 - sy) * 0.5 * H);
+      y1 = std::max(y1, (1.0 - sy) * 0.5 * H);
+    }
+    if (all_in_front) {
+      cull_x0 = static_cast<int>(std::max(0.0, std::floor(x0) - 1.0));
+      cull_x1 = static_cast<int>(std::min(W - 1.0, std::ceil(x1) + 1.0));
+      cull_y0 = static_cast<int>(std::max(0.0, std::floor(y0) - 1.0));
+      cull_y1 = static_cast<int>(std::min(H - 1.0, std::ceil(y1) + 1.0));
+    }
+  }
 
   tbb::parallel_for(0, n_tiles, [&](int tile) {
     const int tx0 = (tile % tiles_x) * kTileSize, ty0 = (tile / tiles_x) * kTileSize;
     for (int py = ty0; py < std::min(ty0 + kTileSize, H); ++py) {
       for (int px = tx0; px < std::min(tx0 + kTileSize, W); ++px) {
         const std::size_t pixel = static_cast<std::size_t>(py) * W + px;
+        if (px < cull_x0 || px > cull_x1 || py < cull_y0 || py > cull_y1) continue;
         const double sx = (2.0 * (px + 0.5) / W - 1.0) * tan_half * aspect;
         const double sy = (1.0 - 2.0 * (py + 0.5) / H) * tan_half;
         const glm::dvec3 dir = glm::normalize(view_dir + sx * frame.right + sy * frame.up);
@@ -200,14 +231,17 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
           const bool last_step = k == n_steps - 1;
           const float u = last_step ? static_cast<float>(k) + 0.5f * last_fraction : static_cast<float>(k) + 0.5f;
           const glm::vec3 g = glm::clamp(p0 + u * dp, glm::vec3(0.0f), grid_max);
-          // Empty-space skipping: jump to the first sample past an invisible macrocell
-          // (exact: the transfer function is zero for every value the cell can produce).
+          // Empty-space skipping: jump to the first sample past the cube of empty
+          // macrocells around this one (exact: the transfer function is zero for every
+          // value those cells can produce).
           const glm::ivec3 c = glm::min(glm::ivec3(g) >> cell_shift, volume.macrocell_dims - 1);
-          if (!volume.macrocellVisible(c.x, c.y, c.z)) {
+          if (const int empty = volume.emptyDistance(c.x, c.y, c.z); empty > 0) {
             float u_exit = INFINITY;
             for (int a = 0; a < 3; ++a) {
-              if (dp[a] > 0.0f) u_exit = std::min(u_exit, (static_cast<float>((c[a] + 1) << cell_shift) - p0[a]) * inv_dp[a]);
-              else if (dp[a] < 0.0f) u_exit = std::min(u_exit, (static_cast<float>(c[a] << cell_shift) - p0[a]) * inv_dp[a]);
+              if (dp[a] > 0.0f)
+                u_exit = std::min(u_exit, (static_cast<float>((c[a] + empty) << cell_shift) - p0[a]) * inv_dp[a]);
+              else if (dp[a] < 0.0f)
+                u_exit = std::min(u_exit, (static_cast<float>((c[a] - empty + 1) << cell_shift) - p0[a]) * inv_dp[a]);
             }
             if (!(u_exit < static_cast<float>(n_steps))) break;
             const long next = static_cast<long>(std::ceil(u_exit - 0.5f));

@@ -149,6 +149,27 @@ TEST(RayCaster, HeadlightShadesByTheNormalTowardTheEye) {
   EXPECT_GT(facing / n_facing, grazing / n_grazing + 0.2);
 }
 
+TEST(RayCaster, EmptySpaceSkippingIsExact) {
+  // Skipping only passes over samples whose opacity is exactly zero: with every
+  // macrocell marked visible (no skipping) the image is bit-identical.
+  const SphereFixture f;
+  ClassifiedVolume no_skipping = f.classified;
+  std::fill(no_skipping.macrocell_empty_distance.begin(), no_skipping.macrocell_empty_distance.end(), 0);
+  int empty_cells = 0;
+  for (auto d : f.classified.macrocell_empty_distance) empty_cells += d > 0;
+  ASSERT_GT(empty_cells, 100);  // the scene does have empty space to skip
+  RayCastSettings rs;
+  rs.width = 80;
+  rs.height = 64;
+  const std::vector<Light> rig = {{{2.0, 0.8}, 1.0, LightRole::Key}};
+  const RenderResult skipped = renderFrame(f.classified, f.grid, f.camera, rig, rs, LightingSettings{});
+  const RenderResult full = renderFrame(no_skipping, f.grid, f.camera, rig, rs, LightingSettings{});
+  for (std::size_t i = 0; i < full.rgba.size(); ++i) {
+    ASSERT_EQ(skipped.rgba[i], full.rgba[i]) << "pixel " << i;
+    ASSERT_EQ(skipped.depth[i], full.depth[i]);
+  }
+}
+
 TEST(RayCaster, RejectsRigsWithoutKeyLight) {
   const SphereFixture f;
   RayCastSettings rs;

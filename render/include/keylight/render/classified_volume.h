@@ -13,7 +13,8 @@
 namespace keylight {
 
 struct ClassifiedVolume {
-  static constexpr int kMacrocellSize = 16;  // voxels per macrocell edge
+  static constexpr int kMacrocellShift = 2;
+  static constexpr int kMacrocellSize = 1 << kMacrocellShift;  // voxels per macrocell edge
 
   glm::ivec3 dims{0};
   glm::dvec3 spacing{1.0};
@@ -35,13 +36,16 @@ struct ClassifiedVolume {
   std::vector<float> voxel_extinction;
   TransferTable transfer;
   glm::ivec3 macrocell_dims{0};
-  std::vector<unsigned char> macrocell_visible;  // 1 where some value in the cell has tau > 0
+  // Per macrocell, the Chebyshev distance (in cells, capped at 255) to the nearest cell
+  // in which some value has tau > 0: 0 for such a visible cell; D > 0 means every cell
+  // within D - 1 of this one is empty too, so a ray may jump across that whole cube.
+  std::vector<std::uint8_t> macrocell_empty_distance;
 
   glm::dvec3 boundsMin() const { return origin; }
   glm::dvec3 boundsMax() const { return origin + glm::dvec3(dims - 1) * spacing; }
   double minSpacing() const;
-  bool macrocellVisible(int cx, int cy, int cz) const {
-    return macrocell_visible[(static_cast<std::size_t>(cz) * macrocell_dims.y + cy) * macrocell_dims.x + cx] != 0;
+  int emptyDistance(int cx, int cy, int cz) const {
+    return macrocell_empty_distance[(static_cast<std::size_t>(cz) * macrocell_dims.y + cy) * macrocell_dims.x + cx];
   }
 };
 
