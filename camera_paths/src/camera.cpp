@@ -10,19 +10,13 @@
 
 #include <glm/geometric.hpp>
 
+#include "validation.h"
+
 namespace keylight {
 namespace {
 
-// Shortest round-trip spelling, so messages show the value the user wrote.
-std::string formatNumber(double value) {
-  char buffer[32];
-  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
-  return std::string(buffer, end);
-}
-
-bool isFinite(const glm::dvec3& v) {
-  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-}
+using detail::formatNumber;
+using detail::isFinite;
 
 // Unit vector of v, computed on v scaled by its largest component so that very large or
 // very small (but non-zero) vectors neither overflow nor underflow. v must be non-zero.

@@ -9,18 +9,13 @@
 
 #include <glm/geometric.hpp>
 
+#include "validation.h"
+
 namespace keylight {
 namespace {
 
-std::string formatNumber(double value) {
-  char buffer[32];
-  const auto end = std::to_chars(buffer, buffer + sizeof buffer, value).ptr;
-  return std::string(buffer, end);
-}
-
-bool isFinite(const glm::dvec3& v) {
-  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-}
+using detail::formatNumber;
+using detail::isFinite;
 
 double maxAbs(const glm::dvec3& v) {
   return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});

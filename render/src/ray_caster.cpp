@@ -34,13 +34,7 @@ struct StepTable {
 };
 
 inline glm::vec4 lookupQuantized(const StepTable& table, float q) {
-  const float u = q * table.bins_per_quantum + table.bin_offset;
-  const int last = static_cast<int>(table.entries.size()) - 1;
-  if (u <= 0.0f) return table.entries.front();
-  if (u >= static_cast<float>(last)) return table.entries.back();
-  const int i = static_cast<int>(u);
-  const float f = u - static_cast<float>(i);
-  return table.entries[i] * (1.0f - f) + table.entries[i + 1] * f;
+  return interpolateTable(table.entries, q * table.bins_per_quantum + table.bin_offset);
 }
 
 struct Accumulator {

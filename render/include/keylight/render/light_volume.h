@@ -83,6 +83,13 @@ struct LightVolume {
   glm::dvec3 gridCoordinate(const glm::dvec3& world) const { return (world - origin) / spacing; }
   // Trilinear Ill at a world point; 1 outside the grid (nothing attenuates out there).
   float illuminanceAt(const glm::dvec3& world) const;
+  // Ill as the renderer shades with it: read offset_cells light-grid cells (the largest
+  // node spacing) toward the light, against self-shadowing (RayCastSettings::
+  // shadow_offset_cells). The planner uses this so that it scores what is rendered.
+  float shadingIlluminanceAt(const glm::dvec3& world, double offset_cells) const {
+    const double cell = std::max({spacing.x, spacing.y, spacing.z});
+    return illuminanceAt(world + offset_cells * cell * to_light);
+  }
 };
 
 // Propagates light entering the grid's box along -to_light. Between consecutive slices

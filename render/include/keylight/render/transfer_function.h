@@ -71,14 +71,18 @@ float maxExtinctionInRange(const TransferTable& table, float lo, float hi);
 
 // Per-sample lookup with linear interpolation between table entries; plain inline so a
 // CUDA kernel can use the same code.
-inline glm::vec4 lookupTransfer(const TransferTable& table, float x) {
-  const float u = static_cast<float>((x - table.x_min) * table.inv_bin);
-  const int last = static_cast<int>(table.entries.size()) - 1;
-  if (u <= 0.0f) return table.entries.front();
-  if (u >= static_cast<float>(last)) return table.entries.back();
+// Entry u of a table (fractional: linear between entries, clamped at the ends).
+inline glm::vec4 interpolateTable(const std::vector<glm::vec4>& entries, float u) {
+  const int last = static_cast<int>(entries.size()) - 1;
+  if (u <= 0.0f) return entries.front();
+  if (u >= static_cast<float>(last)) return entries.back();
   const int i = static_cast<int>(u);
   const float f = u - static_cast<float>(i);
-  return table.entries[i] * (1.0f - f) + table.entries[i + 1] * f;
+  return entries[i] * (1.0f - f) + entries[i + 1] * f;
+}
+
+inline glm::vec4 lookupTransfer(const TransferTable& table, float x) {
+  return interpolateTable(table.entries, static_cast<float>((x - table.x_min) * table.inv_bin));
 }
 
 // Clamp for the opacity -> extinction map: opacity 1 would be infinite extinction.
