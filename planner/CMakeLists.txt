@@ -1,3 +1,15 @@
-# The planner library (sections 3-5 of the paper) lands here with issue 3; for now this
-# folder holds the keylight command-line program, thin glue over the libraries.
+# The planner library (sections 3-5 of the paper): light-direction grids, weighted
+# statistics and landscape pictures. Sources are listed explicitly; add new ones here.
+add_library(keylight_planner
+  src/spherical_grid.cpp
+  src/weighted_stats.cpp
+  src/landscape_image.cpp
+  src/objectives.cpp
+  src/view_context.cpp
+  src/key_objective.cpp)
+add_library(keylight::planner ALIAS keylight_planner)
+target_include_directories(keylight_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(keylight_planner PUBLIC keylight::render keylight::camera_paths glm::glm TBB::tbb)
+
+# The keylight command-line program, thin glue over the libraries.
 add_subdirectory(cli)

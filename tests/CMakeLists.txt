@@ -27,5 +27,6 @@ endfunction()
 
 keylight_module_tests(camera_paths keylight::camera_paths nlohmann_json::nlohmann_json)
 keylight_module_tests(render keylight::render keylight::camera_paths)
+keylight_module_tests(planner keylight::planner keylight::render keylight::camera_paths)
 
 add_subdirectory(bench)

@@ -1,4 +1,5 @@
 #include <keylight/render/classified_volume.h>
+#include <keylight/render/sampling.h>
 
 #include <tbb/parallel_for.h>
 
@@ -8,6 +9,14 @@
 #include <stdexcept>
 
 namespace keylight {
+
+float extinctionAt(const ClassifiedVolume& cv, const glm::dvec3& world) {
+  const glm::dvec3 g = (world - cv.origin) / cv.spacing;
+  const glm::dvec3 hi(cv.dims - 1);
+  if (glm::any(glm::lessThan(g, glm::dvec3(0.0))) || glm::any(glm::greaterThan(g, hi))) return 0.0f;
+  const float q = sampleTrilinear(GridView<std::uint16_t>{cv.quantized_values.data(), cv.dims}, glm::vec3(g));
+  return lookupTransfer(cv.transfer, cv.min_value + q * cv.quantum).w;
+}
 
 double ClassifiedVolume::minSpacing() const { return std::min({spacing.x, spacing.y, spacing.z}); }
 

@@ -40,7 +40,11 @@ double vtkPiecewiseInterpolate(double y1, double y2, double t, double midpoint, 
 }
 
 // sRGB-primaries linear RGB <-> CIELAB (D65), as vtkMath::RGBToLab does (no gamma).
-glm::dvec3 rgbToLab(glm::dvec3 c) {
+glm::dvec3 rgbToLab(glm::dvec3 c) { return linearRgbToLab(c); }
+
+}  // namespace
+
+glm::dvec3 linearRgbToLab(const glm::dvec3& c) {
   const double x = (0.4124 * c.r + 0.3576 * c.g + 0.1805 * c.b) / 0.9505;
   const double y = (0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b) / 1.0;
   const double z = (0.0193 * c.r + 0.1192 * c.g + 0.9505 * c.b) / 1.089;
@@ -48,6 +52,8 @@ glm::dvec3 rgbToLab(glm::dvec3 c) {
   const double fx = f(x), fy = f(y), fz = f(z);
   return {116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)};
 }
+
+namespace {
 
 glm::dvec3 labToRgb(glm::dvec3 lab) {
   const double fy = (lab.x + 16.0) / 116.0;

@@ -49,6 +49,9 @@ struct ClassifiedVolume {
   }
 };
 
+// Extinction (per world unit) of the classified volume at a world point, 0 outside.
+float extinctionAt(const ClassifiedVolume& volume, const glm::dvec3& world);
+
 // Throws std::invalid_argument for a volume with fewer than 2 voxels along any axis
 // (nothing to interpolate) or whose values do not match its dims.
 ClassifiedVolume classifyVolume(const Volume& volume, const TransferFunction& tf);

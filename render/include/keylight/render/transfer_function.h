@@ -85,6 +85,10 @@ inline glm::vec4 lookupTransfer(const TransferTable& table, float x) {
   return interpolateTable(table.entries, static_cast<float>((x - table.x_min) * table.inv_bin));
 }
 
+// CIELAB (D65) of a linear RGB colour with sRGB primaries, as vtkMath::RGBToLab
+// (L in [0, 100], a and b roughly in [-128, 128]).
+glm::dvec3 linearRgbToLab(const glm::dvec3& rgb);
+
 // Clamp for the opacity -> extinction map: opacity 1 would be infinite extinction.
 inline constexpr double kMaxNodeOpacity = 0.9999;
 

@@ -1,0 +1,55 @@
+#pragma once
+// Everything about one view that the objectives need and that does not depend on the
+// light: the camera, the ray caster's ViewSamples, the visible surface of each pixel, and
+// the pixel's translucent layer in front of that surface (the aerial term's material).
+
+#include <keylight/camera_paths/camera.h>
+#include <keylight/render/classified_volume.h>
+#include <keylight/render/view_samples.h>
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace keylight {
+
+struct ViewContext {
+  Camera camera;
+  EyeFrame frame;
+  int width = 0, height = 0;
+  double tan_half = 0.0;                 // tan(view angle / 2)
+  double step_world = 1.0;               // ray step of the samples, world units
+  const ClassifiedVolume* volume = nullptr;
+  ViewSamples samples;
+  // Per pixel: the sample where accumulated opacity first reaches 0.5 (else the one with
+  // the largest visibility); -1 for an empty pixel.
+  std::vector<int> surface_sample;
+  // Per pixel: the first sample of opaque material (a voxel-thick slab of it would have
+  // opacity >= 0.5), the surface that the aerial term sees through translucent layers;
+  // -1 when the ray meets none.
+  std::vector<int> opaque_sample;
+  // Per pixel: visibility_acc in front of the surface sample (Eq. 8's visibility_acc(p)).
+  std::vector<float> surface_transmittance;
+  // Per sample: 1 if it belongs to a genuinely translucent layer in front of its pixel's
+  // opaque surface (NOTES.md reading 5): more than `translucent_margin_voxels` in front of
+  // it along the ray, and no opaque material (a voxel-thick slab of opacity >= 0.5)
+  // within that distance in 3D, which excludes the soft edge ramp of opaque surfaces
+  // that grazing rays cross at silhouettes.
+  std::vector<std::uint8_t> translucent;
+
+  bool inImage(int x, int y) const { return x >= 0 && y >= 0 && x < width && y < height; }
+  // Continuous pixel coordinates (x right, y down, pixel centres at +0.5) and eye-space
+  // depth of a world point; depth <= 0 means behind the eye.
+  glm::dvec3 project(const glm::dvec3& world) const;
+};
+
+struct ViewContextSettings {
+  int width = 128, height = 128;   // the planner's image (the paper's depth buffer is 128^2)
+  double sample_step = 0.5;        // voxels
+  double translucent_margin_voxels = 1.5;  // NOTES.md reading 5
+};
+
+ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera, const ViewContextSettings& settings);
+
+}  // namespace keylight

@@ -1,0 +1,181 @@
+#include <keylight/planner/key_objective.h>
+#include <keylight/planner/weighted_stats.h>
+#include <keylight/render/sampling.h>
+
+#include <tbb/parallel_for.h>
+
+#include <array>
+#include <cmath>
+
+namespace keylight {
+namespace {
+
+float sampleRatio(const ViewSample& s, const glm::vec3& l) {
+  return glm::dot(s.normal, s.normal) > 0.0f ? std::max(0.0f, glm::dot(s.normal, l)) : 1.0f;
+}
+
+// The first point toward the light where the optical depth from the surface reaches 1:
+// the occluder that casts the shadow at the surface point (none: false).
+bool findOccluder(const ClassifiedVolume& cv, const glm::dvec3& surface, const glm::dvec3& to_light,
+                  glm::dvec3* occluder) {
+  const double h = 0.5 * cv.minSpacing();
+  const glm::dvec3 lo = cv.boundsMin(), hi = cv.boundsMax();
+  // Leave the receiving surface first: two voxels toward the light.
+  glm::dvec3 p = surface + 2.0 * cv.minSpacing() * to_light;
+  double optical_depth = 0.0;
+  for (int i = 0; i < 100000; ++i, p += h * to_light) {
+    if (glm::any(glm::lessThan(p, lo)) || glm::any(glm::greaterThan(p, hi))) return false;
+    optical_depth += extinctionAt(cv, p) * h;
+    if (optical_depth >= 1.0) {
+      *occluder = p;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+KeyObjectiveOptions KeyObjectiveOptions::literal() {
+  KeyObjectiveOptions o;
+  o.jnd = JndReading::PerSample;
+  o.local = {false, false, 0.05};
+  o.contour_min_contrast = 1e-6;
+  o.min_shadow_length_px = 0.0;
+  o.require_visible_caster = false;
+  o.fisher_guard = false;
+  o.aerial_clamp = false;
+  o.aerial_translucent_only = false;
+  return o;
+}
+
+CandidateImage candidateImage(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light) {
+  CandidateImage image;
+  image.luminance = pixelPerceivedLuminance(view.samples, ill, to_light);
+  image.illuminance.assign(view.samples.pixels.size(), 0.0f);
+  for (std::size_t p = 0; p < view.samples.pixels.size(); ++p) {
+    const PixelComposite& px = view.samples.pixels[p];
+    double num = 0.0, den = 0.0;
+    for (std::uint32_t k = px.first_sample; k < px.first_sample + px.sample_count; ++k) {
+      num += static_cast<double>(view.samples.samples[k].visibility) * ill[k];
+      den += view.samples.samples[k].visibility;
+    }
+    image.illuminance[p] = den > 0.0 ? static_cast<float>(num / den) : 0.0f;
+  }
+  return image;
+}
+
+double shadowPerception(const ViewContext& view, const CandidateImage& image, const glm::dvec3& to_light,
+                        const KeyObjectiveOptions& options, int* pairs) {
+  const int W = view.width, H = view.height;
+  auto foreground = [&](int x, int y) { return view.inImage(x, y) && view.surface_sample[y * W + x] >= 0; };
+  auto ill = [&](int x, int y) { return static_cast<double>(image.illuminance[y * W + x]); };
+  // One derivative of Ill along an axis: central where both neighbours are foreground.
+  auto derivative = [&](int x, int y, int dx, int dy) {
+    const bool a = foreground(x - dx, y - dy), b = foreground(x + dx, y + dy);
+    if (a && b) return 0.5 * (ill(x + dx, y + dy) - ill(x - dx, y - dy));
+    if (b) return ill(x + dx, y + dy) - ill(x, y);
+    if (a) return ill(x, y) - ill(x - dx, y - dy);
+    return 0.0;
+  };
+  std::vector<double> ds, dv, w;
+  std::vector<std::array<double, 3>> found(static_cast<std::size_t>(W) * H, {0.0, 0.0, -1.0});
+  tbb::parallel_for(0, H, [&](int y) {
+    for (int x = 0; x < W; ++x) {
+      if (!foreground(x, y)) continue;
+      const double contrast = std::hypot(derivative(x, y, 1, 0), derivative(x, y, 0, 1));
+      if (contrast < options.contour_min_contrast) continue;
+      const std::size_t p = static_cast<std::size_t>(y) * W + x;
+      const ViewSample& s = view.samples.samples[view.surface_sample[p]];
+      glm::dvec3 occluder;
+      if (!findOccluder(*view.volume, glm::dvec3(s.position), to_light, &occluder)) continue;
+      const glm::dvec3 iv = view.project(occluder);
+      if (iv.z <= 0.0) continue;
+      const double length = std::hypot(iv.x - (x + 0.5), iv.y - (y + 0.5));  // perceived d_s, pixels
+      if (length < options.min_shadow_length_px) continue;
+      const int cx = static_cast<int>(std::floor(iv.x)), cy = static_cast<int>(std::floor(iv.y));
+      double caster_depth = iv.z;  // geometric, when the caster is not required to be seen
+      if (foreground(cx, cy)) {
+        const double seen = view.samples.pixels[static_cast<std::size_t>(cy) * W + cx].depth;
+        const bool visible = std::abs(seen - iv.z) <= options.caster_depth_tolerance_voxels * view.volume->minSpacing();
+        if (options.require_visible_caster && !visible) continue;
+        if (visible) caster_depth = seen;  // perceived depth: what the depth buffer shows there
+      } else if (options.require_visible_caster) {
+        continue;
+      }
+      const double receiver_depth = view.samples.pixels[p].depth;
+      const double jnd = justNoticeableDifference(perceivedLuminance8(image.luminance[p]));
+      found[p] = {length, receiver_depth - caster_depth, view.surface_transmittance[p] * contrast / jnd};  // Eq. 8
+    }
+  });
+  for (const auto& f : found) {
+    if (f[2] < 0.0) continue;
+    ds.push_back(f[0]);
+    dv.push_back(f[1]);
+    w.push_back(f[2]);
+  }
+  if (pairs) *pairs = static_cast<int>(ds.size());
+  const double r = std::abs(weightedPearson(ds, dv, w));  // Eq. 9
+  return options.fisher_guard ? fisherLowerBound(r, effectiveSampleSize(w)) : r;
+}
+
+double aerialPerception(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,
+                        const KeyObjectiveOptions& options, int* pixels) {
+  const glm::vec3 l(to_light);
+  std::vector<double> dep, logc, w;
+  for (std::size_t p = 0; p < view.samples.pixels.size(); ++p) {
+    // The opaque surface seen through the layer; with the literal reading, the pixel's
+    // surface (opacity 0.5) and every sample in front of it.
+    const int surface = options.aerial_translucent_only ? view.opaque_sample[p] : view.surface_sample[p];
+    if (surface < 0) continue;
+    const PixelComposite& px = view.samples.pixels[p];
+    const std::uint32_t end = static_cast<std::uint32_t>(surface);
+    double veil = 0.0, transmittance = 1.0, wsum = 0.0;
+    glm::dvec3 mean(0.0), mean_sq(0.0);
+    int layer_samples = 0;
+    auto material = [&](const ViewSample& s) {
+      const glm::dvec3 lab = linearRgbToLab(glm::dvec3(s.color));
+      return glm::dvec3(lab.y / 128.0, lab.z / 128.0, s.alpha);
+    };
+    for (std::uint32_t k = px.first_sample; k < end; ++k) {
+      if (options.aerial_translucent_only && !view.translucent[k]) continue;
+      const ViewSample& s = view.samples.samples[k];
+      veil += static_cast<double>(s.visibility) * ill[k] * sampleRatio(s, l);
+      transmittance *= 1.0 - s.alpha;
+      const glm::dvec3 m = material(s);
+      mean += static_cast<double>(s.visibility) * m;
+      mean_sq += static_cast<double>(s.visibility) * m * m;
+      wsum += s.visibility;
+      ++layer_samples;
+    }
+    if (layer_samples == 0) continue;
+    const ViewSample& s = view.samples.samples[surface];
+    const glm::dvec3 m = material(s);
+    mean += static_cast<double>(s.visibility) * m;
+    mean_sq += static_cast<double>(s.visibility) * m * m;
+    wsum += s.visibility;
+    if (wsum <= 0.0) continue;
+    mean /= wsum;
+    const glm::dvec3 var = glm::max(mean_sq / wsum - mean * mean, glm::dvec3(0.0));
+    const double surface_seen = static_cast<double>(ill[surface]) * sampleRatio(s, l) * transmittance;
+    dep.push_back(layer_samples * view.step_world);
+    logc.push_back(std::log1p(veil / std::max(surface_seen, 1e-6)));
+    w.push_back(1.0 / (var.x + var.y + var.z + 1e-3));
+  }
+  if (pixels) *pixels = static_cast<int>(dep.size());
+  const double r = weightedPearson(dep, logc, w);  // Eq. 10
+  return options.aerial_clamp ? std::max(0.0, r) : r;
+}
+
+KeyLightTerms evaluateKeyLight(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,
+                               const KeyObjectiveOptions& options) {
+  KeyLightTerms t;
+  t.local = localShapePerception(view.samples, ill, to_light, view.camera.position, options.jnd, options.local);
+  const CandidateImage image = candidateImage(view, ill, to_light);
+  t.shadow = shadowPerception(view, image, to_light, options, &t.shadow_pairs);
+  t.aerial = aerialPerception(view, ill, to_light, options, &t.aerial_pixels);
+  t.key = t.local * (options.alpha * t.shadow + (1.0 - options.alpha) * t.aerial);  // Eq. 3
+  return t;
+}
+
+}  // namespace keylight

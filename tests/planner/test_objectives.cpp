@@ -1,0 +1,194 @@
+// Perception objectives on analytic scenes with known behaviour.
+
+#include <keylight/planner/key_objective.h>
+#include <keylight/planner/objectives.h>
+#include <keylight/planner/perception.h>
+#include <keylight/render/classified_volume.h>
+#include <keylight/render/light_volume.h>
+#include <keylight/render/ray_caster.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "analytic_scenes.h"
+
+namespace keylight {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TEST(Perception, JustNoticeableDifferenceFollowsEq2) {
+  // log10(dL / L) = 1 - 3/8 log10 L.
+  for (double L : {1.0, 10.0, 100.0, 256.0}) {
+    EXPECT_NEAR(std::log10(justNoticeableDifference(L) / L), 1.0 - 0.375 * std::log10(L), 1e-12);
+  }
+  EXPECT_EQ(justNoticeableDifference(0.2), justNoticeableDifference(1.0));  // clamped to [1, 256]
+  EXPECT_EQ(perceivedLuminance8(2.0), 256.0);
+}
+
+TEST(Perception, LocalShapeWeightVanishesUnderAHeadlightOnAFacingSurface) {
+  const glm::dvec3 n(0, 0, 1), v(0, 0, 1);
+  const LocalShapeReading literal{false, false, 0.05};
+  EXPECT_NEAR(localShapeWeight(tangentAngles(n, v, v), literal), 0.0, 1e-12);  // sin a_ln = 0
+  // Tilting the light raises w_l with |sin a_ln| (facing surface: the root is 1).
+  double previous = 0.0;
+  for (double lat : {0.2, 0.5, 0.8, 1.1}) {
+    const glm::dvec3 l(std::sin(lat), 0.0, std::cos(lat));
+    const double w = localShapeWeight(tangentAngles(n, l, v), literal);
+    EXPECT_NEAR(w, std::sin(lat), 1e-9);
+    EXPECT_GT(w, previous);
+    previous = w;
+  }
+}
+
+TEST(Perception, ReadingsHandleSilhouettesAndAttachedShadow) {
+  // A surface seen almost edge-on: the literal 1 / cos a_vn factor blows up (up to the
+  // clamp); the tangent-plane reading stays bounded by |sin a_ln|.
+  const glm::dvec3 n(1, 0, 0), v = glm::normalize(glm::dvec3(0.02, 0, 1)), l = glm::normalize(glm::dvec3(1, 1, 1));
+  const TangentAngles a = tangentAngles(n, l, v);
+  const double literal = localShapeWeight(a, {false, false, 0.05});
+  const double tangent = localShapeWeight(a, {false, true, 0.05});
+  EXPECT_GT(literal, 5.0 * a.sin_ln);
+  EXPECT_LE(tangent, a.sin_ln + 1e-12);
+  // Attached shadow: light behind the surface.
+  const TangentAngles behind = tangentAngles(n, glm::normalize(glm::dvec3(-1, 1, 0)), v);
+  EXPECT_EQ(localShapeWeight(behind, {true, true, 0.05}), 0.0);
+  EXPECT_GT(localShapeWeight(behind, {false, true, 0.05}), 0.0);
+}
+
+// An opaque bumpy surface z = h(x, y) seen head-on from above.
+struct BumpyScene {
+  Volume volume = test::makeVolume({64, 64, 40}, glm::dvec3(1.0), [](const glm::dvec3& p) {
+    const double h = 16.0 + 0.8 * std::sin(2 * kPi * p.x / 16.0) * std::sin(2 * kPi * p.y / 16.0);
+    return static_cast<float>(std::clamp(0.5 + 0.5 * (h - p.z), 0.0, 1.0));
+  });
+  ClassifiedVolume classified = classifyVolume(volume, test::stepTransferFunction(0.95));
+  ExtinctionGrid grid = buildExtinctionGrid(classified, 64);
+  Camera camera;
+  RenderResult view;
+  BumpyScene() {
+    camera.focal_point = volume.center();
+    camera.position = volume.center() + glm::dvec3(0.0, 0.0, 300.0);
+    camera.view_up = {0.0, 1.0, 0.0};
+    camera.view_angle_deg = 10.0;
+    RayCastSettings rs;
+    rs.width = rs.height = 64;
+    rs.collect_samples = true;
+    view = renderVolume(classified, camera, {{lightPreset("headlight")[0], nullptr}}, rs);
+  }
+  double localShape(double lon, double lat, JndReading jnd, const LocalShapeReading& reading) const {
+    const glm::dvec3 l = worldLightDirection(camera, {lon, lat});
+    const LightVolume lv = buildLightVolume(grid, l, kPi / 3);
+    const std::vector<float> ill = sampleIlluminance(*view.samples, lv, 2.0);
+    return localShapePerception(*view.samples, ill, l, camera.position, jnd, reading);
+  }
+};
+
+TEST(Objectives, LocalShapeIsNearZeroUnderAHeadlightAndGrowsWithLatitude) {
+  const BumpyScene scene;
+  for (const JndReading jnd : {JndReading::PerPixel, JndReading::PerSample}) {
+    for (const LocalShapeReading& reading : {LocalShapeReading{}, LocalShapeReading{false, false, 0.05}}) {
+      std::vector<double> c;
+      for (double lat_deg : {0.0, 15.0, 30.0, 45.0}) c.push_back(scene.localShape(0.3, lat_deg * kPi / 180.0, jnd, reading));
+      EXPECT_LT(c[0], 0.35 * c[3]);
+      for (std::size_t i = 1; i < c.size(); ++i) EXPECT_GT(c[i], c[i - 1]) << "latitude step " << i;
+    }
+  }
+}
+
+TEST(Objectives, LocalShapeRejectsMismatchedInputs) {
+  const BumpyScene scene;
+  std::vector<float> too_short(3, 1.0f);
+  EXPECT_THROW(localShapePerception(*scene.view.samples, too_short, {0, 0, 1}, scene.camera.position,
+                                    JndReading::PerPixel, {}),
+               std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace keylight
+
+namespace keylight {
+namespace {
+
+// A sphere above a plane, seen obliquely from above: a cast shadow is visible only when
+// the light comes from the side.
+struct ShadowScene {
+  Volume volume = test::sphereAbovePlane({64, 64, 48}, {32.0, 32.0, 26.0}, 8.0, 8.0);
+  ClassifiedVolume classified = classifyVolume(volume, test::stepTransferFunction(0.95));
+  ExtinctionGrid grid = buildExtinctionGrid(classified, 64);
+  ViewContext view;
+  ShadowScene() {
+    Camera camera;
+    camera.focal_point = {32.0, 32.0, 16.0};
+    camera.position = camera.focal_point + 220.0 * glm::normalize(glm::dvec3(0.0, -0.6, 1.0));
+    camera.view_up = {0.0, 0.0, 1.0};
+    camera.view_angle_deg = 20.0;
+    view = makeViewContext(classified, camera, ViewContextSettings{96, 96, 0.5, 1.5});
+  }
+  KeyLightTerms terms(double lon_deg, double lat_deg, const KeyObjectiveOptions& options) const {
+    const glm::dvec3 l = worldLightDirection(view.camera, {lon_deg * kPi / 180.0, lat_deg * kPi / 180.0});
+    const LightVolume lv = buildLightVolume(grid, l, kPi / 3);
+    const std::vector<float> ill = sampleIlluminance(view.samples, lv, 2.0);
+    return evaluateKeyLight(view, ill, l, options);
+  }
+};
+
+TEST(Objectives, ShadowTermFavoursASideLightOverTheHeadlight) {
+  const ShadowScene scene;
+  const KeyLightTerms head = scene.terms(0.0, 0.0, KeyObjectiveOptions::defaults());
+  const KeyLightTerms side = scene.terms(0.0, 45.0, KeyObjectiveOptions::defaults());
+  EXPECT_GT(side.shadow_pairs, 20);
+  EXPECT_GT(side.shadow, head.shadow + 0.2);
+  EXPECT_LE(side.shadow, 1.0);
+  // The term varies with the light direction (NOTES.md: a reading that makes it
+  // constant is wrong).
+  const KeyLightTerms other = scene.terms(90.0, 30.0, KeyObjectiveOptions::defaults());
+  EXPECT_NE(other.shadow, side.shadow);
+}
+
+TEST(Objectives, AerialTermIsZeroForAnOpaqueSceneAndPositiveBehindATranslucentSlab) {
+  const ShadowScene opaque;
+  const KeyLightTerms t = opaque.terms(30.0, 30.0, KeyObjectiveOptions::defaults());
+  EXPECT_EQ(t.aerial_pixels, 0);
+  EXPECT_EQ(t.aerial, 0.0);
+
+  // An opaque floor under a translucent wedge (thicker toward +x), seen from above: the
+  // deeper the translucent material in front, the more the floor's contrast drops.
+  const Volume v = test::makeVolume({64, 64, 48}, glm::dvec3(1.0), [](const glm::dvec3& p) {
+    if (p.z <= 10.0) return 1.0f;
+    const double top = 24.0 + 16.0 * p.x / 63.0;
+    return (p.z >= 18.0 && p.z <= top) ? 0.3f : 0.0f;
+  });
+  TransferFunction tf = test::stepTransferFunction(0.95);
+  tf.opacity = {{0.0, 0.0, 0.5, 0.0}, {0.25, 0.0, 0.5, 0.0}, {0.3, 0.04, 0.5, 0.0}, {0.35, 0.04, 0.5, 0.0},
+                {0.9, 0.95, 0.5, 0.0}};
+  const ClassifiedVolume cv = classifyVolume(v, tf);
+  Camera camera;
+  camera.focal_point = {32.0, 32.0, 20.0};
+  camera.position = {32.0, 32.0, 260.0};
+  camera.view_up = {0.0, 1.0, 0.0};
+  camera.view_angle_deg = 12.0;
+  const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{64, 64, 0.5, 1.5});
+  const ExtinctionGrid grid = buildExtinctionGrid(cv, 64);
+  const glm::dvec3 l = worldLightDirection(camera, {0.5, 0.6});
+  const LightVolume lv = buildLightVolume(grid, l, kPi / 3);
+  const std::vector<float> ill = sampleIlluminance(view.samples, lv, 2.0);
+  int pixels = 0;
+  const double aerial = aerialPerception(view, ill, l, KeyObjectiveOptions::defaults(), &pixels);
+  EXPECT_GT(pixels, 100);
+  EXPECT_GT(aerial, 0.3);
+}
+
+TEST(Objectives, KeyObjectiveCombinesTheTermsAsEq3) {
+  const ShadowScene scene;
+  KeyObjectiveOptions options;
+  options.alpha = 0.25;
+  const KeyLightTerms t = scene.terms(20.0, 40.0, options);
+  EXPECT_NEAR(t.key, t.local * (0.25 * t.shadow + 0.75 * t.aerial), 1e-9 * std::abs(t.key) + 1e-12);
+  EXPECT_GT(t.local, 0.0);
+}
+
+}  // namespace
+}  // namespace keylight
