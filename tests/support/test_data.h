@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <string>
 
+#include <unistd.h>
+
 namespace keylight::test {
 
 // KEYLIGHT_DATA_DIR if set, else ../shared/data beside the source tree.
@@ -18,10 +20,12 @@ inline std::filesystem::path cliPath() {
   return KEYLIGHT_CLI_PATH;
 }
 
-// A fresh empty folder under the system temp folder, unique per test.
+// A fresh empty folder under the system temp folder, unique per process and call (ctest
+// runs tests in parallel processes, so the name carries the process id).
 inline std::filesystem::path scratchDir(const std::string& name) {
-  auto dir = std::filesystem::temp_directory_path() / ("keylight-test-" + name + "-" +
-                                                       std::to_string(std::rand()));
+  static int counter = 0;
+  auto dir = std::filesystem::temp_directory_path() /
+             ("keylight-test-" + name + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
