@@ -10,10 +10,17 @@
 #include <keylight/render/scene.h>
 #include <keylight/render/volume_io.h>
 
+#include <keylight/planner/key_search.h>
+#include <keylight/planner/landscape_image.h>
+#include <keylight/planner/view_context.h>
+
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 
+#include <atomic>
 #include <chrono>
+#include <fstream>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -122,6 +129,102 @@ int runRender(const RenderOptions& opt) {
   return 0;
 }
 
+struct PlanOptions {
+  std::string scene;
+  std::string output;
+  std::string landscape;
+  std::string slice;
+  bool accurate = false;
+  bool literal = false;
+  int key_n = 7;
+  int view_size = 128;
+  bool quiet = false;
+};
+
+// Writes the key-light slice as raw little-endian float32 (latitude-major) plus a JSON
+// header beside it (docs/file-formats.md "Objective slice").
+void writeSlice(const std::string& prefix, const KeySlice& slice) {
+  const fs::path raw = prefix + ".raw", header = prefix + ".json";
+  writeFileAtomically(raw, [&](const fs::path& tmp) {
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f || std::fwrite(slice.value.data(), sizeof(float), slice.value.size(), f) != slice.value.size()) {
+      if (f) std::fclose(f);
+      throw std::runtime_error(raw.string() + ": cannot write");
+    }
+    if (std::fclose(f) != 0) throw std::runtime_error(raw.string() + ": cannot write");
+  });
+  const SphericalGrid& g = slice.grid;
+  const LonLat best = g.node(slice.best);
+  const nlohmann::json j = {{"data_file", raw.filename().string()}, {"type", "float32"}, {"endian", "little"},
+                            {"layout", "value[lat_index * lon_count + lon_index]"},
+                            {"lon_count", g.lon_count}, {"lat_count", g.lat_count},
+                            {"lon_min_deg", g.lon_min * 180.0 / 3.14159265358979323846},
+                            {"lat_min_deg", g.lat_min * 180.0 / 3.14159265358979323846},
+                            {"step_deg", g.step * 180.0 / 3.14159265358979323846},
+                            {"optimum", {{"index", slice.best}, {"longitude", best.lon * 180.0 / 3.14159265358979323846},
+                                         {"latitude", best.lat * 180.0 / 3.14159265358979323846},
+                                         {"value", slice.value[slice.best]}}}};
+  writeFileAtomically(header, [&](const fs::path& tmp) {
+    std::ofstream out(tmp);
+    out << j.dump(1) << "\n";
+    if (!out) throw std::runtime_error(header.string() + ": cannot write");
+  });
+}
+
+int runPlan(const PlanOptions& opt) {
+  using Clock = std::chrono::steady_clock;
+  checkOutputPath(opt.output, {".json"});
+  if (!opt.landscape.empty()) checkOutputPath(opt.landscape, {".png"});
+  if (!opt.slice.empty()) checkOutputPath(opt.slice + ".raw", {".raw"});
+  const Scene scene = loadScene(opt.scene);
+  const Volume volume = readVolume(scene.volume_path);
+  ClassifiedVolume classified;
+  try {
+    classified = classifyVolume(volume, scene.transfer_function);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(scene.volume_path.string() + ": " + e.what());
+  }
+  const ExtinctionGrid extinction = buildExtinctionGrid(classified, scene.lighting.light_volume_resolution);
+  const Camera camera = sceneCamera(scene, volume);
+
+  const auto t0 = Clock::now();
+  const ViewContext view = makeViewContext(classified, camera, ViewContextSettings{opt.view_size, opt.view_size, scene.render.sample_step, 1.5});
+  const LightingModel model{&extinction, scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
+  const KeyObjectiveOptions options = opt.literal ? KeyObjectiveOptions::literal() : KeyObjectiveOptions::defaults();
+  const SphericalGrid grid = keyLightGrid(opt.key_n);
+  auto last_report = std::make_shared<std::atomic<long long>>(0);
+  const ProgressCallback progress = [&, last_report](int done, int total) {
+    if (opt.quiet) return;
+    const long long now = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0).count();
+    long long last = last_report->load();
+    if (done != total && now - last < 1000) return;
+    if (!last_report->compare_exchange_strong(last, now)) return;
+    const double eta = done > 0 ? (now / 1000.0) * (total - done) / done : 0.0;
+    std::fprintf(stderr, "\rkeylight: key light %d/%d candidates, ETA %.0f s   %s", done, total, eta, done == total ? "\n" : "");
+  };
+  const KeySlice slice = searchKeyLight(view, model, grid, options, opt.accurate ? SearchMode::Accurate : SearchMode::Simplified, progress);
+  const double key_s = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  const LonLat best = grid.node(slice.best);
+  std::vector<Light> rig = {Light{best, 1.0, LightRole::Key}};
+  writeFileAtomically(opt.output, [&](const fs::path& tmp) {
+    std::ofstream out(tmp);
+    out << rigToJson(rig).dump(1) << "\n";
+    if (!out) throw std::runtime_error(opt.output + ": cannot write");
+  });
+  if (!opt.landscape.empty()) writeLandscapePng(opt.landscape, grid, slice.value, slice.best);
+  if (!opt.slice.empty()) writeSlice(opt.slice, slice);
+
+  const KeyLightTerms& t = slice.terms[slice.best];
+  std::printf("key light: longitude %.1f, latitude %.1f (C_key %.4g = C_local %.4g x (%.2f C_shadow %.3f + %.2f C_aerial %.3f))\n",
+              best.lon * 180.0 / 3.14159265358979323846, best.lat * 180.0 / 3.14159265358979323846, t.key, t.local,
+              options.alpha, t.shadow, 1.0 - options.alpha, t.aerial);
+  std::printf("fill and detail lights: not yet planned (issue 3 in progress)\n");
+  std::printf("time: key %.3f s (%s, %d candidates), total %.3f s\n", key_s, opt.accurate ? "accurate" : "simplified",
+              grid.size(), key_s);
+  return 0;
+}
+
 int runInfo(const std::string& file, int bins) {
   const Volume volume = readVolume(file);
   std::cout << describeVolume(volume, file, bins);
@@ -147,6 +250,19 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   render_cmd->add_flag("-q,--quiet", render.quiet, "no timing line");
 
+  PlanOptions plan;
+  auto* plan_cmd = app.add_subcommand("plan", "design the lights for the scene's camera (key light: section 4.1)");
+  plan_cmd->add_option("scene", plan.scene, "scene JSON file")->required();
+  plan_cmd->add_option("-o,--output", plan.output, "rig JSON to write")->required();
+  plan_cmd->add_flag("--accurate", plan.accurate, "render a light volume per candidate instead of interpolating 8 basis directions");
+  plan_cmd->add_flag("--literal", plan.literal, "the paper's objective read literally (NOTES.md), for comparison");
+  plan_cmd->add_option("--landscape", plan.landscape, "PNG of the key-light objective over (longitude, latitude)");
+  plan_cmd->add_option("--slice", plan.slice, "write the key-light slice as PREFIX.raw + PREFIX.json");
+  plan_cmd->add_option("--key-n", plan.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
+  plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
+  plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
+  plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");
+
   std::string info_file;
   int bins = 16;
   auto* info_cmd = app.add_subcommand("info", "print a volume's size, type, spacing, range and histogram");
@@ -170,6 +286,7 @@ int main(int argc, char** argv) {
   try {
     if (*render_cmd) return runRender(render);
     if (*info_cmd) return runInfo(info_file, bins);
+    if (*plan_cmd) return runPlan(plan);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "keylight: error: %s\n", e.what());
     return 1;

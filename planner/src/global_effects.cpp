@@ -1,0 +1,81 @@
+#include <keylight/planner/global_effects.h>
+#include <keylight/planner/objectives.h>
+
+#include <tbb/parallel_for.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace keylight {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+LightVolume buildFor(const ViewContext& view, const LightingModel& model, LonLat direction) {
+  return buildLightVolume(*model.extinction, worldFromEye(view.frame, eyeVectorFromLonLat(direction)), model.aperture);
+}
+
+}  // namespace
+
+std::vector<float> accurateIlluminance(const ViewContext& view, const LightingModel& model, const glm::dvec3& to_light) {
+  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
+  const LightVolume lv = buildLightVolume(*model.extinction, to_light, model.aperture);
+  return sampleIlluminance(view.samples, lv, model.lookup_offset_cells);
+}
+
+BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model) {
+  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
+  // 13 directions: pole, six at pi/6, six at pi/3.
+  std::vector<LonLat> directions = {{0.0, 0.0}};
+  for (int k = 0; k < 6; ++k) directions.push_back({k * kPi / 3.0, kPi / 6.0});
+  for (int k = 0; k < 6; ++k) directions.push_back({k * kPi / 3.0, kPi / 3.0});
+  std::vector<std::vector<float>> ill(directions.size());
+  tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
+    ill[i] = sampleIlluminance(view.samples, buildFor(view, model, directions[i]), model.lookup_offset_cells);
+  });
+  BasisIlluminance basis;
+  for (int i = 0; i < 7; ++i) basis.ill[i] = std::move(ill[i]);
+  basis.ill[7].assign(view.samples.samples.size(), 0.0f);
+  for (int i = 7; i < 13; ++i)
+    for (std::size_t s = 0; s < basis.ill[7].size(); ++s) basis.ill[7][s] += ill[i][s] / 6.0f;
+  return basis;
+}
+
+BasisWeights basisWeights(LonLat direction) {
+  BasisWeights b;
+  const double lat = std::max(0.0, direction.lat);
+  // Longitude position on the ring of six: between ring nodes k0 and k0 + 1.
+  double u = std::fmod(direction.lon / (kPi / 3.0), 6.0);
+  if (u < 0.0) u += 6.0;
+  const int k0 = static_cast<int>(std::floor(u)) % 6, k1 = (k0 + 1) % 6;
+  const float f = static_cast<float>(u - std::floor(u));
+  if (lat >= kPi / 3.0) {
+    b.w[7] = 1.0f;
+  } else if (lat <= kPi / 6.0) {
+    const float t = static_cast<float>(lat / (kPi / 6.0));  // 0 at the pole
+    b.w[0] = 1.0f - t;
+    b.w[1 + k0] += t * (1.0f - f);
+    b.w[1 + k1] += t * f;
+  } else {
+    const float t = static_cast<float>((lat - kPi / 6.0) / (kPi / 6.0));  // 0 on the ring
+    b.w[1 + k0] += (1.0f - t) * (1.0f - f);
+    b.w[1 + k1] += (1.0f - t) * f;
+    b.w[7] = t;
+  }
+  return b;
+}
+
+std::vector<float> interpolatedIlluminance(const BasisIlluminance& basis, LonLat direction) {
+  const BasisWeights b = basisWeights(direction);
+  std::vector<float> out(basis.ill[0].size(), 0.0f);
+  for (int k = 0; k < 8; ++k) {
+    if (b.w[k] == 0.0f) continue;
+    const float w = b.w[k];
+    const std::vector<float>& src = basis.ill[k];
+    for (std::size_t s = 0; s < out.size(); ++s) out[s] += w * src[s];
+  }
+  return out;
+}
+
+}  // namespace keylight
