@@ -10,6 +10,7 @@
 #include <keylight/render/scene.h>
 #include <keylight/render/volume_io.h>
 
+#include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/landscape_image.h>
 #include <keylight/planner/view_context.h>
@@ -137,6 +138,7 @@ struct PlanOptions {
   bool accurate = false;
   bool literal = false;
   int key_n = 7;
+  int accessory_n = 5;
   int view_size = 128;
   bool quiet = false;
 };
@@ -202,11 +204,27 @@ int runPlan(const PlanOptions& opt) {
     const double eta = done > 0 ? (now / 1000.0) * (total - done) / done : 0.0;
     std::fprintf(stderr, "\rkeylight: key light %d/%d candidates, ETA %.0f s   %s", done, total, eta, done == total ? "\n" : "");
   };
-  const KeySlice slice = searchKeyLight(view, model, grid, options, opt.accurate ? SearchMode::Accurate : SearchMode::Simplified, progress);
+  const SearchMode mode = opt.accurate ? SearchMode::Accurate : SearchMode::Simplified;
+  BasisIlluminance basis;
+  if (mode == SearchMode::Simplified) basis = basisIlluminance(view, model);
+  const KeySlice slice = searchKeyLight(view, model, grid, options, mode, progress, &basis);
   const double key_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
   const LonLat best = grid.node(slice.best);
-  std::vector<Light> rig = {Light{best, 1.0, LightRole::Key}};
+  const Light key{best, 1.0, LightRole::Key};
+  const IlluminanceSource illuminance = [&](LonLat direction) {
+    return mode == SearchMode::Accurate
+               ? accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(direction)))
+               : interpolatedIlluminance(basis, direction);
+  };
+  AccessoryOptions accessory_options;
+  accessory_options.local = options.local;
+  const std::vector<float> key_ill = illuminance(best);
+  const AccessoryResult accessories =
+      planAccessoryLights(view, key, key_ill, illuminance, accessoryLightGrid(opt.accessory_n), accessory_options);
+  std::vector<Light> rig = {key};
+  for (const auto& f : accessories.fills) rig.push_back(f.light);
+  for (const auto& d : accessories.details) rig.push_back(d.light);
   writeFileAtomically(opt.output, [&](const fs::path& tmp) {
     std::ofstream out(tmp);
     out << rigToJson(rig).dump(1) << "\n";
@@ -219,9 +237,17 @@ int runPlan(const PlanOptions& opt) {
   std::printf("key light: longitude %.1f, latitude %.1f (C_key %.4g = C_local %.4g x (%.2f C_shadow %.3f + %.2f C_aerial %.3f))\n",
               best.lon * 180.0 / 3.14159265358979323846, best.lat * 180.0 / 3.14159265358979323846, t.key, t.local,
               options.alpha, t.shadow, 1.0 - options.alpha, t.aerial);
-  std::printf("fill and detail lights: not yet planned (issue 3 in progress)\n");
-  std::printf("time: key %.3f s (%s, %d candidates), total %.3f s\n", key_s, opt.accurate ? "accurate" : "simplified",
-              grid.size(), key_s);
+  for (const auto& f : accessories.fills)
+    std::printf("fill light: longitude %.1f, latitude %.1f, intensity %.3f (S_fill %.3f, P_fill %.4g)\n",
+                f.light.direction.lon * 180.0 / 3.14159265358979323846, f.light.direction.lat * 180.0 / 3.14159265358979323846,
+                f.light.intensity, f.terms.strength, f.terms.perceptibility);
+  for (const auto& d : accessories.details)
+    std::printf("detail light: longitude %.1f, latitude %.1f, intensity %.3f (S_detail %.3f, P_detail %.4g)\n",
+                d.light.direction.lon * 180.0 / 3.14159265358979323846, d.light.direction.lat * 180.0 / 3.14159265358979323846,
+                d.light.intensity, d.terms.strength, d.terms.perceptibility);
+  std::printf("time (%s): key %.3f s (%d candidates), fill %.3f s, detail %.3f s, total %.3f s\n",
+              opt.accurate ? "accurate" : "simplified", key_s, grid.size(), accessories.fill_seconds,
+              accessories.detail_seconds, key_s + accessories.fill_seconds + accessories.detail_seconds);
   return 0;
 }
 
@@ -259,6 +285,7 @@ int main(int argc, char** argv) {
   plan_cmd->add_option("--landscape", plan.landscape, "PNG of the key-light objective over (longitude, latitude)");
   plan_cmd->add_option("--slice", plan.slice, "write the key-light slice as PREFIX.raw + PREFIX.json");
   plan_cmd->add_option("--key-n", plan.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
+  plan_cmd->add_option("--accessory-n", plan.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
   plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
   plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");

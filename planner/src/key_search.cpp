@@ -8,14 +8,16 @@
 namespace keylight {
 
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
-                        const KeyObjectiveOptions& options, SearchMode mode, const ProgressCallback& progress) {
+                        const KeyObjectiveOptions& options, SearchMode mode, const ProgressCallback& progress,
+                        const BasisIlluminance* prebuilt_basis) {
   const auto start = std::chrono::steady_clock::now();
   KeySlice slice;
   slice.grid = grid;
   slice.value.assign(grid.size(), 0.0f);
   slice.terms.assign(grid.size(), KeyLightTerms{});
-  BasisIlluminance basis;
-  if (mode == SearchMode::Simplified) basis = basisIlluminance(view, model);
+  BasisIlluminance own_basis;
+  if (mode == SearchMode::Simplified && !prebuilt_basis) own_basis = basisIlluminance(view, model);
+  const BasisIlluminance& basis = prebuilt_basis ? *prebuilt_basis : own_basis;
   std::atomic<int> done{0};
   // Every candidate is independent and writes its own slot: the slice is the same for
   // any thread count.

@@ -1,3 +1,7 @@
 # Benchmarks: built with the project, run by hand (not part of ctest). See docs/benchmarks.md.
 add_executable(keylight_bench_render bench_render.cpp)
 target_link_libraries(keylight_bench_render PRIVATE keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+
+# Key-light objective landscapes, literal vs default readings (docs/objectives.md).
+add_executable(keylight_objective_landscapes objective_landscapes.cpp)
+target_link_libraries(keylight_objective_landscapes PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)

@@ -26,8 +26,9 @@ struct KeySlice {
   double seconds = 0.0;
 };
 
+// basis: the view's 13-volume basis for the simplified mode (built here when null).
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
                         const KeyObjectiveOptions& options, SearchMode mode,
-                        const ProgressCallback& progress = {});
+                        const ProgressCallback& progress = {}, const BasisIlluminance* basis = nullptr);
 
 }  // namespace keylight

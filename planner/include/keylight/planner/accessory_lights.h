@@ -1,0 +1,61 @@
+#pragma once
+// Accessory lights (sections 4.2, 4.3): fill lights change only the global effects (Ill),
+// detail lights only the local ones (ratio). Each is added one at a time, searched over
+// direction x intensity, until the gain is small or the global impression weakens.
+
+#include <keylight/planner/global_effects.h>
+#include <keylight/planner/key_objective.h>
+#include <keylight/planner/spherical_grid.h>
+#include <keylight/render/lights.h>
+
+#include <functional>
+#include <vector>
+
+namespace keylight {
+
+struct AccessoryOptions {
+  // Intensities tried for each accessory light, relative to the key light (intensity 1).
+  // A fill or detail light is weaker than the key by definition (photographic key:fill
+  // ratios run from 2:1 to 8:1), and both objectives grow with intensity, so the set is
+  // what bounds it.
+  std::vector<double> fill_intensities{0.125, 0.25, 0.375, 0.5};
+  std::vector<double> detail_intensities{0.125, 0.25, 0.375, 0.5};
+  double min_gain = 0.001;      // stop when C improves by less than this (relative)
+  double min_strength = 0.4;    // stop when S_fill / S_detail falls below this
+  int max_fill_lights = 3;
+  int max_detail_lights = 3;
+  double shadow_threshold = 0.2;  // S_fill over samples with Ill_key below this (Eq. 12)
+  double ratio_threshold = 0.2;   // S_detail over samples with ratio_key below this (Eq. 15)
+  LocalShapeReading local;        // readings for w_detail (as Eq. 6)
+};
+
+struct AccessoryTerms {
+  double strength = 1.0;        // S_fill (Eq. 12) or S_detail (Eq. 15)
+  double perceptibility = 0.0;  // P_fill (Eq. 13) or P_detail (Eq. 16)
+  double value = 0.0;           // C = S * P (Eq. 11 or 14)
+};
+
+struct AccessoryStep {
+  Light light;
+  AccessoryTerms terms;
+};
+
+struct AccessoryResult {
+  std::vector<AccessoryStep> fills;    // in the order they were added
+  std::vector<AccessoryStep> details;
+  AccessoryTerms fill_without;         // C_fill with the key light alone
+  AccessoryTerms detail_without;       // C_detail with no detail light
+  double fill_seconds = 0.0, detail_seconds = 0.0;
+};
+
+// Ill of a candidate accessory direction at the view's samples (accurate: a light volume;
+// simplified: interpolated from the basis).
+using IlluminanceSource = std::function<std::vector<float>(LonLat direction)>;
+
+// Fills first, then details given the key and fills (section 4.3: "The detail light is
+// finally configured based on both the key light and fill light").
+AccessoryResult planAccessoryLights(const ViewContext& view, const Light& key, std::span<const float> key_ill,
+                                    const IlluminanceSource& illuminance, const SphericalGrid& grid,
+                                    const AccessoryOptions& options);
+
+}  // namespace keylight

@@ -1,0 +1,112 @@
+// Fill and detail lights (sections 4.2, 4.3): the stop rules and the perceptibility terms.
+
+#include <keylight/planner/accessory_lights.h>
+#include <keylight/planner/global_effects.h>
+#include <keylight/planner/objectives.h>
+#include <keylight/render/classified_volume.h>
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "analytic_scenes.h"
+
+namespace keylight {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// A sphere above a plane seen obliquely, lit from the side: cast and attached shadows.
+struct Scene {
+  Volume volume = test::sphereAbovePlane({48, 48, 40}, {24.0, 24.0, 22.0}, 7.0, 7.0);
+  ClassifiedVolume classified = classifyVolume(volume, test::stepTransferFunction(0.95));
+  ExtinctionGrid grid = buildExtinctionGrid(classified, 48);
+  ViewContext view;
+  LightingModel model{&grid, kPi / 3, 2.0};
+  Light key{{0.3, 50.0 * kPi / 180.0}, 1.0, LightRole::Key};
+  Scene() {
+    Camera camera;
+    camera.focal_point = {24.0, 24.0, 14.0};
+    camera.position = camera.focal_point + 180.0 * glm::normalize(glm::dvec3(0.0, -0.7, 1.0));
+    camera.view_up = {0.0, 0.0, 1.0};
+    camera.view_angle_deg = 20.0;
+    view = makeViewContext(classified, camera, ViewContextSettings{48, 48, 0.5, 1.5});
+  }
+  IlluminanceSource source() const {
+    return [this](LonLat d) { return accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(d))); };
+  }
+  std::vector<float> keyIll() const { return source()(key.direction); }
+};
+
+TEST(AccessoryLights, StopRulesStop) {
+  const Scene scene;
+  const std::vector<float> key_ill = scene.keyIll();
+  const SphericalGrid grid = accessoryLightGrid(2);
+  AccessoryOptions options;
+  options.min_gain = 1e9;  // no light can gain that much
+  AccessoryResult r = planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options);
+  EXPECT_TRUE(r.fills.empty());
+  EXPECT_TRUE(r.details.empty());
+  options = AccessoryOptions{};
+  options.min_strength = 1.01;  // no correlation reaches it
+  r = planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options);
+  EXPECT_TRUE(r.fills.empty());
+  EXPECT_TRUE(r.details.empty());
+  options = AccessoryOptions{};
+  options.min_gain = -1.0;  // every candidate "gains": only the count limits stop it
+  options.max_fill_lights = 2;
+  options.max_detail_lights = 1;
+  r = planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options);
+  EXPECT_LE(r.fills.size(), 2u);
+  EXPECT_LE(r.details.size(), 1u);
+}
+
+TEST(AccessoryLights, AddedLightsImproveTheirObjectiveAndKeepTheirRoles) {
+  const Scene scene;
+  const std::vector<float> key_ill = scene.keyIll();
+  const AccessoryResult r =
+      planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), accessoryLightGrid(3), AccessoryOptions{});
+  double previous = r.fill_without.value;
+  for (const auto& f : r.fills) {
+    EXPECT_EQ(f.light.role, LightRole::Fill);
+    EXPECT_GE(f.terms.strength, 0.4);
+    EXPECT_GT(f.terms.value, previous);
+    EXPECT_LE(f.light.intensity, 0.5 + 1e-12);
+    previous = f.terms.value;
+  }
+  previous = r.detail_without.value;
+  for (const auto& d : r.details) {
+    EXPECT_EQ(d.light.role, LightRole::Detail);
+    EXPECT_GT(d.terms.value, previous);
+    previous = d.terms.value;
+  }
+}
+
+TEST(AccessoryLights, AFillNoDarkerThanTheKeyNeverLowersPerceptibility) {
+  // P_fill is measured on the normalised Ill_after = (Ill_key + I Ill_f) / (1 + I); a fill
+  // whose Ill is at least the key's at every sample raises Ill_after everywhere, so P_fill
+  // cannot fall, whatever its intensity. The fill's Ill here is the key's raised by a
+  // direction-dependent amount (and capped at 1), so the precondition holds exactly.
+  const Scene scene;
+  const std::vector<float> key_ill = scene.keyIll();
+  const IlluminanceSource brighter = [&](LonLat d) {
+    std::vector<float> ill = key_ill;
+    for (float& x : ill) x = std::min(1.0f, x + 0.3f * static_cast<float>(std::cos(d.lat)));
+    return ill;
+  };
+  for (double intensity : {0.125, 0.25, 0.5}) {
+    AccessoryOptions options;
+    options.fill_intensities = {intensity};
+    options.min_gain = -1.0;
+    options.min_strength = -1.0;
+    options.max_fill_lights = 1;
+    options.max_detail_lights = 0;
+    const AccessoryResult r =
+        planAccessoryLights(scene.view, scene.key, key_ill, brighter, accessoryLightGrid(2), options);
+    ASSERT_EQ(r.fills.size(), 1u);
+    EXPECT_GE(r.fills[0].terms.perceptibility, r.fill_without.perceptibility) << "intensity " << intensity;
+  }
+}
+
+}  // namespace
+}  // namespace keylight
