@@ -9,7 +9,8 @@ add_library(keylight_planner
   src/key_objective.cpp
   src/global_effects.cpp
   src/key_search.cpp
-  src/accessory_lights.cpp)
+  src/accessory_lights.cpp
+  src/simplified_evaluator.cpp)
 add_library(keylight::planner ALIAS keylight_planner)
 target_include_directories(keylight_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(keylight_planner PUBLIC keylight::render keylight::camera_paths glm::glm TBB::tbb)

@@ -6,6 +6,7 @@
 #include <keylight/render/image_io.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/lights.h>
+#include <keylight/render/overlay.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
 #include <keylight/render/volume_io.h>
@@ -62,6 +63,7 @@ struct RenderOptions {
   std::vector<std::string> lights;
   int threads = 0;
   bool quiet = false;
+  bool overlay = false, overlay_grids = false;
 };
 
 int runRender(const RenderOptions& opt) {
@@ -113,7 +115,13 @@ int runRender(const RenderOptions& opt) {
   // Both outputs or neither: the EXR first, and if the PNG then fails, the EXR goes too.
   if (!opt.exr.empty()) writeExr(opt.exr, image);
   try {
-    writePng(opt.output, image, scene.render.background);
+    std::vector<std::uint8_t> rgb = toSrgb8(image, scene.render.background);
+    if (opt.overlay || opt.overlay_grids) {
+      OverlayOptions overlay;
+      overlay.show_key_grid = overlay.show_accessory_grid = opt.overlay_grids;
+      drawLightOverlay(rgb, image.width, image.height, scene.lights, overlay);
+    }
+    writeImage8(opt.output, image.width, image.height, 3, rgb);
   } catch (...) {
     if (!opt.exr.empty()) removeQuietly(opt.exr);
     throw;
@@ -275,6 +283,8 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--light", render.lights, "a light as lon,lat,intensity[,role] (degrees; role key|fill|detail)");
   render_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   render_cmd->add_flag("-q,--quiet", render.quiet, "no timing line");
+  render_cmd->add_flag("--overlay", render.overlay, "draw the lights as arrows with their intensities in a corner gizmo");
+  render_cmd->add_flag("--overlay-grids", render.overlay_grids, "the overlay with the key (black) and accessory (blue) search grids (implies --overlay)");
 
   PlanOptions plan;
   auto* plan_cmd = app.add_subcommand("plan", "design the lights for the scene's camera (key light: section 4.1)");

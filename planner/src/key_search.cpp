@@ -1,9 +1,11 @@
 #include <keylight/planner/key_search.h>
+#include <keylight/planner/simplified_evaluator.h>
 
 #include <tbb/parallel_for.h>
 
 #include <atomic>
 #include <chrono>
+#include <optional>
 
 namespace keylight {
 
@@ -18,15 +20,19 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
   BasisIlluminance own_basis;
   if (mode == SearchMode::Simplified && !prebuilt_basis) own_basis = basisIlluminance(view, model);
   const BasisIlluminance& basis = prebuilt_basis ? *prebuilt_basis : own_basis;
+  std::optional<SimplifiedEvaluator> simplified;
+  if (mode == SearchMode::Simplified) simplified.emplace(view, basis, options);
   std::atomic<int> done{0};
   // Every candidate is independent and writes its own slot: the slice is the same for
   // any thread count.
   tbb::parallel_for(0, grid.size(), [&](int i) {
     const LonLat direction = grid.node(i);
     const glm::dvec3 to_light = grid.worldVector(i, view.frame);
-    const std::vector<float> ill = mode == SearchMode::Accurate ? accurateIlluminance(view, model, to_light)
-                                                                : interpolatedIlluminance(basis, direction);
-    slice.terms[i] = evaluateKeyLight(view, ill, to_light, options);
+    if (simplified) {
+      slice.terms[i] = simplified->evaluate(direction);
+    } else {
+      slice.terms[i] = evaluateKeyLight(view, accurateIlluminance(view, model, to_light), to_light, options);
+    }
     slice.value[i] = static_cast<float>(slice.terms[i].key);
     const int n = ++done;
     if (progress) progress(n, grid.size());

@@ -1,0 +1,241 @@
+#include <keylight/planner/simplified_evaluator.h>
+#include <keylight/planner/perception.h>
+#include <keylight/planner/weighted_stats.h>
+
+#include <cmath>
+#include <numbers>
+
+namespace keylight {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// The eye-frame direction each basis stands for, for its diffuse ratio; the mean basis
+// averages the ratios of its six directions.
+std::vector<std::vector<LonLat>> basisDirections() {
+  std::vector<std::vector<LonLat>> d(8);
+  d[0] = {{0.0, 0.0}};
+  for (int k = 0; k < 6; ++k) d[1 + k] = {{k * kPi / 3.0, kPi / 6.0}};
+  for (int k = 0; k < 6; ++k) d[7].push_back({k * kPi / 3.0, kPi / 3.0});
+  return d;
+}
+
+float ratioOf(const ViewSample& s, const glm::vec3& l) {
+  return glm::dot(s.normal, s.normal) > 0.0f ? std::max(0.0f, glm::dot(s.normal, l)) : 1.0f;
+}
+
+}  // namespace
+
+SimplifiedEvaluator::SimplifiedEvaluator(const ViewContext& view, const LightingModel& model,
+                                         const KeyObjectiveOptions& options, const SimplifiedSettings& settings)
+    : view_(&view), options_(options) {
+  prepare(basisIlluminance(view, model), settings);
+}
+
+SimplifiedEvaluator::SimplifiedEvaluator(const ViewContext& view, const BasisIlluminance& basis,
+                                         const KeyObjectiveOptions& options, const SimplifiedSettings& settings)
+    : view_(&view), options_(options) {
+  prepare(basis, settings);
+}
+
+void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const SimplifiedSettings& settings) {
+  const ViewContext& view = *view_;
+  const ViewSamples& vs = view.samples;
+  pixels_ = view.width * view.height;
+  const auto dirs = basisDirections();
+  std::array<std::vector<glm::vec3>, 8> to_light;
+  for (int k = 0; k < 8; ++k)
+    for (const LonLat& d : dirs[k]) to_light[k].push_back(glm::vec3(worldFromEye(view.frame, eyeVectorFromLonLat(d))));
+  auto basisRatio = [&](const ViewSample& s, int k) {
+    float r = 0.0f;
+    for (const auto& l : to_light[k]) r += ratioOf(s, l);
+    return r / static_cast<float>(to_light[k].size());
+  };
+
+  for (int k = 0; k < 8; ++k) {
+    pixel_ill_[k].assign(pixels_, 0.0f);
+    pixel_luminance_[k].assign(pixels_, 0.0f);
+  }
+  surface_position_.assign(pixels_, glm::vec3(0.0f));
+  const int S = settings.normal_table_size;
+  std::vector<std::array<double, 8>> table(static_cast<std::size_t>(S) * S, std::array<double, 8>{});
+  std::vector<glm::dvec3> table_normal(table.size(), glm::dvec3(0.0));
+
+  for (int p = 0; p < pixels_; ++p) {
+    const PixelComposite& px = vs.pixels[p];
+    if (view.surface_sample[p] >= 0) surface_position_[p] = vs.samples[view.surface_sample[p]].position;
+    double vis_sum = 0.0;
+    std::array<double, 8> ill_sum{}, lum{};
+    for (std::uint32_t i = px.first_sample; i < px.first_sample + px.sample_count; ++i) {
+      const ViewSample& s = vs.samples[i];
+      vis_sum += s.visibility;
+      for (int k = 0; k < 8; ++k) {
+        ill_sum[k] += static_cast<double>(s.visibility) * basis.ill[k][i];
+        lum[k] += static_cast<double>(s.visibility) * basis.ill[k][i] * basisRatio(s, k);  // Eq. 1
+      }
+    }
+    for (int k = 0; k < 8; ++k) {
+      pixel_ill_[k][p] = vis_sum > 0.0 ? static_cast<float>(ill_sum[k] / vis_sum) : 0.0f;
+      pixel_luminance_[k][p] = static_cast<float>(lum[k]);
+    }
+    // Normal table (Eq. 7's sum regrouped by normal).
+    for (std::uint32_t i = px.first_sample; i < px.first_sample + px.sample_count; ++i) {
+      const ViewSample& s = vs.samples[i];
+      if (glm::dot(s.normal, s.normal) == 0.0f) continue;
+      const glm::dvec3 ne = eyeFromWorld(view.frame, glm::dvec3(s.normal));
+      const double theta = std::acos(std::clamp(ne.z, -1.0, 1.0)), phi = std::atan2(ne.y, ne.x);
+      const int it = std::min(S - 1, static_cast<int>(theta / kPi * S));
+      const int ip = std::min(S - 1, static_cast<int>((phi + kPi) / (2.0 * kPi) * S));
+      const std::size_t b = static_cast<std::size_t>(it) * S + ip;
+      table_normal[b] += static_cast<double>(s.visibility) * glm::dvec3(s.normal);
+      for (int k = 0; k < 8; ++k) {
+        const double dl = options_.jnd == JndReading::PerPixel
+                              ? justNoticeableDifference(perceivedLuminance8(lum[k]))
+                              : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * basisRatio(s, k)));
+        table[b][k] += static_cast<double>(s.visibility) * basis.ill[k][i] / dl;
+      }
+    }
+    // Aerial pixels (Eq. 10), as aerialPerception reads them.
+    const int surface = options_.aerial_translucent_only ? view.opaque_sample[p] : view.surface_sample[p];
+    if (surface < 0) continue;
+    AerialPixel a{};
+    double transmittance = 1.0, wsum = 0.0;
+    glm::dvec3 mean(0.0), mean_sq(0.0);
+    int layer = 0;
+    auto material = [&](const ViewSample& s) {
+      const glm::dvec3 lab = linearRgbToLab(glm::dvec3(s.color));
+      return glm::dvec3(lab.y / 128.0, lab.z / 128.0, s.alpha);
+    };
+    for (std::uint32_t i = px.first_sample; i < static_cast<std::uint32_t>(surface); ++i) {
+      if (options_.aerial_translucent_only && !view.translucent[i]) continue;
+      const ViewSample& s = vs.samples[i];
+      for (int k = 0; k < 8; ++k) a.veil[k] += s.visibility * basis.ill[k][i] * basisRatio(s, k);
+      transmittance *= 1.0 - s.alpha;
+      const glm::dvec3 m = material(s);
+      mean += static_cast<double>(s.visibility) * m;
+      mean_sq += static_cast<double>(s.visibility) * m * m;
+      wsum += s.visibility;
+      ++layer;
+    }
+    if (layer == 0) continue;
+    const ViewSample& s = vs.samples[surface];
+    const glm::dvec3 m = material(s);
+    mean += static_cast<double>(s.visibility) * m;
+    mean_sq += static_cast<double>(s.visibility) * m * m;
+    wsum += s.visibility;
+    mean /= wsum;
+    const glm::dvec3 var = glm::max(mean_sq / wsum - mean * mean, glm::dvec3(0.0));
+    a.dep = layer * view.step_world;
+    a.weight = 1.0 / (var.x + var.y + var.z + 1e-3);
+    a.transmittance = transmittance;
+    a.surface_normal = s.normal;
+    for (int k = 0; k < 8; ++k) a.surface_ill[k] = basis.ill[k][surface];
+    aerial_.push_back(a);
+  }
+  for (std::size_t b = 0; b < table.size(); ++b) {
+    if (glm::length(table_normal[b]) == 0.0) continue;
+    bin_normal_.push_back(glm::normalize(table_normal[b]));
+    std::array<float, 8> sums{};
+    for (int k = 0; k < 8; ++k) sums[k] = static_cast<float>(table[b][k]);
+    bin_sum_.push_back(sums);
+  }
+}
+
+KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
+  const ViewContext& view = *view_;
+  const BasisWeights beta = basisWeights(direction);
+  int used[8], n_used = 0;
+  for (int k = 0; k < 8; ++k)
+    if (beta.w[k] != 0.0f) used[n_used++] = k;
+  const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(direction));
+  KeyLightTerms t;
+
+  // C_local from the normal table (Eq. 7), the eye ray taken as the view axis.
+  for (std::size_t b = 0; b < bin_normal_.size(); ++b) {
+    const double w = localShapeWeight(tangentAngles(bin_normal_[b], l, view.frame.back), options_.local);
+    if (w == 0.0) continue;
+    double sum = 0.0;
+    for (int j = 0; j < n_used; ++j) sum += beta.w[used[j]] * bin_sum_[b][used[j]];
+    t.local += w * sum;
+  }
+
+  // C_shadow on the depth buffer (Eqs. 8-9).
+  const int W = view.width, H = view.height;
+  std::vector<float> ill(pixels_, 0.0f), lum(pixels_, 0.0f);
+  for (int p = 0; p < pixels_; ++p) {
+    if (view.surface_sample[p] < 0) continue;
+    for (int j = 0; j < n_used; ++j) {
+      ill[p] += beta.w[used[j]] * pixel_ill_[used[j]][p];
+      lum[p] += beta.w[used[j]] * pixel_luminance_[used[j]][p];
+    }
+  }
+  auto fg = [&](int x, int y) { return view.inImage(x, y) && view.surface_sample[y * W + x] >= 0; };
+  auto derivative = [&](int x, int y, int dx, int dy) {
+    const bool a = fg(x - dx, y - dy), b = fg(x + dx, y + dy);
+    const double c = ill[y * W + x];
+    if (a && b) return 0.5 * (ill[(y + dy) * W + x + dx] - ill[(y - dy) * W + x - dx]);
+    if (b) return ill[(y + dy) * W + x + dx] - c;
+    if (a) return c - ill[(y - dy) * W + x - dx];
+    return 0.0;
+  };
+  std::vector<double> ds, dv, ws;
+  const double voxel = view.volume->minSpacing();
+  const double tolerance = options_.caster_depth_tolerance_voxels * voxel;
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      if (!fg(x, y)) continue;
+      const double contrast = std::hypot(derivative(x, y, 1, 0), derivative(x, y, 0, 1));
+      if (contrast < options_.contour_min_contrast) continue;
+      const int p = y * W + x;
+      const glm::dvec3 P(surface_position_[p]);
+      const double depth_p = view.samples.pixels[p].depth;
+      // One pixel's footprint at this depth, the march's step toward the light.
+      const double step = std::max(0.5 * voxel, 2.0 * depth_p * view.tan_half / H);
+      bool found = false;
+      glm::dvec3 q;
+      for (double s = 2.0 * voxel; s < 4.0 * W * step; s += step) {
+        q = view.project(P + s * l);
+        const int qx = static_cast<int>(std::floor(q.x)), qy = static_cast<int>(std::floor(q.y));
+        if (!view.inImage(qx, qy) || q.z <= 0.0) break;
+        if (!fg(qx, qy)) continue;
+        const double seen = view.samples.pixels[qy * W + qx].depth;
+        if (q.z >= seen - tolerance) {  // at or behind the visible surface: the caster
+          q = {q.x, q.y, seen};
+          found = true;
+          break;
+        }
+      }
+      if (!found) continue;
+      const double length = std::hypot(q.x - (x + 0.5), q.y - (y + 0.5));
+      if (length < options_.min_shadow_length_px) continue;
+      ds.push_back(length);
+      dv.push_back(depth_p - q.z);
+      ws.push_back(view.surface_transmittance[p] * contrast / justNoticeableDifference(perceivedLuminance8(lum[p])));
+    }
+  }
+  t.shadow_pairs = static_cast<int>(ds.size());
+  const double r = std::abs(weightedPearson(ds, dv, ws));
+  t.shadow = options_.fisher_guard ? fisherLowerBound(r, effectiveSampleSize(ws)) : r;
+
+  // C_aerial (Eq. 10).
+  std::vector<double> dep, logc, wa;
+  const glm::vec3 lf(l);
+  for (const AerialPixel& a : aerial_) {
+    double veil = 0.0, surface_ill = 0.0;
+    for (int j = 0; j < n_used; ++j) {
+      veil += beta.w[used[j]] * a.veil[used[j]];
+      surface_ill += beta.w[used[j]] * a.surface_ill[used[j]];
+    }
+    const float ratio = glm::dot(a.surface_normal, a.surface_normal) > 0.0f ? std::max(0.0f, glm::dot(a.surface_normal, lf)) : 1.0f;
+    dep.push_back(a.dep);
+    logc.push_back(std::log1p(veil / std::max(surface_ill * ratio * a.transmittance, 1e-6)));
+    wa.push_back(a.weight);
+  }
+  t.aerial_pixels = static_cast<int>(dep.size());
+  const double ra = weightedPearson(dep, logc, wa);
+  t.aerial = options_.aerial_clamp ? std::max(0.0, ra) : ra;
+  t.key = t.local * (options_.alpha * t.shadow + (1.0 - options_.alpha) * t.aerial);  // Eq. 3
+  return t;
+}
+
+}  // namespace keylight
