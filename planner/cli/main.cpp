@@ -229,7 +229,9 @@ int runPlan(const PlanOptions& opt) {
   accessory_options.local = options.local;
   const std::vector<float> key_ill = illuminance(best);
   const AccessoryResult accessories =
-      planAccessoryLights(view, key, key_ill, illuminance, accessoryLightGrid(opt.accessory_n), accessory_options);
+      mode == SearchMode::Accurate
+          ? planAccessoryLights(view, key, key_ill, illuminance, accessoryLightGrid(opt.accessory_n), accessory_options)
+          : planAccessoryLightsSimplified(view, basis, key, accessoryLightGrid(opt.accessory_n), accessory_options);
   std::vector<Light> rig = {key};
   for (const auto& f : accessories.fills) rig.push_back(f.light);
   for (const auto& d : accessories.details) rig.push_back(d.light);

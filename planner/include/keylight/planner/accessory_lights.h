@@ -53,9 +53,19 @@ struct AccessoryResult {
 using IlluminanceSource = std::function<std::vector<float>(LonLat direction)>;
 
 // Fills first, then details given the key and fills (section 4.3: "The detail light is
-// finally configured based on both the key light and fill light").
+// finally configured based on both the key light and fill light"). The accurate way:
+// every sum runs over the view's samples, and a candidate's Ill comes from `illuminance`
+// (a light volume per direction).
 AccessoryResult planAccessoryLights(const ViewContext& view, const Light& key, std::span<const float> key_ill,
                                     const IlluminanceSource& illuminance, const SphericalGrid& grid,
                                     const AccessoryOptions& options);
+
+// The simplified way (section 5): the fill terms run over pixels (visibility-weighted Ill
+// of each pixel, interpolated from the 8 basis directions), the detail terms over the
+// bins of the normal table (normal_table_size^2), with dL fixed at the key and fill
+// lighting.
+AccessoryResult planAccessoryLightsSimplified(const ViewContext& view, const BasisIlluminance& basis, const Light& key,
+                                              const SphericalGrid& grid, const AccessoryOptions& options,
+                                              int normal_table_size = 64);
 
 }  // namespace keylight
