@@ -184,7 +184,8 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       if (!fg(x, y)) continue;
-      const double contrast = std::hypot(derivative(x, y, 1, 0), derivative(x, y, 0, 1));
+      const double gx = derivative(x, y, 1, 0), gy = derivative(x, y, 0, 1);
+      const double contrast = std::sqrt(gx * gx + gy * gy);
       if (contrast < options_.contour_min_contrast) continue;
       const int p = y * W + x;
       const glm::dvec3 P(surface_position_[p]);
@@ -206,7 +207,7 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
         }
       }
       if (!found) continue;
-      const double length = std::hypot(q.x - (x + 0.5), q.y - (y + 0.5));
+      const double length = std::sqrt((q.x - (x + 0.5)) * (q.x - (x + 0.5)) + (q.y - (y + 0.5)) * (q.y - (y + 0.5)));
       if (length < options_.min_shadow_length_px) continue;
       ds.push_back(length);
       dv.push_back(depth_p - q.z);
