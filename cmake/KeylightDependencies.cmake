@@ -33,3 +33,8 @@ foreach(_oiio_target OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util)
     endforeach()
   endif()
 endforeach()
+
+# Cairo (Debian's libcairo2-dev, through pkg-config) draws the render overlay: anti-aliased
+# arrows and the intensities as text, which OpenImageIO cannot (no FreeType in Debian's build).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)

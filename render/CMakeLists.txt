@@ -9,9 +9,10 @@ add_library(keylight_render
   src/image_io.cpp
   src/scene.cpp
   src/classified_volume.cpp
-  src/renderer.cpp)
+  src/renderer.cpp
+  src/overlay.cpp)
 add_library(keylight::render ALIAS keylight_render)
 target_include_directories(keylight_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(keylight_render
   PUBLIC keylight::camera_paths glm::glm TBB::tbb nlohmann_json::nlohmann_json
-  PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR ZLIB::ZLIB)
+  PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR ZLIB::ZLIB PkgConfig::CAIRO)

@@ -7,7 +7,9 @@ pkgs=(cmake g++ make pkg-config
       nlohmann-json3-dev libcli11-dev zlib1g-dev libgtest-dev
       # Debian's CMake configs of OpenImageIO and Imath name files from these two;
       # without them find_package fails ("references the file ... but this file does not exist").
-      openimageio-tools python3-imath)
+      openimageio-tools python3-imath
+      # Cairo draws the render overlay (anti-aliased arrows and text); DejaVu gives its text a font.
+      libcairo2-dev fonts-dejavu-core)
 if [[ "${1:-}" == "--bench" ]]; then
   pkgs+=(python3-vtk9 python3-numpy xvfb xauth)
 fi

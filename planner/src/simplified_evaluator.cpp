@@ -3,6 +3,7 @@
 #include <keylight/planner/weighted_stats.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace keylight {
@@ -56,14 +57,19 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     pixel_ill_[k].assign(pixels_, 0.0f);
     pixel_luminance_[k].assign(pixels_, 0.0f);
   }
-  surface_position_.assign(pixels_, glm::vec3(0.0f));
+  surface_eye_.assign(pixels_, glm::vec3(0.0f));
+  depth_buffer_.assign(pixels_, std::numeric_limits<float>::infinity());
   const int S = settings.normal_table_size;
   std::vector<std::array<double, 8>> table(static_cast<std::size_t>(S) * S, std::array<double, 8>{});
   std::vector<glm::dvec3> table_normal(table.size(), glm::dvec3(0.0));
 
   for (int p = 0; p < pixels_; ++p) {
     const PixelComposite& px = vs.pixels[p];
-    if (view.surface_sample[p] >= 0) surface_position_[p] = vs.samples[view.surface_sample[p]].position;
+    if (view.surface_sample[p] >= 0) {
+      const glm::dvec3 e = glm::dvec3(vs.samples[view.surface_sample[p]].position) - view.camera.position;
+      surface_eye_[p] = glm::vec3(glm::dot(e, view.frame.right), glm::dot(e, view.frame.up), -glm::dot(e, view.frame.back));
+      depth_buffer_[p] = px.depth;
+    }
     double vis_sum = 0.0;
     std::array<double, 8> ill_sum{}, lum{};
     for (std::uint32_t i = px.first_sample; i < px.first_sample + px.sample_count; ++i) {
@@ -180,6 +186,8 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
   };
   std::vector<double> ds, dv, ws;
   const double voxel = view.volume->minSpacing();
+  const glm::dvec3 l_eye(glm::dot(l, view.frame.right), glm::dot(l, view.frame.up), -glm::dot(l, view.frame.back));
+  const double sx = 1.0 / (view.tan_half * static_cast<double>(W) / H), sy = 1.0 / view.tan_half;
   const double tolerance = options_.caster_depth_tolerance_voxels * voxel;
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
@@ -188,20 +196,23 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
       const double contrast = std::sqrt(gx * gx + gy * gy);
       if (contrast < options_.contour_min_contrast) continue;
       const int p = y * W + x;
-      const glm::dvec3 P(surface_position_[p]);
-      const double depth_p = view.samples.pixels[p].depth;
-      // One pixel's footprint at this depth, the march's step toward the light.
+      const double depth_p = depth_buffer_[p];
+      // March toward the light in eye coordinates (right, up, depth), one pixel's
+      // footprint at a time, projecting with one division per step.
       const double step = std::max(0.5 * voxel, 2.0 * depth_p * view.tan_half / H);
+      glm::dvec3 e = glm::dvec3(surface_eye_[p]) + 2.0 * voxel * l_eye;
+      const glm::dvec3 de = step * l_eye;
       bool found = false;
       glm::dvec3 q;
-      for (double s = 2.0 * voxel; s < 4.0 * W * step; s += step) {
-        q = view.project(P + s * l);
-        const int qx = static_cast<int>(std::floor(q.x)), qy = static_cast<int>(std::floor(q.y));
-        if (!view.inImage(qx, qy) || q.z <= 0.0) break;
-        if (!fg(qx, qy)) continue;
-        const double seen = view.samples.pixels[qy * W + qx].depth;
-        if (q.z >= seen - tolerance) {  // at or behind the visible surface: the caster
-          q = {q.x, q.y, seen};
+      for (int k = 0; k < 4 * W; ++k, e += de) {
+        if (e.z <= 1e-9) break;
+        const double inv = 1.0 / e.z;
+        const double qxf = (e.x * inv * sx + 1.0) * 0.5 * W, qyf = (1.0 - e.y * inv * sy) * 0.5 * H;
+        if (qxf < 0.0 || qyf < 0.0 || qxf >= W || qyf >= H) break;
+        const int qi = static_cast<int>(qyf) * W + static_cast<int>(qxf);
+        const float seen = depth_buffer_[qi];
+        if (e.z >= seen - tolerance) {  // at or behind the visible surface: the caster
+          q = {qxf, qyf, seen};
           found = true;
           break;
         }

@@ -5,3 +5,7 @@ target_link_libraries(keylight_bench_render PRIVATE keylight::render CLI11::CLI1
 # Key-light objective landscapes, literal vs default readings (docs/objectives.md).
 add_executable(keylight_objective_landscapes objective_landscapes.cpp)
 target_link_libraries(keylight_objective_landscapes PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+
+# Planner accuracy: simplified vs accurate planner, baselines with objective-free proxies (docs/accuracy.md).
+add_executable(keylight_bench_planner bench_planner.cpp)
+target_link_libraries(keylight_bench_planner PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)

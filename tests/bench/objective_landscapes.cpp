@@ -5,6 +5,14 @@
 // optima, and one JSON line per volume with both optima, every term at each optimum, how
 // much each term varies over the slice, and the run time.
 //
+// --evaluator picks how a node is scored: "simplified" (default) is searchKeyLight in
+// SearchMode::Simplified, i.e. the section-5 SimplifiedEvaluator (normal table, depth-
+// buffer shadow march, interpolated aerial terms); "interpolated" is evaluateKeyLight
+// (key_objective.cpp) on Ill interpolated from the 8 basis directions; "accurate"
+// (also --accurate) is evaluateKeyLight on one light volume per node, as searchKeyLight's
+// Accurate branch does. For the last two, Ill is computed once per node for both readings
+// and search_s is their common time.
+//
 // Contact sheet landscapes_NAME.png: 2 rows x 4 columns of writeLandscapePng pictures,
 // row 0 = literal, row 1 = default; columns C_local, C_shadow, C_aerial, C_key; 6 px grey
 // gaps. renders_NAME.png: headlight | key at the literal optimum | key at the default
@@ -15,6 +23,7 @@
 // reading there), terms.T.{min, max, range = max - min, range_share = range / max(|min|,
 // |max|), quantiles over the distinct directions, argmax}, shadow_pairs {min, max} over
 // the slice, search_s; render_proxies (relief, dark_share; see proxies()); time_s.
+// NAME_slices.json beside the pictures holds every term's whole slice per reading.
 
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/landscape_image.h>
@@ -33,6 +42,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
@@ -137,7 +147,9 @@ void writeSheet(const fs::path& file, const std::vector<Picture>& cells, int row
 // relief = mean image-space gradient of the displayed luminance (Rec. 709 Y of the linear
 // colour over black) over foreground pixels (opacity >= 0.5) whose dominant normal has
 // |n . v| >= 0.3; dark = share of foreground pixels whose lighting Ill * ratio (the
-// visibility-weighted means the renderer reports) is below 0.1 of full key illumination.
+// visibility-weighted means the renderer reports) is below 0.1 of full key illumination;
+// relief_relative = relief / mean displayed luminance over the same pixels (a Weber-like
+// contrast, so that a darker image does not score lower only for being darker).
 nlohmann::json proxies(const RenderResult& r, const Camera& camera) {
   const int W = r.width, H = r.height;
   auto fg = [&](int x, int y) { return x >= 0 && y >= 0 && x < W && y < H && r.opacity[y * W + x] >= 0.5f; };
@@ -145,7 +157,7 @@ nlohmann::json proxies(const RenderResult& r, const Camera& camera) {
     const glm::vec4& c = r.rgba[y * W + x];
     return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b;
   };
-  double grad_sum = 0.0;
+  double grad_sum = 0.0, lum_sum = 0.0;
   long relief_n = 0, fg_n = 0, dark_n = 0;
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
@@ -159,9 +171,12 @@ nlohmann::json proxies(const RenderResult& r, const Camera& camera) {
       if (std::abs(glm::dot(glm::normalize(n), ray.direction)) < 0.3) continue;
       if (!fg(x - 1, y) || !fg(x + 1, y) || !fg(x, y - 1) || !fg(x, y + 1)) continue;
       grad_sum += std::hypot(0.5 * (lum(x + 1, y) - lum(x - 1, y)), 0.5 * (lum(x, y + 1) - lum(x, y - 1)));
+      lum_sum += lum(x, y);
       ++relief_n;
     }
-  return {{"relief", relief_n ? grad_sum / relief_n : 0.0}, {"dark_share", fg_n ? double(dark_n) / fg_n : 0.0},
+  return {{"relief", relief_n ? grad_sum / relief_n : 0.0},
+          {"relief_relative", lum_sum > 0.0 ? grad_sum / lum_sum : 0.0},
+          {"dark_share", fg_n ? double(dark_n) / fg_n : 0.0},
           {"foreground_pixels", fg_n}};
 }
 
@@ -174,17 +189,24 @@ int main(int argc, char** argv) {
                                     "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
   int n = 5, threads = 2, view_size = 128, render_size = 256, cell = 6;
   bool accurate = false;
+  std::string evaluator = "simplified";
   std::string out_dir = "bench-out/landscapes";
   app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
   app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
   app.add_option("--n", n, "key grid step pi/2^n");
-  app.add_flag("--accurate", accurate, "one light volume per candidate instead of the 13-volume interpolation");
+  app.add_option("--evaluator", evaluator,
+                 "simplified: searchKeyLight(SearchMode::Simplified), the section-5 SimplifiedEvaluator; "
+                 "interpolated: evaluateKeyLight on Ill interpolated from the 8 basis directions; "
+                 "accurate: evaluateKeyLight on one light volume per candidate")
+      ->check(CLI::IsMember({"simplified", "interpolated", "accurate"}));
+  app.add_flag("--accurate", accurate, "same as --evaluator accurate");
   app.add_option("--threads", threads);
   app.add_option("--view", view_size, "planner view size (pixels, square)");
   app.add_option("--render", render_size, "render size (pixels, square)");
   app.add_option("--cell", cell, "landscape cell size (pixels)");
   app.add_option("--out", out_dir, "output folder");
   CLI11_PARSE(app, argc, argv);
+  if (accurate) evaluator = "accurate";
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   fs::create_directories(out_dir);
   const fs::path out(out_dir);
@@ -216,11 +238,46 @@ int main(int argc, char** argv) {
     };
     std::array<Reading, 2> readings = {Reading{"literal", KeyObjectiveOptions::literal(), {}},
                                        Reading{"default", KeyObjectiveOptions::defaults(), {}}};
-    const SearchMode mode = accurate ? SearchMode::Accurate : SearchMode::Simplified;
+    if (evaluator == "simplified") {
+      // The library's search as the planner runs it; one basis (13 light volumes) for both.
+      const BasisIlluminance basis = basisIlluminance(view, model);
+      for (auto& r : readings) r.slice = searchKeyLight(view, model, grid, r.options, SearchMode::Simplified, {}, &basis);
+    } else {
+      // evaluateKeyLight per node (key_objective.cpp), with Ill interpolated from the basis
+      // or from one light volume per node (searchKeyLight's Accurate branch), computed once
+      // per node for both readings.
+      const auto start = Clock::now();
+      BasisIlluminance basis;
+      if (evaluator == "interpolated") basis = basisIlluminance(view, model);
+      for (auto& r : readings) {
+        r.slice.grid = grid;
+        r.slice.value.assign(grid.size(), 0.0f);
+        r.slice.terms.assign(grid.size(), KeyLightTerms{});
+      }
+      tbb::parallel_for(0, grid.size(), [&](int i) {
+        const glm::dvec3 to_light = grid.worldVector(i, view.frame);
+        const std::vector<float> ill = evaluator == "accurate" ? accurateIlluminance(view, model, to_light)
+                                                               : interpolatedIlluminance(basis, grid.node(i));
+        for (auto& r : readings) {
+          r.slice.terms[i] = evaluateKeyLight(view, ill, to_light, r.options);
+          r.slice.value[i] = static_cast<float>(r.slice.terms[i].key);
+        }
+      });
+      for (auto& r : readings) {
+        r.slice.best = argmax(r.slice.value).index;
+        r.slice.seconds = seconds(start, Clock::now());  // both readings together
+      }
+    }
     nlohmann::json jr = nlohmann::json::object();
+    nlohmann::json slices = {{"volume", name}, {"mode", evaluator}, {"lon_count", grid.lon_count},
+                             {"lat_count", grid.lat_count}, {"step_deg", grid.step * kDeg},
+                             {"layout", "value[lat_index * lon_count + lon_index]"}};
     std::vector<Picture> landscape_cells;
     for (auto& r : readings) {
-      r.slice = searchKeyLight(view, model, grid, r.options, mode);
+      for (int k = 0; k < 4; ++k) slices[r.name][kTerms[k]] = termSlice(r.slice, k);
+      std::vector<int> pairs;
+      for (const auto& t : r.slice.terms) pairs.push_back(t.shadow_pairs);
+      slices[r.name]["shadow_pairs"] = pairs;
       nlohmann::json terms = nlohmann::json::object();
       for (int k = 0; k < 4; ++k) {
         const std::vector<float> v = termSlice(r.slice, k);
@@ -248,6 +305,10 @@ int main(int argc, char** argv) {
     jr["literal"]["at_other_optimum"] = termsJson(readings[0].slice.terms[readings[1].slice.best]);
     jr["default"]["at_other_optimum"] = termsJson(readings[1].slice.terms[readings[0].slice.best]);
     writeSheet(out / ("landscapes_" + name + ".png"), landscape_cells, 2, 4, 6);
+    {
+      std::ofstream f(out / (name + "_slices.json"));
+      f << slices.dump() << "\n";
+    }
     const auto t3 = Clock::now();
 
     // Renders: headlight, key at the literal optimum, key at the default optimum.
@@ -275,7 +336,7 @@ int main(int argc, char** argv) {
     const nlohmann::json line = {
         {"volume", name},
         {"grid", {{"n", n}, {"lon_count", grid.lon_count}, {"lat_count", grid.lat_count}, {"step_deg", grid.step * kDeg}}},
-        {"mode", accurate ? "accurate" : "simplified"},
+        {"mode", evaluator},
         {"view", view_size},
         {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
         {"readings", jr},

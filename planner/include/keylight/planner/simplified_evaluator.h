@@ -59,7 +59,10 @@ class SimplifiedEvaluator {
     std::array<float, 8> veil, surface_ill;
   };
   std::vector<AerialPixel> aerial_;
-  std::vector<glm::vec3> surface_position_;  // per pixel (valid where foreground)
+  // Per pixel: the surface sample in eye coordinates (right, up, depth), and the depth
+  // buffer (+inf where the ray meets nothing, so the march never stops there).
+  std::vector<glm::vec3> surface_eye_;
+  std::vector<float> depth_buffer_;
 };
 
 }  // namespace keylight

@@ -1,0 +1,526 @@
+// Planner accuracy benchmark (docs/accuracy.md): for each shared volume,
+//  1. the simplified planner (section 5) against the accurate one (a light volume per
+//     candidate): angle between the two key lights, regret of the simplified key under the
+//     accurate objective, mean absolute difference and SSIM of the two final rigs rendered
+//     at 512^2, and the time of each side (key, fill, detail, total; the paper's Table 1);
+//  2. baselines (headlight, lightkit, four, butterfly) against the planned rigs, with two
+//     proxies that do not use the objective (NOTES.md "Measured"): relief and detail lost
+//     in shadow, and the key objective's terms at each rig's key direction;
+//  3. one JSON line per volume (stdout and --json), full-size renders and contact sheets.
+//
+// Pictures (no text; OpenImageIO here has no FreeType), 6 px grey gaps:
+//  baselines_NAME.png  headlight | lightkit | four | butterfly | planned (simplified), 256^2
+//  accuracy_NAME.png   simplified rig | accurate rig | |difference| x 4 (sRGB), 256^2
+//  baselines_all.png   one row per volume (in --volumes order), the five columns above, 128^2
+//
+// SSIM is Wang et al. 2004 on Y = 0.2126 R + 0.7152 G + 0.0722 B of the 8-bit sRGB images,
+// 11x11 Gaussian window (sigma 1.5), C1 = (0.01 * 255)^2, C2 = (0.03 * 255)^2, over the
+// positions where the window lies inside the image ("valid"), averaged. The program checks
+// it at start: SSIM(img, img) = 1 and SSIM falls for added noise.
+
+#include <keylight/planner/accessory_lights.h>
+#include <keylight/planner/global_effects.h>
+#include <keylight/planner/key_objective.h>
+#include <keylight/planner/key_search.h>
+#include <keylight/planner/spherical_grid.h>
+#include <keylight/planner/view_context.h>
+#include <keylight/render/classified_volume.h>
+#include <keylight/render/image_io.h>
+#include <keylight/render/light_volume.h>
+#include <keylight/render/lights.h>
+#include <keylight/render/ray_caster.h>
+#include <keylight/render/renderer.h>
+#include <keylight/render/scene.h>
+#include <keylight/render/transfer_function.h>
+#include <keylight/render/volume_io.h>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <numbers>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using namespace keylight;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+// ---------------------------------------------------------------------------------------
+// 8-bit pictures, luminance, SSIM.
+
+struct Picture {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;
+};
+
+Picture pictureOf(const RenderResult& r) { return {r.width, r.height, toSrgb8(r, glm::dvec3(0.0))}; }
+
+// Y of the 8-bit sRGB values (0-255), the luminance the proxies and SSIM use.
+std::vector<double> luma8(const Picture& p) {
+  std::vector<double> y(static_cast<std::size_t>(p.width) * p.height);
+  for (std::size_t i = 0; i < y.size(); ++i)
+    y[i] = 0.2126 * p.rgb[3 * i] + 0.7152 * p.rgb[3 * i + 1] + 0.0722 * p.rgb[3 * i + 2];
+  return y;
+}
+
+// Separable Gaussian filter, "valid" mode: output (w - 10) x (h - 10).
+std::vector<double> gaussianValid(const std::vector<double>& in, int w, int h, int& ow, int& oh) {
+  constexpr int R = 5;
+  constexpr double sigma = 1.5;
+  std::array<double, 2 * R + 1> g{};
+  double sum = 0.0;
+  for (int i = -R; i <= R; ++i) sum += g[i + R] = std::exp(-0.5 * i * i / (sigma * sigma));
+  for (auto& v : g) v /= sum;
+  ow = w - 2 * R;
+  oh = h - 2 * R;
+  std::vector<double> tmp(static_cast<std::size_t>(ow) * h), out(static_cast<std::size_t>(ow) * oh);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < ow; ++x) {
+      double s = 0.0;
+      for (int k = 0; k <= 2 * R; ++k) s += g[k] * in[static_cast<std::size_t>(y) * w + x + k];
+      tmp[static_cast<std::size_t>(y) * ow + x] = s;
+    }
+  for (int y = 0; y < oh; ++y)
+    for (int x = 0; x < ow; ++x) {
+      double s = 0.0;
+      for (int k = 0; k <= 2 * R; ++k) s += g[k] * tmp[static_cast<std::size_t>(y + k) * ow + x];
+      out[static_cast<std::size_t>(y) * ow + x] = s;
+    }
+  return out;
+}
+
+// Mean SSIM (Wang, Bovik, Sheikh, Simoncelli 2004) of two luminance images on the 0-255 scale.
+double ssim(const std::vector<double>& a, const std::vector<double>& b, int w, int h) {
+  if (a.size() != b.size() || a.size() != static_cast<std::size_t>(w) * h || w < 11 || h < 11)
+    throw std::invalid_argument("ssim: images of different or too small size");
+  const double C1 = (0.01 * 255.0) * (0.01 * 255.0), C2 = (0.03 * 255.0) * (0.03 * 255.0);
+  std::vector<double> aa(a.size()), bb(a.size()), ab(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i) aa[i] = a[i] * a[i], bb[i] = b[i] * b[i], ab[i] = a[i] * b[i];
+  int ow = 0, oh = 0;
+  const auto ma = gaussianValid(a, w, h, ow, oh), mb = gaussianValid(b, w, h, ow, oh);
+  const auto maa = gaussianValid(aa, w, h, ow, oh), mbb = gaussianValid(bb, w, h, ow, oh),
+             mab = gaussianValid(ab, w, h, ow, oh);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < ma.size(); ++i) {
+    const double va = maa[i] - ma[i] * ma[i], vb = mbb[i] - mb[i] * mb[i], cov = mab[i] - ma[i] * mb[i];
+    sum += ((2.0 * ma[i] * mb[i] + C1) * (2.0 * cov + C2)) /
+           ((ma[i] * ma[i] + mb[i] * mb[i] + C1) * (va + vb + C2));
+  }
+  return sum / static_cast<double>(ma.size());
+}
+
+// Unit check of ssim(): identical images give 1, added noise lowers it (more noise, more),
+// a constant image against itself gives 1, and the measure is symmetric.
+nlohmann::json checkSsim() {
+  const int w = 96, h = 80;
+  std::vector<double> img(static_cast<std::size_t>(w) * h), noisy(img.size()), noisier(img.size());
+  std::mt19937 rng(12345);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      img[static_cast<std::size_t>(y) * w + x] = 128.0 + 60.0 * std::sin(x * 0.21) * std::cos(y * 0.13) + 0.5 * x;
+  for (std::size_t i = 0; i < img.size(); ++i) {
+    const double e = noise(rng);
+    noisy[i] = std::clamp(img[i] + 5.0 * e, 0.0, 255.0);
+    noisier[i] = std::clamp(img[i] + 20.0 * e, 0.0, 255.0);
+  }
+  const std::vector<double> flat(img.size(), 77.0);
+  const double same = ssim(img, img, w, h), n5 = ssim(img, noisy, w, h), n20 = ssim(img, noisier, w, h),
+               sym = ssim(noisy, img, w, h), flat_same = ssim(flat, flat, w, h);
+  const bool ok = std::abs(same - 1.0) < 1e-12 && std::abs(flat_same - 1.0) < 1e-12 && n5 < 0.99 && n20 < n5 &&
+                  std::abs(sym - n5) < 1e-12;
+  if (!ok) {
+    std::fprintf(stderr, "ssim unit check failed: same %.15g, noise5 %.6f, noise20 %.6f, sym %.6f, flat %.15g\n", same,
+                 n5, n20, sym, flat_same);
+    std::exit(3);
+  }
+  return {{"identical", same}, {"noise_sigma5", n5}, {"noise_sigma20", n20}, {"passed", ok}};
+}
+
+double meanAbsDiff(const Picture& a, const Picture& b) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < a.rgb.size(); ++i) s += std::abs(int(a.rgb[i]) - int(b.rgb[i]));
+  return s / static_cast<double>(a.rgb.size());
+}
+
+Picture absDiff(const Picture& a, const Picture& b, int gain) {
+  Picture d{a.width, a.height, std::vector<std::uint8_t>(a.rgb.size())};
+  for (std::size_t i = 0; i < a.rgb.size(); ++i)
+    d.rgb[i] = static_cast<std::uint8_t>(std::min(255, gain * std::abs(int(a.rgb[i]) - int(b.rgb[i]))));
+  return d;
+}
+
+// Box-filter reduction by an integer factor.
+Picture shrink(const Picture& p, int factor) {
+  if (factor <= 1) return p;
+  Picture q{p.width / factor, p.height / factor, {}};
+  q.rgb.resize(static_cast<std::size_t>(q.width) * q.height * 3);
+  for (int y = 0; y < q.height; ++y)
+    for (int x = 0; x < q.width; ++x)
+      for (int c = 0; c < 3; ++c) {
+        int s = 0;
+        for (int j = 0; j < factor; ++j)
+          for (int i = 0; i < factor; ++i) s += p.rgb[(static_cast<std::size_t>(y * factor + j) * p.width + x * factor + i) * 3 + c];
+        q.rgb[(static_cast<std::size_t>(y) * q.width + x) * 3 + c] = static_cast<std::uint8_t>((s + factor * factor / 2) / (factor * factor));
+      }
+  return q;
+}
+
+// Tiles rows x cols pictures (row-major, all cells the size of the largest) with `gap`
+// grey pixels between and around them.
+void writeSheet(const fs::path& file, const std::vector<Picture>& cells, int rows, int cols, int gap) {
+  int cw = 0, ch = 0;
+  for (const auto& c : cells) cw = std::max(cw, c.width), ch = std::max(ch, c.height);
+  const int W = cols * cw + (cols + 1) * gap, H = rows * ch + (rows + 1) * gap;
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(W) * H * 3, 96);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const std::size_t idx = static_cast<std::size_t>(r) * cols + c;
+      if (idx >= cells.size()) continue;
+      const Picture& p = cells[idx];
+      const int x0 = gap + c * (cw + gap), y0 = gap + r * (ch + gap);
+      for (int y = 0; y < p.height; ++y)
+        std::copy_n(&p.rgb[static_cast<std::size_t>(y) * p.width * 3], p.width * 3,
+                    &out[(static_cast<std::size_t>(y0 + y) * W + x0) * 3]);
+    }
+  writeImage8(file, W, H, 3, out);
+}
+
+// ---------------------------------------------------------------------------------------
+// Proxies (NOTES.md "Measured", last paragraph), on a rendered frame and the same view
+// rendered unshadowed and unshaded (Ill = 1, ratio = 1 everywhere):
+//  relief = mean |central-difference gradient| of the 8-bit sRGB luminance (0-255) over
+//    foreground pixels (opacity > 0.5) whose four neighbours are foreground too and whose
+//    normal faces the viewer, |n . v| >= 0.3 (v = the eye frame's back vector);
+//  dark_share = share of foreground pixels whose linear luminance is below 10 % of the
+//    unshadowed, unshaded rendering's at that pixel (detail lost in shadow).
+nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Camera& camera) {
+  const int W = r.width, H = r.height;
+  const glm::dvec3 v = eyeFrame(camera).back;
+  const std::vector<double> y8 = luma8(pictureOf(r));
+  auto fg = [&](int x, int y) { return x >= 0 && y >= 0 && x < W && y < H && r.opacity[y * W + x] > 0.5f; };
+  auto linY = [](const glm::vec4& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; };
+  double grad_sum = 0.0, luma_sum = 0.0;
+  long relief_n = 0, fg_n = 0, dark_n = 0, black_reference = 0;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      if (!fg(x, y)) continue;
+      const std::size_t p = static_cast<std::size_t>(y) * W + x;
+      ++fg_n;
+      luma_sum += y8[p];
+      const double ref = linY(full.rgba[p]);
+      if (ref <= 0.0) ++black_reference;
+      else if (linY(r.rgba[p]) < 0.1 * ref) ++dark_n;
+      const glm::dvec3 n(r.normal[p]);
+      if (glm::dot(n, n) <= 0.0) continue;
+      if (std::abs(glm::dot(glm::normalize(n), v)) < 0.3) continue;
+      if (!fg(x - 1, y) || !fg(x + 1, y) || !fg(x, y - 1) || !fg(x, y + 1)) continue;
+      const double gx = 0.5 * (y8[p + 1] - y8[p - 1]), gy = 0.5 * (y8[p + W] - y8[p - W]);
+      grad_sum += std::hypot(gx, gy);
+      ++relief_n;
+    }
+  return {{"relief", relief_n ? grad_sum / relief_n : 0.0},
+          {"dark_share", fg_n ? double(dark_n) / fg_n : 0.0},
+          {"mean_luma8", fg_n ? luma_sum / fg_n : 0.0},
+          {"foreground_pixels", fg_n},
+          {"relief_pixels", relief_n},
+          {"black_reference_pixels", black_reference}};
+}
+
+nlohmann::json termsJson(const KeyLightTerms& t) {
+  return {{"local", t.local}, {"shadow", t.shadow}, {"aerial", t.aerial}, {"key", t.key},
+          {"shadow_pairs", t.shadow_pairs}, {"aerial_pixels", t.aerial_pixels}};
+}
+
+nlohmann::json lonLatJson(LonLat d) { return {{"lon_deg", d.lon * kDeg}, {"lat_deg", d.lat * kDeg}}; }
+
+double angleDeg(LonLat a, LonLat b) {
+  const double c = glm::dot(eyeVectorFromLonLat(a), eyeVectorFromLonLat(b));
+  return std::acos(std::clamp(c, -1.0, 1.0)) * kDeg;
+}
+
+int nearestNode(const SphericalGrid& grid, LonLat d) {
+  int best = 0;
+  double best_angle = 1e9;
+  for (int i = 0; i < grid.size(); ++i) {
+    const double a = angleDeg(grid.node(i), d);
+    if (a < best_angle - 1e-12) best_angle = a, best = i;
+  }
+  return best;
+}
+
+nlohmann::json rigJson(const Light& key, const AccessoryResult& acc) {
+  nlohmann::json fills = nlohmann::json::array(), details = nlohmann::json::array();
+  for (const auto& f : acc.fills)
+    fills.push_back({{"dir", lonLatJson(f.light.direction)}, {"intensity", f.light.intensity},
+                     {"S", f.terms.strength}, {"P", f.terms.perceptibility}, {"C", f.terms.value}});
+  for (const auto& d : acc.details)
+    details.push_back({{"dir", lonLatJson(d.light.direction)}, {"intensity", d.light.intensity},
+                       {"S", d.terms.strength}, {"P", d.terms.perceptibility}, {"C", d.terms.value}});
+  return {{"key", lonLatJson(key.direction)}, {"fills", fills}, {"details", details}};
+}
+
+struct Plan {
+  KeySlice slice;
+  Light key;
+  AccessoryResult accessories;
+  std::vector<Light> rig;
+  double basis_s = 0.0, key_s = 0.0;
+  double total() const { return basis_s + key_s + accessories.fill_seconds + accessories.detail_seconds; }
+};
+
+nlohmann::json timesJson(const Plan& p) {
+  return {{"basis", p.basis_s}, {"key", p.key_s}, {"fill", p.accessories.fill_seconds},
+          {"detail", p.accessories.detail_seconds}, {"total", p.total()}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Planner accuracy: simplified vs accurate planner, and baseline rigs with objective-free proxies"};
+  std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
+  std::vector<std::string> names = {"neghip", "engine", "cthead", "boston_teapot",
+                                    "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
+  int key_n = 7, accessory_n = 5, accurate_key_n = -1, accurate_accessory_n = -1, threads = 0;
+  int view_size = 128, render_size = 512;
+  std::string out_dir = "bench-out/planner", json_file;
+  app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
+  app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
+  app.add_option("--key-n", key_n, "key grid step pi/2^n (both sides unless --accurate-key-n)")->check(CLI::Range(1, 9));
+  app.add_option("--accessory-n", accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
+  app.add_option("--accurate-key-n", accurate_key_n, "key grid of the accurate side (default --key-n)")->check(CLI::Range(1, 9));
+  app.add_option("--accurate-accessory-n", accurate_accessory_n, "accessory grid of the accurate side (default --accessory-n)")
+      ->check(CLI::Range(1, 8));
+  app.add_option("--view", view_size, "planner view size (pixels, square)");
+  app.add_option("--render", render_size, "render size (pixels, square)");
+  app.add_option("--threads", threads, "worker threads (0: all cores)");
+  app.add_option("--out", out_dir, "output folder (renders, rigs, sheets)");
+  app.add_option("--json", json_file, "JSON lines file (default OUT/planner-accuracy.json)");
+  CLI11_PARSE(app, argc, argv);
+  if (accurate_key_n < 0) accurate_key_n = key_n;
+  if (accurate_accessory_n < 0) accurate_accessory_n = accessory_n;
+  std::optional<tbb::global_control> limit;
+  if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+  fs::create_directories(out_dir);
+  const fs::path out(out_dir);
+  if (json_file.empty()) json_file = (out / "planner-accuracy.json").string();
+  if (fs::path(json_file).has_parent_path()) fs::create_directories(fs::path(json_file).parent_path());
+  std::ofstream json_out(json_file);
+  if (!json_out) {
+    std::cerr << json_file << ": cannot write\n";
+    return 1;
+  }
+
+  const nlohmann::json ssim_check = checkSsim();
+  std::fprintf(stderr, "ssim check: identical %.6f, noise sigma 5: %.4f, sigma 20: %.4f\n",
+               ssim_check["identical"].get<double>(), ssim_check["noise_sigma5"].get<double>(),
+               ssim_check["noise_sigma20"].get<double>());
+
+  const std::vector<std::string> presets = {"headlight", "lightkit", "four", "butterfly"};
+  std::vector<Picture> overall;
+
+  for (const auto& name : names) {
+    fs::path volume_file;
+    for (const auto& e : fs::directory_iterator(data_dir))
+      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) volume_file = e.path();
+    if (volume_file.empty()) {
+      std::cerr << "no volume " << name << " in " << data_dir << "\n";
+      return 1;
+    }
+    const auto t0 = Clock::now();
+    const Volume volume = readVolume(volume_file);
+    const TransferFunction tf = loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json"));
+    const ClassifiedVolume cv = classifyVolume(volume, tf);
+    const ExtinctionGrid extinction = buildExtinctionGrid(cv, 128);
+    const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
+    const auto t1 = Clock::now();
+    const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
+    const LightingModel model{&extinction, std::numbers::pi / 3.0, 2.0};
+    const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+    AccessoryOptions accessory_options;
+    accessory_options.local = options.local;
+    const auto t2 = Clock::now();
+    std::fprintf(stderr, "%s: prepared in %.1f s, view context %.1f s, %zu samples\n", name.c_str(), seconds(t0, t1),
+                 seconds(t1, t2), view.samples.samples.size());
+
+    auto toWorld = [&](LonLat d) { return worldFromEye(view.frame, eyeVectorFromLonLat(d)); };
+    auto finishRig = [](Plan& p) {
+      p.rig = {p.key};
+      for (const auto& f : p.accessories.fills) p.rig.push_back(f.light);
+      for (const auto& d : p.accessories.details) p.rig.push_back(d.light);
+    };
+
+    // Simplified planner (section 5).
+    Plan simp;
+    {
+      const auto a = Clock::now();
+      const BasisIlluminance basis = basisIlluminance(view, model);
+      const auto b = Clock::now();
+      simp.basis_s = seconds(a, b);
+      simp.slice = searchKeyLight(view, model, keyLightGrid(key_n), options, SearchMode::Simplified, {}, &basis);
+      simp.key_s = seconds(b, Clock::now());
+      simp.key = Light{simp.slice.grid.node(simp.slice.best), 1.0, LightRole::Key};
+      simp.accessories = planAccessoryLightsSimplified(view, basis, simp.key, accessoryLightGrid(accessory_n), accessory_options);
+      finishRig(simp);
+    }
+    std::fprintf(stderr, "%s: simplified plan %.2f s (key at %.1f, %.1f; %zu fills, %zu details)\n", name.c_str(),
+                 simp.total(), simp.key.direction.lon * kDeg, simp.key.direction.lat * kDeg, simp.accessories.fills.size(),
+                 simp.accessories.details.size());
+
+    // Accurate planner: a light volume per candidate.
+    Plan acc;
+    {
+      const auto a = Clock::now();
+      std::atomic<long long> last{0};
+      const ProgressCallback progress = [&](int done, int total) {
+        const long long now = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - a).count();
+        long long l = last.load();
+        if (done != total && now - l < 20000) return;
+        if (!last.compare_exchange_strong(l, now)) return;
+        std::fprintf(stderr, "%s: accurate key %d/%d, %.0f s\n", name.c_str(), done, total, now / 1000.0);
+      };
+      acc.slice = searchKeyLight(view, model, keyLightGrid(accurate_key_n), options, SearchMode::Accurate, progress);
+      acc.key_s = seconds(a, Clock::now());
+      acc.key = Light{acc.slice.grid.node(acc.slice.best), 1.0, LightRole::Key};
+      const IlluminanceSource source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
+      const std::vector<float> key_ill = source(acc.key.direction);
+      acc.accessories = planAccessoryLights(view, acc.key, key_ill, source, accessoryLightGrid(accurate_accessory_n),
+                                            accessory_options);
+      finishRig(acc);
+    }
+    std::fprintf(stderr, "%s: accurate plan %.1f s (key %.1f s at %.1f, %.1f; fill %.1f s, detail %.1f s)\n", name.c_str(),
+                 acc.total(), acc.key_s, acc.key.direction.lon * kDeg, acc.key.direction.lat * kDeg,
+                 acc.accessories.fill_seconds, acc.accessories.detail_seconds);
+
+    // Key comparison under the accurate objective.
+    const SphericalGrid& agrid = acc.slice.grid;
+    const double acc_max = acc.slice.value[acc.slice.best];
+    const int simp_node = nearestNode(agrid, simp.key.direction);  // the same node when the grids agree
+    const double regret_node = acc_max != 0.0 ? 1.0 - acc.slice.value[simp_node] / acc_max : 0.0;
+    const KeyLightTerms simp_exact =
+        evaluateKeyLight(view, accurateIlluminance(view, model, toWorld(simp.key.direction)), toWorld(simp.key.direction), options);
+    const double regret_exact = acc_max != 0.0 ? 1.0 - simp_exact.key / acc_max : 0.0;
+    const double key_angle = angleDeg(simp.key.direction, acc.key.direction);
+    const double key_angle_node = angleDeg(agrid.node(simp_node), acc.key.direction);
+
+    // Renders.
+    RayCastSettings rs;
+    rs.width = rs.height = render_size;
+    rs.sample_step = 0.5;
+    rs.shadow_offset_cells = 2.0;
+    const LightingSettings lighting{128, std::numbers::pi / 3.0};
+    const auto t3 = Clock::now();
+    RayCastSettings rs_full = rs;
+    rs_full.ambient = 1.0;
+    const RenderResult full = renderVolume(cv, camera, {LitLight{Light{{0.0, 0.0}, 1.0, LightRole::Key}, nullptr}}, rs_full);
+    const RenderResult img_simp = renderFrame(cv, extinction, camera, simp.rig, rs, lighting);
+    const RenderResult img_acc = renderFrame(cv, extinction, camera, acc.rig, rs, lighting);
+    const Picture pic_simp = pictureOf(img_simp), pic_acc = pictureOf(img_acc);
+    writeImage8(out / (name + "_planned_simplified.png"), pic_simp.width, pic_simp.height, 3, pic_simp.rgb);
+    writeImage8(out / (name + "_planned_accurate.png"), pic_acc.width, pic_acc.height, 3, pic_acc.rgb);
+    writeImage8(out / (name + "_unshaded.png"), render_size, render_size, 3, pictureOf(full).rgb);
+    const double mad = meanAbsDiff(pic_simp, pic_acc);
+    const double ssim_value = ssim(luma8(pic_simp), luma8(pic_acc), render_size, render_size);
+    const int factor2 = std::max(1, render_size / 256), factor4 = std::max(1, render_size / 128);
+    writeSheet(out / ("accuracy_" + name + ".png"),
+               {shrink(pic_simp, factor2), shrink(pic_acc, factor2), shrink(absDiff(pic_simp, pic_acc, 4), factor2)}, 1, 3, 6);
+
+    // Baselines.
+    nlohmann::json baselines = nlohmann::json::object();
+    std::vector<Picture> sheet;
+    auto keyTerms = [&](LonLat d) {
+      const glm::dvec3 l = toWorld(d);
+      return evaluateKeyLight(view, accurateIlluminance(view, model, l), l, options);
+    };
+    for (const auto& preset : presets) {
+      const std::vector<Light> rig = lightPreset(preset);
+      const RenderResult img = renderFrame(cv, extinction, camera, rig, rs, lighting);
+      const Picture pic = pictureOf(img);
+      writeImage8(out / (name + "_" + preset + ".png"), pic.width, pic.height, 3, pic.rgb);
+      sheet.push_back(shrink(pic, factor2));
+      overall.push_back(shrink(pic, factor4));
+      // The key direction: the strongest light (the first of equals: "four" has four).
+      std::size_t k = 0;
+      for (std::size_t i = 1; i < rig.size(); ++i)
+        if (rig[i].intensity > rig[k].intensity) k = i;
+      baselines[preset] = {{"proxies", proxies(img, full, camera)},
+                           {"key_dir", lonLatJson(rig[k].direction)},
+                           {"key_from", rig.size() == 1 ? "the only light" : "strongest light (first of equals)"},
+                           {"key_terms", termsJson(keyTerms(rig[k].direction))},
+                           {"lights", rig.size()}};
+    }
+    sheet.push_back(shrink(pic_simp, factor2));
+    overall.push_back(shrink(pic_simp, factor4));
+    baselines["planned"] = {{"proxies", proxies(img_simp, full, camera)},
+                            {"key_dir", lonLatJson(simp.key.direction)},
+                            {"key_from", "simplified planner's key"},
+                            {"key_terms", termsJson(simp_exact)},
+                            {"lights", simp.rig.size()}};
+    baselines["planned_accurate"] = {{"proxies", proxies(img_acc, full, camera)},
+                                     {"key_dir", lonLatJson(acc.key.direction)},
+                                     {"key_from", "accurate planner's key"},
+                                     {"key_terms", termsJson(acc.slice.terms[acc.slice.best])},
+                                     {"lights", acc.rig.size()}};
+    writeSheet(out / ("baselines_" + name + ".png"), sheet, 1, 5, 6);
+    const auto t4 = Clock::now();
+
+    const auto& pl = baselines["planned"]["proxies"];
+    const bool relief_ok = pl["relief"].get<double>() > baselines["headlight"]["proxies"]["relief"].get<double>();
+    const bool dark_ok = pl["dark_share"].get<double>() <= baselines["lightkit"]["proxies"]["dark_share"].get<double>();
+
+    const nlohmann::json line = {
+        {"volume", name},
+        {"settings", {{"key_n", key_n}, {"accurate_key_n", accurate_key_n}, {"accessory_n", accessory_n},
+                      {"accurate_accessory_n", accurate_accessory_n}, {"view", view_size}, {"render", render_size},
+                      {"light_volume", 128}, {"aperture_deg", 60}, {"lookup_offset_cells", 2},
+                      {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
+                      {"threads", threads}}},
+        {"samples", view.samples.samples.size()},
+        {"simplified", {{"rig", rigJson(simp.key, simp.accessories)}, {"time_s", timesJson(simp)},
+                        {"key_terms_simplified_evaluator", termsJson(simp.slice.terms[simp.slice.best])},
+                        {"key_terms_accurate_evaluator", termsJson(simp_exact)}}},
+        {"accurate", {{"rig", rigJson(acc.key, acc.accessories)}, {"time_s", timesJson(acc)},
+                      {"key_terms", termsJson(acc.slice.terms[acc.slice.best])}}},
+        {"comparison", {{"key_angle_deg", key_angle},
+                        {"simplified_key_node", lonLatJson(agrid.node(simp_node))},
+                        {"key_angle_node_deg", key_angle_node},
+                        {"accurate_max", acc_max},
+                        {"accurate_at_simplified_node", acc.slice.value[simp_node]},
+                        {"regret", regret_node},
+                        {"accurate_at_simplified_exact", simp_exact.key},
+                        {"regret_exact", regret_exact},
+                        {"mean_abs_diff_srgb", mad},
+                        {"ssim", ssim_value},
+                        {"targets", {{"angle_le_5", key_angle <= 5.0}, {"regret_le_2pct", regret_node <= 0.02},
+                                     {"ssim_ge_0_98", ssim_value >= 0.98}}}}},
+        {"baselines", baselines},
+        {"baseline_targets", {{"relief_above_headlight", relief_ok}, {"dark_not_above_lightkit", dark_ok}}},
+        {"ssim_unit_check", ssim_check},
+        {"time_s", {{"prepare", seconds(t0, t1)}, {"view_context", seconds(t1, t2)}, {"plans", seconds(t2, t3)},
+                    {"renders", seconds(t3, t4)}, {"total", seconds(t0, t4)}}}};
+    std::cout << line.dump() << std::endl;
+    json_out << line.dump() << std::endl;
+  }
+  if (!overall.empty()) writeSheet(out / "baselines_all.png", overall, static_cast<int>(overall.size() / 5), 5, 4);
+  return 0;
+}
