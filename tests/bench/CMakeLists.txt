@@ -9,3 +9,6 @@ target_link_libraries(keylight_objective_landscapes PRIVATE keylight::planner ke
 # Planner accuracy: simplified vs accurate planner, baselines with objective-free proxies (docs/accuracy.md).
 add_executable(keylight_bench_planner bench_planner.cpp)
 target_link_libraries(keylight_bench_planner PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+
+add_executable(keylight_bench_plan_speed bench_plan_speed.cpp)
+target_link_libraries(keylight_bench_plan_speed PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)

@@ -170,19 +170,26 @@ Picture absDiff(const Picture& a, const Picture& b, int gain) {
   return d;
 }
 
-// Box-filter reduction by an integer factor.
-Picture shrink(const Picture& p, int factor) {
-  if (factor <= 1) return p;
-  Picture q{p.width / factor, p.height / factor, {}};
-  q.rgb.resize(static_cast<std::size_t>(q.width) * q.height * 3);
-  for (int y = 0; y < q.height; ++y)
-    for (int x = 0; x < q.width; ++x)
+// Box-filter reduction to size x size (each output pixel averages the source pixels its
+// footprint touches), then, for step > 1, rounding of each channel to a multiple of step
+// (fewer levels keep the contact-sheet PNGs small).
+Picture shrink(const Picture& p, int size, int step = 1) {
+  Picture q{size, size, std::vector<std::uint8_t>(static_cast<std::size_t>(size) * size * 3)};
+  const double sx = double(p.width) / size, sy = double(p.height) / size;
+  for (int y = 0; y < size; ++y) {
+    const int y0 = int(std::floor(y * sy)), y1 = std::max(y0 + 1, int(std::ceil((y + 1) * sy)));
+    for (int x = 0; x < size; ++x) {
+      const int x0 = int(std::floor(x * sx)), x1 = std::max(x0 + 1, int(std::ceil((x + 1) * sx)));
       for (int c = 0; c < 3; ++c) {
-        int s = 0;
-        for (int j = 0; j < factor; ++j)
-          for (int i = 0; i < factor; ++i) s += p.rgb[(static_cast<std::size_t>(y * factor + j) * p.width + x * factor + i) * 3 + c];
-        q.rgb[(static_cast<std::size_t>(y) * q.width + x) * 3 + c] = static_cast<std::uint8_t>((s + factor * factor / 2) / (factor * factor));
+        int s = 0, n = 0;
+        for (int j = y0; j < std::min(y1, p.height); ++j)
+          for (int i = x0; i < std::min(x1, p.width); ++i) s += p.rgb[(static_cast<std::size_t>(j) * p.width + i) * 3 + c], ++n;
+        int v = n ? (s + n / 2) / n : 0;
+        if (step > 1) v = std::min(255, (v + step / 2) / step * step);
+        q.rgb[(static_cast<std::size_t>(y) * size + x) * 3 + c] = static_cast<std::uint8_t>(v);
       }
+    }
+  }
   return q;
 }
 
@@ -280,6 +287,38 @@ nlohmann::json rigJson(const Light& key, const AccessoryResult& acc) {
   return {{"key", lonLatJson(key.direction)}, {"fills", fills}, {"details", details}};
 }
 
+Picture readPicture(const fs::path& file) {
+  const ImageData img = readImage(file);
+  const int nc = static_cast<int>(img.channels.size());
+  Picture p{img.width, img.height, std::vector<std::uint8_t>(static_cast<std::size_t>(img.width) * img.height * 3)};
+  for (std::size_t i = 0; i < static_cast<std::size_t>(img.width) * img.height; ++i)
+    for (int c = 0; c < 3; ++c) {
+      const float v = img.pixels[i * nc + std::min(c, nc - 1)];
+      p.rgb[i * 3 + c] = static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+    }
+  return p;
+}
+
+// The contact sheets, from the full-size renders in `out` (see the header comment).
+void makeSheets(const fs::path& out, const std::vector<std::string>& names, int cell, int overall_cell, int step) {
+  const std::vector<std::string> columns = {"headlight", "lightkit", "four", "butterfly", "planned_simplified"};
+  std::vector<Picture> overall;
+  for (const auto& name : names) {
+    std::vector<Picture> sheet;
+    for (const auto& c : columns) {
+      const Picture p = readPicture(out / (name + "_" + c + ".png"));
+      sheet.push_back(shrink(p, cell, step));
+      overall.push_back(shrink(p, overall_cell, step));
+    }
+    writeSheet(out / ("baselines_" + name + ".png"), sheet, 1, 5, 6);
+    std::vector<Picture> accuracy;
+    for (const char* c : {"_planned_simplified.png", "_planned_accurate.png", "_difference_x4.png"})
+      accuracy.push_back(shrink(readPicture(out / (name + c)), cell, step));
+    writeSheet(out / ("accuracy_" + name + ".png"), accuracy, 1, 3, 6);
+  }
+  if (!overall.empty()) writeSheet(out / "baselines_all.png", overall, static_cast<int>(names.size()), 5, 4);
+}
+
 struct Plan {
   KeySlice slice;
   Light key;
@@ -304,6 +343,8 @@ int main(int argc, char** argv) {
   int key_n = 7, accessory_n = 5, accurate_key_n = -1, accurate_accessory_n = -1, threads = 0;
   int view_size = 128, render_size = 512;
   std::string out_dir = "bench-out/planner", json_file;
+  int sheet_cell = 256, overall_cell = 128, sheet_step = 1;
+  bool sheets_only = false;
   app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
   app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
   app.add_option("--key-n", key_n, "key grid step pi/2^n (both sides unless --accurate-key-n)")->check(CLI::Range(1, 9));
@@ -316,7 +357,15 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "worker threads (0: all cores)");
   app.add_option("--out", out_dir, "output folder (renders, rigs, sheets)");
   app.add_option("--json", json_file, "JSON lines file (default OUT/planner-accuracy.json)");
+  app.add_option("--sheet-cell", sheet_cell, "cell size of the per-volume contact sheets (pixels)");
+  app.add_option("--overall-cell", overall_cell, "cell size of the overall sheet (pixels)");
+  app.add_option("--sheet-step", sheet_step, "round sheet pixels to multiples of this (1: exact)");
+  app.add_flag("--sheets-only", sheets_only, "only rebuild the sheets from the renders already in --out");
   CLI11_PARSE(app, argc, argv);
+  if (sheets_only) {
+    makeSheets(fs::path(out_dir), names, sheet_cell, overall_cell, sheet_step);
+    return 0;
+  }
   if (accurate_key_n < 0) accurate_key_n = key_n;
   if (accurate_accessory_n < 0) accurate_accessory_n = accessory_n;
   std::optional<tbb::global_control> limit;
@@ -337,7 +386,6 @@ int main(int argc, char** argv) {
                ssim_check["noise_sigma20"].get<double>());
 
   const std::vector<std::string> presets = {"headlight", "lightkit", "four", "butterfly"};
-  std::vector<Picture> overall;
 
   for (const auto& name : names) {
     fs::path volume_file;
@@ -441,13 +489,11 @@ int main(int argc, char** argv) {
     writeImage8(out / (name + "_unshaded.png"), render_size, render_size, 3, pictureOf(full).rgb);
     const double mad = meanAbsDiff(pic_simp, pic_acc);
     const double ssim_value = ssim(luma8(pic_simp), luma8(pic_acc), render_size, render_size);
-    const int factor2 = std::max(1, render_size / 256), factor4 = std::max(1, render_size / 128);
-    writeSheet(out / ("accuracy_" + name + ".png"),
-               {shrink(pic_simp, factor2), shrink(pic_acc, factor2), shrink(absDiff(pic_simp, pic_acc, 4), factor2)}, 1, 3, 6);
+    const Picture diff = absDiff(pic_simp, pic_acc, 4);
+    writeImage8(out / (name + "_difference_x4.png"), diff.width, diff.height, 3, diff.rgb);
 
     // Baselines.
     nlohmann::json baselines = nlohmann::json::object();
-    std::vector<Picture> sheet;
     auto keyTerms = [&](LonLat d) {
       const glm::dvec3 l = toWorld(d);
       return evaluateKeyLight(view, accurateIlluminance(view, model, l), l, options);
@@ -457,8 +503,6 @@ int main(int argc, char** argv) {
       const RenderResult img = renderFrame(cv, extinction, camera, rig, rs, lighting);
       const Picture pic = pictureOf(img);
       writeImage8(out / (name + "_" + preset + ".png"), pic.width, pic.height, 3, pic.rgb);
-      sheet.push_back(shrink(pic, factor2));
-      overall.push_back(shrink(pic, factor4));
       // The key direction: the strongest light (the first of equals: "four" has four).
       std::size_t k = 0;
       for (std::size_t i = 1; i < rig.size(); ++i)
@@ -469,8 +513,6 @@ int main(int argc, char** argv) {
                            {"key_terms", termsJson(keyTerms(rig[k].direction))},
                            {"lights", rig.size()}};
     }
-    sheet.push_back(shrink(pic_simp, factor2));
-    overall.push_back(shrink(pic_simp, factor4));
     baselines["planned"] = {{"proxies", proxies(img_simp, full, camera)},
                             {"key_dir", lonLatJson(simp.key.direction)},
                             {"key_from", "simplified planner's key"},
@@ -481,7 +523,6 @@ int main(int argc, char** argv) {
                                      {"key_from", "accurate planner's key"},
                                      {"key_terms", termsJson(acc.slice.terms[acc.slice.best])},
                                      {"lights", acc.rig.size()}};
-    writeSheet(out / ("baselines_" + name + ".png"), sheet, 1, 5, 6);
     const auto t4 = Clock::now();
 
     const auto& pl = baselines["planned"]["proxies"];
@@ -521,6 +562,6 @@ int main(int argc, char** argv) {
     std::cout << line.dump() << std::endl;
     json_out << line.dump() << std::endl;
   }
-  if (!overall.empty()) writeSheet(out / "baselines_all.png", overall, static_cast<int>(overall.size() / 5), 5, 4);
+  makeSheets(out, names, sheet_cell, overall_cell, sheet_step);
   return 0;
 }
