@@ -6,6 +6,7 @@
 #include <keylight/render/classified_volume.h>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <numbers>
 
@@ -106,6 +107,25 @@ TEST(AccessoryLights, AFillNoDarkerThanTheKeyNeverLowersPerceptibility) {
     ASSERT_EQ(r.fills.size(), 1u);
     EXPECT_GE(r.fills[0].terms.perceptibility, r.fill_without.perceptibility) << "intensity " << intensity;
   }
+}
+
+TEST(AccessoryLights, SameRigWhateverTheThreadCount) {
+  const Scene scene;
+  const std::vector<float> key_ill = scene.keyIll();
+  const BasisIlluminance basis = basisIlluminance(scene.view, scene.model);
+  std::vector<AccessoryResult> results;
+  for (int threads : {1, 2}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    results.push_back(planAccessoryLightsSimplified(scene.view, basis, scene.key, accessoryLightGrid(3), AccessoryOptions{}));
+  }
+  ASSERT_EQ(results[0].fills.size(), results[1].fills.size());
+  ASSERT_EQ(results[0].details.size(), results[1].details.size());
+  for (std::size_t i = 0; i < results[0].fills.size(); ++i) {
+    EXPECT_EQ(results[0].fills[i].light.direction.lon, results[1].fills[i].light.direction.lon);
+    EXPECT_EQ(results[0].fills[i].terms.value, results[1].fills[i].terms.value);
+  }
+  for (std::size_t i = 0; i < results[0].details.size(); ++i)
+    EXPECT_EQ(results[0].details[i].terms.value, results[1].details[i].terms.value);
 }
 
 }  // namespace

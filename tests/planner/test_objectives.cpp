@@ -195,6 +195,8 @@ TEST(Objectives, KeyObjectiveCombinesTheTermsAsEq3) {
 
 #include <keylight/planner/key_search.h>
 
+#include <tbb/global_control.h>
+
 namespace keylight {
 namespace {
 
@@ -219,9 +221,14 @@ TEST(KeySearch, SimplifiedAgreesWithAccurateOnAnAnalyticScene) {
   const KeySlice simplified = searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Simplified);
   const double regret = 1.0 - accurate.value[simplified.best] / accurate.value[accurate.best];
   EXPECT_LT(regret, 0.05);  // measured 0.0006 (grid n = 3)
-  // Same search, any thread count: the slice is deterministic.
-  const KeySlice again = searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Simplified);
-  EXPECT_EQ(again.value, simplified.value);
+  // Same inputs, same slice, whatever the thread count.
+  for (int threads : {1, 2}) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+    const KeySlice again = searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Simplified);
+    EXPECT_EQ(again.value, simplified.value) << threads << " threads";
+    const KeySlice again_accurate = searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Accurate);
+    EXPECT_EQ(again_accurate.value, accurate.value) << threads << " threads";
+  }
 }
 
 }  // namespace
