@@ -140,10 +140,11 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   }
   for (std::size_t b = 0; b < table.size(); ++b) {
     if (glm::length(table_normal[b]) == 0.0) continue;
-    bin_normal_.push_back(glm::normalize(table_normal[b]));
-    std::array<float, 8> sums{};
-    for (int k = 0; k < 8; ++k) sums[k] = static_cast<float>(table[b][k]);
-    bin_sum_.push_back(sums);
+    const glm::dvec3 ne = eyeFromWorld(view.frame, glm::normalize(table_normal[b]));
+    bin_nx_.push_back(static_cast<float>(ne.x));
+    bin_ny_.push_back(static_cast<float>(ne.y));
+    bin_nz_.push_back(static_cast<float>(ne.z));
+    for (int k = 0; k < 8; ++k) bin_sum_[k].push_back(static_cast<float>(table[b][k]));
   }
 }
 
@@ -157,12 +158,33 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
   KeyLightTerms t;
 
   // C_local from the normal table (Eq. 7), the eye ray taken as the view axis.
-  for (std::size_t b = 0; b < bin_normal_.size(); ++b) {
-    const double w = localShapeWeight(tangentAngles(bin_normal_[b], l, view.frame.back), options_.local);
-    if (w == 0.0) continue;
-    double sum = 0.0;
-    for (int j = 0; j < n_used; ++j) sum += beta.w[used[j]] * bin_sum_[b][used[j]];
-    t.local += w * sum;
+  const glm::dvec3 le = eyeVectorFromLonLat(direction);
+  const std::size_t bins = bin_nx_.size();
+  if (options_.local.tangent_plane) {
+    // localShapeWeightViewAxis's tangent-plane form, in float over the bins (vectorises).
+    const float lx = static_cast<float>(le.x), ly = static_cast<float>(le.y), lz = static_cast<float>(le.z);
+    const bool gate = options_.local.gate_attached_shadow;
+    for (int j = 0; j < n_used; ++j) {
+      const float beta_k = beta.w[used[j]];
+      const float* sums = bin_sum_[used[j]].data();
+      float total = 0.0f;
+      for (std::size_t b = 0; b < bins; ++b) {
+        const float nz = bin_nz_[b];
+        const float c = bin_nx_[b] * lx + bin_ny_[b] * ly + nz * lz;
+        const float a = lz - c * nz;
+        const float w = std::sqrt(std::max(0.0f, 1.0f - c * c) * nz * nz + a * a);
+        total += ((!gate || c > 0.0f) ? w : 0.0f) * sums[b];
+      }
+      t.local += beta_k * static_cast<double>(total);
+    }
+  } else {
+    for (std::size_t b = 0; b < bins; ++b) {
+      const double w = localShapeWeightViewAxis(glm::dvec3(bin_nx_[b], bin_ny_[b], bin_nz_[b]), le, options_.local);
+      if (w == 0.0) continue;
+      double sum = 0.0;
+      for (int j = 0; j < n_used; ++j) sum += beta.w[used[j]] * bin_sum_[used[j]][b];
+      t.local += w * sum;
+    }
   }
 
   // C_shadow on the depth buffer (Eqs. 8-9).

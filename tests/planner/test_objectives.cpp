@@ -58,6 +58,26 @@ TEST(Perception, ReadingsHandleSilhouettesAndAttachedShadow) {
   EXPECT_GT(localShapeWeight(behind, {false, true, 0.05}), 0.0);
 }
 
+TEST(Perception, ClosedFormWeightOnTheViewAxisMatchesEq6) {
+  // localShapeWeightViewAxis is Eq. 6 with v = (0, 0, 1) in closed form; compare with the
+  // geometric construction for many normals and lights, both readings.
+  std::srand(7);
+  auto unit = [] {
+    glm::dvec3 u;
+    do u = glm::dvec3(std::rand(), std::rand(), std::rand()) / static_cast<double>(RAND_MAX) * 2.0 - 1.0;
+    while (glm::length(u) < 0.1 || glm::length(u) > 1.0);
+    return glm::normalize(u);
+  };
+  const glm::dvec3 v(0, 0, 1);
+  for (const LocalShapeReading& r : {LocalShapeReading{}, LocalShapeReading{false, false, 0.05},
+                                     LocalShapeReading{true, false, 0.05}, LocalShapeReading{false, true, 0.05}}) {
+    for (int i = 0; i < 2000; ++i) {
+      const glm::dvec3 n = unit(), l = unit();
+      EXPECT_NEAR(localShapeWeightViewAxis(n, l, r), localShapeWeight(tangentAngles(n, l, v), r), 1e-9);
+    }
+  }
+}
+
 // An opaque bumpy surface z = h(x, y) seen head-on from above.
 struct BumpyScene {
   Volume volume = test::makeVolume({64, 64, 40}, glm::dvec3(1.0), [](const glm::dvec3& p) {

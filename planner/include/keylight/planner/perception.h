@@ -78,6 +78,24 @@ inline double localShapeWeight(const TangentAngles& a, const LocalShapeReading& 
   return a.sin_ln * std::sqrt(s2 + c2 / (cvn * cvn));
 }
 
+// Eq. 6 in the eye frame with the eye ray along the view axis v = (0, 0, 1) (the normal
+// table's approximation), in closed form: with c = n . l and A = l_z - c n_z, one finds
+// |sin a_ln| cos th_l = A / sqrt(1 - n_z^2) and sin^2 a_ln = 1 - c^2, so that
+//   tangent-plane reading: w_l^2 = (1 - c^2) n_z^2 + A^2,
+//   literal reading:       w_l^2 = (1 - c^2) - A^2 / (1 - n_z^2) + A^2 / ((1 - n_z^2) cos^2 a_vn).
+// No normalisation and no branch but the gate: the simplified planner's inner loop.
+inline double localShapeWeightViewAxis(const glm::dvec3& n, const glm::dvec3& l, const LocalShapeReading& r) {
+  const double c = glm::dot(n, l);
+  if (r.gate_attached_shadow && c <= 0.0) return 0.0;
+  const double a = l.z - c * n.z;
+  const double s2 = std::max(0.0, 1.0 - c * c);
+  if (r.tangent_plane) return std::sqrt(s2 * n.z * n.z + a * a);
+  const double t2 = 1.0 - n.z * n.z;
+  if (t2 < 1e-24) return std::sqrt(s2);  // facing the eye: theta_l taken as 0, cos a_vn = 1
+  const double cvn = std::max(std::abs(n.z), r.silhouette_min_cos);
+  return std::sqrt(std::max(0.0, s2 - a * a / t2 + a * a / (t2 * cvn * cvn)));
+}
+
 // The vector inside Eq. 16's w_detail for one light k, with NOTES.md's correction of the
 // printed formula (the second component carries cos th_l, by analogy with Eq. 6):
 // (sin a_ln sin th_l, sin a_ln cos th_l / cos a_vn), weighted by the light's intensity.

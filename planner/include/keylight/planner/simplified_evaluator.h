@@ -48,9 +48,10 @@ class SimplifiedEvaluator {
   // Per pixel and basis: visibility-weighted Ill, and Eq. 1 luminance under that basis.
   std::array<std::vector<float>, 8> pixel_ill_;
   std::array<std::vector<float>, 8> pixel_luminance_;
-  // Normal table: occupied bins with their normal and per-basis sums.
-  std::vector<glm::dvec3> bin_normal_;
-  std::vector<std::array<float, 8>> bin_sum_;
+  // Normal table: occupied bins, structure of arrays for the vectorised loop: the bin's
+  // mean normal in the eye frame, and per basis the sums of vis Ill_k / dL_k.
+  std::vector<float> bin_nx_, bin_ny_, bin_nz_;
+  std::array<std::vector<float>, 8> bin_sum_;
   // Aerial pixels: fixed dep, weight, transmittance, surface normal; per basis the veil
   // and the surface's Ill.
   struct AerialPixel {
