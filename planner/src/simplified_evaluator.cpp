@@ -211,6 +211,7 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
   const glm::dvec3 l_eye(glm::dot(l, view.frame.right), glm::dot(l, view.frame.up), -glm::dot(l, view.frame.back));
   const double sx = 1.0 / (view.tan_half * static_cast<double>(W) / H), sy = 1.0 / view.tan_half;
   const double tolerance = options_.caster_depth_tolerance_voxels * voxel;
+  const double thickness = options_.caster_thickness_voxels * voxel;
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
       if (!fg(x, y)) continue;
@@ -224,7 +225,7 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
       const double step = std::max(0.5 * voxel, 2.0 * depth_p * view.tan_half / H);
       glm::dvec3 e = glm::dvec3(surface_eye_[p]) + 2.0 * voxel * l_eye;
       const glm::dvec3 de = step * l_eye;
-      bool found = false;
+      bool found = false, left_surface = false;
       glm::dvec3 q;
       for (int k = 0; k < 4 * W; ++k, e += de) {
         if (e.z <= 1e-9) break;
@@ -233,7 +234,17 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
         if (qxf < 0.0 || qyf < 0.0 || qxf >= W || qyf >= H) break;
         const int qi = static_cast<int>(qyf) * W + static_cast<int>(qxf);
         const float seen = depth_buffer_[qi];
-        if (e.z >= seen - tolerance) {  // at or behind the visible surface: the caster
+        // The ray must first leave the receiving surface (be in free space in front of
+        // the depth buffer) before meeting the visible surface again: otherwise a surface
+        // facing the viewer would "occlude" itself within the tolerance.
+        if (!left_surface) {
+          left_surface = e.z < seen - tolerance;
+          continue;
+        }
+        // At the visible surface, or just behind it: the caster. Far behind it the ray
+        // passes under what the depth buffer shows (a height field has no back side),
+        // which is not an occlusion (the usual thickness bound of screen-space shadows).
+        if (e.z >= seen - tolerance && e.z <= seen + thickness) {
           q = {qxf, qyf, seen};
           found = true;
           break;

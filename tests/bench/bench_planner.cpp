@@ -8,10 +8,14 @@
 //     in shadow, and the key objective's terms at each rig's key direction;
 //  3. one JSON line per volume (stdout and --json), full-size renders and contact sheets.
 //
-// Pictures (no text; OpenImageIO here has no FreeType), 6 px grey gaps:
-//  baselines_NAME.png  headlight | lightkit | four | butterfly | planned (simplified), 256^2
-//  accuracy_NAME.png   simplified rig | accurate rig | |difference| x 4 (sRGB), 256^2
-//  baselines_all.png   one row per volume (in --volumes order), the five columns above, 128^2
+// Full-size renders in --out: NAME_{headlight,lightkit,four,butterfly,planned_simplified,
+// planned_accurate,unshaded,difference_x4}.png (the rigs are in the JSON line). Contact sheets (no
+// text; OpenImageIO here has no FreeType), every picture of a volume cropped to the same
+// square around the foreground, grey gaps (6 px; 4 px in the overall sheet):
+//  baselines_NAME.png  headlight | lightkit | four | butterfly | planned (simplified)
+//  accuracy_NAME.png   simplified rig | accurate rig | |difference| x 4 (sRGB)
+//  baselines_all.png   one row per volume (in --volumes order), the five columns above
+// (cells --sheet-cell, default 256, and --overall-cell, default 128 pixels).
 //
 // SSIM is Wang et al. 2004 on Y = 0.2126 R + 0.7152 G + 0.0722 B of the 8-bit sRGB images,
 // 11x11 Gaussian window (sigma 1.5), C1 = (0.01 * 255)^2, C2 = (0.03 * 255)^2, over the
@@ -219,6 +223,8 @@ void writeSheet(const fs::path& file, const std::vector<Picture>& cells, int row
 //  relief = mean |central-difference gradient| of the 8-bit sRGB luminance (0-255) over
 //    foreground pixels (opacity > 0.5) whose four neighbours are foreground too and whose
 //    normal faces the viewer, |n . v| >= 0.3 (v = the eye frame's back vector);
+//  relief_relative = the same gradient sum over the sum of those pixels' luminance (a
+//    Weber-like contrast that does not fall only because an image is darker);
 //  dark_share = share of foreground pixels whose linear luminance is below 10 % of the
 //    unshadowed, unshaded rendering's at that pixel (detail lost in shadow).
 nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Camera& camera) {
@@ -227,7 +233,7 @@ nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Ca
   const std::vector<double> y8 = luma8(pictureOf(r));
   auto fg = [&](int x, int y) { return x >= 0 && y >= 0 && x < W && y < H && r.opacity[y * W + x] > 0.5f; };
   auto linY = [](const glm::vec4& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; };
-  double grad_sum = 0.0, luma_sum = 0.0;
+  double grad_sum = 0.0, luma_sum = 0.0, relief_luma = 0.0;
   long relief_n = 0, fg_n = 0, dark_n = 0, black_reference = 0;
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
@@ -244,9 +250,11 @@ nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Ca
       if (!fg(x - 1, y) || !fg(x + 1, y) || !fg(x, y - 1) || !fg(x, y + 1)) continue;
       const double gx = 0.5 * (y8[p + 1] - y8[p - 1]), gy = 0.5 * (y8[p + W] - y8[p - W]);
       grad_sum += std::hypot(gx, gy);
+      relief_luma += y8[p];
       ++relief_n;
     }
   return {{"relief", relief_n ? grad_sum / relief_n : 0.0},
+          {"relief_relative", relief_luma > 0.0 ? grad_sum / relief_luma : 0.0},
           {"dark_share", fg_n ? double(dark_n) / fg_n : 0.0},
           {"mean_luma8", fg_n ? luma_sum / fg_n : 0.0},
           {"foreground_pixels", fg_n},
@@ -299,24 +307,69 @@ Picture readPicture(const fs::path& file) {
   return p;
 }
 
-// The contact sheets, from the full-size renders in `out` (see the header comment).
-void makeSheets(const fs::path& out, const std::vector<std::string>& names, int cell, int overall_cell, int step) {
+// The square around the non-black pixels of a picture (any channel above 8), with a 4 %
+// margin, clamped to the picture; the whole picture when it is all black.
+struct Box {
+  int x0 = 0, y0 = 0, size = 0;
+};
+Box foregroundBox(const Picture& p) {
+  int x0 = p.width, y0 = p.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < p.height; ++y)
+    for (int x = 0; x < p.width; ++x) {
+      const std::uint8_t* c = &p.rgb[(static_cast<std::size_t>(y) * p.width + x) * 3];
+      if (std::max({c[0], c[1], c[2]}) > 8) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+  const int full = std::min(p.width, p.height);
+  if (x1 < 0) return {0, 0, full};
+  int size = std::max(x1 - x0 + 1, y1 - y0 + 1);
+  size = std::min(full, size + 2 * static_cast<int>(std::ceil(0.04 * size)));
+  const int cx = (x0 + x1 + 1) / 2, cy = (y0 + y1 + 1) / 2;
+  return {std::clamp(cx - size / 2, 0, p.width - size), std::clamp(cy - size / 2, 0, p.height - size), size};
+}
+Picture crop(const Picture& p, const Box& b) {
+  Picture q{b.size, b.size, std::vector<std::uint8_t>(static_cast<std::size_t>(b.size) * b.size * 3)};
+  for (int y = 0; y < b.size; ++y)
+    std::copy_n(&p.rgb[(static_cast<std::size_t>(b.y0 + y) * p.width + b.x0) * 3], b.size * 3,
+                &q.rgb[static_cast<std::size_t>(y) * b.size * 3]);
+  return q;
+}
+
+// The contact sheets, from the full-size renders in `out` (see the header comment). Every
+// picture of a volume is cropped to the same square: the foreground of its unshadowed,
+// unshaded render (NAME_unshaded.png) with a 4 % margin.
+void makeSheets(const fs::path& out, const std::vector<std::string>& names, int cell, int overall_cell, int step,
+                int overall_step) {
   const std::vector<std::string> columns = {"headlight", "lightkit", "four", "butterfly", "planned_simplified"};
   std::vector<Picture> overall;
   for (const auto& name : names) {
+    const Box box = foregroundBox(readPicture(out / (name + "_unshaded.png")));
     std::vector<Picture> sheet;
     for (const auto& c : columns) {
-      const Picture p = readPicture(out / (name + "_" + c + ".png"));
+      const Picture p = crop(readPicture(out / (name + "_" + c + ".png")), box);
       sheet.push_back(shrink(p, cell, step));
-      overall.push_back(shrink(p, overall_cell, step));
+      overall.push_back(shrink(p, overall_cell, overall_step));
     }
     writeSheet(out / ("baselines_" + name + ".png"), sheet, 1, 5, 6);
     std::vector<Picture> accuracy;
     for (const char* c : {"_planned_simplified.png", "_planned_accurate.png", "_difference_x4.png"})
-      accuracy.push_back(shrink(readPicture(out / (name + c)), cell, step));
+      accuracy.push_back(shrink(crop(readPicture(out / (name + c)), box), cell, step));
     writeSheet(out / ("accuracy_" + name + ".png"), accuracy, 1, 3, 6);
   }
   if (!overall.empty()) writeSheet(out / "baselines_all.png", overall, static_cast<int>(names.size()), 5, 4);
+}
+
+// A key-light slice with every term per node, for inspection (bench output only).
+void writeSliceJson(const fs::path& file, const KeySlice& slice) {
+  const SphericalGrid& g = slice.grid;
+  std::vector<double> local, shadow, aerial;
+  std::vector<int> pairs;
+  for (const auto& t : slice.terms)
+    local.push_back(t.local), shadow.push_back(t.shadow), aerial.push_back(t.aerial), pairs.push_back(t.shadow_pairs);
+  const nlohmann::json j = {{"layout", "value[lat_index * lon_count + lon_index]"}, {"lon_count", g.lon_count},
+                            {"lat_count", g.lat_count}, {"lon_min_deg", g.lon_min * kDeg}, {"lat_min_deg", g.lat_min * kDeg},
+                            {"step_deg", g.step * kDeg}, {"best", slice.best}, {"key", slice.value},
+                            {"local", local}, {"shadow", shadow}, {"aerial", aerial}, {"shadow_pairs", pairs}};
+  std::ofstream(file) << j.dump() << "\n";
 }
 
 struct Plan {
@@ -335,7 +388,7 @@ nlohmann::json timesJson(const Plan& p) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"Planner accuracy: simplified vs accurate planner, and baseline rigs with objective-free proxies"};
   std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
   std::vector<std::string> names = {"neghip", "engine", "cthead", "boston_teapot",
@@ -343,7 +396,7 @@ int main(int argc, char** argv) {
   int key_n = 7, accessory_n = 5, accurate_key_n = -1, accurate_accessory_n = -1, threads = 0;
   int view_size = 128, render_size = 512;
   std::string out_dir = "bench-out/planner", json_file;
-  int sheet_cell = 256, overall_cell = 128, sheet_step = 1;
+  int sheet_cell = 256, overall_cell = 128, sheet_step = 1, overall_step = 1;
   bool sheets_only = false;
   app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
   app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
@@ -360,10 +413,11 @@ int main(int argc, char** argv) {
   app.add_option("--sheet-cell", sheet_cell, "cell size of the per-volume contact sheets (pixels)");
   app.add_option("--overall-cell", overall_cell, "cell size of the overall sheet (pixels)");
   app.add_option("--sheet-step", sheet_step, "round sheet pixels to multiples of this (1: exact)");
+  app.add_option("--overall-step", overall_step, "the same for the overall sheet");
   app.add_flag("--sheets-only", sheets_only, "only rebuild the sheets from the renders already in --out");
   CLI11_PARSE(app, argc, argv);
   if (sheets_only) {
-    makeSheets(fs::path(out_dir), names, sheet_cell, overall_cell, sheet_step);
+    makeSheets(fs::path(out_dir), names, sheet_cell, overall_cell, sheet_step, overall_step);
     return 0;
   }
   if (accurate_key_n < 0) accurate_key_n = key_n;
@@ -470,6 +524,12 @@ int main(int argc, char** argv) {
     const double regret_exact = acc_max != 0.0 ? 1.0 - simp_exact.key / acc_max : 0.0;
     const double key_angle = angleDeg(simp.key.direction, acc.key.direction);
     const double key_angle_node = angleDeg(agrid.node(simp_node), acc.key.direction);
+    // The other way round: the accurate key under the simplified objective.
+    const int acc_node = nearestNode(simp.slice.grid, acc.key.direction);
+    const double simp_max = simp.slice.value[simp.slice.best];
+    const double simp_regret_of_acc = simp_max != 0.0 ? 1.0 - simp.slice.value[acc_node] / simp_max : 0.0;
+    writeSliceJson(out / (name + "_slice_simplified.json"), simp.slice);
+    writeSliceJson(out / (name + "_slice_accurate.json"), acc.slice);
 
     // Renders.
     RayCastSettings rs;
@@ -550,6 +610,9 @@ int main(int argc, char** argv) {
                         {"regret", regret_node},
                         {"accurate_at_simplified_exact", simp_exact.key},
                         {"regret_exact", regret_exact},
+                        {"simplified_max", simp_max},
+                        {"simplified_at_accurate_node", simp.slice.value[acc_node]},
+                        {"simplified_regret_of_accurate_key", simp_regret_of_acc},
                         {"mean_abs_diff_srgb", mad},
                         {"ssim", ssim_value},
                         {"targets", {{"angle_le_5", key_angle <= 5.0}, {"regret_le_2pct", regret_node <= 0.02},
@@ -562,6 +625,15 @@ int main(int argc, char** argv) {
     std::cout << line.dump() << std::endl;
     json_out << line.dump() << std::endl;
   }
-  makeSheets(out, names, sheet_cell, overall_cell, sheet_step);
+  makeSheets(out, names, sheet_cell, overall_cell, sheet_step, overall_step);
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "keylight_bench_planner: error: %s\n", e.what());
+    return 1;
+  }
 }

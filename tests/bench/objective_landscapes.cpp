@@ -22,7 +22,8 @@
 // and lat in degrees), at_optimum / at_headlight / at_other_optimum (every term of that
 // reading there), terms.T.{min, max, range = max - min, range_share = range / max(|min|,
 // |max|), quantiles over the distinct directions, argmax}, shadow_pairs {min, max} over
-// the slice, search_s; render_proxies (relief, dark_share; see proxies()); time_s.
+// the slice, search_s; render_proxies (relief, relief_relative, dark_share; see
+// proxies()) per render; time_s.
 // NAME_slices.json beside the pictures holds every term's whole slice per reading.
 
 #include <keylight/planner/key_search.h>

@@ -20,6 +20,9 @@ struct KeyObjectiveOptions {
   double min_shadow_length_px = 2.0;        // shorter shadows are slivers, not perceived
   bool require_visible_caster = true;       // the caster is the visible surface at its projection
   double caster_depth_tolerance_voxels = 2.0;
+  // Simplified planner only: how far behind the depth buffer's surface a light ray still
+  // counts as inside the caster (the depth buffer has no back faces).
+  double caster_thickness_voxels = 6.0;
   bool fisher_guard = true;                 // lower confidence bound of |corr| (small samples)
   // Aerial (Eq. 10), reading 5.
   bool aerial_clamp = true;                 // C_aerial >= 0
