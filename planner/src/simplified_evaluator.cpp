@@ -58,6 +58,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     pixel_luminance_[k].assign(pixels_, 0.0f);
   }
   surface_eye_.assign(pixels_, glm::vec3(0.0f));
+  surface_world_.assign(pixels_, glm::vec3(0.0f));
   depth_buffer_.assign(pixels_, std::numeric_limits<float>::infinity());
   const int S = settings.normal_table_size;
   std::vector<std::array<double, 8>> table(static_cast<std::size_t>(S) * S, std::array<double, 8>{});
@@ -68,6 +69,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     if (view.surface_sample[p] >= 0) {
       const glm::dvec3 e = glm::dvec3(vs.samples[view.surface_sample[p]].position) - view.camera.position;
       surface_eye_[p] = glm::vec3(glm::dot(e, view.frame.right), glm::dot(e, view.frame.up), -glm::dot(e, view.frame.back));
+      surface_world_[p] = vs.samples[view.surface_sample[p]].position;
       depth_buffer_[p] = px.depth;
     }
     double vis_sum = 0.0;
@@ -138,6 +140,31 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     for (int k = 0; k < 8; ++k) a.surface_ill[k] = basis.ill[k][surface];
     aerial_.push_back(a);
   }
+  // Image gradients of each basis Ill image: central differences where both neighbours
+  // are foreground, one-sided at the edges of the foreground (as shadowPerception).
+  {
+    const int W = view.width, H = view.height;
+    auto fg = [&](int x, int y) { return view.inImage(x, y) && view.surface_sample[y * W + x] >= 0; };
+    for (int k = 0; k < 8; ++k) {
+      grad_x_[k].assign(pixels_, 0.0f);
+      grad_y_[k].assign(pixels_, 0.0f);
+      const std::vector<float>& ill = pixel_ill_[k];
+      auto derivative = [&](int x, int y, int dx, int dy) {
+        const bool a = fg(x - dx, y - dy), b = fg(x + dx, y + dy);
+        const float c = ill[y * W + x];
+        if (a && b) return 0.5f * (ill[(y + dy) * W + x + dx] - ill[(y - dy) * W + x - dx]);
+        if (b) return ill[(y + dy) * W + x + dx] - c;
+        if (a) return c - ill[(y - dy) * W + x - dx];
+        return 0.0f;
+      };
+      for (int y = 0; y < H; ++y)
+        for (int x = 0; x < W; ++x) {
+          if (!fg(x, y)) continue;
+          grad_x_[k][y * W + x] = derivative(x, y, 1, 0);
+          grad_y_[k][y * W + x] = derivative(x, y, 0, 1);
+        }
+    }
+  }
   for (std::size_t b = 0; b < table.size(); ++b) {
     if (glm::length(table_normal[b]) == 0.0) continue;
     const glm::dvec3 ne = eyeFromWorld(view.frame, glm::normalize(table_normal[b]));
@@ -189,22 +216,31 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
 
   // C_shadow on the depth buffer (Eqs. 8-9).
   const int W = view.width, H = view.height;
-  std::vector<float> ill(pixels_, 0.0f), lum(pixels_, 0.0f);
-  for (int p = 0; p < pixels_; ++p) {
-    if (view.surface_sample[p] < 0) continue;
-    for (int j = 0; j < n_used; ++j) {
-      ill[p] += beta.w[used[j]] * pixel_ill_[used[j]][p];
-      lum[p] += beta.w[used[j]] * pixel_luminance_[used[j]][p];
+  // The image gradient of the interpolated Ill is the interpolation of the basis
+  // gradients (the derivative is linear), precomputed per basis in prepare().
+  std::vector<float> grad_x(pixels_, 0.0f), grad_y(pixels_, 0.0f);
+  for (int j = 0; j < n_used; ++j) {
+    const float w = beta.w[used[j]];
+    const float* gxk = grad_x_[used[j]].data();
+    const float* gyk = grad_y_[used[j]].data();
+    for (int p = 0; p < pixels_; ++p) {
+      grad_x[p] += w * gxk[p];
+      grad_y[p] += w * gyk[p];
     }
   }
-  auto fg = [&](int x, int y) { return view.inImage(x, y) && view.surface_sample[y * W + x] >= 0; };
-  auto derivative = [&](int x, int y, int dx, int dy) {
-    const bool a = fg(x - dx, y - dy), b = fg(x + dx, y + dy);
-    const double c = ill[y * W + x];
-    if (a && b) return 0.5 * (ill[(y + dy) * W + x + dx] - ill[(y - dy) * W + x - dx]);
-    if (b) return ill[(y + dy) * W + x + dx] - c;
-    if (a) return c - ill[(y - dy) * W + x - dx];
-    return 0.0;
+  auto luminanceAt = [&](int p) {
+    double lum = 0.0;
+    for (int j = 0; j < n_used; ++j) lum += beta.w[used[j]] * pixel_luminance_[used[j]][p];
+    return lum;
+  };
+  const glm::dvec3 box_lo = view.volume->boundsMin(), box_hi = view.volume->boundsMax();
+  auto stepsInsideBox = [&](const glm::dvec3& start, const glm::dvec3& dir, double step) {
+    double t_exit = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+      if (dir[a] > 1e-12) t_exit = std::min(t_exit, (box_hi[a] - start[a]) / dir[a]);
+      else if (dir[a] < -1e-12) t_exit = std::min(t_exit, (box_lo[a] - start[a]) / dir[a]);
+    }
+    return std::isfinite(t_exit) ? std::max(0, static_cast<int>(t_exit / step) + 1) : 0;
   };
   std::vector<double> ds, dv, ws;
   const double voxel = view.volume->minSpacing();
@@ -214,11 +250,11 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
   const double thickness = options_.caster_thickness_voxels * voxel;
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
-      if (!fg(x, y)) continue;
-      const double gx = derivative(x, y, 1, 0), gy = derivative(x, y, 0, 1);
-      const double contrast = std::sqrt(gx * gx + gy * gy);
-      if (contrast < options_.contour_min_contrast) continue;
       const int p = y * W + x;
+      if (view.surface_sample[p] < 0) continue;
+      const double gx = grad_x[p], gy = grad_y[p];
+      if (gx * gx + gy * gy < options_.contour_min_contrast * options_.contour_min_contrast) continue;
+      const double contrast = std::sqrt(gx * gx + gy * gy);
       const double depth_p = depth_buffer_[p];
       // March toward the light in eye coordinates (right, up, depth), one pixel's
       // footprint at a time, projecting with one division per step.
@@ -227,7 +263,9 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
       const glm::dvec3 de = step * l_eye;
       bool found = false, left_surface = false;
       glm::dvec3 q;
-      for (int k = 0; k < 4 * W; ++k, e += de) {
+      // Steps until the ray leaves the volume's box (nothing can occlude beyond it).
+      const int steps = stepsInsideBox(glm::dvec3(surface_world_[p]) + 2.0 * voxel * l, l, step);
+      for (int k = 0; k < steps; ++k, e += de) {
         if (e.z <= 1e-9) break;
         const double inv = 1.0 / e.z;
         const double qxf = (e.x * inv * sx + 1.0) * 0.5 * W, qyf = (1.0 - e.y * inv * sy) * 0.5 * H;
@@ -255,7 +293,7 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
       if (length < options_.min_shadow_length_px) continue;
       ds.push_back(length);
       dv.push_back(depth_p - q.z);
-      ws.push_back(view.surface_transmittance[p] * contrast / justNoticeableDifference(perceivedLuminance8(lum[p])));
+      ws.push_back(view.surface_transmittance[p] * contrast / justNoticeableDifference(perceivedLuminance8(luminanceAt(p))));
     }
   }
   t.shadow_pairs = static_cast<int>(ds.size());

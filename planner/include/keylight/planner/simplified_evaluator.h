@@ -48,6 +48,8 @@ class SimplifiedEvaluator {
   // Per pixel and basis: visibility-weighted Ill, and Eq. 1 luminance under that basis.
   std::array<std::vector<float>, 8> pixel_ill_;
   std::array<std::vector<float>, 8> pixel_luminance_;
+  // Per pixel and basis: the image gradient of pixel_ill_ (foreground-aware).
+  std::array<std::vector<float>, 8> grad_x_, grad_y_;
   // Normal table: occupied bins, structure of arrays for the vectorised loop: the bin's
   // mean normal in the eye frame, and per basis the sums of vis Ill_k / dL_k.
   std::vector<float> bin_nx_, bin_ny_, bin_nz_;
@@ -62,7 +64,7 @@ class SimplifiedEvaluator {
   std::vector<AerialPixel> aerial_;
   // Per pixel: the surface sample in eye coordinates (right, up, depth), and the depth
   // buffer (+inf where the ray meets nothing, so the march never stops there).
-  std::vector<glm::vec3> surface_eye_;
+  std::vector<glm::vec3> surface_eye_, surface_world_;
   std::vector<float> depth_buffer_;
 };
 
