@@ -268,5 +268,31 @@ TEST_F(CliTest, InfoOnMissingVolume) {
   expectCleanFailure(r, "absent.nrrd");
 }
 
+TEST_F(CliTest, PlanWritesRigSliceAndLandscape) {
+  const fs::path rig = out / "rig.json", landscape = out / "key.png";
+  const std::string slice = (out / "key").string();
+  const CliResult r = run({"plan", scene().string(), "-o", rig.string(), "--landscape", landscape.string(), "--slice",
+                           slice, "--key-n", "2", "--accessory-n", "2", "--view-size", "24", "-q"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("key light: longitude"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("time (simplified): key"), std::string::npos) << r.out;
+  // The rig is the scene's light schema with one key light first.
+  const std::string rig_text = readText(rig);
+  EXPECT_NE(rig_text.find("\"lights\""), std::string::npos);
+  EXPECT_NE(rig_text.find("\"key\""), std::string::npos);
+  // The slice: 5 x 2 nodes at n = 2 (longitude 0..pi and latitude 0, pi/4 at step pi/4).
+  EXPECT_EQ(fs::file_size(slice + ".raw"), 5u * 2u * sizeof(float));
+  EXPECT_NE(readText(slice + ".json").find("\"lon_count\": 5"), std::string::npos);
+  EXPECT_TRUE(fs::exists(landscape));
+  // The planned rig renders.
+  const CliResult r2 = run({"render", scene().string(), "--rig", rig.string(), "-o", png.string(), "-q"});
+  EXPECT_EQ(r2.status, 0) << r2.err;
+}
+
+TEST_F(CliTest, PlanIntoMissingFolderFailsCleanly) {
+  const CliResult r = run({"plan", scene().string(), "-o", (out / "nope" / "rig.json").string(), "--key-n", "2", "-q"});
+  expectCleanFailure(r, "nope");
+}
+
 }  // namespace
 }  // namespace keylight
