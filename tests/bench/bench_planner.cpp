@@ -9,13 +9,15 @@
 //  3. one JSON line per volume (stdout and --json), full-size renders and contact sheets.
 //
 // Full-size renders in --out: NAME_{headlight,lightkit,four,butterfly,planned_simplified,
-// planned_accurate,unshaded,difference_x4}.png (the rigs are in the JSON line). Contact sheets (no
+// planned_accurate,unshaded,difference_x4}.png, NAME_slice_{simplified,accurate}.json (C_key
+// and every term per grid node; the rigs are in the JSON line). Contact sheets (no
 // text; OpenImageIO here has no FreeType), every picture of a volume cropped to the same
 // square around the foreground, grey gaps (6 px; 4 px in the overall sheet):
 //  baselines_NAME.png  headlight | lightkit | four | butterfly | planned (simplified)
 //  accuracy_NAME.png   simplified rig | accurate rig | |difference| x 4 (sRGB)
 //  baselines_all.png   one row per volume (in --volumes order), the five columns above
-// (cells --sheet-cell, default 256, and --overall-cell, default 128 pixels).
+// (cells --sheet-cell, default 200, and --overall-cell, default 72 pixels; channels rounded
+// to multiples of --sheet-step 4 and --overall-step 6 so that every sheet stays < 150 KB).
 //
 // SSIM is Wang et al. 2004 on Y = 0.2126 R + 0.7152 G + 0.0722 B of the 8-bit sRGB images,
 // 11x11 Gaussian window (sigma 1.5), C1 = (0.01 * 255)^2, C2 = (0.03 * 255)^2, over the
@@ -395,8 +397,8 @@ int run(int argc, char** argv) {
                                     "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
   int key_n = 7, accessory_n = 5, accurate_key_n = -1, accurate_accessory_n = -1, threads = 0;
   int view_size = 128, render_size = 512;
-  std::string out_dir = "bench-out/planner", json_file;
-  int sheet_cell = 256, overall_cell = 128, sheet_step = 1, overall_step = 1;
+  std::string out_dir = "bench-out/planner", json_file, code_version;
+  int sheet_cell = 200, overall_cell = 72, sheet_step = 4, overall_step = 6;  // PNGs < 150 KB
   bool sheets_only = false;
   app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
   app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
@@ -408,7 +410,8 @@ int run(int argc, char** argv) {
   app.add_option("--view", view_size, "planner view size (pixels, square)");
   app.add_option("--render", render_size, "render size (pixels, square)");
   app.add_option("--threads", threads, "worker threads (0: all cores)");
-  app.add_option("--out", out_dir, "output folder (renders, rigs, sheets)");
+  app.add_option("--out", out_dir, "output folder (renders, slices, sheets)");
+  app.add_option("--code-version", code_version, "free text stored in every line (e.g. the git commit)");
   app.add_option("--json", json_file, "JSON lines file (default OUT/planner-accuracy.json)");
   app.add_option("--sheet-cell", sheet_cell, "cell size of the per-volume contact sheets (pixels)");
   app.add_option("--overall-cell", overall_cell, "cell size of the overall sheet (pixels)");
@@ -591,6 +594,7 @@ int run(int argc, char** argv) {
 
     const nlohmann::json line = {
         {"volume", name},
+        {"code_version", code_version},
         {"settings", {{"key_n", key_n}, {"accurate_key_n", accurate_key_n}, {"accessory_n", accessory_n},
                       {"accurate_accessory_n", accurate_accessory_n}, {"view", view_size}, {"render", render_size},
                       {"light_volume", 128}, {"aperture_deg", 60}, {"lookup_offset_cells", 2},
@@ -613,6 +617,7 @@ int run(int argc, char** argv) {
                         {"simplified_max", simp_max},
                         {"simplified_at_accurate_node", simp.slice.value[acc_node]},
                         {"simplified_regret_of_accurate_key", simp_regret_of_acc},
+                        {"simplified_terms_at_accurate_node", termsJson(simp.slice.terms[acc_node])},
                         {"mean_abs_diff_srgb", mad},
                         {"ssim", ssim_value},
                         {"targets", {{"angle_le_5", key_angle <= 5.0}, {"regret_le_2pct", regret_node <= 0.02},
