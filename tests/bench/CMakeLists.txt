@@ -14,5 +14,7 @@ add_executable(keylight_bench_plan_speed bench_plan_speed.cpp)
 target_link_libraries(keylight_bench_plan_speed PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
 
 # Key-light path solver (dp/): C1 and C2 solve times on the key-light grid (docs/dp.md).
-add_executable(keylight_bench_dp bench_dp.cpp)
-target_link_libraries(keylight_bench_dp PRIVATE keylight::dp CLI11::CLI11 TBB::tbb)
+if(TARGET keylight::dp)
+  add_executable(keylight_bench_dp bench_dp.cpp)
+  target_link_libraries(keylight_bench_dp PRIVATE keylight::dp CLI11::CLI11 TBB::tbb)
+endif()
