@@ -23,6 +23,7 @@ endif()
 # Layers, bottom up: camera_paths -> render -> (dp) -> planner (+ the keylight CLI).
 add_subdirectory(camera_paths)
 add_subdirectory(render)
+add_subdirectory(dp)
 add_subdirectory(planner)
 
 if(KEYLIGHT_BUILD_TESTS)

@@ -28,5 +28,6 @@ endfunction()
 keylight_module_tests(camera_paths keylight::camera_paths nlohmann_json::nlohmann_json)
 keylight_module_tests(render keylight::render keylight::camera_paths)
 keylight_module_tests(planner keylight::planner keylight::render keylight::camera_paths)
+keylight_module_tests(dp keylight::dp)
 
 add_subdirectory(bench)

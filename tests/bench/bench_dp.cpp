@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <numbers>
 #include <random>
+#include <string>
 #include <vector>
 
 using namespace keylight;
@@ -70,6 +71,7 @@ int main(int argc, char** argv) {
   int frames = 240, repeats = 5, threads = 2, n = 7;
   double step_deg = 3.0, turn_deg = 1.0, rotate_deg = 1.5;
   unsigned seed = 1;
+  std::string only;
   app.add_option("--frames", frames);
   app.add_option("--repeats", repeats);
   app.add_option("--threads", threads);
@@ -78,6 +80,9 @@ int main(int argc, char** argv) {
   app.add_option("--turn-deg", turn_deg, "C2: max turn");
   app.add_option("--rotate-deg", rotate_deg, "rotation of each frame's directions about z, per frame");
   app.add_option("--seed", seed);
+  app.add_option("--only", only, "C1 or C2: run just that solver");
+  bool no_lists = false;
+  app.add_flag("--no-lists", no_lists, "skip timing buildNeighbourLists");
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
@@ -91,7 +96,7 @@ int main(int argc, char** argv) {
 
     // Neighbour lists alone, every frame pair (what C2 builds; C1 fuses the scan into its DP).
     std::vector<double> lists_s;
-    for (int r = 0; r < repeats; ++r) {
+    for (int r = 0; r < (no_lists ? 0 : repeats); ++r) {
       const auto t0 = Clock::now();
       std::size_t edges = 0;
       for (int t = 0; t + 1 < frames; ++t)
@@ -101,6 +106,7 @@ int main(int argc, char** argv) {
     }
 
     for (const bool c2 : {false, true}) {
+      if (!only.empty() && only != (c2 ? "C2" : "C1")) continue;
       PathBounds bounds{step_deg * kDeg, std::nullopt};
       if (c2) bounds.max_turn_rad = turn_deg * kDeg;
       std::vector<double> total, neigh, dp;
@@ -116,7 +122,7 @@ int main(int argc, char** argv) {
       const double max_step = sol.step_rad.empty() ? 0.0 : *std::max_element(sol.step_rad.begin(), sol.step_rad.end());
       const double max_turn = sol.turn_rad.empty() ? 0.0 : *std::max_element(sol.turn_rad.begin(), sol.turn_rad.end());
       std::printf("%-10s %-4s %9.3f %9.3f %9.3f %12lld %9.3f %9.3f %9.3f\n", layout, c2 ? "C2" : "C1", median(total),
-                  median(neigh), median(dp), static_cast<long long>(stats.states), median(lists_s), max_step / kDeg,
+                  median(neigh), median(dp), static_cast<long long>(stats.states), lists_s.empty() ? 0.0 : median(lists_s), max_step / kDeg,
                   max_turn / kDeg);
       std::fflush(stdout);
     }
