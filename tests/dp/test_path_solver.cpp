@@ -444,6 +444,116 @@ TEST(PathSolver, TiesGoToTheLowestIndex) {
   EXPECT_EQ(solvePath(p, PathBounds{0.3, 0.1}).node, want);
 }
 
+// Straightforward DPs over all pairs (C1) and all pairs of pairs (C2) with the documented
+// tie rule spelled out: the lowest last node, then (C2) the lowest second-to-last node,
+// then going backwards the lowest node among the optimal predecessors. Empty when
+// infeasible.
+std::vector<int> referenceC1(const PathProblem& p, double max_step) {
+  const int T = static_cast<int>(p.slices.size());
+  const double none = -std::numeric_limits<double>::infinity();
+  std::vector<std::vector<double>> best(T);
+  for (int t = 0; t < T; ++t) {
+    const auto& s = p.slices[t];
+    best[t].assign(s.value.size(), none);
+    for (std::size_t j = 0; j < s.value.size(); ++j) {
+      if (std::isnan(s.value[j])) continue;
+      if (t == 0) {
+        best[t][j] = s.value[j];
+        continue;
+      }
+      double m = none;
+      for (std::size_t i = 0; i < best[t - 1].size(); ++i)
+        if (best[t - 1][i] > none && stepAngle(p.slices[t - 1].direction[i], s.direction[j]) <= max_step)
+          m = std::max(m, best[t - 1][i]);
+      if (m > none) best[t][j] = m + static_cast<double>(s.value[j]);
+    }
+  }
+  std::vector<int> path(T, -1);
+  for (std::size_t j = 0; j < best[T - 1].size(); ++j)
+    if (best[T - 1][j] > none && (path[T - 1] < 0 || best[T - 1][j] > best[T - 1][path[T - 1]])) path[T - 1] = static_cast<int>(j);
+  if (path[T - 1] < 0) return {};
+  for (int t = T - 1; t > 0; --t) {
+    const glm::dvec3 d = p.slices[t].direction[path[t]];
+    double m = none;
+    for (std::size_t i = 0; i < best[t - 1].size(); ++i)
+      if (best[t - 1][i] > none && stepAngle(p.slices[t - 1].direction[i], d) <= max_step) m = std::max(m, best[t - 1][i]);
+    for (std::size_t i = 0; i < best[t - 1].size() && path[t - 1] < 0; ++i)
+      if (best[t - 1][i] == m && stepAngle(p.slices[t - 1].direction[i], d) <= max_step) path[t - 1] = static_cast<int>(i);
+  }
+  return path;
+}
+
+std::vector<int> referenceC2(const PathProblem& p, double max_step, double max_turn) {
+  const int T = static_cast<int>(p.slices.size());
+  const double none = -std::numeric_limits<double>::infinity();
+  auto dir = [&](int t, int n) { return p.slices[t].direction[n]; };
+  auto size = [&](int t) { return static_cast<int>(p.slices[t].value.size()); };
+  auto allowed = [&](int t, int n) { return !std::isnan(p.slices[t].value[n]); };
+  // val[t][i][k]: best sum over paths whose frames t and t+1 are i and k.
+  std::vector<std::vector<std::vector<double>>> val(T - 1);
+  for (int t = 0; t + 1 < T; ++t) {
+    val[t].assign(size(t), std::vector<double>(size(t + 1), none));
+    for (int i = 0; i < size(t); ++i)
+      for (int k = 0; k < size(t + 1); ++k) {
+        if (!allowed(t, i) || !allowed(t + 1, k) || stepAngle(dir(t, i), dir(t + 1, k)) > max_step) continue;
+        if (t == 0) {
+          val[t][i][k] = static_cast<double>(p.slices[0].value[i]) + static_cast<double>(p.slices[1].value[k]);
+          continue;
+        }
+        double m = none;
+        for (int h = 0; h < size(t - 1); ++h)
+          if (val[t - 1][h][i] > none && turnAngle(dir(t - 1, h), dir(t, i), dir(t + 1, k)) <= max_turn)
+            m = std::max(m, val[t - 1][h][i]);
+        if (m > none) val[t][i][k] = m + static_cast<double>(p.slices[t + 1].value[k]);
+      }
+  }
+  std::vector<int> path(T, -1);
+  double m = none;
+  for (int j = 0; j < size(T - 1); ++j)
+    for (int k = 0; k < size(T - 2); ++k)
+      if (val[T - 2][k][j] > m) {
+        m = val[T - 2][k][j];
+        path[T - 1] = j;
+        path[T - 2] = k;
+      }
+  if (path[T - 1] < 0) return {};
+  for (int t = T - 3; t >= 0; --t) {
+    const int i = path[t + 1], k = path[t + 2];
+    double b = none;
+    for (int h = 0; h < size(t); ++h)
+      if (val[t][h][i] > none && turnAngle(dir(t, h), dir(t + 1, i), dir(t + 2, k)) <= max_turn) b = std::max(b, val[t][h][i]);
+    for (int h = 0; h < size(t) && path[t] < 0; ++h)
+      if (val[t][h][i] == b && turnAngle(dir(t, h), dir(t + 1, i), dir(t + 2, k)) <= max_turn) path[t] = h;
+  }
+  return path;
+}
+
+TEST(PathSolver, TiesFollowTheDocumentedRule) {
+  // Values from {0, 1, 2}: many equal totals, so the tie rule decides most paths.
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int compared = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    PathProblem p = smallInstance(rng, trial);
+    for (auto& s : p.slices)
+      for (auto& v : s.value)
+        if (!std::isnan(v)) v = static_cast<float>(std::floor(3.0 * v));
+    const double max_step = 0.1 + 0.5 * u(rng), max_turn = 0.1 + 1.0 * u(rng);
+    const std::vector<int> want1 = referenceC1(p, max_step), want2 = referenceC2(p, max_step, max_turn);
+    if (!want1.empty()) {
+      EXPECT_EQ(solvePath(p, PathBounds{max_step, std::nullopt}).node, want1) << "trial " << trial;
+      ++compared;
+    }
+    if (!want2.empty()) {
+      EXPECT_EQ(solvePath(p, PathBounds{max_step, max_turn}).node, want2) << "trial " << trial << " C2";
+      const ScalarScanOnly scalar;
+      EXPECT_EQ(solvePath(p, PathBounds{max_step, max_turn}).node, want2) << "trial " << trial << " C2 scalar";
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 300);
+}
+
 TEST(PathSolver, ResultsDoNotDependOnThreadCountOrScan) {
   const PathProblem p = rotatingKeyGrid(40, 1.5 * kDeg, 9);
   const PathBounds c1{6.0 * kDeg, std::nullopt}, c2{6.0 * kDeg, 2.0 * kDeg};
