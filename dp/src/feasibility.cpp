@@ -111,8 +111,8 @@ double bottleneck(const std::vector<Frame>& frames) {
   const double slowest = bottleneck(frames);
   if (slowest > bounds.max_step_rad || !bounds.max_turn_rad)
     throw std::runtime_error("no path keeps every step within " + degrees(bounds.max_step_rad) +
-                             ": the slowest feasible step is " + degrees(slowest) + " (max_step_rad >= " +
-                             std::to_string(slowest) + ")");
+                             ": the slowest feasible step is " + degrees(slowest) +
+                             " (max_step_rad >= " + std::to_string(slowest) + ")");
   throw std::runtime_error("no path keeps every step within " + degrees(bounds.max_step_rad) +
                            " and every turn within " + degrees(*bounds.max_turn_rad) +
                            ": steps alone are feasible from " + degrees(slowest) +

@@ -73,8 +73,8 @@ void keepOnePerDirection(Frame& f) {
   std::vector<char> keep(f.direction.size(), 0);
   for (int n : f.allowed) {
     const glm::dvec3& d = f.direction[n];
-    std::uint64_t h = bits(d.x) * 0x9E3779B97F4A7C15ull ^ bits(d.y) * 0xC2B2AE3D27D4EB4Full ^
-                      bits(d.z) * 0x165667B19E3779F9ull;
+    std::uint64_t h =
+        bits(d.x) * 0x9E3779B97F4A7C15ull ^ bits(d.y) * 0xC2B2AE3D27D4EB4Full ^ bits(d.z) * 0x165667B19E3779F9ull;
     h ^= h >> 29;
     for (std::size_t slot = h & (size - 1);; slot = (slot + 1) & (size - 1)) {
       int& rep = table[slot];

@@ -3,19 +3,17 @@
 // the cell index over unit vectors. Not installed; see docs/dp.md for the reasoning.
 
 #include <keylight/dp/path_problem.h>
+#include <keylight/dp/path_solver.h>
 
 #include <glm/geometric.hpp>
-#include <glm/vec2.hpp>
-
-#include <keylight/dp/path_solver.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <string>
 #include <numbers>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace keylight::dp_detail {
@@ -36,7 +34,7 @@ inline bool better(double v, int n, double bv, int bn) { return v > bv || (v == 
 struct Frame {
   const std::vector<float>* value = nullptr;
   std::span<const glm::dvec3> direction;
-  std::vector<int> allowed;  // nodes whose value is not NaN, ascending
+  std::vector<int> allowed;            // nodes whose value is not NaN, ascending
   std::vector<glm::dvec3> normalised;  // storage behind `direction` when copied
 
   Frame() = default;
@@ -53,22 +51,22 @@ std::vector<Frame> checkedFrames(const PathProblem& problem);  // all frames, in
 // without losing value or feasibility, and with the solver's tie rule (lowest index)
 // the solver returns the same path with or without this step. Regular lon/lat grids
 // repeat the pole direction once per longitude (129 times in the key-light grid), and
-// the pole's neighbourhoods are the densest: this is worth a quarter of the C2 work.
+// the pole's neighbourhoods are the densest: on the benchmark this removes 22% of the
+// C2 states and nearly half of the C2 time.
 void keepOnePerDirection(Frame& frame);
 void checkBound(double bound, const char* name);
 
-// "stepAngle <= bound" (or any other angle computed from unit vectors), decided from a
-// dot product the caller already has, falling back to the exact angle only in a thin
-// band around the bound. The band (1e-9 rad, 1e-13 in the dot) is far wider than the
-// rounding of either the dot product (with |d| = 1 to 2e-15) or the atan2 angle, so the fast answers always
-// agree with the exact one: the solver, the neighbour lists and slowestFeasibleStep all
-// apply the same predicate, bit for bit, whatever path through the test they take.
+// "angle <= bound" for an angle computed from unit vectors (stepAngle, turnAngle),
+// decided from a dot product the caller already has, falling back to the exact angle
+// only in a thin band around the bound. The band (1e-9 rad, and 1e-13 in the dot) is far
+// wider than the rounding of the dot product (with |d| = 1 to 2e-15) or of the atan2
+// angle, so the fast answers always agree with the exact one: the solver, the neighbour
+// lists and slowestFeasibleStep all apply the same predicate, bit for bit, whichever
+// path through the test they take.
 class AngleBound {
  public:
-  // dot_error: how far the caller's dot products may be from the exact cosine.
-  explicit AngleBound(double bound, double dot_error = 1e-13) : bound_(bound) {
-    constexpr double kMargin = 1e-9;
-    const double kDot = dot_error;
+  explicit AngleBound(double bound) : bound_(bound) {
+    constexpr double kMargin = 1e-9, kDot = 1e-13;
     accept_ = bound > kMargin ? std::cos(bound - kMargin) + kDot : 2.0;
     reject_ = bound + kMargin < kPi ? std::cos(bound + kMargin) - kDot : -2.0;
     // 3D distance enclosing every direction that can pass, padded against rounding.
@@ -102,7 +100,7 @@ inline int floorToInt(double x) {
 
 // Orthonormal tangent basis at unit d (which of the infinitely many does not matter).
 inline void tangentBasis(const glm::dvec3& d, glm::dvec3& e1, glm::dvec3& e2) {
-  const glm::dvec3 a = std::abs(d.x) < 0.6 ? glm::dvec3(1, 0, 0)
+  const glm::dvec3 a = std::abs(d.x) < 0.6   ? glm::dvec3(1, 0, 0)
                        : std::abs(d.y) < 0.6 ? glm::dvec3(0, 1, 0)
                                              : glm::dvec3(0, 0, 1);
   e1 = glm::normalize(glm::cross(d, a));
@@ -123,16 +121,24 @@ class DirectionIndex {
 
   // nodes: which entries of `direction` to index (ascending; the slot order within a
   // cell keeps that order, which makes every scan deterministic). Cells have a side of
-  // cell_fraction * radius: small cells (kListCells) for queries that want every node in
-  // the ball, where testing fewer outsiders pays; large ones (kBestCells) for queries
-  // that want the best node and stop early in each value-sorted cell, where the per-row
-  // and per-cell overhead is what costs (measured on the key-light grid: 150 ns a query
-  // at 2 radii, 280 ns at 1, 480 ns at 0.5).
-  static constexpr double kListCells = 0.5, kBestCells = 2.0;
-  void build(std::span<const glm::dvec3> direction, const std::vector<int>& nodes, double radius,
-             double cell_fraction);
+  // cell_fraction * radius. Smaller cells test fewer nodes outside the ball but cost
+  // more rows and cells per query; measured on the key-light grid (3 degree bound):
+  // a query for every node in the ball (kListCells) takes 320 ns at 1 radius, 410 ns at
+  // 0.5; one for the best node of value-sorted cells (kBestCells) 150 ns at 2 radii,
+  // 280 ns at 1, 480 ns at 0.5.
+  static constexpr double kListCells = 1.0, kBestCells = 2.0;
+  // by_field: also fill x(), y(), z(), node() (appendWithin needs them).
+  void build(std::span<const glm::dvec3> direction, const std::vector<int>& nodes, double radius, double cell_fraction,
+             bool by_field = false);
 
   const std::vector<Slot>& slots() const { return slots_; }
+  // The slots' directions and nodes by field, in build order, with four entries of
+  // padding (for the vector scan of appendWithin; only after a build by_field; not
+  // reordered by sortCellsByValue).
+  const double* x() const { return x_.data(); }
+  const double* y() const { return y_.data(); }
+  const double* z() const { return z_.data(); }
+  const int* node() const { return node_.data(); }
   template <class F>
   void setValues(F&& value_of_node) {
     for (Slot& s : slots_) s.value = value_of_node(s.node);
@@ -165,7 +171,8 @@ class DirectionIndex {
         // Only the cells of the row that the ball's cross-section reaches.
         const double w = std::sqrt(rest);
         const int x0 = std::max(lo[0], floorToInt(std::max((q.x - w - min_.x) * inv_side_, -1.0)));
-        const int x1 = std::min(hi[0], floorToInt(std::min((q.x + w - min_.x) * inv_side_, static_cast<double>(dims_[0]))));
+        const int x1 =
+            std::min(hi[0], floorToInt(std::min((q.x + w - min_.x) * inv_side_, static_cast<double>(dims_[0]))));
         if (x0 > x1) continue;
         const int row = (z * dims_[1] + y) * dims_[0];
         if constexpr (per_cell) {
@@ -186,11 +193,27 @@ class DirectionIndex {
   }
 
   std::vector<Slot> slots_;
+  std::vector<double> x_, y_, z_;
+  std::vector<int> node_;
   std::vector<int> cell_start_;
   glm::dvec3 min_{0.0};
   int dims_[3] = {1, 1, 1};
   double side_ = 1.0, inv_side_ = 1.0, radius_ = 0.0;
 };
+
+// Appends to `out` the indexed nodes that pass `bound` against q (stepAngle <= bound),
+// in slot order. The loop writes every candidate and advances by the test's outcome,
+// without a branch: about half the candidates pass, unpredictably, and mispredicted
+// branches were most of the time of a branchy loop. It runs four candidates at a time
+// with AVX2 when `avx2` (from useAvx2()); a run with a candidate in the band that needs
+// the exact angle is redone the slow way. Both paths give the same lists.
+void appendWithin(const DirectionIndex& index, const AngleBound& bound, const glm::dvec3& q, bool avx2,
+                  std::vector<int>& out);
+
+// Whether the vector paths may run: the processor has AVX2 and KEYLIGHT_DP_NO_AVX2 is
+// unset (set, it forces the scalar paths: for tests, which check that both give the
+// same results, and for timing them). Reads the environment: call once per solve.
+bool useAvx2();
 
 // The solvers (solve_c1.cpp, solve_c2.cpp): the chosen node per frame, on checked and
 // deduplicated frames that all have an allowed node. They throw through throwInfeasible.

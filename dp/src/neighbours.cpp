@@ -14,23 +14,18 @@ NeighbourLists buildNeighbourLists(const PathSlice& from, const PathSlice& to, d
   const Frame a = checkedFrame(from, 0), b = checkedFrame(to, 1);
   const AngleBound step(max_step_rad);
   DirectionIndex index;
-  index.build(a.direction, a.allowed, step.chord(), DirectionIndex::kListCells);
+  index.build(a.direction, a.allowed, step.chord(), DirectionIndex::kListCells, true);
 
   // Lists go to per-node vectors first (the count is only known after the scan), in
   // parallel, then into the compressed rows in node order.
   const int n = static_cast<int>(b.direction.size());
+  const bool avx2 = useAvx2();
   std::vector<std::vector<int>> rows(n);
-  const auto& slots = index.slots();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, b.allowed.size(), 64), [&](const auto& r) {
     for (std::size_t k = r.begin(); k < r.end(); ++k) {
       const int j = b.allowed[k];
-      const glm::dvec3 q = b.direction[j];
       auto& row = rows[j];
-      index.forEachRun(q, [&](int s0, int s1) {
-        for (int s = s0; s < s1; ++s)
-          if (step.holds(glm::dot(slots[s].d, q), [&] { return stepAngle(slots[s].d, q); }))
-            row.push_back(slots[s].node);
-      });
+      appendWithin(index, step, b.direction[j], avx2, row);
       std::sort(row.begin(), row.end());
     }
   });

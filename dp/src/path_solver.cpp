@@ -27,9 +27,11 @@ PathSolution solvePath(const PathProblem& problem, const PathBounds& bounds, Pat
   solution.node = c2 ? solveC2(frames, bounds, stats) : solveC1(frames, bounds, stats);
   for (int t = 0; t < T; ++t) solution.total_value += static_cast<double>((*frames[t].value)[solution.node[t]]);
   for (int t = 0; t + 1 < T; ++t)
-    solution.step_rad.push_back(stepAngle(frames[t].direction[solution.node[t]], frames[t + 1].direction[solution.node[t + 1]]));
+    solution.step_rad.push_back(
+        stepAngle(frames[t].direction[solution.node[t]], frames[t + 1].direction[solution.node[t + 1]]));
   for (int t = 1; t + 1 < T; ++t)
-    solution.turn_rad.push_back(turnAngle(frames[t - 1].direction[solution.node[t - 1]], frames[t].direction[solution.node[t]],
+    solution.turn_rad.push_back(turnAngle(frames[t - 1].direction[solution.node[t - 1]],
+                                          frames[t].direction[solution.node[t]],
                                           frames[t + 1].direction[solution.node[t + 1]]));
   if (stats_out) *stats_out = stats;
   return solution;

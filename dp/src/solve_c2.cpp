@@ -8,9 +8,11 @@
 #include <immintrin.h>
 #endif
 #include <cstdint>
-#include <cstdlib>
-#include <memory>
+#include <new>
 #include <stdexcept>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 namespace keylight::dp_detail {
 
@@ -75,8 +77,45 @@ class RowBuilder {
 // backtrack needs them); later nodes and values only while the pair is being built and
 // extended, in buffers reused from pair to pair.
 struct PairRows {
-  std::vector<int> offset;     // earlier frame node count + 1
-  std::unique_ptr<int[]> back;  // state of pair p-1 it follows; -1: no feasible predecessor, -2: a start
+  std::vector<int> offset;  // earlier frame node count + 1
+  int* back = nullptr;      // state of pair p-1 it follows; -1: no feasible predecessor, -2: a start
+};
+
+// Storage for the back pointers of all pairs (a quarter of a gigabyte on the benchmark),
+// in 64 MiB chunks. On Linux the chunks ask for transparent huge pages: first touches of
+// fresh 4 KiB pages were a tenth of the C2 time on the 2-core VM. Entries are not
+// initialised (the solver writes each once).
+class BackArena {
+ public:
+  BackArena() = default;
+  BackArena(const BackArena&) = delete;
+  BackArena& operator=(const BackArena&) = delete;
+  ~BackArena() {
+    for (void* c : chunks_) std::free(c);
+  }
+  int* take(std::size_t n) {
+    if (used_ + n > capacity_) {
+      constexpr std::size_t kAlign = std::size_t{1} << 21, kChunk = std::size_t{64} << 20;
+      const std::size_t bytes = (std::max(kChunk, n * sizeof(int)) + kAlign - 1) / kAlign * kAlign;
+      void* chunk = std::aligned_alloc(kAlign, bytes);
+      if (!chunk) throw std::bad_alloc();
+#ifdef __linux__
+      madvise(chunk, bytes, MADV_HUGEPAGE);  // a hint: failure only costs speed
+#endif
+      chunks_.push_back(chunk);
+      base_ = static_cast<int*>(chunk);
+      capacity_ = bytes / sizeof(int);
+      used_ = 0;
+    }
+    int* out = base_ + used_;
+    used_ += n;
+    return out;
+  }
+
+ private:
+  std::vector<void*> chunks_;
+  int* base_ = nullptr;
+  std::size_t used_ = 0, capacity_ = 0;
 };
 
 // A reachable state entering a middle node.
@@ -140,7 +179,7 @@ class Incoming {
 struct MidGrid {
   std::vector<double> x, y, z, value;
   std::vector<int> node, state;
-  std::vector<int> start;  // cells + 1
+  std::vector<int> start;  // cells + 2: see the counting sort
   std::vector<int> cell_of;
   void resize(int n) {
     for (auto* v : {&x, &y, &z, &value}) v->resize(static_cast<std::size_t>(n) + 4);
@@ -149,41 +188,40 @@ struct MidGrid {
   }
 };
 
-// The best entry for one query over runs of a grid: the highest value among entries
-// whose direction passes the turn test against q (dot >= accept; exact when in the band
-// below), lowest node on ties. Both scans are free of data-dependent branches: which
-// entries pass is unpredictable, and a mispredicted branch costs more than the test.
-// They return false when an entry fell in the band or tied the best value so far (both
-// rare); the caller then redoes the query exactly. Either scan gives the same answer.
+// The best entry of grid entries [e0, e1) for one query, into an empty `best`: the
+// highest value among entries whose direction passes the turn test against q (dot >=
+// accept; exact when in the band below), lowest node on ties. Both scans are free of
+// data-dependent branches: which entries pass is unpredictable, and a mispredicted branch
+// costs more than the test. They return false when an entry fell in the band or tied the
+// best value so far (both rare); the caller then redoes the query exactly. Either scan
+// gives the same answer.
 struct RunBest {
   double value = -std::numeric_limits<double>::infinity();
   int node = INT32_MAX;
   int entry = -1;
 };
 
-inline bool scanScalar(const MidGrid& g, const int* run, int runs, const glm::dvec3& q, double accept, double reject,
+inline bool scanScalar(const MidGrid& g, int e0, int e1, const glm::dvec3& q, double accept, double reject,
                        RunBest& best) {
   double bv = best.value;
   int be = best.entry;
   bool unsure = false;
-  for (int u = 0; u < runs; u += 2)
-    for (int e = run[u]; e < run[u + 1]; ++e) {
-      const double dot = g.x[e] * q.x + g.y[e] * q.y + g.z[e] * q.z;
-      const bool ok = dot >= accept;
-      unsure |= ((dot >= reject) & !ok) | (ok & (g.value[e] == bv));
-      const bool win = ok & (g.value[e] > bv);
-      bv = win ? g.value[e] : bv;
-      be = win ? e : be;
-    }
+  for (int e = e0; e < e1; ++e) {
+    const double dot = g.x[e] * q.x + g.y[e] * q.y + g.z[e] * q.z;
+    const bool ok = dot >= accept;
+    unsure |= ((dot >= reject) & !ok) | (ok & (g.value[e] == bv));
+    const bool win = ok & (g.value[e] > bv);
+    bv = win ? g.value[e] : bv;
+    be = win ? e : be;
+  }
   best.value = bv;
   best.entry = be;
   if (be >= 0) best.node = g.node[be];
   return !unsure;
 }
 struct ScalarScan {
-  static bool scan(const MidGrid& g, const int* run, int runs, const glm::dvec3& q, double accept, double reject,
-                   RunBest& best) {
-    return scanScalar(g, run, runs, q, accept, reject, best);
+  static bool scan(const MidGrid& g, int e0, int e1, const glm::dvec3& q, double accept, double reject, RunBest& best) {
+    return scanScalar(g, e0, e1, q, accept, reject, best);
   }
 };
 
@@ -192,87 +230,88 @@ struct ScalarScan {
 // Four entries at a time (AVX2, chosen at run time: the build targets baseline x86-64).
 // Products and sums are the scalar scan's, in the same order and without fused
 // multiply-adds, so both see the same dot products.
-__attribute__((target("avx2"))) inline bool scanAvx2(const MidGrid& g, const int* run, int runs,
-                                                                    const glm::dvec3& q, double accept,
-                                                                    double reject, RunBest& best) {
+__attribute__((target("avx2"))) inline bool scanAvx2(const MidGrid& g, int e0, int e1, const glm::dvec3& q,
+                                                     double accept, double reject, RunBest& best) {
   const __m256d qx = _mm256_set1_pd(q.x), qy = _mm256_set1_pd(q.y), qz = _mm256_set1_pd(q.z);
   const __m256d acc = _mm256_set1_pd(accept), rej = _mm256_set1_pd(reject);
-  const __m256d ninf = _mm256_set1_pd(-kInf), lane = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+  const __m256d ninf = _mm256_set1_pd(-kInf), four = _mm256_set1_pd(4.0);
   __m256d bv = ninf, bi = _mm256_set1_pd(-1.0), unsure = _mm256_setzero_pd();
-  for (int u = 0; u < runs; u += 2) {
-    const __m256d end = _mm256_set1_pd(run[u + 1]);
-    for (int e = run[u]; e < run[u + 1]; e += 4) {
-      const __m256d idx = _mm256_add_pd(_mm256_set1_pd(e), lane);
-      const __m256d valid = _mm256_cmp_pd(idx, end, _CMP_LT_OQ);
-      const __m256d dot = _mm256_add_pd(
-          _mm256_add_pd(_mm256_mul_pd(_mm256_loadu_pd(&g.x[e]), qx), _mm256_mul_pd(_mm256_loadu_pd(&g.y[e]), qy)),
-          _mm256_mul_pd(_mm256_loadu_pd(&g.z[e]), qz));
-      const __m256d ok = _mm256_and_pd(_mm256_cmp_pd(dot, acc, _CMP_GE_OQ), valid);
-      const __m256d maybe = _mm256_and_pd(_mm256_cmp_pd(dot, rej, _CMP_GE_OQ), valid);
-      const __m256d key = _mm256_blendv_pd(ninf, _mm256_loadu_pd(&g.value[e]), ok);
-      unsure = _mm256_or_pd(unsure, _mm256_andnot_pd(ok, maybe));
-      unsure = _mm256_or_pd(unsure, _mm256_and_pd(ok, _mm256_cmp_pd(key, bv, _CMP_EQ_OQ)));
-      const __m256d win = _mm256_cmp_pd(key, bv, _CMP_GT_OQ);
-      bv = _mm256_blendv_pd(bv, key, win);
-      bi = _mm256_blendv_pd(bi, idx, win);
-    }
+  const __m256d end = _mm256_set1_pd(e1);
+  __m256d idx = _mm256_add_pd(_mm256_set1_pd(e0), _mm256_set_pd(3.0, 2.0, 1.0, 0.0));
+  for (int e = e0; e < e1; e += 4, idx = _mm256_add_pd(idx, four)) {
+    const __m256d valid = _mm256_cmp_pd(idx, end, _CMP_LT_OQ);
+    const __m256d dot = _mm256_add_pd(
+        _mm256_add_pd(_mm256_mul_pd(_mm256_loadu_pd(&g.x[e]), qx), _mm256_mul_pd(_mm256_loadu_pd(&g.y[e]), qy)),
+        _mm256_mul_pd(_mm256_loadu_pd(&g.z[e]), qz));
+    const __m256d ok = _mm256_and_pd(_mm256_cmp_pd(dot, acc, _CMP_GE_OQ), valid);
+    const __m256d maybe = _mm256_and_pd(_mm256_cmp_pd(dot, rej, _CMP_GE_OQ), valid);
+    const __m256d key = _mm256_blendv_pd(ninf, _mm256_loadu_pd(&g.value[e]), ok);
+    unsure = _mm256_or_pd(unsure, _mm256_andnot_pd(ok, maybe));
+    unsure = _mm256_or_pd(unsure, _mm256_and_pd(ok, _mm256_cmp_pd(key, bv, _CMP_EQ_OQ)));
+    const __m256d win = _mm256_cmp_pd(key, bv, _CMP_GT_OQ);
+    bv = _mm256_blendv_pd(bv, key, win);
+    bi = _mm256_blendv_pd(bi, idx, win);
   }
   if (_mm256_movemask_pd(unsure)) return false;
-  alignas(32) double lv[4], li[4];
-  _mm256_store_pd(lv, bv);
+  // The best lane: the maximum across lanes, then (if two lanes hold it) the lower node.
+  __m256d m = _mm256_max_pd(bv, _mm256_permute2f128_pd(bv, bv, 1));
+  m = _mm256_max_pd(m, _mm256_permute_pd(m, 0b0101));
+  const double top = _mm256_cvtsd_f64(m);
+  if (top == -kInf) return true;  // nothing feasible
+  const int lanes = _mm256_movemask_pd(_mm256_cmp_pd(bv, m, _CMP_EQ_OQ));
+  alignas(32) double li[4];
   _mm256_store_pd(li, bi);
+  if ((lanes & (lanes - 1)) == 0) {  // one lane holds the maximum: the usual case
+    const int e = static_cast<int>(li[__builtin_ctz(lanes)]);
+    best = {top, g.node[e], e};
+    return true;
+  }
   for (int l = 0; l < 4; ++l) {
-    if (li[l] < 0.0) continue;
+    if (!(lanes >> l & 1)) continue;
     const int e = static_cast<int>(li[l]);
-    if (better(lv[l], g.node[e], best.value, best.node)) best = {lv[l], g.node[e], e};
+    if (better(top, g.node[e], best.value, best.node)) best = {top, g.node[e], e};
   }
   return true;
 }
 struct Avx2Scan {
-  __attribute__((target("avx2"))) static bool scan(const MidGrid& g, const int* run, int runs,
-                                                                  const glm::dvec3& q, double accept, double reject,
-                                                                  RunBest& best) {
-    return scanAvx2(g, run, runs, q, accept, reject, best);
+  __attribute__((target("avx2"))) static bool scan(const MidGrid& g, int e0, int e1, const glm::dvec3& q, double accept,
+                                                   double reject, RunBest& best) {
+    return scanAvx2(g, e0, e1, q, accept, reject, best);
   }
 };
 #endif
 
-constexpr std::size_t kMaxPatternRows = 8;  // rows of the query pattern: 5 with cells of half its radius
-
 // The tangent-plane geometry shared by all middle nodes. Orthographic projection never
 // lengthens a 3D distance, so predecessors passing the turn test project within
 // turn_chord of q's projection, and every feasible predecessor within `extent` of 0.
-// Cells are half the query radius.
+// The grid has dim x dim cells over [-extent, extent]^2, stored row after row.
+//
+// A query scans one contiguous run of cells: from the first cell its disc can reach in
+// the lowest row it reaches to the last in the highest, whole rows in between. That
+// scans about twice the entries of the cells the disc touches, but as one loop: with a
+// run per row, the exits of loops of 0, 1 or 2 vector steps were mispredicted often
+// enough to cost more (measured, 2-core VM: 10% slower).
 struct TurnGeometry {
   double turn_chord, extent, side, inv;
   int dim, cells;
+  int reach;              // rows (and columns) of cells a disc centred in a cell can reach
   double accept, reject;  // of the turn test on dot products
-  // For a query point anywhere in a cell, the rows (dy) and cell spans (dx0..dx1) that
-  // its disc can reach, relative to that cell: the union of those discs is a rounded
-  // square, the same for every cell and middle node. Scanning it costs a few more entries
-  // than the exact disc but saves the per-row square root and rounding of each query.
-  struct PatternRow {
-    int dy, dx0, dx1;
-  };
-  std::vector<PatternRow> pattern;
 
   TurnGeometry(const AngleBound& step, const AngleBound& turn)
       : turn_chord(turn.chord()), extent(step.chord()), accept(turn.accept()), reject(turn.reject()) {
-    side = std::max({0.5 * turn_chord, 2.0 * extent / 32.0, 1e-12});
-    dim = std::max(1, std::min(32, static_cast<int>(std::ceil(2.0 * extent / side))));
+    // Cells of half the query radius (measured best, against a third and a whole one).
+    side = std::max({0.5 * turn_chord, 2.0 * extent / 64.0, 1e-12});
+    dim = std::max(1, std::min(64, static_cast<int>(std::ceil(2.0 * extent / side))));
     inv = 1.0 / side;
     cells = dim * dim;
-    const int reach = static_cast<int>(std::ceil(turn_chord / side));
-    for (int dy = -reach; dy <= reach; ++dy) {
-      const double gap = dy > 0 ? (dy - 1) * side : dy < 0 ? (-dy - 1) * side : 0.0;
-      if (gap > turn_chord) continue;
-      // (+1e-9: a half-width that is a whole number of cells, up to rounding, gets one more.)
-      const int wx = static_cast<int>(std::ceil(std::sqrt(turn_chord * turn_chord - gap * gap) / side + 1e-9));
-      pattern.push_back({dy, -wx, wx});
-    }
-    if (pattern.size() > kMaxPatternRows) throw std::logic_error("path solver: turn pattern too tall");
+    // A disc of radius r centred in [0, side) reaches [-r, side + r): cells -ceil(r/side)
+    // to ceil(r/side). A whole number of cells is enough even when r/side is one:
+    // turn_chord is padded beyond the rounding of the projections, so the discs are
+    // strictly inside.
+    reach = static_cast<int>(std::ceil(turn_chord / side));
   }
-  int cellCoord(double u) const { return std::min(dim - 1, std::max(0, floorToInt((u + extent) * inv))); }
+  int coord(double u) const { return std::min(dim - 1, std::max(0, floorToInt((u + extent) * inv))); }
+  int cellOf(double u, double v) const { return coord(v) * dim + coord(u); }
 };
 
 // One pair's transition: for middle nodes mids[m0..m1) of frame p, bin each node's
@@ -292,27 +331,30 @@ struct TurnStep {
   template <class Scan>
   void run(std::size_t m0, std::size_t m1, MidGrid& g) const {
     const auto& value = *next.value;
-    g.start.resize(geo.cells + 1);
+    g.start.resize(geo.cells + 2);
     for (std::size_t m = m0; m < m1; ++m) {
       const int k = mids[m];
       const glm::dvec3 dk = mid.direction[k];
       glm::dvec3 e1, e2;
       tangentBasis(dk, e1, e2);
-      // Bin k's incoming states by their projection (counting sort).
+      // Bin k's incoming states by their projection: a counting sort that places entries
+      // from the back, so that the cell starts need no second pass. Afterwards start[c]
+      // is the first entry of cell c and start[c + 1] its end.
       const int in0 = in_offset[k], n_in = in_offset[k + 1] - in0;
       const InEntry* src = &in_entry[in0];
       std::fill(g.start.begin(), g.start.end(), 0);
       g.cell_of.resize(n_in);
       g.resize(n_in);
+      int* count = g.start.data() + 1;  // count[c] ends as cell c's end
       for (int e = 0; e < n_in; ++e) {
         const glm::dvec3& d = prev.direction[src[e].node];
-        const int c = geo.cellCoord(glm::dot(d, e2)) * geo.dim + geo.cellCoord(glm::dot(d, e1));
+        const int c = geo.cellOf(glm::dot(d, e1), glm::dot(d, e2));
         g.cell_of[e] = c;
-        ++g.start[c + 1];
+        ++count[c];
       }
-      for (int c = 0; c < geo.cells; ++c) g.start[c + 1] += g.start[c];
-      for (int e = 0; e < n_in; ++e) {
-        const int at = g.start[g.cell_of[e]]++;
+      for (int c = 1; c < geo.cells; ++c) count[c] += count[c - 1];
+      for (int e = n_in - 1; e >= 0; --e) {
+        const int at = --count[g.cell_of[e]];
         const glm::dvec3& d = prev.direction[src[e].node];
         g.x[at] = d.x;
         g.y[at] = d.y;
@@ -321,38 +363,29 @@ struct TurnStep {
         g.node[at] = src[e].node;
         g.state[at] = src[e].state;
       }
-      for (int c = geo.cells; c > 0; --c) g.start[c] = g.start[c - 1];
-      g.start[0] = 0;
-      const int* start = g.start.data();
+      count[geo.cells] = n_in;
+      const int* start = count;
       const int dim = geo.dim;
 
       for (int s = offset[k]; s < offset[k + 1]; ++s) {
         const int j = succ[s];
         const glm::dvec3 dj = next.direction[j];
         const glm::dvec3 q = 2.0 * glm::dot(dj, dk) * dk - dj;
-        const double qx = -glm::dot(dj, e1), qy = -glm::dot(dj, e2);
-        // The runs of cells that discs centred anywhere in q's cell can reach.
-        const int qcx = floorToInt((qx + geo.extent) * geo.inv), qcy = floorToInt((qy + geo.extent) * geo.inv);
-        int run[2 * kMaxPatternRows];
-        int runs = 0;
-        for (const auto& row : geo.pattern) {
-          const int cy = qcy + row.dy;
-          if (cy < 0 || cy >= dim) continue;
-          const int a0 = std::max(0, qcx + row.dx0), a1 = std::min(dim - 1, qcx + row.dx1);
-          if (a0 > a1) continue;
-          run[runs++] = start[cy * dim + a0];
-          run[runs++] = start[cy * dim + a1 + 1];
-        }
+        // q's projection is minus dj's (the half turn about dk).
+        const int qcx = geo.coord(-glm::dot(dj, e1)), qcy = geo.coord(-glm::dot(dj, e2));
+        // The run of cells that discs centred anywhere in q's cell can reach.
+        const int r0 = std::max(0, qcy - geo.reach), r1 = std::min(dim - 1, qcy + geo.reach);
+        const int a0 = std::max(0, qcx - geo.reach), a1 = std::min(dim - 1, qcx + geo.reach);
+        const int first = start[r0 * dim + a0], last = start[r1 * dim + a1 + 1];
         RunBest best;
-        if (!Scan::scan(g, run, runs, q, geo.accept, geo.reject, best)) [[unlikely]] {
+        if (!Scan::scan(g, first, last, q, geo.accept, geo.reject, best)) [[unlikely]] {
           // Some entry is within rounding of the bound, or ties: the exact, branchy test.
           best = RunBest{};
-          for (int u = 0; u < runs; u += 2)
-            for (int e = run[u]; e < run[u + 1]; ++e) {
-              const glm::dvec3 di(g.x[e], g.y[e], g.z[e]);
-              if (!turn.holds(glm::dot(di, q), [&] { return turnAngle(di, dk, dj); })) continue;
-              if (better(g.value[e], g.node[e], best.value, best.node)) best = {g.value[e], g.node[e], e};
-            }
+          for (int e = first; e < last; ++e) {
+            const glm::dvec3 di(g.x[e], g.y[e], g.z[e]);
+            if (!turn.holds(glm::dot(di, q), [&] { return turnAngle(di, dk, dj); })) continue;
+            if (better(g.value[e], g.node[e], best.value, best.node)) best = {g.value[e], g.node[e], e};
+          }
         }
         if (best.entry >= 0) {
           value_out[s] = best.value + static_cast<double>(value[j]);
@@ -365,9 +398,7 @@ struct TurnStep {
   }
 };
 
-void runScalar(const TurnStep& step, std::size_t m0, std::size_t m1, MidGrid& g) {
-  step.run<ScalarScan>(m0, m1, g);
-}
+void runScalar(const TurnStep& step, std::size_t m0, std::size_t m1, MidGrid& g) { step.run<ScalarScan>(m0, m1, g); }
 #ifdef KEYLIGHT_DP_AVX2
 // The whole per-node loop compiled for AVX2, so that the scan inlines into it.
 __attribute__((target("avx2"), flatten)) void runAvx2(const TurnStep& step, std::size_t m0, std::size_t m1,
@@ -382,12 +413,9 @@ std::vector<int> solveC2(const std::vector<Frame>& frames, const PathBounds& bou
   const int T = static_cast<int>(frames.size());
   const AngleBound step(bounds.max_step_rad), turn(*bounds.max_turn_rad);
   const TurnGeometry geo(step, turn);
-#ifdef KEYLIGHT_DP_AVX2
-  // KEYLIGHT_DP_NO_AVX2 (any value) forces the scalar scan: for tests, which check that
-  // both scans give the same paths, and for comparing their speed.
-  const bool avx2 = __builtin_cpu_supports("avx2") && !std::getenv("KEYLIGHT_DP_NO_AVX2");
-#endif
+  [[maybe_unused]] const bool avx2 = useAvx2();
 
+  BackArena arena;
   std::vector<PairRows> pairs(T - 1);
   std::vector<int> succ_prev, succ_cur, mids;  // later node per state
   std::vector<double> value_prev, value_cur;
@@ -402,19 +430,11 @@ std::vector<int> solveC2(const std::vector<Frame>& frames, const PathBounds& bou
     auto t0 = Clock::now();
     const Frame& a = frames[p];
     const Frame& b = frames[p + 1];
-    index.build(b.direction, b.allowed, step.chord(), DirectionIndex::kListCells);
-    const auto& slots = index.slots();
+    index.build(b.direction, b.allowed, step.chord(), DirectionIndex::kListCells, true);
     rows.build(
         a.direction.size(), from,
-        [&](int k, std::vector<int>& out) {
-          const glm::dvec3 q = a.direction[k];
-          index.forEachRun(q, [&](int s0, int s1) {
-            for (int s = s0; s < s1; ++s)
-              if (step.holds(glm::dot(slots[s].d, q), [&] { return stepAngle(q, slots[s].d); }))
-                out.push_back(slots[s].node);
-          });
-        },
-        pairs[p].offset, succ_cur);
+        [&](int k, std::vector<int>& out) { appendWithin(index, step, a.direction[k], avx2, out); }, pairs[p].offset,
+        succ_cur);
     stats.neighbour_seconds += since(t0);
   };
 
@@ -423,8 +443,8 @@ std::vector<int> solveC2(const std::vector<Frame>& frames, const PathBounds& bou
   {
     const auto& off = pairs[0].offset;
     value_cur.resize(succ_cur.size());
-    pairs[0].back.reset(new int[succ_cur.size()]);
-    std::fill(pairs[0].back.get(), pairs[0].back.get() + succ_cur.size(), -2);
+    pairs[0].back = arena.take(succ_cur.size());
+    std::fill(pairs[0].back, pairs[0].back + succ_cur.size(), -2);
     const auto& v0 = *frames[0].value;
     const auto& v1 = *frames[1].value;
     for (int i : frames[0].allowed)
@@ -440,7 +460,7 @@ std::vector<int> solveC2(const std::vector<Frame>& frames, const PathBounds& bou
     succ_prev.swap(succ_cur);
     value_prev.swap(value_cur);
     auto t0 = Clock::now();
-    in.build(pairs[p - 1].offset, succ_prev, pairs[p - 1].back.get(), value_prev, mid.direction.size());
+    in.build(pairs[p - 1].offset, succ_prev, pairs[p - 1].back, value_prev, mid.direction.size());
     mids.clear();
     for (int k : mid.allowed)
       if (in.offset[k + 1] > in.offset[k]) mids.push_back(k);
@@ -451,9 +471,9 @@ std::vector<int> solveC2(const std::vector<Frame>& frames, const PathBounds& bou
     t0 = Clock::now();
     PairRows& cur = pairs[p];
     value_cur.resize(succ_cur.size());
-    cur.back.reset(new int[succ_cur.size()]);  // every entry is written: no zero fill
-    const TurnStep turn_step{geo, turn, prev, mid, next, mids, in.offset, in.entry, cur.offset, succ_cur,
-                             value_cur.data(), cur.back.get()};
+    cur.back = arena.take(succ_cur.size());
+    const TurnStep turn_step{
+        geo, turn, prev, mid, next, mids, in.offset, in.entry, cur.offset, succ_cur, value_cur.data(), cur.back};
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, mids.size(), 8), [&](const auto& r) {
       MidGrid& g = scratch.local();
 #ifdef KEYLIGHT_DP_AVX2

@@ -17,6 +17,7 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 using namespace keylight;
@@ -86,10 +87,19 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
-  std::printf("frames %d, nodes %zu, step %.2f deg, turn %.2f deg, threads %d, repeats %d\n", frames,
-              keyGrid(n).size(), step_deg, turn_deg, threads, repeats);
-  std::printf("%-10s %-4s %9s %9s %9s %12s %9s %9s %9s\n", "layout", "C", "total_s", "neigh_s", "dp_s", "states",
-              "lists_s", "max_step", "max_turn");
+  std::printf("frames %d, nodes %zu, step %.2f deg, turn %.2f deg, threads %d, repeats %d\n", frames, keyGrid(n).size(),
+              step_deg, turn_deg, threads, repeats);
+  // The machine is shared: the load says how much of it the numbers had.
+  if (std::FILE* f = std::fopen("/proc/loadavg", "r")) {
+    char line[128] = {};
+    if (std::fgets(line, sizeof line, f))
+      std::printf("hardware threads %u, load average %s", std::thread::hardware_concurrency(), line);
+    std::fclose(f);
+  }
+  // total_s: solvePath, medians; neigh_s and dp_s: its PathSolveStats; lists_s:
+  // buildNeighbourLists for every frame pair on its own (sorted lists, checked input).
+  std::printf("%-10s %-4s %8s %8s %8s %10s %10s %9s %9s %8s\n", "layout", "C", "total_s", "neigh_s", "dp_s", "states",
+              "value", "max_step", "max_turn", "lists_s");
   for (const double rot : {rotate_deg, 0.0}) {
     const PathProblem problem = makeProblem(frames, n, rot * kDeg, seed);
     const char* layout = rot != 0.0 ? "rotating" : "identical";
@@ -111,7 +121,7 @@ int main(int argc, char** argv) {
       if (c2) bounds.max_turn_rad = turn_deg * kDeg;
       std::vector<double> total, neigh, dp;
       PathSolveStats stats;
-      PathSolution sol;
+      PathSolution sol = solvePath(problem, bounds, &stats);  // untimed: first-touch of the allocator's memory
       for (int r = 0; r < repeats; ++r) {
         const auto t0 = Clock::now();
         sol = solvePath(problem, bounds, &stats);
@@ -121,9 +131,9 @@ int main(int argc, char** argv) {
       }
       const double max_step = sol.step_rad.empty() ? 0.0 : *std::max_element(sol.step_rad.begin(), sol.step_rad.end());
       const double max_turn = sol.turn_rad.empty() ? 0.0 : *std::max_element(sol.turn_rad.begin(), sol.turn_rad.end());
-      std::printf("%-10s %-4s %9.3f %9.3f %9.3f %12lld %9.3f %9.3f %9.3f\n", layout, c2 ? "C2" : "C1", median(total),
-                  median(neigh), median(dp), static_cast<long long>(stats.states), lists_s.empty() ? 0.0 : median(lists_s), max_step / kDeg,
-                  max_turn / kDeg);
+      std::printf("%-10s %-4s %8.3f %8.3f %8.3f %10lld %10.3f %9.3f %9.3f %8.3f\n", layout, c2 ? "C2" : "C1",
+                  median(total), median(neigh), median(dp), static_cast<long long>(stats.states), sol.total_value,
+                  max_step / kDeg, max_turn / kDeg, lists_s.empty() ? 0.0 : median(lists_s));
       std::fflush(stdout);
     }
   }

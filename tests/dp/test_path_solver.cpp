@@ -1,5 +1,6 @@
 // The path solver (dp/, docs/dp.md): exactness against brute force, the bounds, a planted
-// path, feasibility and the bottleneck step, neighbour lists, ties and thread counts.
+// path, feasibility and the bottleneck step, the tie rule, neighbour lists, thread counts
+// and scans (AVX2 or scalar).
 
 #include <keylight/dp/neighbours.h>
 #include <keylight/dp/path_solver.h>
@@ -470,15 +471,18 @@ std::vector<int> referenceC1(const PathProblem& p, double max_step) {
   }
   std::vector<int> path(T, -1);
   for (std::size_t j = 0; j < best[T - 1].size(); ++j)
-    if (best[T - 1][j] > none && (path[T - 1] < 0 || best[T - 1][j] > best[T - 1][path[T - 1]])) path[T - 1] = static_cast<int>(j);
+    if (best[T - 1][j] > none && (path[T - 1] < 0 || best[T - 1][j] > best[T - 1][path[T - 1]]))
+      path[T - 1] = static_cast<int>(j);
   if (path[T - 1] < 0) return {};
   for (int t = T - 1; t > 0; --t) {
     const glm::dvec3 d = p.slices[t].direction[path[t]];
     double m = none;
     for (std::size_t i = 0; i < best[t - 1].size(); ++i)
-      if (best[t - 1][i] > none && stepAngle(p.slices[t - 1].direction[i], d) <= max_step) m = std::max(m, best[t - 1][i]);
+      if (best[t - 1][i] > none && stepAngle(p.slices[t - 1].direction[i], d) <= max_step)
+        m = std::max(m, best[t - 1][i]);
     for (std::size_t i = 0; i < best[t - 1].size() && path[t - 1] < 0; ++i)
-      if (best[t - 1][i] == m && stepAngle(p.slices[t - 1].direction[i], d) <= max_step) path[t - 1] = static_cast<int>(i);
+      if (best[t - 1][i] == m && stepAngle(p.slices[t - 1].direction[i], d) <= max_step)
+        path[t - 1] = static_cast<int>(i);
   }
   return path;
 }
@@ -521,7 +525,8 @@ std::vector<int> referenceC2(const PathProblem& p, double max_step, double max_t
     const int i = path[t + 1], k = path[t + 2];
     double b = none;
     for (int h = 0; h < size(t); ++h)
-      if (val[t][h][i] > none && turnAngle(dir(t, h), dir(t + 1, i), dir(t + 2, k)) <= max_turn) b = std::max(b, val[t][h][i]);
+      if (val[t][h][i] > none && turnAngle(dir(t, h), dir(t + 1, i), dir(t + 2, k)) <= max_turn)
+        b = std::max(b, val[t][h][i]);
     for (int h = 0; h < size(t) && path[t] < 0; ++h)
       if (val[t][h][i] == b && turnAngle(dir(t, h), dir(t + 1, i), dir(t + 2, k)) <= max_turn) path[t] = h;
   }
@@ -577,7 +582,7 @@ TEST(PathSolver, ResultsDoNotDependOnThreadCountOrScan) {
   }
 }
 
-TEST(NeighbourLists, MatchAllPairs) {
+void neighbourListsMatchAllPairs() {
   std::mt19937 rng(13);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
   for (const double bound : {0.0, 0.05, 0.2, 1.0, 2.5, kPi}) {
@@ -607,6 +612,13 @@ TEST(NeighbourLists, MatchAllPairs) {
       EXPECT_GT(total, 0u);
     }
   }
+}
+
+TEST(NeighbourLists, MatchAllPairs) { neighbourListsMatchAllPairs(); }
+
+TEST(NeighbourLists, MatchAllPairsScalarScan) {
+  const ScalarScanOnly scalar;
+  neighbourListsMatchAllPairs();
 }
 
 }  // namespace

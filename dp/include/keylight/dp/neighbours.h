@@ -21,7 +21,8 @@ struct NeighbourLists {
 // For every node j of `to`, the nodes i of `from` with stepAngle(from.direction[i],
 // to.direction[j]) <= max_step_rad. Forbidden (NaN-valued) nodes of either frame have no
 // neighbours and are nobody's neighbour. The test is exactly the solver's C1 test, so the
-// lists are the solver's feasible predecessors. Throws std::invalid_argument for a slice
+// lists are the solver's feasible predecessors (before it merges nodes of equal
+// direction). Throws std::invalid_argument for a slice
 // whose value and direction sizes differ, a non-unit or non-finite direction, an infinite
 // value, or a negative or NaN bound.
 NeighbourLists buildNeighbourLists(const PathSlice& from, const PathSlice& to, double max_step_rad);

@@ -37,10 +37,10 @@ struct PathBounds {
 };
 
 struct PathSolution {
-  std::vector<int> node;          // chosen node index per frame (indices into that frame)
-  double total_value = 0.0;       // sum over frames of value[t][node[t]], in double, frame order
-  std::vector<double> step_rad;   // stepAngle of each of the frames-1 steps
-  std::vector<double> turn_rad;   // turnAngle at each of the frames-2 interior frames
+  std::vector<int> node;         // chosen node index per frame (indices into that frame)
+  double total_value = 0.0;      // sum over frames of value[t][node[t]], in double, frame order
+  std::vector<double> step_rad;  // stepAngle of each of the frames-1 steps
+  std::vector<double> turn_rad;  // turnAngle at each of the frames-2 interior frames
 };
 
 // Great-circle angle between two directions, in [0, pi]: atan2(|a x b|, a . b), accurate
@@ -48,13 +48,16 @@ struct PathSolution {
 // a and b need not be exactly unit.
 double stepAngle(const glm::dvec3& a, const glm::dvec3& b);
 
-// The direction a constant-velocity light would reach after c given that it moved from a
-// to b: b rotated by the rotation that takes a to b about the axis a x b, which works out
-// to 2 (a . b) b - a (a reflected through b along their great circle). a and b unit.
+// Where a light moving at constant angular velocity from a to b would be one step later:
+// b rotated by the rotation that takes a to b (about a x b), which works out to
+// 2 (a . b) b - a (a reflected through b along their great circle); no special case for
+// a == b (gives b) or a == -b (gives a). a and b unit.
 glm::dvec3 predictedDirection(const glm::dvec3& a, const glm::dvec3& b);
 
-// Angular acceleration at b on the path a -> b -> c: stepAngle(predictedDirection(a, b), c).
-// 0 when the path continues along the great circle through a and b at the same speed.
+// Angular acceleration at b on the path a -> b -> c: stepAngle(predictedDirection(a, b), c),
+// the change of the velocity vector, direction and speed together. 0 when the path
+// continues along the great circle through a and b at the same speed; 10 degrees when a
+// 10 degree step is followed by a stop.
 double turnAngle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c);
 
 }  // namespace keylight
