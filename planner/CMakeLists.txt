@@ -10,10 +10,14 @@ add_library(keylight_planner
   src/global_effects.cpp
   src/key_search.cpp
   src/accessory_lights.cpp
-  src/simplified_evaluator.cpp)
+  src/simplified_evaluator.cpp
+  src/light_path.cpp
+  src/animation.cpp
+  src/light_path_plot.cpp)
 add_library(keylight::planner ALIAS keylight_planner)
 target_include_directories(keylight_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(keylight_planner PUBLIC keylight::render keylight::camera_paths glm::glm TBB::tbb)
+target_link_libraries(keylight_planner PUBLIC keylight::render keylight::camera_paths keylight::dp glm::glm TBB::tbb)
+target_link_libraries(keylight_planner PRIVATE PkgConfig::CAIRO)  # light_path_plot.cpp
 
 # The keylight command-line program, thin glue over the libraries.
 add_subdirectory(cli)

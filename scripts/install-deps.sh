@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages Keylight needs to build and test.
-# Usage: scripts/install-deps.sh [--bench]   (--bench adds VTK/Xvfb for the peer benchmark)
+# Usage: scripts/install-deps.sh [--bench] [--demo]
+#   --bench adds VTK/Xvfb for the peer benchmark; --demo adds ffmpeg, which `animate` uses
+#   (when present) to encode animation.mp4 from the frames.
 set -euo pipefail
 pkgs=(cmake g++ make pkg-config
       libglm-dev libeigen3-dev libopenexr-dev libopenimageio-dev libtbb-dev
@@ -10,9 +12,13 @@ pkgs=(cmake g++ make pkg-config
       openimageio-tools python3-imath
       # Cairo draws the render overlay (anti-aliased arrows and text); DejaVu gives its text a font.
       libcairo2-dev fonts-dejavu-core)
-if [[ "${1:-}" == "--bench" ]]; then
-  pkgs+=(python3-vtk9 python3-numpy xvfb xauth)
-fi
+for arg in "$@"; do
+  case "$arg" in
+    --bench) pkgs+=(python3-vtk9 python3-numpy xvfb xauth) ;;
+    --demo) pkgs+=(ffmpeg) ;;
+    *) echo "install-deps.sh: unknown option $arg" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

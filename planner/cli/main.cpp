@@ -16,6 +16,8 @@
 #include <keylight/planner/landscape_image.h>
 #include <keylight/planner/view_context.h>
 
+#include "commands.h"
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -302,6 +304,37 @@ int main(int argc, char** argv) {
   plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");
 
+  cli::AnimateOptions animate;
+  auto* animate_cmd = app.add_subcommand(
+      "animate", "plan a smooth key-light path for a camera animation and render its frames (section 4.4)");
+  animate_cmd->add_option("scene", animate.scene, "scene JSON file")->required();
+  animate_cmd->add_option("--path", animate.path, "camera path JSON (default: the scene's camera_path)");
+  animate_cmd->add_option("-o,--output", animate.output, "output folder (created; reruns reuse its cache)")->required();
+  animate_cmd->add_option("--fps", animate.fps, "frames per second")->check(CLI::Range(0.001, 1000.0));
+  animate_cmd->add_option("--continuity", animate.continuity, "c1 (speed bound) or c2 (also acceleration)");
+  animate_cmd->add_option("--bound-frame", animate.bound_frame, "world (default: shadows stay still) or eye");
+  animate_cmd->add_option("--max-speed", animate.max_speed, "key-light angular speed bound, deg/s (default: docs/animation.md)");
+  animate_cmd->add_option("--max-accel", animate.max_accel, "C2 angular acceleration bound, deg/s^2");
+  animate_cmd->add_flag("--relax", animate.relax, "raise an infeasible --max-speed to the slowest feasible one");
+  animate_cmd->add_option("--frame", animate.frames, "frame range A, A-B or A- (from 0)");
+  animate_cmd->add_flag("--accurate", animate.accurate, "accurate key search per frame (a light volume per candidate)");
+  animate_cmd->add_flag("--literal", animate.literal, "the paper's objective read literally (NOTES.md)");
+  animate_cmd->add_option("--key-n", animate.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
+  animate_cmd->add_option("--accessory-n", animate.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
+  animate_cmd->add_option("--view-size", animate.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
+  animate_cmd->add_flag("--no-accessories", animate.no_accessories, "key light only: no fill or detail lights");
+  animate_cmd->add_flag("--no-render", animate.no_render, "plan only: no frames, no video");
+  animate_cmd->add_flag("--no-video", animate.no_video, "no animation.mp4 even when ffmpeg is present");
+  animate_cmd->add_flag("--exr", animate.exr, "also write frames/NNNN.exr");
+  animate_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
+  animate_cmd->add_flag("-q,--quiet", animate.quiet, "no progress lines");
+
+  cli::PlotOptions plot;
+  auto* plot_cmd = app.add_subcommand("plot", "draw an animation's key-light trajectory (PNG and SVG)");
+  plot_cmd->add_option("lightpath", plot.lightpath, "lightpath.json written by animate")->required();
+  plot_cmd->add_option("-o,--output", plot.output, "output prefix (default: beside the light path, same name)");
+  plot_cmd->add_flag("-q,--quiet", plot.quiet, "no messages");
+
   std::string info_file;
   int bins = 16;
   auto* info_cmd = app.add_subcommand("info", "print a volume's size, type, spacing, range and histogram");
@@ -326,6 +359,8 @@ int main(int argc, char** argv) {
     if (*render_cmd) return runRender(render);
     if (*info_cmd) return runInfo(info_file, bins);
     if (*plan_cmd) return runPlan(plan);
+    if (*animate_cmd) return cli::runAnimate(animate);
+    if (*plot_cmd) return cli::runPlot(plot);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "keylight: error: %s\n", e.what());
     return 1;

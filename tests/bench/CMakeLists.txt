@@ -18,3 +18,12 @@ if(TARGET keylight::dp)
   add_executable(keylight_bench_dp bench_dp.cpp)
   target_link_libraries(keylight_bench_dp PRIVATE keylight::dp CLI11::CLI11 TBB::tbb)
 endif()
+
+# Orbit stability: DP key-light path against the per-frame optimum (docs/stability.md).
+add_executable(keylight_bench_orbit_flicker bench_orbit_flicker.cpp)
+target_link_libraries(keylight_bench_orbit_flicker PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+
+# Stability studies (docs/stability.md): Fig. 10 multi-start ascent, Fig. 17 opacity sweep.
+add_executable(keylight_bench_multistart bench_multistart.cpp)
+target_link_libraries(keylight_bench_multistart PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json PkgConfig::CAIRO)
+target_compile_definitions(keylight_bench_multistart PRIVATE KEYLIGHT_DEFAULT_DATA_DIR="${KEYLIGHT_DEFAULT_DATA_DIR}")

@@ -1,0 +1,31 @@
+#pragma once
+// The subcommands main.cpp dispatches to that live in their own files.
+
+#include <optional>
+#include <string>
+
+namespace keylight::cli {
+
+struct AnimateOptions {
+  std::string scene, path, output;
+  double fps = 30.0;
+  std::string continuity = "c1";
+  std::string bound_frame = "world";
+  std::optional<double> max_speed, max_accel;
+  std::string frames;  // "A", "A-B", "A-"
+  bool relax = false;
+  bool accurate = false, literal = false;
+  int key_n = 7, accessory_n = 5, view_size = 128;
+  bool no_accessories = false, no_render = false, no_video = false, exr = false;
+  bool quiet = false;
+};
+int runAnimate(const AnimateOptions& options);
+
+struct PlotOptions {
+  std::string lightpath;
+  std::string output;  // prefix; default: beside the light path, same stem
+  bool quiet = false;
+};
+int runPlot(const PlotOptions& options);
+
+}  // namespace keylight::cli

@@ -1,0 +1,149 @@
+#pragma once
+// The animation light-path planner (paper section 4.4; NOTES.md "Animation";
+// docs/animation.md). Its stages, each a function of the previous one's output:
+//
+//   camera path --animationFrames--> per-frame cameras
+//     --keyLightSlice (per frame, cached)--> SearchVolume (frames x lat x lon)
+//     --keyPathProblem + chooseBounds--> dp::solvePath --> grid path
+//     --smoothKeyPath--> C1/C2 key-light curve
+//     --fitAccessoryLights (per frame, cached)--> LightPath
+//     --renderAnimationFrames (cached)--> frames/NNNN.png
+//
+// planAnimation runs the planning stages with an on-disk cache so that a killed run
+// started again, or a re-run with other smoothness settings, reuses finished work and
+// produces the same output.
+
+#include <keylight/camera_paths/camera_path.h>
+#include <keylight/dp/path_problem.h>
+#include <keylight/planner/accessory_lights.h>
+#include <keylight/planner/key_search.h>
+#include <keylight/planner/light_path.h>
+#include <keylight/render/classified_volume.h>
+#include <keylight/render/light_volume.h>
+#include <keylight/render/scene.h>
+#include <keylight/render/volume.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace keylight {
+
+enum class Continuity { C1, C2 };
+// Where the speed and acceleration bounds apply: to the light's world direction (a light
+// still in the world keeps its shadows still on the object while the camera moves; the
+// default) or to its eye-frame direction (still on screen).
+enum class BoundFrame { World, Eye };
+
+struct AnimationSettings {
+  double fps = 30.0;
+  int first_frame = 0;
+  int last_frame = -1;  // inclusive; -1 = the path's last frame
+  Continuity continuity = Continuity::C1;
+  BoundFrame bound_frame = BoundFrame::World;
+  std::optional<double> max_speed_deg_s;   // absent: defaultSpeedBound
+  std::optional<double> max_accel_deg_s2;  // C2 only; absent: defaultTurnBound
+  // An infeasible user speed bound fails with the slowest feasible one named, unless
+  // this asks to raise it to that value.
+  bool relax_infeasible = false;
+  SearchMode mode = SearchMode::Simplified;
+  bool literal = false;  // the paper's objective read literally (KeyObjectiveOptions::literal)
+  int key_n = 7;
+  int accessory_n = 5;
+  int view_size = 128;
+  bool fit_accessories = true;
+};
+
+// What every frame shares: the scene, its volume classified and the extinction grid the
+// light volumes are swept through, and a fingerprint of everything that changes an
+// objective slice apart from the camera (voxels, transfer function, sampling, lighting).
+struct SceneData {
+  Scene scene;
+  std::filesystem::path scene_file;
+  Volume volume;
+  ClassifiedVolume classified;
+  ExtinctionGrid extinction;
+  std::uint64_t fingerprint = 0;
+};
+SceneData loadSceneData(const std::filesystem::path& scene_file);
+
+struct AnimationFrame {
+  int frame = 0;  // frame number in the whole path
+  double time_s = 0.0;
+  Camera camera;
+};
+// Frames first..last (inclusive, last = -1 for the end) of path sampled at fps. Throws
+// std::invalid_argument for a bad fps or a range outside the path.
+std::vector<AnimationFrame> animationFrames(const CameraPath& path, double fps, int first_frame, int last_frame);
+
+// C_key over the key-light grid for one camera (the one-view key search of section 4.1,
+// simplified or accurate).
+KeySlice keyLightSlice(const SceneData& data, const Camera& camera, const AnimationSettings& settings);
+
+// The DP input: per frame the slice's values and the nodes' directions, in the world
+// (each frame's eye-frame grid turned by its camera) or in the eye frame.
+PathProblem keyPathProblem(const SearchVolume& volume, const std::vector<AnimationFrame>& frames, BoundFrame frame);
+
+// Largest rotation of the eye frame between adjacent frames (radians): the step of a
+// light held still in the eye frame, seen in the world.
+double cameraPeakStep(const std::vector<AnimationFrame>& frames);
+
+struct ChosenBounds {
+  double max_step_rad = 0.0;
+  std::optional<double> max_turn_rad;
+  std::string source;  // "user", "default" or "relaxed"
+  double slowest_feasible_step_rad = 0.0;
+};
+// The bounds for solvePath from the settings (deg/s and deg/s^2, divided by fps and
+// fps^2 into per-frame angles), or the defaults of docs/animation.md when unset: per
+// frame, a step of sqrt(2) grid steps (any of the 8 grid neighbours) plus, in the world
+// frame, the camera's peak step (so a light held still in the eye frame is always
+// allowed: the defaults are always feasible), and a turn of one grid step. Throws
+// std::runtime_error naming the slowest feasible speed when a user bound is infeasible
+// and relax_infeasible is off.
+ChosenBounds chooseBounds(const PathProblem& problem, const std::vector<AnimationFrame>& frames,
+                          const SphericalGrid& grid, const AnimationSettings& settings);
+
+// The grid path smoothed into a curve with the continuity asked for: the directions are
+// the control points of a uniform B-spline (quadratic for C1, cubic for C2) evaluated at
+// the frames and put back on the sphere. A path along one great circle at constant
+// speed is kept exactly; steps never grow by more than the renormalisation (docs).
+std::vector<glm::dvec3> smoothKeyPath(const std::vector<glm::dvec3>& directions, Continuity continuity);
+
+// Fill and detail lights for one frame given its key light (sections 4.2, 4.3).
+AccessoryResult fitAccessoryLights(const SceneData& data, const Camera& camera, const Light& key,
+                                   const AnimationSettings& settings);
+
+struct AnimationProgress {
+  // stage: "slices", "accessories" or "frames"; called from the planning thread.
+  std::function<void(const std::string& stage, int done, int total, int reused)> report;
+};
+
+struct AnimationRunStats {
+  int slices_computed = 0, slices_reused = 0;
+  int accessories_computed = 0, accessories_reused = 0;
+  int frames_rendered = 0, frames_reused = 0;
+  double slices_s = 0.0, dp_s = 0.0, accessories_s = 0.0, frames_s = 0.0;
+};
+
+// The planning stages. cache_dir (may be empty: no cache) keeps per-frame slices and
+// accessory fits keyed by the scene fingerprint, the camera and the settings. The search
+// volume is returned in *volume_out when given.
+LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>& frames,
+                        const AnimationSettings& settings, const std::filesystem::path& cache_dir,
+                        const AnimationProgress& progress = {}, SearchVolume* volume_out = nullptr,
+                        AnimationRunStats* stats = nullptr);
+
+// Renders every frame of the path to out_dir/frames/NNNN.png (and .exr when asked), each
+// written atomically; a frame whose image exists with a stamp matching its camera, rig
+// and render settings is kept. Sets LightPathFrame::image.
+void renderAnimationFrames(const SceneData& data, LightPath& path, const std::filesystem::path& out_dir,
+                           bool write_exr, const AnimationProgress& progress = {}, AnimationRunStats* stats = nullptr);
+
+// The lights of one frame of a path as a rig (key, fills, details).
+std::vector<Light> frameRig(const LightPathFrame& frame);
+
+}  // namespace keylight

@@ -1,0 +1,540 @@
+#include <keylight/planner/animation.h>
+
+#include <keylight/dp/path_solver.h>
+#include <keylight/planner/global_effects.h>
+#include <keylight/planner/view_context.h>
+#include <keylight/render/atomic_file.h>
+#include <keylight/render/image_io.h>
+#include <keylight/render/renderer.h>
+#include <keylight/render/volume_io.h>
+
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace keylight {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// FNV-1a, 64 bit: a stable fingerprint of the inputs of a cached result (not a security
+// hash; a collision would need adversarial inputs).
+class Fingerprint {
+ public:
+  Fingerprint& bytes(const void* data, std::size_t size) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < size; ++i) {
+      h_ ^= p[i];
+      h_ *= 1099511628211ull;
+    }
+    return *this;
+  }
+  template <class T>
+  Fingerprint& add(const T& value) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    return bytes(&value, sizeof(T));
+  }
+  Fingerprint& add(const std::string& s) {
+    add(s.size());
+    return bytes(s.data(), s.size());
+  }
+  std::uint64_t value() const { return h_; }
+
+ private:
+  std::uint64_t h_ = 1469598103934665603ull;
+};
+
+std::string hex(std::uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+std::string frameName(int frame) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%04d", frame);
+  return buf;
+}
+
+void writeText(const fs::path& file, const std::string& text) {
+  writeFileAtomically(file, [&](const fs::path& tmp) {
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    if (!out) throw std::runtime_error(file.string() + ": cannot write");
+  });
+}
+
+// A cache entry that cannot be read is a miss, never an error: the work is redone.
+std::optional<nlohmann::json> readJsonQuietly(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return std::nullopt;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception&) {
+    return std::nullopt;
+  }
+}
+
+KeyObjectiveOptions objectiveOptions(const AnimationSettings& s) {
+  return s.literal ? KeyObjectiveOptions::literal() : KeyObjectiveOptions::defaults();
+}
+
+ViewContext frameView(const SceneData& data, const Camera& camera, const AnimationSettings& s) {
+  return makeViewContext(data.classified, camera,
+                         ViewContextSettings{s.view_size, s.view_size, data.scene.render.sample_step, 1.5});
+}
+
+LightingModel frameModel(const SceneData& data) {
+  return LightingModel{&data.extinction, data.scene.lighting.cone_aperture, data.scene.render.shadow_offset_cells};
+}
+
+// Everything besides the camera that a key-light slice depends on.
+std::string sliceKey(const SceneData& data, const AnimationSettings& s) {
+  Fingerprint f;
+  f.add(std::string("keylight-slice-v1")).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
+  f.add(s.key_n).add(s.view_size);
+  return hex(f.value());
+}
+
+std::string accessoryKey(const SceneData& data, const AnimationSettings& s, const Light& key) {
+  Fingerprint f;
+  f.add(std::string("keylight-accessory-v1")).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
+  f.add(s.accessory_n).add(s.view_size).add(key.direction.lon).add(key.direction.lat).add(key.intensity);
+  return hex(f.value());
+}
+
+std::optional<std::vector<float>> loadCachedSlice(const fs::path& dir, int frame, const std::string& key,
+                                                  const Camera& camera, std::size_t nodes) {
+  const auto header = readJsonQuietly(dir / (frameName(frame) + ".json"));
+  if (!header || header->value("key", std::string()) != key || !header->contains("camera") ||
+      (*header)["camera"] != cameraToJson(camera))
+    return std::nullopt;
+  std::vector<float> values(nodes);
+  std::FILE* f = std::fopen((dir / (frameName(frame) + ".raw")).c_str(), "rb");
+  if (!f) return std::nullopt;
+  const std::size_t got = std::fread(values.data(), sizeof(float), nodes, f);
+  const bool extra = std::fgetc(f) != EOF;
+  std::fclose(f);
+  if (got != nodes || extra) return std::nullopt;
+  return values;
+}
+
+// Data first, header second: a header names a complete data file or none at all.
+void storeCachedSlice(const fs::path& dir, int frame, const std::string& key, const Camera& camera,
+                      const std::vector<float>& values) {
+  const fs::path raw = dir / (frameName(frame) + ".raw");
+  writeFileAtomically(raw, [&](const fs::path& tmp) {
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    const bool ok = f && std::fwrite(values.data(), sizeof(float), values.size(), f) == values.size();
+    if (f && std::fclose(f) != 0) throw std::runtime_error(raw.string() + ": cannot write");
+    if (!ok) throw std::runtime_error(raw.string() + ": cannot write");
+  });
+  writeText(dir / (frameName(frame) + ".json"),
+            nlohmann::json{{"key", key}, {"frame", frame}, {"camera", cameraToJson(camera)}}.dump() + "\n");
+}
+
+nlohmann::json accessoryToJson(const AccessoryResult& r) {
+  auto steps = [](const std::vector<AccessoryStep>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& s : v) {
+      nlohmann::json j = lightToJson(s.light);
+      // Exact radians as well: the degrees of lightToJson would not round-trip bitwise.
+      j["lon_rad"] = s.light.direction.lon;
+      j["lat_rad"] = s.light.direction.lat;
+      j["strength"] = s.terms.strength;
+      j["perceptibility"] = s.terms.perceptibility;
+      j["value"] = s.terms.value;
+      a.push_back(std::move(j));
+    }
+    return a;
+  };
+  return {{"fills", steps(r.fills)}, {"details", steps(r.details)}};
+}
+
+AccessoryResult accessoryFromJson(const nlohmann::json& j) {
+  auto steps = [](const nlohmann::json& a) {
+    std::vector<AccessoryStep> v;
+    for (const auto& e : a) {
+      AccessoryStep s;
+      s.light = lightFromJson(e, "accessory cache");
+      s.light.direction = {e.at("lon_rad").get<double>(), e.at("lat_rad").get<double>()};
+      s.terms.strength = e.at("strength").get<double>();
+      s.terms.perceptibility = e.at("perceptibility").get<double>();
+      s.terms.value = e.at("value").get<double>();
+      v.push_back(s);
+    }
+    return v;
+  };
+  AccessoryResult r;
+  r.fills = steps(j.at("fills"));
+  r.details = steps(j.at("details"));
+  return r;
+}
+
+PlannedLight planned(const AccessoryStep& s) { return PlannedLight{s.light, s.terms.strength, s.terms.perceptibility}; }
+
+std::string continuityName(Continuity c) { return c == Continuity::C1 ? "c1" : "c2"; }
+
+}  // namespace
+
+SceneData loadSceneData(const fs::path& scene_file) {
+  SceneData data;
+  data.scene_file = scene_file;
+  data.scene = loadScene(scene_file);
+  data.volume = readVolume(data.scene.volume_path);
+  try {
+    data.classified = classifyVolume(data.volume, data.scene.transfer_function);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(data.scene.volume_path.string() + ": " + e.what());
+  }
+  data.extinction = buildExtinctionGrid(data.classified, data.scene.lighting.light_volume_resolution);
+
+  Fingerprint f;
+  const Volume& v = data.volume;
+  f.add(v.dims).add(v.spacing).add(v.origin).bytes(v.values.data(), v.values.size() * sizeof(float));
+  const TransferFunction& tf = data.scene.transfer_function;
+  f.add(static_cast<int>(tf.color_space)).add(tf.opacity_unit_distance).add(tf.color.size()).add(tf.opacity.size());
+  for (const auto& c : tf.color) f.add(c.x).add(c.rgb);
+  for (const auto& o : tf.opacity) f.add(o.x).add(o.opacity).add(o.midpoint).add(o.sharpness);
+  const RayCastSettings& r = data.scene.render;
+  f.add(r.sample_step).add(r.early_termination).add(r.shadow_offset_cells).add(r.min_sample_visibility);
+  f.add(data.scene.lighting.light_volume_resolution).add(data.scene.lighting.cone_aperture);
+  data.fingerprint = f.value();
+  return data;
+}
+
+std::vector<AnimationFrame> animationFrames(const CameraPath& path, double fps, int first_frame, int last_frame) {
+  if (!std::isfinite(fps) || fps <= 0.0 || fps > 1000.0)
+    throw std::invalid_argument("fps must be in (0, 1000], got " + std::to_string(fps));
+  const std::vector<Camera> cameras = path.sampleFrames(fps);
+  const std::vector<double> times = path.frameTimes(fps);
+  const int count = static_cast<int>(cameras.size());
+  const int last = last_frame < 0 ? count - 1 : last_frame;
+  if (first_frame < 0 || first_frame > last || last >= count)
+    throw std::invalid_argument("frame range " + std::to_string(first_frame) + "-" + std::to_string(last) +
+                                " is outside the path's frames 0-" + std::to_string(count - 1));
+  std::vector<AnimationFrame> frames;
+  for (int k = first_frame; k <= last; ++k) frames.push_back({k, times[k], cameras[k]});
+  return frames;
+}
+
+KeySlice keyLightSlice(const SceneData& data, const Camera& camera, const AnimationSettings& s) {
+  const ViewContext view = frameView(data, camera, s);
+  const LightingModel model = frameModel(data);
+  BasisIlluminance basis;
+  if (s.mode == SearchMode::Simplified) basis = basisIlluminance(view, model);
+  return searchKeyLight(view, model, keyLightGrid(s.key_n), objectiveOptions(s), s.mode, {},
+                        s.mode == SearchMode::Simplified ? &basis : nullptr);
+}
+
+PathProblem keyPathProblem(const SearchVolume& volume, const std::vector<AnimationFrame>& frames, BoundFrame bound) {
+  if (static_cast<int>(frames.size()) != volume.frame_count)
+    throw std::invalid_argument("keyPathProblem: " + std::to_string(frames.size()) + " frames for a search volume of " +
+                                std::to_string(volume.frame_count));
+  const SphericalGrid& grid = volume.grid;
+  PathProblem problem;
+  problem.slices.resize(frames.size());
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    PathSlice& slice = problem.slices[k];
+    slice.value.assign(volume.slice(static_cast<int>(k)), volume.slice(static_cast<int>(k)) + grid.size());
+    slice.direction.resize(grid.size());
+    const EyeFrame frame = eyeFrame(frames[k].camera);
+    for (int i = 0; i < grid.size(); ++i)
+      slice.direction[i] = bound == BoundFrame::World ? grid.worldVector(i, frame) : grid.eyeVector(i);
+  }
+  return problem;
+}
+
+double cameraPeakStep(const std::vector<AnimationFrame>& frames) {
+  double peak = 0.0;
+  for (std::size_t k = 1; k < frames.size(); ++k) {
+    const EyeFrame a = eyeFrame(frames[k - 1].camera), b = eyeFrame(frames[k].camera);
+    // R = sum_i b_i a_i^T takes frame a to frame b; its angle from the trace.
+    const double trace = glm::dot(a.right, b.right) + glm::dot(a.up, b.up) + glm::dot(a.back, b.back);
+    peak = std::max(peak, std::acos(std::clamp((trace - 1.0) / 2.0, -1.0, 1.0)));
+  }
+  return peak;
+}
+
+ChosenBounds chooseBounds(const PathProblem& problem, const std::vector<AnimationFrame>& frames,
+                          const SphericalGrid& grid, const AnimationSettings& s) {
+  ChosenBounds b;
+  b.slowest_feasible_step_rad = slowestFeasibleStep(problem);
+  if (!std::isfinite(b.slowest_feasible_step_rad))
+    throw std::runtime_error("no key-light path exists: some frame has no allowed light direction");
+  const double fps = s.fps;
+  if (s.max_speed_deg_s) {
+    const double speed = *s.max_speed_deg_s;
+    if (!std::isfinite(speed) || speed <= 0.0)
+      throw std::invalid_argument("--max-speed must be a positive number of deg/s");
+    b.max_step_rad = speed / kDeg / fps;
+    b.source = "user";
+    if (b.max_step_rad < b.slowest_feasible_step_rad) {
+      const double slowest = b.slowest_feasible_step_rad * kDeg * fps;
+      if (!s.relax_infeasible) {
+        char msg[512];
+        std::snprintf(msg, sizeof msg,
+                      "--max-speed %.6g deg/s leaves no feasible key-light path in the %s frame: the slowest "
+                      "feasible speed is %.6g deg/s (the camera turns up to %.4g deg/s; the key light must stay in "
+                      "the eye-frame search region); raise --max-speed, use --bound-frame eye, or pass --relax",
+                      speed, s.bound_frame == BoundFrame::World ? "world" : "eye", slowest,
+                      cameraPeakStep(frames) * kDeg * fps);
+        throw std::runtime_error(msg);
+      }
+      b.max_step_rad = b.slowest_feasible_step_rad;
+      b.source = "relaxed";
+    }
+  } else {
+    b.max_step_rad = std::sqrt(2.0) * grid.step + (s.bound_frame == BoundFrame::World ? cameraPeakStep(frames) : 0.0);
+    b.max_step_rad = std::max(b.max_step_rad, b.slowest_feasible_step_rad);
+    b.source = "default";
+  }
+  if (s.continuity == Continuity::C2) {
+    if (s.max_accel_deg_s2) {
+      const double accel = *s.max_accel_deg_s2;
+      if (!std::isfinite(accel) || accel <= 0.0)
+        throw std::invalid_argument("--max-accel must be a positive number of deg/s^2");
+      b.max_turn_rad = accel / kDeg / (fps * fps);
+    } else {
+      b.max_turn_rad = grid.step;
+    }
+  }
+  return b;
+}
+
+std::vector<glm::dvec3> smoothKeyPath(const std::vector<glm::dvec3>& p, Continuity continuity) {
+  const std::size_t n = p.size();
+  if (n < 3) return p;
+  // Uniform B-spline with the path's directions as control points, evaluated at the
+  // parameter of each control point: quadratic (C1) weights 1/8, 6/8, 1/8; cubic (C2)
+  // 1/6, 4/6, 1/6. The ends take the mirror control point 2 p0 - p1, which keeps the
+  // end directions and a linear start or finish exactly.
+  const double side = continuity == Continuity::C1 ? 1.0 / 8.0 : 1.0 / 6.0;
+  const double centre = 1.0 - 2.0 * side;
+  std::vector<glm::dvec3> out(n);
+  for (std::size_t t = 0; t < n; ++t) {
+    const glm::dvec3 prev = t == 0 ? 2.0 * p[0] - p[1] : p[t - 1];
+    const glm::dvec3 next = t + 1 == n ? 2.0 * p[n - 1] - p[n - 2] : p[t + 1];
+    const glm::dvec3 s = side * prev + centre * p[t] + side * next;
+    const double len = glm::length(s);
+    out[t] = len > 1e-12 ? s / len : p[t];
+  }
+  return out;
+}
+
+AccessoryResult fitAccessoryLights(const SceneData& data, const Camera& camera, const Light& key,
+                                   const AnimationSettings& s) {
+  const ViewContext view = frameView(data, camera, s);
+  const LightingModel model = frameModel(data);
+  AccessoryOptions options;
+  options.local = objectiveOptions(s).local;
+  const SphericalGrid grid = accessoryLightGrid(s.accessory_n);
+  if (s.mode == SearchMode::Simplified) {
+    const BasisIlluminance basis = basisIlluminance(view, model);
+    return planAccessoryLightsSimplified(view, basis, key, grid, options);
+  }
+  const IlluminanceSource illuminance = [&](LonLat direction) {
+    return accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(direction)));
+  };
+  const std::vector<float> key_ill = illuminance(key.direction);
+  return planAccessoryLights(view, key, key_ill, illuminance, grid, options);
+}
+
+std::vector<Light> frameRig(const LightPathFrame& frame) {
+  std::vector<Light> rig{Light{frame.key, 1.0, LightRole::Key}};
+  for (const auto& f : frame.fills) rig.push_back(f.light);
+  for (const auto& d : frame.details) rig.push_back(d.light);
+  return rig;
+}
+
+LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>& frames,
+                        const AnimationSettings& s, const fs::path& cache_dir, const AnimationProgress& progress,
+                        SearchVolume* volume_out, AnimationRunStats* stats) {
+  if (frames.empty()) throw std::invalid_argument("planAnimation: no frames");
+  AnimationRunStats local_stats;
+  AnimationRunStats& st = stats ? *stats : local_stats;
+  auto report = [&](const char* stage, int done, int total, int reused) {
+    if (progress.report) progress.report(stage, done, total, reused);
+  };
+  const int count = static_cast<int>(frames.size());
+
+  // Stage 1: the search volume, one key-light slice per frame.
+  const SphericalGrid grid = keyLightGrid(s.key_n);
+  SearchVolume volume;
+  volume.grid = grid;
+  volume.first_frame = frames.front().frame;
+  volume.frame_count = count;
+  volume.value.resize(static_cast<std::size_t>(count) * grid.size());
+  const fs::path slice_dir = cache_dir.empty() ? fs::path() : cache_dir / "slices";
+  if (!slice_dir.empty()) fs::create_directories(slice_dir);
+  const std::string slice_key = sliceKey(data, s);
+  auto t0 = Clock::now();
+  report("slices", 0, count, 0);
+  for (int k = 0; k < count; ++k) {
+    std::optional<std::vector<float>> values;
+    if (!slice_dir.empty()) values = loadCachedSlice(slice_dir, frames[k].frame, slice_key, frames[k].camera, grid.size());
+    if (values) {
+      ++st.slices_reused;
+    } else {
+      values = keyLightSlice(data, frames[k].camera, s).value;
+      if (!slice_dir.empty()) storeCachedSlice(slice_dir, frames[k].frame, slice_key, frames[k].camera, *values);
+      ++st.slices_computed;
+    }
+    std::copy(values->begin(), values->end(), volume.value.begin() + static_cast<std::ptrdiff_t>(k) * grid.size());
+    report("slices", k + 1, count, st.slices_reused);
+  }
+  st.slices_s = secondsSince(t0);
+
+  // Stage 2: the key-light path by dynamic programming (dp/, docs/dp.md).
+  t0 = Clock::now();
+  const PathProblem problem = keyPathProblem(volume, frames, s.bound_frame);
+  const ChosenBounds bounds = chooseBounds(problem, frames, grid, s);
+  const PathSolution solution = solvePath(problem, PathBounds{bounds.max_step_rad, bounds.max_turn_rad});
+  st.dp_s = secondsSince(t0);
+
+  // Stage 3: the grid path smoothed, in the frame the bounds apply in.
+  std::vector<glm::dvec3> nodes(count);
+  for (int k = 0; k < count; ++k) nodes[k] = problem.slices[k].direction[solution.node[k]];
+  const std::vector<glm::dvec3> smooth = smoothKeyPath(nodes, s.continuity);
+
+  LightPath path;
+  path.scene = data.scene_file.string();
+  path.fps = s.fps;
+  path.continuity = continuityName(s.continuity);
+  path.bound_frame = s.bound_frame == BoundFrame::World ? "world" : "eye";
+  path.max_speed_deg_s = bounds.max_step_rad * kDeg * s.fps;
+  path.max_accel_deg_s2 = bounds.max_turn_rad ? *bounds.max_turn_rad * kDeg * s.fps * s.fps : 0.0;
+  path.bound_source = bounds.source;
+  path.slowest_feasible_speed_deg_s = bounds.slowest_feasible_step_rad * kDeg * s.fps;
+  path.search_mode = s.mode == SearchMode::Simplified ? "simplified" : "accurate";
+  path.grid = grid;
+  path.total_value = solution.total_value;
+  for (int k = 0; k < count; ++k) {
+    LightPathFrame f;
+    f.frame = frames[k].frame;
+    f.time_s = frames[k].time_s;
+    f.camera = frames[k].camera;
+    const EyeFrame eye = eyeFrame(f.camera);
+    const glm::dvec3 eye_vector = s.bound_frame == BoundFrame::World ? eyeFromWorld(eye, smooth[k]) : smooth[k];
+    f.key = lonLatFromEyeVector(eye_vector);
+    f.key_world = worldFromEye(eye, eye_vector);
+    f.key_node = solution.node[k];
+    f.key_node_direction = grid.node(f.key_node);
+    const std::vector<float> slice(volume.slice(k), volume.slice(k) + grid.size());
+    f.key_value = slice[f.key_node];
+    // Outside the grid (the smoothing can leave it by a fraction of a step) the nearest
+    // edge's value stands in: bilinear() clamps.
+    f.key_value_smoothed = grid.bilinear(slice, f.key);
+    const GridArgmax best = argmax(slice);
+    f.optimum_node = best.index;
+    f.optimum = grid.node(best.index);
+    f.optimum_world = grid.worldVector(best.index, eye);
+    f.optimum_value = best.value;
+    path.independent_total_value += best.value;
+    path.frames.push_back(std::move(f));
+  }
+
+  // Stage 4: fill and detail lights per frame, given the key light (section 4.4: only the
+  // key light is constrained).
+  t0 = Clock::now();
+  if (s.fit_accessories) {
+    const fs::path acc_dir = cache_dir.empty() ? fs::path() : cache_dir / "accessories";
+    if (!acc_dir.empty()) fs::create_directories(acc_dir);
+    report("accessories", 0, count, 0);
+    for (int k = 0; k < count; ++k) {
+      LightPathFrame& f = path.frames[k];
+      const Light key{f.key, 1.0, LightRole::Key};
+      const std::string key_text = accessoryKey(data, s, key);
+      const fs::path file = acc_dir.empty() ? fs::path() : acc_dir / (frameName(f.frame) + ".json");
+      std::optional<AccessoryResult> result;
+      if (!file.empty()) {
+        const auto cached = readJsonQuietly(file);
+        if (cached && cached->value("key", std::string()) == key_text && cached->contains("camera") &&
+            (*cached)["camera"] == cameraToJson(f.camera)) {
+          try {
+            result = accessoryFromJson(*cached);
+          } catch (const std::exception&) {
+            result.reset();
+          }
+        }
+      }
+      if (result) {
+        ++st.accessories_reused;
+      } else {
+        result = fitAccessoryLights(data, f.camera, key, s);
+        ++st.accessories_computed;
+        if (!file.empty()) {
+          nlohmann::json j = accessoryToJson(*result);
+          j["key"] = key_text;
+          j["camera"] = cameraToJson(f.camera);
+          writeText(file, j.dump() + "\n");
+        }
+      }
+      for (const auto& step : result->fills) f.fills.push_back(planned(step));
+      for (const auto& step : result->details) f.details.push_back(planned(step));
+      report("accessories", k + 1, count, st.accessories_reused);
+    }
+  }
+  st.accessories_s = secondsSince(t0);
+  if (volume_out) *volume_out = std::move(volume);
+  return path;
+}
+
+void renderAnimationFrames(const SceneData& data, LightPath& path, const fs::path& out_dir, bool write_exr,
+                           const AnimationProgress& progress, AnimationRunStats* stats) {
+  AnimationRunStats local_stats;
+  AnimationRunStats& st = stats ? *stats : local_stats;
+  const auto t0 = Clock::now();
+  const fs::path frame_dir = out_dir / "frames", stamp_dir = out_dir / "cache" / "frames";
+  fs::create_directories(frame_dir);
+  fs::create_directories(stamp_dir);
+  const RayCastSettings& r = data.scene.render;
+  const int count = static_cast<int>(path.frames.size());
+  if (progress.report) progress.report("frames", 0, count, 0);
+  for (int k = 0; k < count; ++k) {
+    LightPathFrame& f = path.frames[k];
+    const std::vector<Light> rig = frameRig(f);
+    Fingerprint fp;
+    fp.add(std::string("keylight-frame-v1")).add(data.fingerprint).add(r.width).add(r.height).add(r.background);
+    fp.add(r.ambient).add(write_exr).add(cameraToJson(f.camera).dump());
+    for (const Light& l : rig) fp.add(l.direction.lon).add(l.direction.lat).add(l.intensity).add(static_cast<int>(l.role));
+    const std::string stamp = hex(fp.value());
+    const fs::path png = frame_dir / (frameName(f.frame) + ".png");
+    const fs::path exr = frame_dir / (frameName(f.frame) + ".exr");
+    const fs::path stamp_file = stamp_dir / (frameName(f.frame) + ".stamp");
+    f.image = (fs::path("frames") / png.filename()).string();
+
+    std::string old_stamp;
+    {
+      std::ifstream in(stamp_file);
+      std::getline(in, old_stamp);
+    }
+    if (old_stamp == stamp && fs::exists(png) && (!write_exr || fs::exists(exr))) {
+      ++st.frames_reused;
+    } else {
+      removeQuietly(stamp_file);
+      const RenderResult image = renderFrame(data.classified, data.extinction, f.camera, rig, r, data.scene.lighting);
+      if (write_exr) writeExr(exr, image);
+      writeImage8(png, image.width, image.height, 3, toSrgb8(image, r.background));
+      writeText(stamp_file, stamp + "\n");
+      ++st.frames_rendered;
+    }
+    if (progress.report) progress.report("frames", k + 1, count, st.frames_reused);
+  }
+  st.frames_s = secondsSince(t0);
+}
+
+}  // namespace keylight

@@ -1,0 +1,167 @@
+// `keylight animate` and `keylight plot` end to end on a small analytic scene: the
+// outputs, the error contract (one line, non-zero exit, nothing written), and a killed
+// run started again (outputs removed) giving byte-identical outputs from its cache.
+
+#include <keylight/planner/light_path.h>
+#include <keylight/render/image_io.h>
+#include <keylight/render/volume_io.h>
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "analytic_scenes.h"
+#include "test_data.h"
+
+namespace keylight {
+namespace {
+namespace fs = std::filesystem;
+
+std::string quoted(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string readText(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct CliResult {
+  int status = -1;
+  std::string out, err;
+};
+
+class AnimateCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir = test::scratchDir(std::string("animate-") + ::testing::UnitTest::GetInstance()->current_test_info()->name() +
+                           "-" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const Volume v = test::sphereAbovePlane({32, 32, 24}, glm::dvec3(15.5, 15.5, 13.0), 6.0, 5.0);
+    writeNrrd(dir / "ball.nrrd", v, ScalarType::UInt8, NrrdEncoding::Raw);
+    std::ofstream(dir / "tf.json") << R"({"Name": "step", "RGBPoints": [0, 1, 1, 1, 1, 0.9, 0.8, 0.7],
+                                          "Points": [0, 0, 0.5, 0, 1, 0.95, 0.5, 0]})";
+    std::ofstream(dir / "scene.json") << R"({"volume": "ball.nrrd", "transfer_function": "tf.json",
+      "image": {"width": 40, "height": 40}, "light_volume": {"resolution": 32}})";
+    std::ofstream(dir / "orbit.json") << R"({"type": "orbit", "FocalPoint": [15.5, 15.5, 10], "Distance": 90,
+      "Elevation": 25, "AzimuthSweep": 90, "Duration": 1})";
+    out = dir / "out";
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+  CliResult run(const std::vector<std::string>& args) const {
+    std::string cmd = quoted(test::cliPath().string());
+    for (const auto& a : args) cmd += " " + quoted(a);
+    cmd += " >" + quoted((dir / "stdout.txt").string()) + " 2>" + quoted((dir / "stderr.txt").string());
+    const int raw = std::system(cmd.c_str());
+    CliResult r;
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.out = readText(dir / "stdout.txt");
+    r.err = readText(dir / "stderr.txt");
+    return r;
+  }
+  std::vector<std::string> animateArgs(std::vector<std::string> extra = {}) const {
+    std::vector<std::string> a = {"animate", (dir / "scene.json").string(), "--path", (dir / "orbit.json").string(),
+                                  "-o", out.string(), "--fps", "6", "--key-n", "4", "--accessory-n", "3",
+                                  "--view-size", "24", "--no-video", "-q"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  }
+  void expectCleanFailure(const CliResult& r, const std::string& names) const {
+    EXPECT_NE(r.status, 0) << r.err;
+    EXPECT_EQ(r.err.rfind("keylight: error: ", 0), 0u) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "not one line: " << r.err;
+    EXPECT_NE(r.err.find(names), std::string::npos) << "does not name \"" << names << "\": " << r.err;
+    EXPECT_FALSE(fs::exists(out / "lightpath.json"));
+    EXPECT_FALSE(fs::exists(out / "frames"));
+  }
+  fs::path dir, out;
+};
+
+TEST_F(AnimateCli, WritesPathFramesPlotAndReproducesAfterAKill) {
+  const CliResult r = run(animateArgs());
+  ASSERT_EQ(r.status, 0) << r.err;
+  // 1 s at 6 fps: frames 0..6.
+  for (int f = 0; f <= 6; ++f) {
+    const fs::path png = out / "frames" / ("000" + std::to_string(f) + ".png");
+    ASSERT_TRUE(fs::exists(png)) << png;
+  }
+  EXPECT_FALSE(fs::exists(out / "frames" / "0007.png"));
+  const ImageData frame = readImage(out / "frames" / "0003.png");
+  EXPECT_EQ(frame.width, 40);
+  EXPECT_TRUE(fs::file_size(out / "lightpath.png") > 1000);
+  EXPECT_NE(readText(out / "lightpath.svg").find("<svg"), std::string::npos);
+  const LightPath path = readLightPath(out / "lightpath.json");
+  ASSERT_EQ(path.frames.size(), 7u);
+  EXPECT_EQ(path.frames[3].image, "frames/0003.png");
+  const SearchVolume volume = readSearchVolume(out / "search_volume.json");
+  EXPECT_EQ(volume.frame_count, 7);
+  EXPECT_EQ(volume.grid.size(), path.grid.size());
+
+  // A run killed late (outputs and one frame gone) started again: same bytes, from cache.
+  const std::string json = readText(out / "lightpath.json");
+  const std::string frame_bytes = readText(out / "frames" / "0004.png");
+  fs::remove(out / "lightpath.json");
+  fs::remove(out / "frames" / "0004.png");
+  fs::remove(out / "search_volume.raw");
+  const CliResult again = run(animateArgs({"--threads", "1"}));
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_EQ(readText(out / "lightpath.json"), json);
+  EXPECT_EQ(readText(out / "frames" / "0004.png"), frame_bytes);
+  EXPECT_NE(again.out.find("0 computed, 7 reused"), std::string::npos) << again.out;
+  EXPECT_NE(again.out.find("1 rendered, 6 reused"), std::string::npos) << again.out;
+
+  // plot redraws from the light path alone.
+  fs::remove(out / "lightpath.png");
+  const CliResult plot = run({"plot", (out / "lightpath.json").string(), "-o", (dir / "replot").string(), "-q"});
+  ASSERT_EQ(plot.status, 0) << plot.err;
+  EXPECT_TRUE(fs::exists(dir / "replot.png"));
+  EXPECT_TRUE(fs::exists(dir / "replot.svg"));
+}
+
+TEST_F(AnimateCli, FrameRangeAndContinuity) {
+  const CliResult r = run(animateArgs({"--frame", "2-4", "--continuity", "c2", "--no-render"}));
+  ASSERT_EQ(r.status, 0) << r.err;
+  const LightPath path = readLightPath(out / "lightpath.json");
+  ASSERT_EQ(path.frames.size(), 3u);
+  EXPECT_EQ(path.frames.front().frame, 2);
+  EXPECT_EQ(path.continuity, "c2");
+  EXPECT_FALSE(fs::exists(out / "frames"));
+}
+
+TEST_F(AnimateCli, BadInputFailsCleanly) {
+  expectCleanFailure(run(animateArgs({"--frame", "3-99"})), "--frame");
+  expectCleanFailure(run(animateArgs({"--continuity", "c3"})), "c3");
+  expectCleanFailure(run(animateArgs({"--max-accel", "10"})), "--max-accel");
+  std::ofstream(dir / "bad.json") << R"({"type": "orbit", "Distance": 90})";
+  const auto args = std::vector<std::string>{"animate", (dir / "scene.json").string(), "--path",
+                                             (dir / "bad.json").string(), "-o", out.string(), "-q"};
+  expectCleanFailure(run(args), "bad.json");
+  // The scene has no camera path of its own.
+  expectCleanFailure(run({"animate", (dir / "scene.json").string(), "-o", out.string(), "-q"}), "camera path");
+  // An orbit of 90 deg in 1 s under a world-frame bound of 1 deg/s: infeasible, and the
+  // message names the slowest feasible speed.
+  const CliResult slow = run(animateArgs({"--max-speed", "1"}));
+  expectCleanFailure(slow, "slowest feasible speed");
+  // --relax accepts it at that speed.
+  const CliResult relaxed = run(animateArgs({"--max-speed", "1", "--relax", "--no-render"}));
+  ASSERT_EQ(relaxed.status, 0) << relaxed.err;
+  EXPECT_EQ(readLightPath(out / "lightpath.json").bound_source, "relaxed");
+}
+
+}  // namespace
+}  // namespace keylight
