@@ -143,6 +143,18 @@ TEST_F(AnimateCli, FrameRangeAndContinuity) {
   EXPECT_FALSE(fs::exists(out / "frames"));
 }
 
+TEST_F(AnimateCli, EncodesAVideoWhenFfmpegIsPresent) {
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg not installed";
+  std::vector<std::string> args = animateArgs({"--frame", "0-2", "--no-accessories"});
+  args.erase(std::find(args.begin(), args.end(), "--no-video"));
+  const CliResult r = run(args);
+  ASSERT_EQ(r.status, 0) << r.err;
+  ASSERT_TRUE(fs::exists(out / "animation.mp4"));
+  EXPECT_GT(fs::file_size(out / "animation.mp4"), 100u);
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_NE(e.path().filename().string().front(), '.') << "temporary left: " << e.path();
+}
+
 TEST_F(AnimateCli, BadInputFailsCleanly) {
   expectCleanFailure(run(animateArgs({"--frame", "3-99"})), "--frame");
   expectCleanFailure(run(animateArgs({"--continuity", "c3"})), "c3");
