@@ -40,6 +40,8 @@
 #include <keylight/render/transfer_function.h>
 #include <keylight/render/volume_io.h>
 
+#include "bench_support.h"
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -60,6 +62,9 @@
 
 namespace fs = std::filesystem;
 using namespace keylight;
+using keylight::bench::Picture;
+using keylight::bench::readPicture;
+using keylight::bench::writeSheet;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -106,44 +111,6 @@ nlohmann::json termsJson(const KeyLightTerms& t) {
           {"shadow_pairs", t.shadow_pairs}, {"aerial_pixels", t.aerial_pixels}};
 }
 
-// An 8-bit RGB picture in memory, for the contact sheets.
-struct Picture {
-  int width = 0, height = 0;
-  std::vector<std::uint8_t> rgb;
-};
-
-Picture readPicture(const fs::path& file) {
-  const ImageData img = readImage(file);
-  const int nc = static_cast<int>(img.channels.size());
-  Picture p{img.width, img.height, std::vector<std::uint8_t>(static_cast<std::size_t>(img.width) * img.height * 3)};
-  for (std::size_t i = 0; i < static_cast<std::size_t>(img.width) * img.height; ++i)
-    for (int c = 0; c < 3; ++c) {
-      const float v = img.pixels[i * nc + std::min(c, nc - 1)];
-      p.rgb[i * 3 + c] = static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
-    }
-  return p;
-}
-
-// Tiles `rows` x `cols` pictures (row-major; all cells the size of the largest) with
-// `gap` grey pixels between and around them.
-void writeSheet(const fs::path& file, const std::vector<Picture>& cells, int rows, int cols, int gap) {
-  int cw = 0, ch = 0;
-  for (const auto& c : cells) cw = std::max(cw, c.width), ch = std::max(ch, c.height);
-  const int W = cols * cw + (cols + 1) * gap, H = rows * ch + (rows + 1) * gap;
-  std::vector<std::uint8_t> out(static_cast<std::size_t>(W) * H * 3, 96);
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
-      const std::size_t idx = static_cast<std::size_t>(r) * cols + c;
-      if (idx >= cells.size()) continue;
-      const Picture& p = cells[idx];
-      const int x0 = gap + c * (cw + gap), y0 = gap + r * (ch + gap);
-      for (int y = 0; y < p.height; ++y)
-        std::copy_n(&p.rgb[static_cast<std::size_t>(y) * p.width * 3], p.width * 3,
-                    &out[(static_cast<std::size_t>(y0 + y) * W + x0) * 3]);
-    }
-  writeImage8(file, W, H, 3, out);
-}
-
 // Two proxies of NOTES.md "Measured" that do not use the objective, on a rendered frame:
 // relief = mean image-space gradient of the displayed luminance (Rec. 709 Y of the linear
 // colour over black) over foreground pixels (opacity >= 0.5) whose dominant normal has
@@ -185,7 +152,7 @@ nlohmann::json proxies(const RenderResult& r, const Camera& camera) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Key-light objective landscapes, literal vs default readings"};
-  std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
+  std::string data_dir = bench::dataDir();
   std::vector<std::string> names = {"neghip", "engine", "cthead", "boston_teapot",
                                     "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
   int n = 5, threads = 2, view_size = 128, render_size = 256, cell = 6;
