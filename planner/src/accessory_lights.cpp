@@ -6,7 +6,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numbers>
+#include <optional>
+#include <span>
 
 namespace keylight {
 namespace {
@@ -48,6 +52,101 @@ double illuminancePerceptibility(double ill) {
   const double f = u - static_cast<double>(i);
   return table[i] + (table[i + 1] - table[i]) * f;
 }
+
+
+// weightedPearson(x, y, w) (weighted_stats.h) for many y against one x and w, with the
+// arithmetic of weighted_stats.cpp bit for bit (the same sums in the same order), less
+// the parts that depend only on x and w, which are done once here: the weight scale,
+// the mean and spread of x, its centred and scaled deviations, and their sum of squares.
+// tests/planner/test_simplified_speedups.cpp holds it to weightedPearson.
+class PearsonAgainst {
+ public:
+  PearsonAgainst(std::vector<double> x, std::vector<double> w) : x_(std::move(x)), w_(std::move(w)) {
+    for (const double wi : w_)
+      if (!std::isfinite(wi) || wi < 0.0) {
+        generic_ = true;  // weightedPearson throws; let it
+        return;
+      }
+    for (const double wi : w_) scale_ = std::max(scale_, wi);
+    if (scale_ == 0.0) {
+      zero_ = true;
+      return;
+    }
+    double sw = 0.0, swx = 0.0;
+    for (std::size_t i = 0; i < x_.size(); ++i) {
+      if (w_[i] == 0.0) continue;
+      if (!std::isfinite(x_[i])) {
+        generic_ = true;
+        return;
+      }
+      const double wi = w_[i] / scale_;
+      sw += wi;
+      swx += wi * x_[i];
+      max_x_ = std::max(max_x_, std::abs(x_[i]));
+    }
+    if (!(sw > 0.0)) {
+      zero_ = true;
+      return;
+    }
+    if (!std::isfinite(swx)) {
+      generic_ = true;  // the rescaled fallback of meanOf: rare, leave it to weightedPearson
+      return;
+    }
+    mean_x_ = swx / sw;
+    for (std::size_t i = 0; i < x_.size(); ++i)
+      if (w_[i] != 0.0) dx_max_ = std::max(dx_max_, std::abs(x_[i] - mean_x_));
+    for (std::size_t i = 0; i < x_.size(); ++i) {
+      if (w_[i] == 0.0) continue;
+      index_.push_back(static_cast<std::uint32_t>(i));
+      const double wi = w_[i] / scale_;
+      const double dx = (x_[i] - mean_x_) / dx_max_;
+      wi_.push_back(wi);
+      dx_.push_back(dx);
+      wdx_.push_back(wi * dx);
+      sxx_ += wi * dx * dx;
+    }
+  }
+  std::size_t size() const { return x_.size(); }
+  // y: one value per point (x's order).
+  double operator()(const double* y) const {
+    if (generic_) return weightedPearson(x_, std::span<const double>(y, x_.size()), w_);
+    if (zero_) return 0.0;
+    constexpr double eps = std::numeric_limits<double>::epsilon();
+    constexpr double kSpreadUlps = 64.0;
+    double sw = 0.0, swy = 0.0, max_y = 0.0;
+    const std::size_t m = index_.size();
+    for (std::size_t j = 0; j < m; ++j) {
+      const double yi = y[index_[j]];
+      if (!std::isfinite(yi)) return weightedPearson(x_, std::span<const double>(y, x_.size()), w_);
+      sw += wi_[j];
+      swy += wi_[j] * yi;
+      max_y = std::max(max_y, std::abs(yi));
+    }
+    if (!std::isfinite(swy)) return weightedPearson(x_, std::span<const double>(y, x_.size()), w_);
+    const double my = swy / sw;
+    double dy_max = 0.0;
+    for (std::size_t j = 0; j < m; ++j) dy_max = std::max(dy_max, std::abs(y[index_[j]] - my));
+    if (dx_max_ <= kSpreadUlps * eps * max_x_ || dy_max <= kSpreadUlps * eps * max_y) return 0.0;
+    if (!std::isfinite(dx_max_) || !std::isfinite(dy_max)) return 0.0;
+    double syy = 0.0, sxy = 0.0;
+    for (std::size_t j = 0; j < m; ++j) {
+      const double dy = (y[index_[j]] - my) / dy_max;
+      syy += wi_[j] * dy * dy;
+      sxy += wdx_[j] * dy;
+    }
+    if (!(sxx_ > 0.0) || !(syy > 0.0)) return 0.0;
+    const double r = sxy / (std::sqrt(sxx_) * std::sqrt(syy));
+    if (!std::isfinite(r)) return 0.0;
+    return std::clamp(r, -1.0, 1.0);
+  }
+
+ private:
+  std::vector<double> x_, w_;
+  bool generic_ = false, zero_ = false;
+  double scale_ = 0.0, mean_x_ = 0.0, max_x_ = 0.0, dx_max_ = 0.0, sxx_ = 0.0;
+  std::vector<std::uint32_t> index_;  // points with a positive weight
+  std::vector<double> wi_, dx_, wdx_;
+};
 
 template <class Evaluate>
 AccessoryStep bestCandidate(const SphericalGrid& grid, const Evaluate& evaluate) {
@@ -136,8 +235,9 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
   return out;
 }
 
-// Section 4.3: detail lights one at a time, given the key and the fills.
-std::vector<AccessoryStep> planDetails(const DetailProblem& dp, const ViewContext& view, const SphericalGrid& grid,
+// Section 4.3: detail lights one at a time, given the key and the fills (the reference
+// evaluation).
+std::vector<AccessoryStep> planDetailsReference(const DetailProblem& dp, const ViewContext& view, const SphericalGrid& grid,
                                        const AccessoryOptions& options, double key_intensity, AccessoryTerms* without) {
   const std::size_t n = dp.normal.size();
   std::vector<double> detail_sum(n, 0.0);  // sum_d I_d ratio_d
@@ -212,6 +312,175 @@ std::vector<AccessoryStep> planDetails(const DetailProblem& dp, const ViewContex
     current = best.terms;
   }
   return details;
+}
+
+// planDetailsReference with the same arithmetic, organised for speed: a candidate
+// direction's ratio and Eq. 16 vector per element do not depend on the round, so each is
+// computed once (the first time the round loop needs it) and kept; the terms of all the
+// intensities of a candidate are taken in one pass (each sum still in element order), and
+// S_detail's Pearson reuses what depends only on the key (PearsonAgainst).
+std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewContext& view, const SphericalGrid& grid,
+                                           const AccessoryOptions& options, double key_intensity,
+                                           AccessoryTerms* without) {
+  const std::size_t n = dp.normal.size();
+  std::vector<double> detail_sum(n, 0.0);  // sum_d I_d ratio_d
+  std::vector<glm::dvec2> detail_vec(n, glm::dvec2(0.0));
+  double detail_intensity = 0.0;
+  std::vector<std::size_t> attached;  // Eq. 15's scope: ratio_key below the threshold
+  for (std::size_t i = 0; i < n; ++i)
+    if (dp.ratio_key[i] < options.ratio_threshold) attached.push_back(i);
+  const std::size_t na = attached.size();
+  std::vector<double> x(na), w(na);
+  for (std::size_t j = 0; j < na; ++j) {
+    x[j] = dp.ratio_key[attached[j]];
+    w[j] = dp.strength_weight[attached[j]];
+  }
+  const PearsonAgainst strength(x, w);
+
+  // Per element, what tangentAngles() computes from the normal and the eye alone.
+  struct Element {
+    double cos_vn;
+    glm::dvec3 eu;     // the eye ray projected on the tangent plane, normalised
+    bool degenerate;   // eye along the normal (or no normal)
+  };
+  std::vector<Element> element(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::dvec3& nn = dp.normal[i];
+    const glm::dvec3& v = dp.to_eye[i];
+    Element& e = element[i];
+    e.cos_vn = std::abs(glm::dot(nn, v));
+    const glm::dvec3 es = v - glm::dot(nn, v) * nn;
+    const double le = glm::length(es);
+    e.degenerate = le < 1e-12;
+    e.eu = e.degenerate ? glm::dvec3(0.0) : es / le;
+  }
+  struct Candidate {
+    std::vector<float> ratio;      // per attached element
+    std::vector<glm::dvec2> vec;   // per element, unit intensity
+  };
+  auto candidate = [&](LonLat dir) {
+    const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(dir));
+    Candidate c{std::vector<float>(na), std::vector<glm::dvec2>(n)};
+    std::vector<float> ratio(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const glm::dvec3& nn = dp.normal[i];
+      if (glm::dot(nn, nn) == 0.0) {
+        ratio[i] = 1.0f;
+        c.vec[i] = glm::dvec2(0.0);
+        continue;
+      }
+      ratio[i] = static_cast<float>(std::max(0.0, glm::dot(nn, l)));
+      // tangentAngles(nn, l, to_eye) with the eye's part from `element`.
+      const Element& e = element[i];
+      TangentAngles a{};
+      a.cos_ln = glm::dot(nn, l);
+      a.sin_ln = std::sqrt(std::max(0.0, 1.0 - a.cos_ln * a.cos_ln));
+      a.cos_vn = e.cos_vn;
+      const glm::dvec3 ls = l - a.cos_ln * nn;
+      const double ll = glm::length(ls);
+      if (ll < 1e-12 || e.degenerate) {
+        a.sin_theta = 0.0;
+        a.cos_theta = 1.0;
+      } else {
+        const glm::dvec3 lu = ls / ll;
+        a.cos_theta = std::clamp(glm::dot(lu, e.eu), -1.0, 1.0);
+        a.sin_theta = glm::length(glm::cross(e.eu, lu));
+      }
+      c.vec[i] = detailVector(a, 1.0, options.local);
+    }
+    for (std::size_t j = 0; j < na; ++j) c.ratio[j] = ratio[attached[j]];
+    return c;
+  };
+  std::vector<std::optional<Candidate>> cache(grid.size());
+  auto cached = [&](int d) -> const Candidate& {
+    if (!cache[d]) cache[d] = candidate(grid.node(d));  // one task per d: no race
+    return *cache[d];
+  };
+  const std::vector<double>& intensities = options.detail_intensities;
+  const std::size_t ni = intensities.size();
+
+  // The reference's terms() without a candidate (the detail lights so far).
+  auto termsWithout = [&]() {
+    AccessoryTerms t;
+    const double total = 1.0 + detail_intensity;
+    std::vector<double> y(na);
+    for (std::size_t j = 0; j < na; ++j) {
+      const std::size_t i = attached[j];
+      y[j] = (dp.ratio_key[i] + detail_sum[i] + 0.0) / total;
+    }
+    t.strength = strength(y.data());
+    double p = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const glm::dvec2 v = dp.detail_key[i] + detail_vec[i] + glm::dvec2(0.0);
+      p += dp.perceptibility_weight[i] * glm::length(v) / total;
+    }
+    t.perceptibility = p;
+    t.value = t.strength * t.perceptibility;
+    return t;
+  };
+
+  std::vector<AccessoryStep> details;
+  *without = termsWithout();
+  AccessoryTerms current = *without;
+  for (int added = 0; added < options.max_detail_lights; ++added) {
+    // What the candidates share this round: ratio_key + the details so far, per attached
+    // element, and the key's plus the details' Eq. 16 vectors (the reference's sums in
+    // the same order).
+    std::vector<double> base(na);
+    for (std::size_t j = 0; j < na; ++j) base[j] = dp.ratio_key[attached[j]] + detail_sum[attached[j]];
+    std::vector<glm::dvec2> base_vec(n);
+    for (std::size_t i = 0; i < n; ++i) base_vec[i] = dp.detail_key[i] + detail_vec[i];
+    std::vector<double> total(ni);
+    for (std::size_t k = 0; k < ni; ++k) total[k] = 1.0 + detail_intensity + intensities[k];
+    const AccessoryStep best = bestCandidate(grid, [&](int d) {
+      const LonLat dir = grid.node(d);
+      const Candidate& c = cached(d);
+      // P_detail for every intensity in one pass (each sum in element order).
+      thread_local std::vector<double> p, y;
+      p.assign(ni, 0.0);
+      y.resize(na);
+      for (std::size_t i = 0; i < n; ++i) {
+        const double pw = dp.perceptibility_weight[i];
+        for (std::size_t k = 0; k < ni; ++k) {
+          const glm::dvec2 v = base_vec[i] + intensities[k] * c.vec[i];
+          p[k] += pw * glm::length(v) / total[k];
+        }
+      }
+      AccessoryStep step{{dir, 0.0, LightRole::Detail}, {0.0, 0.0, -1.0}};
+      for (std::size_t k = 0; k < ni; ++k) {
+        const double I = intensities[k];
+        for (std::size_t j = 0; j < na; ++j) y[j] = (base[j] + I * c.ratio[j]) / total[k];  // ratio_after
+        AccessoryTerms t;
+        t.strength = strength(y.data());  // Eq. 15
+        t.perceptibility = p[k];          // Eq. 16 with w_detail
+        t.value = t.strength * t.perceptibility;  // Eq. 14
+        if (t.value > step.terms.value) step = {{dir, I * key_intensity, LightRole::Detail}, t};
+      }
+      return step;
+    });
+    if (!worthAdding(current, best.terms, options)) break;
+    const int best_index = [&] {
+      for (int d = 0; d < grid.size(); ++d)
+        if (grid.node(d).lon == best.light.direction.lon && grid.node(d).lat == best.light.direction.lat) return d;
+      return -1;
+    }();
+    const Candidate c = best_index >= 0 ? cached(best_index) : candidate(best.light.direction);
+    const double I = best.light.intensity / key_intensity;
+    std::vector<float> ratio_all(n, 0.0f);
+    // The reference adds I * ratio to every element; only attached ones are ever read.
+    for (std::size_t j = 0; j < na; ++j) detail_sum[attached[j]] += I * c.ratio[j];
+    for (std::size_t i = 0; i < n; ++i) detail_vec[i] += I * c.vec[i];
+    detail_intensity += I;
+    details.push_back(best);
+    current = best.terms;
+  }
+  return details;
+}
+
+std::vector<AccessoryStep> planDetails(const DetailProblem& dp, const ViewContext& view, const SphericalGrid& grid,
+                                       const AccessoryOptions& options, double key_intensity, AccessoryTerms* without) {
+  return options.reference_evaluation ? planDetailsReference(dp, view, grid, options, key_intensity, without)
+                                      : planDetailsFast(dp, view, grid, options, key_intensity, without);
 }
 
 float ratioOf(const glm::dvec3& n, const glm::dvec3& l) {

@@ -1,3 +1,11 @@
+// No contraction of a * b + c into fused multiply-adds where a target allows them (the
+// AVX-512 march below): every path must round as the scalar code does.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("fp-contract=off")
+#elif defined(__clang__)
+#pragma clang fp contract(off)
+#endif
+
 #include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/perception.h>
 #include <keylight/planner/weighted_stats.h>
@@ -6,10 +14,147 @@
 #include <limits>
 #include <numbers>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define KEYLIGHT_MARCH_AVX512 1
+#include <immintrin.h>
+#endif
+
 namespace keylight {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
+
+#if KEYLIGHT_MARCH_AVX512
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12's AVX-512 headers
+// simplified::shadowMarch for many rays at once: eight rays in the eight lanes of an
+// AVX-512 register, one step of each per iteration, a finished lane taking the next ray.
+// Each lane does what the scalar march does, step for step (the running sum e += de,
+// IEEE add, multiply, divide, compare, truncate), so every ray's outcome is the same bit
+// for bit. Four such groups of lanes, each over its own quarter of the rays, run side by
+// side, so that the processor overlaps their dependency chains (division, gathers).
+// tests/planner/test_simplified_speedups.cpp compares this with the scalar march.
+struct MarchLanes {
+  __m512d ex, ey, ez, dx, dy, dz, k, steps, wedge_offset, id;
+  __mmask8 active = 0, left_surface = 0, done = 0xff;
+  int next = 0, end = 0;
+};
+
+struct MarchConstants {
+  __m512d one, half, zero, vw, vh, vsx, vsy, near, vtol, vthick;
+  __m256i vW;
+};
+
+// One iteration of one group: refill its finished lanes, then one step of each. False
+// when the group has no ray left.
+__attribute__((target("avx512f,avx2,bmi2"), always_inline)) inline bool marchLanesStep(
+    MarchLanes& g, const MarchConstants& c, const simplified::MarchRays& rays, const float* depth_buffer,
+    const float* wedge_min, simplified::MarchHits* hits) {
+  unsigned fill = g.done;
+  const int remaining = g.end - g.next;
+  if (std::popcount(fill) > remaining) fill = _pdep_u32((1u << remaining) - 1u, fill);
+  const __mmask8 m = static_cast<__mmask8>(fill);
+  g.active = static_cast<__mmask8>((g.active & ~g.done) | m);
+  if (g.active == 0) return false;
+  const std::size_t at = static_cast<std::size_t>(g.next);  // the arrays are padded (MarchRays::kPadding)
+  g.ex = _mm512_mask_expand_pd(g.ex, m, _mm512_loadu_pd(rays.ex.data() + at));
+  g.ey = _mm512_mask_expand_pd(g.ey, m, _mm512_loadu_pd(rays.ey.data() + at));
+  g.ez = _mm512_mask_expand_pd(g.ez, m, _mm512_loadu_pd(rays.ez.data() + at));
+  g.dx = _mm512_mask_expand_pd(g.dx, m, _mm512_loadu_pd(rays.dx.data() + at));
+  g.dy = _mm512_mask_expand_pd(g.dy, m, _mm512_loadu_pd(rays.dy.data() + at));
+  g.dz = _mm512_mask_expand_pd(g.dz, m, _mm512_loadu_pd(rays.dz.data() + at));
+  g.steps = _mm512_mask_expand_pd(g.steps, m, _mm512_loadu_pd(rays.steps.data() + at));
+  g.wedge_offset = _mm512_mask_expand_pd(g.wedge_offset, m, _mm512_loadu_pd(rays.wedge_offset.data() + at));
+  g.id = _mm512_mask_expand_pd(g.id, m, _mm512_loadu_pd(rays.id.data() + at));
+  g.k = _mm512_mask_mov_pd(g.k, m, c.zero);
+  g.left_surface = static_cast<__mmask8>(g.left_surface & ~m);
+  g.next += std::popcount(fill);
+
+  // simplified::shadowMarch's loop body, in every active lane.
+  const __m512d inv = _mm512_div_pd(c.one, g.ez);
+  // (e.x * inv * sx + 1.0) * 0.5 * W and (1.0 - e.y * inv * sy) * 0.5 * H
+  const __m512d qx =
+      _mm512_mul_pd(_mm512_mul_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_mul_pd(g.ex, inv), c.vsx), c.one), c.half), c.vw);
+  const __m512d qy =
+      _mm512_mul_pd(_mm512_mul_pd(_mm512_sub_pd(c.one, _mm512_mul_pd(_mm512_mul_pd(g.ey, inv), c.vsy)), c.half), c.vh);
+  const __mmask8 valid = g.active & _mm512_cmp_pd_mask(g.k, g.steps, _CMP_LT_OQ) &
+                         _mm512_cmp_pd_mask(g.ez, c.near, _CMP_GT_OQ) & _mm512_cmp_pd_mask(qx, c.zero, _CMP_GE_OQ) &
+                         _mm512_cmp_pd_mask(qy, c.zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(qx, c.vw, _CMP_LT_OQ) &
+                         _mm512_cmp_pd_mask(qy, c.vh, _CMP_LT_OQ);
+  // Pixel index (0 in the other lanes, whose positions may be anything).
+  const __m256i ix = _mm512_cvttpd_epi32(_mm512_maskz_mov_pd(valid, qx));
+  const __m256i iy = _mm512_cvttpd_epi32(_mm512_maskz_mov_pd(valid, qy));
+  const __m256i qi = _mm256_add_epi32(_mm256_mullo_epi32(iy, c.vW), ix);
+  const __m512d seen = _mm512_cvtps_pd(_mm256_i32gather_ps(depth_buffer, qi, 4));
+  const __m512d seen_front = _mm512_sub_pd(seen, c.vtol);
+  __mmask8 stop = 0;
+  if (wedge_min) {
+    const __m256i wi = _mm256_add_epi32(_mm512_cvttpd_epi32(_mm512_maskz_mov_pd(valid, g.wedge_offset)), qi);
+    const __m512d wedge = _mm512_cvtps_pd(_mm256_i32gather_ps(wedge_min, wi, 4));
+    stop = valid & _mm512_cmp_pd_mask(g.ez, _mm512_sub_pd(wedge, c.vtol), _CMP_LT_OQ);
+  }
+  const __mmask8 go_on = valid & ~stop;
+  const __mmask8 leave = go_on & ~g.left_surface & _mm512_cmp_pd_mask(g.ez, seen_front, _CMP_LT_OQ);
+  const __mmask8 hit = go_on & g.left_surface & _mm512_cmp_pd_mask(g.ez, seen_front, _CMP_GE_OQ) &
+                       _mm512_cmp_pd_mask(g.ez, _mm512_add_pd(seen, c.vthick), _CMP_LE_OQ);
+  if (hit) {
+    alignas(64) double qxa[8], qya[8], seena[8], ida[8];
+    _mm512_store_pd(qxa, qx);
+    _mm512_store_pd(qya, qy);
+    _mm512_store_pd(seena, seen);
+    _mm512_store_pd(ida, g.id);
+    for (unsigned b = hit; b != 0u; b &= b - 1u) {
+      const int j = std::countr_zero(b);
+      const std::size_t r = static_cast<std::size_t>(ida[j]);
+      hits->found[r] = 1;
+      hits->q[r] = {qxa[j], qya[j], seena[j]};
+    }
+  }
+  g.done = static_cast<__mmask8>(g.active & ~(go_on & ~hit));
+  g.left_surface = static_cast<__mmask8>(g.left_surface | leave);
+  g.ex = _mm512_add_pd(g.ex, g.dx);
+  g.ey = _mm512_add_pd(g.ey, g.dy);
+  g.ez = _mm512_add_pd(g.ez, g.dz);
+  g.k = _mm512_add_pd(g.k, c.one);
+  return true;
+}
+
+__attribute__((target("avx512f,avx2,bmi2"))) void shadowMarchRaysAvx512(
+    const simplified::MarchRays& rays, const float* depth_buffer, const float* wedge_min, int W, int H, double sx,
+    double sy, double tolerance, double thickness, simplified::MarchHits* hits) {
+  MarchConstants c;
+  c.one = _mm512_set1_pd(1.0), c.half = _mm512_set1_pd(0.5), c.zero = _mm512_setzero_pd();
+  c.vw = _mm512_set1_pd(static_cast<double>(W)), c.vh = _mm512_set1_pd(static_cast<double>(H));
+  c.vsx = _mm512_set1_pd(sx), c.vsy = _mm512_set1_pd(sy);
+  c.near = _mm512_set1_pd(1e-9), c.vtol = _mm512_set1_pd(tolerance), c.vthick = _mm512_set1_pd(thickness);
+  c.vW = _mm256_set1_epi32(W);
+  constexpr int G = 4;
+  const int n = static_cast<int>(rays.size());
+  MarchLanes g[G];
+  for (int i = 0; i < G; ++i) {
+    g[i].ex = g[i].ey = g[i].ez = g[i].dx = g[i].dy = g[i].dz = g[i].k = g[i].steps = g[i].wedge_offset = g[i].id = c.zero;
+    g[i].next = static_cast<int>(static_cast<long>(n) * i / G);
+    g[i].end = static_cast<int>(static_cast<long>(n) * (i + 1) / G);
+  }
+  for (;;) {
+    bool any = false;
+    for (int i = 0; i < G; ++i) any |= marchLanesStep(g[i], c, rays, depth_buffer, wedge_min, hits);
+    if (!any) break;
+  }
+}
+#pragma GCC diagnostic pop
+
+#endif
+
+bool haveAvx512() {
+#if KEYLIGHT_MARCH_AVX512
+  static const bool have =
+      __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2");
+  return have;
+#else
+  return false;
+#endif
+}
 
 // The eye-frame direction each basis stands for, for its diffuse ratio; the mean basis
 // averages the ratios of its six directions.
@@ -173,9 +318,232 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     bin_nz_.push_back(static_cast<float>(ne.z));
     for (int k = 0; k < 8; ++k) bin_sum_[k].push_back(static_cast<float>(table[b][k]));
   }
+  prepareShadow();
+}
+
+void SimplifiedEvaluator::prepareShadow() {
+  const ViewContext& view = *view_;
+  const int W = view.width, H = view.height;
+  const double voxel = view.volume->minSpacing();
+  for (int p = 0; p < pixels_; ++p) {
+    if (view.surface_sample[p] < 0) continue;
+    fg_pixel_.push_back(p);
+    for (int k = 0; k < 8; ++k) {
+      fg_grad_x_[k].push_back(grad_x_[k][p]);
+      fg_grad_y_[k].push_back(grad_y_[k][p]);
+      fg_luminance_[k].push_back(pixel_luminance_[k][p]);
+    }
+    const double depth_p = depth_buffer_[p];
+    fg_step_.push_back(std::max(0.5 * voxel, 2.0 * depth_p * view.tan_half / H));
+    fg_eye_.push_back(glm::dvec3(surface_eye_[p]));
+    fg_world_.push_back(glm::dvec3(surface_world_[p]));
+  }
+  std::vector<float> dilated(pixels_, std::numeric_limits<float>::infinity());
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      float m = std::numeric_limits<float>::infinity();
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          if (view.inImage(x + dx, y + dy)) m = std::min(m, depth_buffer_[(y + dy) * W + x + dx]);
+      dilated[y * W + x] = m;
+    }
+  wedge_min_depth_.assign(static_cast<std::size_t>(8) * pixels_, 0.0f);
+  for (int o = 0; o < 8; ++o)
+    simplified::wedgeMinDepth(dilated.data(), W, H, o, wedge_min_depth_.data() + static_cast<std::size_t>(o) * pixels_);
+  vector_march_ = haveAvx512();
+}
+
+void SimplifiedEvaluator::setVectorMarch(bool on) { vector_march_ = on && haveAvx512(); }
+
+double SimplifiedEvaluator::localTerm(const BasisWeights& beta, const int* used, int n_used,
+                                      const glm::dvec3& le) const {
+  // C_local from the normal table (Eq. 7), the eye ray taken as the view axis.
+  double local = 0.0;
+  const std::size_t bins = bin_nx_.size();
+  if (options_.local.tangent_plane) {
+    // localShapeWeightViewAxis's tangent-plane form, in float: the weight of each bin once
+    // (this loop vectorises), then per basis the sum over bins in bin order, the bases
+    // side by side (each sum in the same order and precision as one at a time).
+    const float lx = static_cast<float>(le.x), ly = static_cast<float>(le.y), lz = static_cast<float>(le.z);
+    const bool gate = options_.local.gate_attached_shadow;
+    thread_local std::vector<float> weight;
+    weight.resize(bins);
+    float* wb = weight.data();
+    const float* nx = bin_nx_.data();
+    const float* ny = bin_ny_.data();
+    const float* nzs = bin_nz_.data();
+    for (std::size_t b = 0; b < bins; ++b) {
+      const float nz = nzs[b];
+      const float c = nx[b] * lx + ny[b] * ly + nz * lz;
+      const float a = lz - c * nz;
+      const float w = std::sqrt(std::max(0.0f, 1.0f - c * c) * nz * nz + a * a);
+      wb[b] = (!gate || c > 0.0f) ? w : 0.0f;
+    }
+    float total[8] = {};
+    int j = 0;
+    for (; j + 3 <= n_used; j += 3) {
+      const float *s0 = bin_sum_[used[j]].data(), *s1 = bin_sum_[used[j + 1]].data(), *s2 = bin_sum_[used[j + 2]].data();
+      float t0 = 0.0f, t1 = 0.0f, t2 = 0.0f;
+      for (std::size_t b = 0; b < bins; ++b) {
+        t0 += wb[b] * s0[b];
+        t1 += wb[b] * s1[b];
+        t2 += wb[b] * s2[b];
+      }
+      total[j] = t0, total[j + 1] = t1, total[j + 2] = t2;
+    }
+    for (; j + 2 <= n_used; j += 2) {
+      const float *s0 = bin_sum_[used[j]].data(), *s1 = bin_sum_[used[j + 1]].data();
+      float t0 = 0.0f, t1 = 0.0f;
+      for (std::size_t b = 0; b < bins; ++b) {
+        t0 += wb[b] * s0[b];
+        t1 += wb[b] * s1[b];
+      }
+      total[j] = t0, total[j + 1] = t1;
+    }
+    for (; j < n_used; ++j) {
+      const float* s0 = bin_sum_[used[j]].data();
+      float t0 = 0.0f;
+      for (std::size_t b = 0; b < bins; ++b) t0 += wb[b] * s0[b];
+      total[j] = t0;
+    }
+    for (j = 0; j < n_used; ++j) local += beta.w[used[j]] * static_cast<double>(total[j]);
+  } else {
+    for (std::size_t b = 0; b < bins; ++b) {
+      const double w = localShapeWeightViewAxis(glm::dvec3(bin_nx_[b], bin_ny_[b], bin_nz_[b]), le, options_.local);
+      if (w == 0.0) continue;
+      double sum = 0.0;
+      for (int j = 0; j < n_used; ++j) sum += beta.w[used[j]] * bin_sum_[used[j]][b];
+      local += w * sum;
+    }
+  }
+  return local;
+}
+
+double SimplifiedEvaluator::aerialTerm(const BasisWeights& beta, const int* used, int n_used, const glm::dvec3& l,
+                                       int* pixels) const {
+  // C_aerial (Eq. 10).
+  std::vector<double> dep, logc, wa;
+  dep.reserve(aerial_.size());
+  logc.reserve(aerial_.size());
+  wa.reserve(aerial_.size());
+  const glm::vec3 lf(l);
+  for (const AerialPixel& a : aerial_) {
+    double veil = 0.0, surface_ill = 0.0;
+    for (int j = 0; j < n_used; ++j) {
+      veil += beta.w[used[j]] * a.veil[used[j]];
+      surface_ill += beta.w[used[j]] * a.surface_ill[used[j]];
+    }
+    const float ratio = glm::dot(a.surface_normal, a.surface_normal) > 0.0f ? std::max(0.0f, glm::dot(a.surface_normal, lf)) : 1.0f;
+    dep.push_back(a.dep);
+    logc.push_back(std::log1p(veil / std::max(surface_ill * ratio * a.transmittance, 1e-6)));
+    wa.push_back(a.weight);
+  }
+  *pixels = static_cast<int>(dep.size());
+  const double ra = weightedPearson(dep, logc, wa);
+  return options_.aerial_clamp ? std::max(0.0, ra) : ra;
 }
 
 KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
+  const ViewContext& view = *view_;
+  const BasisWeights beta = basisWeights(direction);
+  int used[8], n_used = 0;
+  for (int k = 0; k < 8; ++k)
+    if (beta.w[k] != 0.0f) used[n_used++] = k;
+  const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(direction));
+  KeyLightTerms t;
+  t.local = localTerm(beta, used, n_used, eyeVectorFromLonLat(direction));
+
+  // C_shadow on the depth buffer (Eqs. 8-9), over the foreground pixels only (the others
+  // never enter), in scan order as the reference.
+  const int W = view.width, H = view.height;
+  const std::size_t F = fg_pixel_.size();
+  // The image gradient of the interpolated Ill is the interpolation of the basis
+  // gradients (the derivative is linear), precomputed per basis in prepare(); summed in
+  // the same order and precision as the reference.
+  std::vector<float> grad_x(F, 0.0f), grad_y(F, 0.0f);
+  for (int j = 0; j < n_used; ++j) {
+    const float w = beta.w[used[j]];
+    const float* gxk = fg_grad_x_[used[j]].data();
+    const float* gyk = fg_grad_y_[used[j]].data();
+    for (std::size_t i = 0; i < F; ++i) {
+      grad_x[i] += w * gxk[i];
+      grad_y[i] += w * gyk[i];
+    }
+  }
+  const glm::dvec3 box_lo = view.volume->boundsMin(), box_hi = view.volume->boundsMax();
+  auto stepsInsideBox = [&](const glm::dvec3& start, const glm::dvec3& dir, double step) {
+    double t_exit = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+      if (dir[a] > 1e-12) t_exit = std::min(t_exit, (box_hi[a] - start[a]) / dir[a]);
+      else if (dir[a] < -1e-12) t_exit = std::min(t_exit, (box_lo[a] - start[a]) / dir[a]);
+    }
+    return std::isfinite(t_exit) ? std::max(0, static_cast<int>(t_exit / step) + 1) : 0;
+  };
+  std::vector<double> ds, dv, ws;
+  const double voxel = view.volume->minSpacing();
+  const glm::dvec3 l_eye(glm::dot(l, view.frame.right), glm::dot(l, view.frame.up), -glm::dot(l, view.frame.back));
+  const double sx = 1.0 / (view.tan_half * static_cast<double>(W) / H), sy = 1.0 / view.tan_half;
+  const double tolerance = options_.caster_depth_tolerance_voxels * voxel;
+  const double thickness = options_.caster_thickness_voxels * voxel;
+  const double min_contrast2 = options_.contour_min_contrast * options_.contour_min_contrast;
+  // The contour pixels (in scan order) and their marches toward the light, in eye
+  // coordinates (right, up, depth), one pixel's footprint at a time.
+  thread_local simplified::MarchRays rays;
+  thread_local simplified::MarchHits hits;
+  thread_local std::vector<std::uint32_t> ray_pixel;
+  rays.reset(F);
+  ray_pixel.resize(F);
+  // What the setup of every ray shares (the same expressions as the reference's, hoisted).
+  const glm::dvec3 start_offset = 2.0 * voxel * l, eye_offset = 2.0 * voxel * l_eye;
+  for (std::size_t i = 0; i < F; ++i) {
+    const double gx = grad_x[i], gy = grad_y[i];
+    if (gx * gx + gy * gy < min_contrast2) continue;
+    const double step = fg_step_[i];
+    const glm::dvec3 e = fg_eye_[i] + eye_offset;
+    // Steps until the ray leaves the volume's box (nothing can occlude beyond it).
+    const int steps = stepsInsideBox(fg_world_[i] + start_offset, l, step);
+    const int octant = simplified::marchOctant(e, l_eye, sx, sy, W, H);
+    ray_pixel[rays.size()] = static_cast<std::uint32_t>(i);
+    rays.push(e, step * l_eye, steps, octant * pixels_);
+  }
+  hits.found.assign(rays.size(), 0);
+  hits.q.resize(rays.size());
+  // The early stop needs a falling depth along the ray (de.z < 0, the same sign for all).
+  const float* wedge = l_eye.z < 0.0 ? wedge_min_depth_.data() : nullptr;
+#if KEYLIGHT_MARCH_AVX512
+  if (vector_march_)
+    shadowMarchRaysAvx512(rays, depth_buffer_.data(), wedge, W, H, sx, sy, tolerance, thickness, &hits);
+  else
+#endif
+    simplified::shadowMarchRays(rays, depth_buffer_.data(), wedge, W, H, sx, sy, tolerance, thickness, &hits);
+  for (std::size_t r = 0; r < rays.size(); ++r) {
+    if (!hits.found[r]) continue;
+    const std::size_t i = ray_pixel[r];
+    const int p = fg_pixel_[i];
+    const glm::dvec3& q = hits.q[r];
+    const int x = p % W, y = p / W;
+    const double length = std::sqrt((q.x - (x + 0.5)) * (q.x - (x + 0.5)) + (q.y - (y + 0.5)) * (q.y - (y + 0.5)));
+    if (length < options_.min_shadow_length_px) continue;
+    const double gx = grad_x[i], gy = grad_y[i];
+    const double contrast = std::sqrt(gx * gx + gy * gy);
+    const double depth_p = depth_buffer_[p];
+    double lum = 0.0;
+    for (int j = 0; j < n_used; ++j) lum += beta.w[used[j]] * fg_luminance_[used[j]][i];
+    ds.push_back(length);
+    dv.push_back(depth_p - q.z);
+    ws.push_back(view.surface_transmittance[p] * contrast / justNoticeableDifference(perceivedLuminance8(lum)));
+  }
+  t.shadow_pairs = static_cast<int>(ds.size());
+  const double r = std::abs(weightedPearson(ds, dv, ws));
+  t.shadow = options_.fisher_guard ? fisherLowerBound(r, effectiveSampleSize(ws)) : r;
+
+  t.aerial = aerialTerm(beta, used, n_used, l, &t.aerial_pixels);
+  t.key = t.local * (options_.alpha * t.shadow + (1.0 - options_.alpha) * t.aerial);  // Eq. 3
+  return t;
+}
+
+// The evaluation as it was before the speed-ups (the reference; see the header).
+KeyLightTerms SimplifiedEvaluator::evaluateReference(LonLat direction) const {
   const ViewContext& view = *view_;
   const BasisWeights beta = basisWeights(direction);
   int used[8], n_used = 0;

@@ -4,6 +4,7 @@
 
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
+#include <keylight/planner/simplified_evaluator.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
 #include <keylight/render/volume_io.h>
@@ -11,9 +12,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -29,6 +32,40 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+double relativeDifference(double a, double b) {
+  const double scale = std::max(std::abs(a), std::abs(b));
+  return scale > 0.0 ? std::abs(a - b) / scale : 0.0;
+}
+
+// --check: the key slice of the fast simplified evaluation against
+// SimplifiedEvaluator::evaluateReference (the evaluation before the speed-ups), node by
+// node: the largest relative difference of each term, the count of nodes whose terms
+// differ at all, and whether the argmax is the same.
+nlohmann::json checkSlice(const ViewContext& view, const BasisIlluminance& basis, const KeyObjectiveOptions& options,
+                          const KeySlice& slice) {
+  const SimplifiedEvaluator evaluator(view, basis, options);
+  std::vector<KeyLightTerms> ref(slice.grid.size());
+  tbb::parallel_for(0, slice.grid.size(), [&](int i) { ref[i] = evaluator.evaluateReference(slice.grid.node(i)); });
+  std::vector<float> ref_value(ref.size());
+  double d_key = 0.0, d_local = 0.0, d_shadow = 0.0, d_aerial = 0.0;
+  int differing = 0, pair_count_differing = 0;
+  for (std::size_t i = 0; i < ref.size(); ++i) {
+    const KeyLightTerms& a = slice.terms[i];
+    const KeyLightTerms& b = ref[i];
+    ref_value[i] = static_cast<float>(b.key);
+    d_key = std::max(d_key, relativeDifference(a.key, b.key));
+    d_local = std::max(d_local, relativeDifference(a.local, b.local));
+    d_shadow = std::max(d_shadow, relativeDifference(a.shadow, b.shadow));
+    d_aerial = std::max(d_aerial, relativeDifference(a.aerial, b.aerial));
+    if (a.key != b.key || a.local != b.local || a.shadow != b.shadow || a.aerial != b.aerial) ++differing;
+    if (a.shadow_pairs != b.shadow_pairs || a.aerial_pixels != b.aerial_pixels) ++pair_count_differing;
+  }
+  const int ref_best = argmax(ref_value).index;
+  return {{"max_rel_key", d_key}, {"max_rel_local", d_local}, {"max_rel_shadow", d_shadow},
+          {"max_rel_aerial", d_aerial}, {"nodes_differing", differing}, {"nodes_count_differing", pair_count_differing},
+          {"best", slice.best}, {"reference_best", ref_best}, {"same_best", ref_best == slice.best}};
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -43,6 +80,8 @@ int main(int argc, char** argv) {
   app.add_option("--key-n", key_n);
   app.add_option("--accessory-n", accessory_n);
   app.add_option("--view-size", view_size);
+  bool check = false;
+  app.add_flag("--check", check, "compare the key slice with SimplifiedEvaluator::evaluateReference");
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
@@ -58,6 +97,7 @@ int main(int argc, char** argv) {
     const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
     std::vector<double> view_s, basis_s, key_s, fill_s, detail_s, render_s, total_s;
     std::vector<Light> rig;
+    nlohmann::json check_result;
     for (int r = 0; r < repeats; ++r) {
       const auto t0 = Clock::now();
       const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
@@ -75,6 +115,7 @@ int main(int argc, char** argv) {
       fill_s.push_back(acc.fill_seconds);
       detail_s.push_back(acc.detail_seconds);
       total_s.push_back(since(t0));
+      if (check && r == 0) check_result = checkSlice(view, basis, options, slice);  // not timed
       rig = {key};
       for (const auto& f : acc.fills) rig.push_back(f.light);
       for (const auto& d : acc.details) rig.push_back(d.light);
@@ -89,7 +130,9 @@ int main(int argc, char** argv) {
         {"view_size", view_size}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)}, {"key_s", median(key_s)},
         {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},
         {"render_512_s", median(render_s)}, {"lights", rig.size()}};
-    std::cout << row.dump() << std::endl;
+    nlohmann::json out = row;
+    if (check) out["check"] = check_result;
+    std::cout << out.dump() << std::endl;
   }
   return 0;
 }

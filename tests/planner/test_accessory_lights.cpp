@@ -130,3 +130,34 @@ TEST(AccessoryLights, SameRigWhateverTheThreadCount) {
 
 }  // namespace
 }  // namespace keylight
+
+namespace keylight {
+namespace {
+
+TEST(AccessoryLights, FastSearchEqualsTheReferenceEvaluation) {
+  // The accessory search's speed-ups must pick the same lights with the same terms as the
+  // straightforward evaluation of every candidate.
+  const Scene scene;
+  const BasisIlluminance basis = basisIlluminance(scene.view, scene.model);
+  AccessoryOptions fast_options, reference_options;
+  reference_options.reference_evaluation = true;
+  const AccessoryResult fast = planAccessoryLightsSimplified(scene.view, basis, scene.key, accessoryLightGrid(3), fast_options);
+  const AccessoryResult ref = planAccessoryLightsSimplified(scene.view, basis, scene.key, accessoryLightGrid(3), reference_options);
+  ASSERT_EQ(fast.fills.size(), ref.fills.size());
+  ASSERT_EQ(fast.details.size(), ref.details.size());
+  EXPECT_GT(fast.fills.size() + fast.details.size(), 0u);
+  for (std::size_t i = 0; i < fast.fills.size(); ++i) {
+    EXPECT_EQ(fast.fills[i].light.direction.lon, ref.fills[i].light.direction.lon);
+    EXPECT_EQ(fast.fills[i].light.direction.lat, ref.fills[i].light.direction.lat);
+    EXPECT_EQ(fast.fills[i].light.intensity, ref.fills[i].light.intensity);
+    EXPECT_EQ(fast.fills[i].terms.value, ref.fills[i].terms.value);
+  }
+  for (std::size_t i = 0; i < fast.details.size(); ++i) {
+    EXPECT_EQ(fast.details[i].light.direction.lon, ref.details[i].light.direction.lon);
+    EXPECT_EQ(fast.details[i].light.direction.lat, ref.details[i].light.direction.lat);
+    EXPECT_EQ(fast.details[i].terms.value, ref.details[i].terms.value);
+  }
+}
+
+}  // namespace
+}  // namespace keylight

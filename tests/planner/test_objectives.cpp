@@ -253,3 +253,41 @@ TEST(KeySearch, SimplifiedAgreesWithAccurateOnAnAnalyticScene) {
 
 }  // namespace
 }  // namespace keylight
+
+#include <keylight/planner/simplified_evaluator.h>
+
+namespace keylight {
+namespace {
+
+TEST(KeySearch, FastSimplifiedEvaluationEqualsTheReferenceBitForBit) {
+  // The speed-ups of the simplified key search (early-stopping shadow march, the
+  // eight-lane march where the CPU has AVX-512, one evaluation per distinct node) must
+  // not change a single value: they are checked against the straightforward evaluation.
+  const ShadowScene scene;
+  const LightingModel model{&scene.grid, kPi / 3, 2.0};
+  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+  const SphericalGrid grid = keyLightGrid(4);
+  SimplifiedEvaluator evaluator(scene.view, model, options);
+  for (bool vector : {false, true}) {
+    evaluator.setVectorMarch(vector);
+    int with_pairs = 0;
+    for (int i = 0; i < grid.size(); ++i) {
+      const KeyLightTerms fast = evaluator.evaluate(grid.node(i));
+      const KeyLightTerms ref = evaluator.evaluateReference(grid.node(i));
+      ASSERT_EQ(fast.key, ref.key) << "node " << i << " vector " << vector;
+      ASSERT_EQ(fast.shadow, ref.shadow) << "node " << i;
+      ASSERT_EQ(fast.aerial, ref.aerial) << "node " << i;
+      ASSERT_EQ(fast.local, ref.local) << "node " << i;
+      ASSERT_EQ(fast.shadow_pairs, ref.shadow_pairs) << "node " << i;
+      with_pairs += fast.shadow_pairs > 0;
+    }
+    EXPECT_GT(with_pairs, grid.size() / 4);  // the comparison exercised the shadow march
+  }
+  // The search's slice is the evaluator's, node by node (copies of the pole row included).
+  const KeySlice slice = searchKeyLight(scene.view, model, grid, options, SearchMode::Simplified);
+  evaluator.setVectorMarch(true);
+  for (int i = 0; i < grid.size(); ++i) EXPECT_EQ(slice.terms[i].key, evaluator.evaluateReference(grid.node(i)).key);
+}
+
+}  // namespace
+}  // namespace keylight

@@ -27,6 +27,11 @@ struct AccessoryOptions {
   double shadow_threshold = 0.2;  // S_fill over samples with Ill_key below this (Eq. 12)
   double ratio_threshold = 0.2;   // S_detail over samples with ratio_key below this (Eq. 15)
   LocalShapeReading local;        // readings for w_detail (as Eq. 6)
+  // Search with the straightforward evaluation of each candidate that the planner used
+  // before the speed-ups of issue 3, kept as the reference that tests and
+  // `keylight_bench_plan_speed --check` compare the default against (same lights, same
+  // terms bit for bit; docs/benchmarks.md).
+  bool reference_evaluation = false;
 };
 
 struct AccessoryTerms {
