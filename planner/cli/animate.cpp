@@ -149,6 +149,7 @@ int runAnimate(const AnimateOptions& opt) {
   s.key_n = opt.key_n;
   s.accessory_n = opt.accessory_n;
   s.view_size = opt.view_size;
+  s.slice_spacing_deg = opt.slice_spacing_deg;
   s.fit_accessories = !opt.no_accessories;
   parseFrameRange(opt.frames, s.first_frame, s.last_frame);
 
@@ -204,9 +205,9 @@ int runAnimate(const AnimateOptions& opt) {
               path.total_value, path.independent_total_value,
               path.independent_total_value != 0.0 ? 100.0 * path.total_value / path.independent_total_value : 0.0,
               maxStepDeg(path));
-  std::printf("time: slices %.1f s (%d computed, %d reused), path %.2f s, accessory lights %.1f s (%d, %d reused), "
+  std::printf("time: slices %.1f s (%d computed, %d reused, %d interpolated), path %.2f s, accessory lights %.1f s (%d, %d reused), "
               "frames %.1f s (%d rendered, %d reused), total %.1f s\n",
-              stats.slices_s, stats.slices_computed, stats.slices_reused, stats.dp_s, stats.accessories_s,
+              stats.slices_s, stats.slices_computed, stats.slices_reused, stats.slices_interpolated, stats.dp_s, stats.accessories_s,
               stats.accessories_computed, stats.accessories_reused, stats.frames_s, stats.frames_rendered,
               stats.frames_reused, total_s);
   std::printf("wrote %s/lightpath.json, lightpath.png, lightpath.svg, search_volume.json%s%s\n", out_dir.c_str(),

@@ -16,6 +16,7 @@ struct AnimateOptions {
   bool relax = false;
   bool accurate = false, literal = false;
   int key_n = 7, accessory_n = 5, view_size = 128;
+  double slice_spacing_deg = 0.0;
   bool no_accessories = false, no_render = false, no_video = false, exr = false;
   bool quiet = false;
 };

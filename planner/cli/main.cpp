@@ -322,6 +322,10 @@ int main(int argc, char** argv) {
   animate_cmd->add_option("--key-n", animate.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
   animate_cmd->add_option("--accessory-n", animate.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
   animate_cmd->add_option("--view-size", animate.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
+  animate_cmd->add_option("--slice-spacing", animate.slice_spacing_deg,
+                          "compute key-light slices only at keyframes this many degrees of camera turn apart and "
+                          "interpolate between (default 0: every frame; docs/animation.md)")
+      ->check(CLI::Range(0.0, 180.0));
   animate_cmd->add_flag("--no-accessories", animate.no_accessories, "key light only: no fill or detail lights");
   animate_cmd->add_flag("--no-render", animate.no_render, "plan only: no frames, no video");
   animate_cmd->add_flag("--no-video", animate.no_video, "no animation.mp4 even when ffmpeg is present");

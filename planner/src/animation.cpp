@@ -258,15 +258,32 @@ PathProblem keyPathProblem(const SearchVolume& volume, const std::vector<Animati
   return problem;
 }
 
+double eyeRotationAngle(const Camera& camera_a, const Camera& camera_b) {
+  const EyeFrame a = eyeFrame(camera_a), b = eyeFrame(camera_b);
+  // R = sum_i b_i a_i^T takes frame a to frame b; its angle from the trace.
+  const double trace = glm::dot(a.right, b.right) + glm::dot(a.up, b.up) + glm::dot(a.back, b.back);
+  return std::acos(std::clamp((trace - 1.0) / 2.0, -1.0, 1.0));
+}
+
 double cameraPeakStep(const std::vector<AnimationFrame>& frames) {
   double peak = 0.0;
-  for (std::size_t k = 1; k < frames.size(); ++k) {
-    const EyeFrame a = eyeFrame(frames[k - 1].camera), b = eyeFrame(frames[k].camera);
-    // R = sum_i b_i a_i^T takes frame a to frame b; its angle from the trace.
-    const double trace = glm::dot(a.right, b.right) + glm::dot(a.up, b.up) + glm::dot(a.back, b.back);
-    peak = std::max(peak, std::acos(std::clamp((trace - 1.0) / 2.0, -1.0, 1.0)));
-  }
+  for (std::size_t k = 1; k < frames.size(); ++k)
+    peak = std::max(peak, eyeRotationAngle(frames[k - 1].camera, frames[k].camera));
   return peak;
+}
+
+std::vector<int> sliceKeyframes(const std::vector<AnimationFrame>& frames, double spacing_rad) {
+  const int count = static_cast<int>(frames.size());
+  std::vector<int> keys;
+  if (count == 0) return keys;
+  keys.push_back(0);
+  for (int k = 1; k < count; ++k) {
+    const bool last = k == count - 1;
+    const bool next_too_far =
+        !last && eyeRotationAngle(frames[keys.back()].camera, frames[k + 1].camera) > spacing_rad;
+    if (spacing_rad <= 0.0 || last || next_too_far) keys.push_back(k);
+  }
+  return keys;
 }
 
 ChosenBounds chooseBounds(const PathProblem& problem, const std::vector<AnimationFrame>& frames,
@@ -382,8 +399,14 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
   if (!slice_dir.empty()) fs::create_directories(slice_dir);
   const std::string slice_key = sliceKey(data, s);
   auto t0 = Clock::now();
-  report("slices", 0, count, 0);
-  for (int k = 0; k < count; ++k) {
+  // Exact slices at the keyframes (all frames unless slice_spacing_deg > 0), the others
+  // interpolated linearly by frame between the two keyframes around them: the eye-frame
+  // landscape changes with the camera's rotation, so a slowly turning camera needs few.
+  const std::vector<int> keyframes = sliceKeyframes(frames, s.slice_spacing_deg / kDeg);
+  const int key_count = static_cast<int>(keyframes.size());
+  report("slices", 0, key_count, 0);
+  for (int q = 0; q < key_count; ++q) {
+    const int k = keyframes[q];
     std::optional<std::vector<float>> values;
     if (!slice_dir.empty()) values = loadCachedSlice(slice_dir, frames[k].frame, slice_key, frames[k].camera, grid.size());
     if (values) {
@@ -394,7 +417,20 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
       ++st.slices_computed;
     }
     std::copy(values->begin(), values->end(), volume.value.begin() + static_cast<std::ptrdiff_t>(k) * grid.size());
-    report("slices", k + 1, count, st.slices_reused);
+    report("slices", q + 1, key_count, st.slices_reused);
+  }
+  std::vector<bool> slice_exact(count, false);
+  for (int k : keyframes) slice_exact[k] = true;
+  for (int q = 0; q + 1 < key_count; ++q) {
+    const int a = keyframes[q], b = keyframes[q + 1];
+    const float* va = volume.slice(a);
+    const float* vb = volume.slice(b);
+    for (int k = a + 1; k < b; ++k) {
+      const float t = static_cast<float>(k - a) / static_cast<float>(b - a);
+      float* out = volume.value.data() + static_cast<std::ptrdiff_t>(k) * grid.size();
+      for (int i = 0; i < grid.size(); ++i) out[i] = (1.0f - t) * va[i] + t * vb[i];
+      ++st.slices_interpolated;
+    }
   }
   st.slices_s = secondsSince(t0);
 
@@ -420,6 +456,7 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
   path.bound_source = bounds.source;
   path.slowest_feasible_speed_deg_s = bounds.slowest_feasible_step_rad * kDeg * s.fps;
   path.search_mode = s.mode == SearchMode::Simplified ? "simplified" : "accurate";
+  path.slice_spacing_deg = s.slice_spacing_deg;
   path.grid = grid;
   path.total_value = solution.total_value;
   for (int k = 0; k < count; ++k) {
@@ -443,6 +480,7 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
     f.optimum = grid.node(best.index);
     f.optimum_world = grid.worldVector(best.index, eye);
     f.optimum_value = best.value;
+    f.slice_exact = slice_exact[k];
     path.independent_total_value += best.value;
     path.frames.push_back(std::move(f));
   }

@@ -168,6 +168,7 @@ nlohmann::json lightPathToJson(const LightPath& path) {
                       {"optimum", std::move(optimum)},
                       {"fills", std::move(fills)},
                       {"details", std::move(details)},
+                      {"slice", f.slice_exact ? "computed" : "interpolated"},
                       {"image", f.image}});
   }
   return {{"format", "keylight-lightpath"},
@@ -181,6 +182,7 @@ nlohmann::json lightPathToJson(const LightPath& path) {
           {"bound_source", path.bound_source},
           {"slowest_feasible_speed_deg_s", path.slowest_feasible_speed_deg_s},
           {"search_mode", path.search_mode},
+          {"slice_spacing_deg", path.slice_spacing_deg},
           {"grid", gridToJson(path.grid)},
           {"search_volume", path.search_volume},
           {"total_value", path.total_value},
@@ -201,6 +203,7 @@ LightPath lightPathFromJson(const nlohmann::json& j, const std::string& source) 
     path.bound_source = j.at("bound_source").get<std::string>();
     path.slowest_feasible_speed_deg_s = j.at("slowest_feasible_speed_deg_s").get<double>();
     path.search_mode = j.at("search_mode").get<std::string>();
+    path.slice_spacing_deg = j.value("slice_spacing_deg", 0.0);  // absent before the option existed
     path.grid = gridFromJson(j.at("grid"), source);
     path.search_volume = j.at("search_volume").get<std::string>();
     path.total_value = j.at("total_value").get<double>();
@@ -225,6 +228,9 @@ LightPath lightPathFromJson(const nlohmann::json& j, const std::string& source) 
       for (const auto& p : fj.at("fills")) f.fills.push_back(plannedFromJson(p, source));
       for (const auto& p : fj.at("details")) f.details.push_back(plannedFromJson(p, source));
       f.image = fj.value("image", std::string());
+      const std::string slice = fj.value("slice", std::string("computed"));
+      if (slice != "computed" && slice != "interpolated") fail(source, "frame slice must be computed or interpolated");
+      f.slice_exact = slice == "computed";
       path.frames.push_back(std::move(f));
     }
   } catch (const nlohmann::json::exception& e) {

@@ -108,6 +108,29 @@ TEST(AnimationBounds, CameraPeakStepOfAnOrbitIsItsAzimuthStep) {
   }
 }
 
+TEST(SliceKeyframes, SpacingBoundsTheCameraTurnBetweenKeyframes) {
+  // An orbit at 9 deg per frame: spacing 20 deg keeps every other frame (18 deg apart),
+  // spacing 5 deg (below one frame's turn) keeps every frame, 0 keeps every frame.
+  const auto frames = animationFrames(orbitPath(360.0, 4.0), 10.0, 0, -1);  // 41 frames
+  const int count = static_cast<int>(frames.size());
+  EXPECT_EQ(static_cast<int>(sliceKeyframes(frames, 0.0).size()), count);
+  EXPECT_EQ(static_cast<int>(sliceKeyframes(frames, 5.0 / kDeg).size()), count);
+  for (double spacing_deg : {20.0, 30.0, 50.0}) {
+    const std::vector<int> keys = sliceKeyframes(frames, spacing_deg / kDeg);
+    ASSERT_GE(keys.size(), 2u);
+    EXPECT_EQ(keys.front(), 0);
+    EXPECT_EQ(keys.back(), count - 1);
+    const int stride = static_cast<int>(spacing_deg / 9.0);
+    for (std::size_t q = 1; q < keys.size(); ++q) {
+      EXPECT_LE(eyeRotationAngle(frames[keys[q - 1]].camera, frames[keys[q]].camera), spacing_deg / kDeg + 1e-9);
+      if (q + 1 < keys.size()) EXPECT_EQ(keys[q] - keys[q - 1], stride) << spacing_deg;  // greedy: as far as allowed
+    }
+  }
+  // A camera that does not turn needs only its two ends.
+  const auto still = animationFrames(orbitPath(0.0, 2.0), 10.0, 0, -1);
+  EXPECT_EQ(sliceKeyframes(still, 1.0 / kDeg), (std::vector<int>{0, static_cast<int>(still.size()) - 1}));
+}
+
 // A search volume of random values over the key grid for the given frames.
 SearchVolume randomVolume(const std::vector<AnimationFrame>& frames, int n, unsigned seed) {
   SearchVolume v;
@@ -256,6 +279,37 @@ TEST_F(AnimationScene, PlanHoldsTheBoundAndTheCacheReproducesIt) {
   AnimationRunStats fourth;
   planAnimation(data, frames, s, dir / "cache", {}, nullptr, &fourth);
   EXPECT_EQ(fourth.slices_computed, 9);
+}
+
+TEST_F(AnimationScene, SliceSpacingComputesKeyframesAndInterpolatesBetween) {
+  const SceneData data = loadSceneData(dir / "scene.json");
+  AnimationSettings s;
+  s.fps = 8.0;  // 9 frames, 7.5 deg of orbit per frame
+  s.key_n = 3;
+  s.view_size = 24;
+  s.fit_accessories = false;
+  const auto frames = animationFrames(*data.scene.camera_path, s.fps, 0, -1);
+  SearchVolume full;
+  planAnimation(data, frames, s, {}, {}, &full);
+  s.slice_spacing_deg = 16.0;  // keyframes 0, 2, 4, 6, 8
+  SearchVolume spaced;
+  AnimationRunStats stats;
+  const LightPath path = planAnimation(data, frames, s, {}, {}, &spaced, &stats);
+  EXPECT_EQ(stats.slices_computed, 5);
+  EXPECT_EQ(stats.slices_interpolated, 4);
+  EXPECT_EQ(path.slice_spacing_deg, 16.0);
+  const int n = full.grid.size();
+  for (int k = 0; k < 9; ++k) {
+    EXPECT_EQ(path.frames[k].slice_exact, k % 2 == 0) << k;
+    for (int i = 0; i < n; ++i) {
+      const float expected = k % 2 == 0 ? full.slice(k)[i] : 0.5f * full.slice(k - 1)[i] + 0.5f * full.slice(k + 1)[i];
+      ASSERT_FLOAT_EQ(spaced.slice(k)[i], expected) << k << " " << i;
+    }
+  }
+  // The flag survives the light-path file.
+  const LightPath back = lightPathFromJson(lightPathToJson(path), "test");
+  for (int k = 0; k < 9; ++k) EXPECT_EQ(back.frames[k].slice_exact, path.frames[k].slice_exact);
+  EXPECT_EQ(back.slice_spacing_deg, 16.0);
 }
 
 TEST_F(AnimationScene, FramesAreRenderedOnceAndKeptWhenUnchanged) {

@@ -55,6 +55,10 @@ struct AnimationSettings {
   int accessory_n = 5;
   int view_size = 128;
   bool fit_accessories = true;
+  // Model no more than the animation needs (issue 5, docs/animation.md "Slice spacing"):
+  // > 0: exact key-light slices only at keyframes no more than this far apart in camera
+  // rotation (degrees), the slices between interpolated linearly by frame; 0: every frame.
+  double slice_spacing_deg = 0.0;
 };
 
 // What every frame shares: the scene, its volume classified and the extinction grid the
@@ -91,6 +95,16 @@ PathProblem keyPathProblem(const SearchVolume& volume, const std::vector<Animati
 // light held still in the eye frame, seen in the world.
 double cameraPeakStep(const std::vector<AnimationFrame>& frames);
 
+// The rotation angle (radians) that takes camera a's eye frame to camera b's.
+double eyeRotationAngle(const Camera& a, const Camera& b);
+
+// Indices into frames of the frames whose key-light slice is computed exactly when the
+// slices of the others are interpolated: the first and the last frame, and every frame
+// after which the next one would turn the camera more than spacing_rad from the last
+// keyframe (greedy, so adjacent keyframes are never more than spacing_rad apart, or one
+// frame apart where a single frame turns further). spacing_rad <= 0: every frame.
+std::vector<int> sliceKeyframes(const std::vector<AnimationFrame>& frames, double spacing_rad);
+
 struct ChosenBounds {
   double max_step_rad = 0.0;
   std::optional<double> max_turn_rad;
@@ -123,7 +137,7 @@ struct AnimationProgress {
 };
 
 struct AnimationRunStats {
-  int slices_computed = 0, slices_reused = 0;
+  int slices_computed = 0, slices_reused = 0, slices_interpolated = 0;
   int accessories_computed = 0, accessories_reused = 0;
   int frames_rendered = 0, frames_reused = 0;
   double slices_s = 0.0, dp_s = 0.0, accessories_s = 0.0, frames_s = 0.0;

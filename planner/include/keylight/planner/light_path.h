@@ -61,6 +61,9 @@ struct LightPathFrame {
   glm::dvec3 optimum_world{0.0, 0.0, 1.0};
   double optimum_value = 0.0;
   std::vector<PlannedLight> fills, details;
+  // Whether this frame's slice was computed (true) or interpolated between keyframes
+  // (AnimationSettings::slice_spacing_deg).
+  bool slice_exact = true;
   std::string image;  // frame image relative to the light-path file ("" when not rendered)
 };
 
@@ -74,6 +77,7 @@ struct LightPath {
   std::string bound_source;        // "user", "default" or "relaxed" (see docs/animation.md)
   double slowest_feasible_speed_deg_s = 0.0;
   std::string search_mode = "simplified";  // "simplified" or "accurate"
+  double slice_spacing_deg = 0.0;  // keyframe spacing of the exact slices (0: every frame)
   SphericalGrid grid;              // the key-light grid of every slice
   std::string search_volume;       // header file of the search volume, relative
   double total_value = 0.0;        // DP objective: sum of key_value over frames
