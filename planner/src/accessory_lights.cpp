@@ -148,15 +148,35 @@ class PearsonAgainst {
   std::vector<double> wi_, dx_, wdx_;
 };
 
+// Whether grid node i points where one of the lights already placed in this stage points
+// (eye vectors; the latitude-0 row is one direction, the headlight). Such a candidate is
+// not a new light but more intensity for an old one, which would let a stage stack lights
+// beyond its intensity set (three 0.5 fills at the headlight make one of 1.5), so the
+// search leaves it out.
+bool alreadyTaken(const SphericalGrid& grid, int i, const std::vector<glm::dvec3>& taken) {
+  const glm::dvec3 e = grid.eyeVector(i);
+  for (const glm::dvec3& t : taken)
+    if (glm::dot(e, t) > 1.0 - 1e-12) return true;
+  return false;
+}
+
 template <class Evaluate>
-AccessoryStep bestCandidate(const SphericalGrid& grid, const Evaluate& evaluate) {
+AccessoryStep bestCandidate(const SphericalGrid& grid, const std::vector<glm::dvec3>& taken, const Evaluate& evaluate) {
   // Per direction the best intensity; then the first best direction in grid order, so the
   // choice does not depend on the thread count.
   std::vector<AccessoryStep> per_direction(grid.size());
-  tbb::parallel_for(0, grid.size(), [&](int i) { per_direction[i] = evaluate(i); });
-  AccessoryStep best = per_direction[0];
-  for (const auto& c : per_direction)
-    if (c.terms.value > best.terms.value) best = c;
+  std::vector<char> skip(grid.size(), 0);
+  for (int i = 0; i < grid.size(); ++i) skip[i] = alreadyTaken(grid, i, taken);
+  tbb::parallel_for(0, grid.size(), [&](int i) {
+    if (!skip[i]) per_direction[i] = evaluate(i);
+  });
+  AccessoryStep best{{}, {0.0, 0.0, -1.0}};
+  bool found = false;
+  for (int i = 0; i < grid.size(); ++i)
+    if (!skip[i] && (!found || per_direction[i].terms.value > best.terms.value)) {
+      best = per_direction[i];
+      found = true;
+    }
   return best;
 }
 
@@ -211,8 +231,9 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
   FillOutcome out;
   out.without = terms(nullptr, 0.0);
   AccessoryTerms current = out.without;
+  std::vector<glm::dvec3> taken;  // eye vectors of the fills so far
   for (int added = 0; added < options.max_fill_lights; ++added) {
-    const AccessoryStep best = bestCandidate(grid, [&](int d) {
+    const AccessoryStep best = bestCandidate(grid, taken, [&](int d) {
       const LonLat dir = grid.node(d);
       const std::vector<float> ill = source(dir);
       AccessoryStep step{{dir, 0.0, LightRole::Fill}, {0.0, 0.0, -1.0}};
@@ -228,6 +249,7 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
     for (std::size_t i = 0; i < n; ++i) fill_sum[i] += I * ill[i];
     fill_intensity += I;
     out.fills.push_back(best);
+    taken.push_back(eyeVectorFromLonLat(best.light.direction));
     current = best.terms;
   }
   out.ill_after.resize(n);
@@ -289,8 +311,9 @@ std::vector<AccessoryStep> planDetailsReference(const DetailProblem& dp, const V
   std::vector<AccessoryStep> details;
   *without = terms(nullptr, 0.0);
   AccessoryTerms current = *without;
+  std::vector<glm::dvec3> taken;  // eye vectors of the details so far
   for (int added = 0; added < options.max_detail_lights; ++added) {
-    const AccessoryStep best = bestCandidate(grid, [&](int d) {
+    const AccessoryStep best = bestCandidate(grid, taken, [&](int d) {
       const LonLat dir = grid.node(d);
       const Candidate c = candidate(dir);
       AccessoryStep step{{dir, 0.0, LightRole::Detail}, {0.0, 0.0, -1.0}};
@@ -309,6 +332,7 @@ std::vector<AccessoryStep> planDetailsReference(const DetailProblem& dp, const V
     }
     detail_intensity += I;
     details.push_back(best);
+    taken.push_back(eyeVectorFromLonLat(best.light.direction));
     current = best.terms;
   }
   return details;
@@ -422,6 +446,7 @@ std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewCo
   std::vector<AccessoryStep> details;
   *without = termsWithout();
   AccessoryTerms current = *without;
+  std::vector<glm::dvec3> taken;  // eye vectors of the details so far
   for (int added = 0; added < options.max_detail_lights; ++added) {
     // What the candidates share this round: ratio_key + the details so far, per attached
     // element, and the key's plus the details' Eq. 16 vectors (the reference's sums in
@@ -432,7 +457,7 @@ std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewCo
     for (std::size_t i = 0; i < n; ++i) base_vec[i] = dp.detail_key[i] + detail_vec[i];
     std::vector<double> total(ni);
     for (std::size_t k = 0; k < ni; ++k) total[k] = 1.0 + detail_intensity + intensities[k];
-    const AccessoryStep best = bestCandidate(grid, [&](int d) {
+    const AccessoryStep best = bestCandidate(grid, taken, [&](int d) {
       const LonLat dir = grid.node(d);
       const Candidate& c = cached(d);
       // P_detail for every intensity in one pass (each sum in element order).
@@ -472,6 +497,7 @@ std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewCo
     for (std::size_t i = 0; i < n; ++i) detail_vec[i] += I * c.vec[i];
     detail_intensity += I;
     details.push_back(best);
+    taken.push_back(eyeVectorFromLonLat(best.light.direction));
     current = best.terms;
   }
   return details;

@@ -161,3 +161,36 @@ TEST(AccessoryLights, FastSearchEqualsTheReferenceEvaluation) {
 
 }  // namespace
 }  // namespace keylight
+
+namespace keylight {
+namespace {
+
+TEST(AccessoryLights, NoStageUsesOneDirectionTwice) {
+  // With every gain accepted the stages add lights up to their limits; each light must
+  // point somewhere new (the latitude-0 row counts as one direction, the headlight).
+  const Scene scene;
+  const BasisIlluminance basis = basisIlluminance(scene.view, scene.model);
+  AccessoryOptions options;
+  options.min_gain = -1e9;  // any candidate, even one with a negative S, is accepted
+  options.min_strength = -1.0;
+  options.max_fill_lights = 6;
+  options.max_detail_lights = 6;
+  options.shadow_threshold = 0.9;  // Eq. 12 over most elements, so S_fill is defined
+  const SphericalGrid grid = accessoryLightGrid(2);
+  for (bool reference : {false, true}) {
+    options.reference_evaluation = reference;
+    const AccessoryResult r = planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, options);
+    for (const auto* stage : {&r.fills, &r.details}) {
+      EXPECT_EQ(stage->size(), 6u);
+      for (std::size_t a = 0; a < stage->size(); ++a)
+        for (std::size_t b = a + 1; b < stage->size(); ++b) {
+          const glm::dvec3 u = eyeVectorFromLonLat((*stage)[a].light.direction);
+          const glm::dvec3 v = eyeVectorFromLonLat((*stage)[b].light.direction);
+          EXPECT_LT(glm::dot(u, v), 1.0 - 1e-9) << a << " " << b;
+        }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace keylight
