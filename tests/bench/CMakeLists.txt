@@ -27,3 +27,6 @@ target_link_libraries(keylight_bench_orbit_flicker PRIVATE keylight::planner key
 add_executable(keylight_bench_multistart bench_multistart.cpp)
 target_link_libraries(keylight_bench_multistart PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json PkgConfig::CAIRO)
 target_compile_definitions(keylight_bench_multistart PRIVATE KEYLIGHT_DEFAULT_DATA_DIR="${KEYLIGHT_DEFAULT_DATA_DIR}")
+add_executable(keylight_bench_opacity_sweep bench_opacity_sweep.cpp)
+target_link_libraries(keylight_bench_opacity_sweep PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json PkgConfig::CAIRO)
+target_compile_definitions(keylight_bench_opacity_sweep PRIVATE KEYLIGHT_DEFAULT_DATA_DIR="${KEYLIGHT_DEFAULT_DATA_DIR}")
