@@ -484,7 +484,7 @@ int main(int argc, char** argv) {
       cairo_move_to(fig.cr, lx - 6, ly + 100);
       cairo_line_to(fig.cr, lx + 6, ly + 100);
       cairo_stroke(fig.cr);
-      text(fig.cr, lx + 10, ly + 100, "DP path, " + fmt("%g", dp_step_deg) + " deg/step", 12, 0, 0.35);
+      text(fig.cr, lx + 10, ly + 100, "DP, " + fmt("%g", dp_step_deg) + " deg/step", 12, 0, 0.35);
     }
     fig.write(out / ("sweep_" + name + ".png"));
     if (!figure_dir.empty()) fig.write(fs::path(figure_dir) / ("sweep_" + name + ".png"));
