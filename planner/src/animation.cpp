@@ -104,14 +104,14 @@ LightingModel frameModel(const SceneData& data) {
 // Everything besides the camera that a key-light slice depends on.
 std::string sliceKey(const SceneData& data, const AnimationSettings& s) {
   Fingerprint f;
-  f.add(std::string("keylight-slice-v1")).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
+  f.add(std::string("keylight-slice-v1")).add(kKeyObjectiveRevision).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
   f.add(s.key_n).add(s.view_size);
   return hex(f.value());
 }
 
 std::string accessoryKey(const SceneData& data, const AnimationSettings& s, const Light& key) {
   Fingerprint f;
-  f.add(std::string("keylight-accessory-v1")).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
+  f.add(std::string("keylight-accessory-v2")).add(kKeyObjectiveRevision).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
   f.add(s.accessory_n).add(s.view_size).add(key.direction.lon).add(key.direction.lat).add(key.intensity);
   return hex(f.value());
 }

@@ -1,11 +1,14 @@
 #include <keylight/planner/key_objective.h>
+#include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/weighted_stats.h>
 #include <keylight/render/sampling.h>
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace keylight {
 namespace {
@@ -43,7 +46,9 @@ KeyObjectiveOptions KeyObjectiveOptions::literal() {
   o.contour_min_contrast = 1e-6;
   o.min_shadow_length_px = 0.0;
   o.require_visible_caster = false;
+  o.caster_search = CasterSearch::VolumeMarch;
   o.fisher_guard = false;
+  o.shadow_amount = ShadowAmount::None;
   o.aerial_clamp = false;
   o.aerial_translucent_only = false;
   return o;
@@ -65,6 +70,52 @@ CandidateImage candidateImage(const ViewContext& view, std::span<const float> il
   return image;
 }
 
+double shadowAmountFactor(double n, int foreground_pixels, const KeyObjectiveOptions& options) {
+  if (options.shadow_amount == ShadowAmount::None) return 1.0;
+  if (!(n > 0.0)) return 0.0;
+  const double n0 = options.shadow_amount_n0_per_sqrt_px * std::sqrt(std::max(1, foreground_pixels));
+  return n0 > 0.0 ? 1.0 - std::exp(-n / n0) : 1.0;
+}
+
+double shadowTermOfPairs(std::span<const double> ds, std::span<const double> dv, std::span<const double> w,
+                         int foreground_pixels, const KeyObjectiveOptions& options) {
+  const double r = std::abs(weightedPearson(ds, dv, w));  // Eq. 9
+  const double guarded = options.fisher_guard ? fisherLowerBound(r, effectiveSampleSize(w)) : r;
+  double n = 0.0;
+  if (options.shadow_amount == ShadowAmount::PairCount) n = static_cast<double>(ds.size());
+  if (options.shadow_amount == ShadowAmount::EffectivePairCount) n = effectiveSampleSize(w);
+  return guarded * shadowAmountFactor(n, foreground_pixels, options);
+}
+
+namespace {
+
+// The view's depth buffer and visible surfaces as the simplified evaluator holds them
+// (SimplifiedEvaluator::prepare, in the same float precision), so that
+// CasterSearch::DepthBuffer marches exactly as the simplified planner does.
+struct DepthBufferView {
+  std::vector<float> depth;            // +inf where the ray meets nothing
+  std::vector<glm::vec3> surface_eye;  // (right, up, depth) of the surface sample
+  int foreground = 0;
+};
+
+DepthBufferView depthBufferView(const ViewContext& view) {
+  const std::size_t n = static_cast<std::size_t>(view.width) * view.height;
+  DepthBufferView d;
+  d.depth.assign(n, std::numeric_limits<float>::infinity());
+  d.surface_eye.assign(n, glm::vec3(0.0f));
+  for (std::size_t p = 0; p < n; ++p) {
+    if (view.surface_sample[p] < 0) continue;
+    const glm::dvec3 e = glm::dvec3(view.samples.samples[view.surface_sample[p]].position) - view.camera.position;
+    d.surface_eye[p] =
+        glm::vec3(glm::dot(e, view.frame.right), glm::dot(e, view.frame.up), -glm::dot(e, view.frame.back));
+    d.depth[p] = view.samples.pixels[p].depth;
+    ++d.foreground;
+  }
+  return d;
+}
+
+}  // namespace
+
 double shadowPerception(const ViewContext& view, const CandidateImage& image, const glm::dvec3& to_light,
                         const KeyObjectiveOptions& options, int* pairs) {
   const int W = view.width, H = view.height;
@@ -78,6 +129,17 @@ double shadowPerception(const ViewContext& view, const CandidateImage& image, co
     if (a) return ill(x, y) - ill(x - dx, y - dy);
     return 0.0;
   };
+  const bool depth_rule = options.caster_search == CasterSearch::DepthBuffer;
+  const DepthBufferView db = depthBufferView(view);
+  // The depth-buffer march's constants, as SimplifiedEvaluator::evaluateReference has them.
+  const double voxel = view.volume->minSpacing();
+  const glm::dvec3 l_eye(glm::dot(to_light, view.frame.right), glm::dot(to_light, view.frame.up),
+                         -glm::dot(to_light, view.frame.back));
+  const double sx = 1.0 / (view.tan_half * static_cast<double>(W) / H), sy = 1.0 / view.tan_half;
+  const double tolerance = options.caster_depth_tolerance_voxels * voxel;
+  const double thickness = options.caster_thickness_voxels * voxel;
+  const glm::dvec3 box_lo = view.volume->boundsMin(), box_hi = view.volume->boundsMax();
+
   std::vector<double> ds, dv, w;
   std::vector<std::array<double, 3>> found(static_cast<std::size_t>(W) * H, {0.0, 0.0, -1.0});
   tbb::parallel_for(0, H, [&](int y) {
@@ -87,23 +149,42 @@ double shadowPerception(const ViewContext& view, const CandidateImage& image, co
       if (contrast < options.contour_min_contrast) continue;
       const std::size_t p = static_cast<std::size_t>(y) * W + x;
       const ViewSample& s = view.samples.samples[view.surface_sample[p]];
-      glm::dvec3 occluder;
-      if (!findOccluder(*view.volume, glm::dvec3(s.position), to_light, &occluder)) continue;
-      const glm::dvec3 iv = view.project(occluder);
-      if (iv.z <= 0.0) continue;
-      const double length = std::hypot(iv.x - (x + 0.5), iv.y - (y + 0.5));  // perceived d_s, pixels
-      if (length < options.min_shadow_length_px) continue;
-      const int cx = static_cast<int>(std::floor(iv.x)), cy = static_cast<int>(std::floor(iv.y));
-      double caster_depth = iv.z;  // geometric, when the caster is not required to be seen
-      if (foreground(cx, cy)) {
-        const double seen = view.samples.pixels[static_cast<std::size_t>(cy) * W + cx].depth;
-        const bool visible = std::abs(seen - iv.z) <= options.caster_depth_tolerance_voxels * view.volume->minSpacing();
-        if (options.require_visible_caster && !visible) continue;
-        if (visible) caster_depth = seen;  // perceived depth: what the depth buffer shows there
-      } else if (options.require_visible_caster) {
-        continue;
+      double length = 0.0, receiver_depth = view.samples.pixels[p].depth, caster_depth = 0.0;
+      if (depth_rule) {
+        // CasterSearch::DepthBuffer: simplified::shadowMarch, set up as the simplified
+        // evaluator sets it up (one pixel's footprint per step, from two voxels toward
+        // the light, bounded by the volume's box).
+        const double depth_p = db.depth[p];
+        const double step = std::max(0.5 * voxel, 2.0 * depth_p * view.tan_half / H);
+        const glm::dvec3 e = glm::dvec3(db.surface_eye[p]) + 2.0 * voxel * l_eye;
+        const int steps =
+            simplified::stepsInsideBox(glm::dvec3(s.position) + 2.0 * voxel * to_light, to_light, step, box_lo, box_hi);
+        glm::dvec3 q;
+        if (!simplified::shadowMarch(e, step * l_eye, steps, db.depth.data(), nullptr, W, H, sx, sy, tolerance,
+                                     thickness, &q))
+          continue;
+        length = std::sqrt((q.x - (x + 0.5)) * (q.x - (x + 0.5)) + (q.y - (y + 0.5)) * (q.y - (y + 0.5)));
+        if (length < options.min_shadow_length_px) continue;
+        receiver_depth = depth_p;
+        caster_depth = q.z;  // the depth buffer at the caster's projection: perceived depth
+      } else {
+        glm::dvec3 occluder;
+        if (!findOccluder(*view.volume, glm::dvec3(s.position), to_light, &occluder)) continue;
+        const glm::dvec3 iv = view.project(occluder);
+        if (iv.z <= 0.0) continue;
+        length = std::hypot(iv.x - (x + 0.5), iv.y - (y + 0.5));  // perceived d_s, pixels
+        if (length < options.min_shadow_length_px) continue;
+        const int cx = static_cast<int>(std::floor(iv.x)), cy = static_cast<int>(std::floor(iv.y));
+        caster_depth = iv.z;  // geometric, when the caster is not required to be seen
+        if (foreground(cx, cy)) {
+          const double seen = view.samples.pixels[static_cast<std::size_t>(cy) * W + cx].depth;
+          const bool visible = std::abs(seen - iv.z) <= options.caster_depth_tolerance_voxels * voxel;
+          if (options.require_visible_caster && !visible) continue;
+          if (visible) caster_depth = seen;  // perceived depth: what the depth buffer shows there
+        } else if (options.require_visible_caster) {
+          continue;
+        }
       }
-      const double receiver_depth = view.samples.pixels[p].depth;
       const double jnd = justNoticeableDifference(perceivedLuminance8(image.luminance[p]));
       found[p] = {length, receiver_depth - caster_depth, view.surface_transmittance[p] * contrast / jnd};  // Eq. 8
     }
@@ -115,8 +196,7 @@ double shadowPerception(const ViewContext& view, const CandidateImage& image, co
     w.push_back(f[2]);
   }
   if (pairs) *pairs = static_cast<int>(ds.size());
-  const double r = std::abs(weightedPearson(ds, dv, w));  // Eq. 9
-  return options.fisher_guard ? fisherLowerBound(r, effectiveSampleSize(w)) : r;
+  return shadowTermOfPairs(ds, dv, w, db.foreground, options);  // Eq. 9, guarded, x F
 }
 
 double aerialPerception(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,

@@ -3,13 +3,20 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <bit>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
+#include <numbers>
 #include <optional>
+#include <set>
+#include <stdexcept>
+#include <utility>
 
 namespace keylight {
 namespace {
@@ -35,58 +42,252 @@ NodeKey nodeKey(const SphericalGrid& grid, int i, SearchMode mode) {
   return key;
 }
 
+// Evaluates the objective at fine-grid nodes on request, each distinct direction once
+// (nodeKey), writing the slice's own slots: what is evaluated depends only on the
+// requests, and every evaluation is independent, so the slice is the same for any
+// thread count.
+class NodeEvaluator {
+ public:
+  NodeEvaluator(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
+                const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
+                const BasisIlluminance* prebuilt_basis, const ProgressCallback& progress, KeySlice& slice)
+      : view_(view), model_(model), grid_(grid), options_(options), mode_(mode), progress_(progress), slice_(slice) {
+    if (mode == SearchMode::Simplified) {
+      if (!prebuilt_basis) own_basis_ = basisIlluminance(view, model);
+      simplified_.emplace(view, prebuilt_basis ? *prebuilt_basis : own_basis_, options, settings.simplified);
+    }
+  }
+
+  bool done(int i) const { return slice_.evaluated[i] != 0; }
+
+  // Evaluates every node of `nodes` not evaluated yet (in the order given).
+  void evaluate(const std::vector<int>& nodes) {
+    std::vector<int> unique;
+    std::vector<std::pair<int, int>> copies;  // (node, node it copies)
+    for (const int i : nodes) {
+      if (done(i) || queued_.count(i)) continue;
+      const auto [it, inserted] = first_.emplace(nodeKey(grid_, i, mode_), i);
+      if (inserted) unique.push_back(i);
+      else copies.emplace_back(i, it->second);
+      queued_.insert(i);
+    }
+    const int planned = done_count_ + static_cast<int>(unique.size() + copies.size());
+    tbb::parallel_for(0, static_cast<int>(unique.size()), [&](int u) {
+      const int i = unique[u];
+      const glm::dvec3 to_light = grid_.worldVector(i, view_.frame);
+      slice_.terms[i] = simplified_ ? simplified_->evaluate(grid_.node(i))
+                                    : evaluateKeyLight(view_, accurateIlluminance(view_, model_, to_light), to_light,
+                                                       options_);
+      slice_.value[i] = static_cast<float>(slice_.terms[i].key);
+      const int n = progress_done_ += 1;
+      if (progress_) progress_(done_count_ + n, planned);
+    });
+    progress_done_ = 0;
+    for (const int i : unique) slice_.evaluated[i] = 1;
+    for (const auto& [i, from] : copies) {
+      slice_.terms[i] = slice_.terms[from];
+      slice_.value[i] = slice_.value[from];
+      slice_.evaluated[i] = 1;
+    }
+    for (const int i : nodes) queued_.erase(i);
+    slice_.evaluations += static_cast<int>(unique.size());
+    done_count_ = planned;
+  }
+
+ private:
+  const ViewContext& view_;
+  const LightingModel& model_;
+  const SphericalGrid& grid_;
+  const KeyObjectiveOptions& options_;
+  SearchMode mode_;
+  const ProgressCallback& progress_;
+  KeySlice& slice_;
+  BasisIlluminance own_basis_;
+  std::optional<SimplifiedEvaluator> simplified_;
+  std::map<NodeKey, int> first_;  // direction -> the node that holds its evaluation
+  std::set<int> queued_;
+  int done_count_ = 0;
+  std::atomic<int> progress_done_{0};
+};
+
+// n of a grid step pi / 2^n.
+int gridLevel(const SphericalGrid& grid) {
+  const int n = static_cast<int>(std::lround(std::log2(std::numbers::pi / grid.step)));
+  if (n < 0 || std::abs(std::ldexp(std::numbers::pi, -n) - grid.step) > 1e-12 * grid.step)
+    throw std::invalid_argument("searchKeyLight: coarse-to-fine needs a grid step of pi / 2^n");
+  return n;
+}
+
+// The fixed order of nodes (stability_common.h's): higher value first, the lower index on
+// ties; NaN below everything.
+bool above(const std::vector<float>& v, int a, int b) {
+  if (std::isnan(v[b])) return !std::isnan(v[a]);
+  if (std::isnan(v[a])) return false;
+  return v[a] > v[b] || (v[a] == v[b] && a < b);
+}
+
+// Local maxima of a slice on its grid (8-neighbourhood, longitude wrapping where the grid
+// wraps), best first.
+std::vector<int> localMaximaBestFirst(const SphericalGrid& g, const std::vector<float>& v) {
+  std::vector<int> maxima;
+  for (int j = 0; j < g.lat_count; ++j)
+    for (int i = 0; i < g.lon_count; ++i) {
+      const int c = g.index(i, j);
+      if (std::isnan(v[c])) continue;
+      bool is_max = true;
+      for (int dj = -1; dj <= 1 && is_max; ++dj)
+        for (int di = -1; di <= 1 && is_max; ++di) {
+          if (!di && !dj) continue;
+          int ni = i + di;
+          const int nj = j + dj;
+          if (nj < 0 || nj >= g.lat_count) continue;
+          if (g.lon_wraps) ni = (ni + g.lon_count) % g.lon_count;
+          else if (ni < 0 || ni >= g.lon_count) continue;
+          const int nb = g.index(ni, nj);
+          if (nb != c && above(v, nb, c)) is_max = false;
+        }
+      if (is_max) maxima.push_back(c);
+    }
+  std::sort(maxima.begin(), maxima.end(), [&](int a, int b) { return above(v, a, b); });
+  return maxima;
+}
+
+// A window of fine-grid indices; longitudes unwrapped (taken mod lon_count when the grid wraps).
+struct Window {
+  int lon_lo, lon_hi, lat_lo, lat_hi;
+};
+
+std::vector<int> windowNodes(const SphericalGrid& g, const Window& w) {
+  std::vector<int> nodes;
+  for (int j = w.lat_lo; j <= w.lat_hi; ++j)
+    for (int u = w.lon_lo; u <= w.lon_hi; ++u) nodes.push_back(g.index(((u % g.lon_count) + g.lon_count) % g.lon_count, j));
+  return nodes;
+}
+
+// Clamps a window to the grid (a wrapping grid's longitudes to one turn). The fine grid
+// can reach past the coarse grid's last row (or column): the key grid's last latitude is
+// 42 pi/128 at n = 7 but 5 pi/16 at n = 4, a band no coarse node samples. A window that
+// reaches the coarse grid's last row takes that band in, since the optimum often lies on
+// the grid's rim (lat_hi_coarse, lon_hi_coarse: the fine index of the coarse grid's last
+// row and column).
+Window clampWindow(const SphericalGrid& g, Window w, int lat_hi_coarse, int lon_hi_coarse) {
+  if (w.lat_hi >= lat_hi_coarse) w.lat_hi = g.lat_count - 1;
+  if (!g.lon_wraps && w.lon_hi >= lon_hi_coarse) w.lon_hi = g.lon_count - 1;
+  w.lat_lo = std::max(w.lat_lo, 0), w.lat_hi = std::min(w.lat_hi, g.lat_count - 1);
+  if (g.lon_wraps) {
+    if (w.lon_hi - w.lon_lo + 1 > g.lon_count) w.lon_hi = w.lon_lo + g.lon_count - 1;
+  } else {
+    w.lon_lo = std::max(w.lon_lo, 0), w.lon_hi = std::min(w.lon_hi, g.lon_count - 1);
+  }
+  return w;
+}
+
+// Refines one coarse maximum (fine indices ci, cj): evaluates its window, and grows each
+// side on which the window's best node lies while that side can grow.
+void refineAround(NodeEvaluator& eval, const SphericalGrid& g, const SphericalGrid& coarse,
+                  const std::vector<float>& value, int ci, int cj, int r, const KeySearchSettings& s) {
+  const int R = s.refine_radius * r;
+  const int lat_hi_coarse = (coarse.lat_count - 1) * r, lon_hi_coarse = (coarse.lon_count - 1) * r;
+  Window w = clampWindow(g, {ci - R, ci + R, cj - R, cj + R}, lat_hi_coarse, lon_hi_coarse);
+  for (int growth = 0;; ++growth) {
+    eval.evaluate(windowNodes(g, w));
+    if (growth >= s.max_window_growth) return;
+    int best = -1, best_u = 0, best_j = 0;
+    for (int j = w.lat_lo; j <= w.lat_hi; ++j)
+      for (int u = w.lon_lo; u <= w.lon_hi; ++u) {
+        const int i = g.index(((u % g.lon_count) + g.lon_count) % g.lon_count, j);
+        if (best < 0 || above(value, i, best)) best = i, best_u = u, best_j = j;
+      }
+    const bool full_turn = g.lon_wraps && w.lon_hi - w.lon_lo + 1 >= g.lon_count;
+    Window grown = w;
+    if (best_u == w.lon_lo && !full_turn) grown.lon_lo -= r;
+    if (best_u == w.lon_hi && !full_turn) grown.lon_hi += r;
+    if (best_j == w.lat_lo) grown.lat_lo -= r;
+    if (best_j == w.lat_hi) grown.lat_hi += r;
+    grown = clampWindow(g, grown, lat_hi_coarse, lon_hi_coarse);
+    if (grown.lon_lo == w.lon_lo && grown.lon_hi == w.lon_hi && grown.lat_lo == w.lat_lo && grown.lat_hi == w.lat_hi)
+      return;
+    w = grown;
+  }
+}
+
+// Fills the nodes not evaluated with the bilinear interpolation (section 5.1's, in (lon,
+// lat)) of the coarse slice, term by term.
+void fillFromCoarse(KeySlice& slice, const SphericalGrid& coarse, const std::vector<int>& fine_of_coarse) {
+  const SphericalGrid& g = slice.grid;
+  std::array<std::vector<float>, 4> c;
+  for (auto& v : c) v.resize(coarse.size());
+  for (int k = 0; k < coarse.size(); ++k) {
+    const KeyLightTerms& t = slice.terms[fine_of_coarse[k]];
+    c[0][k] = static_cast<float>(t.local), c[1][k] = static_cast<float>(t.shadow);
+    c[2][k] = static_cast<float>(t.aerial), c[3][k] = static_cast<float>(t.key);
+  }
+  for (int i = 0; i < g.size(); ++i) {
+    if (slice.evaluated[i]) continue;
+    const LonLat d = g.node(i);
+    KeyLightTerms t;
+    t.local = coarse.bilinear(c[0], d), t.shadow = coarse.bilinear(c[1], d);
+    t.aerial = coarse.bilinear(c[2], d), t.key = coarse.bilinear(c[3], d);
+    slice.terms[i] = t;
+    slice.value[i] = static_cast<float>(t.key);
+  }
+}
+
+void coarseToFine(NodeEvaluator& eval, KeySlice& slice, const KeySearchSettings& s) {
+  const SphericalGrid& g = slice.grid;
+  const int n = gridLevel(g);
+  if (s.coarse_n >= n) throw std::invalid_argument("searchKeyLight: coarse_n must be below the grid's n");
+  const int r = 1 << (n - s.coarse_n);
+  const SphericalGrid coarse = makeGrid(g.lon_min, g.lon_max, g.lat_min, g.lat_max, s.coarse_n, g.lon_wraps);
+  // Coarse node (i, j) is fine node (i r, j r) (same origin, step r times the fine one).
+  std::vector<int> fine_of_coarse(coarse.size());
+  for (int k = 0; k < coarse.size(); ++k) {
+    const int fi = coarse.lonIndex(k) * r, fj = coarse.latIndex(k) * r;
+    if (fi >= g.lon_count || fj >= g.lat_count) throw std::invalid_argument("searchKeyLight: coarse grid not nested");
+    fine_of_coarse[k] = g.index(fi, fj);
+  }
+  eval.evaluate(fine_of_coarse);
+  std::vector<float> coarse_value(coarse.size());
+  for (int k = 0; k < coarse.size(); ++k) coarse_value[k] = slice.value[fine_of_coarse[k]];
+  const std::vector<int> maxima = localMaximaBestFirst(coarse, coarse_value);
+  // Every node of a window is evaluated before refineAround reads it: its best is exact.
+  for (int m = 0; m < std::min<int>(s.refine_maxima, static_cast<int>(maxima.size())); ++m) {
+    const int k = maxima[m];
+    refineAround(eval, g, coarse, slice.value, coarse.lonIndex(k) * r, coarse.latIndex(k) * r, r, s);
+  }
+  fillFromCoarse(slice, coarse, fine_of_coarse);
+}
+
 }  // namespace
 
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
                         const KeyObjectiveOptions& options, SearchMode mode, const ProgressCallback& progress,
                         const BasisIlluminance* prebuilt_basis) {
+  return searchKeyLight(view, model, grid, options, mode, KeySearchSettings{}, progress, prebuilt_basis);
+}
+
+KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
+                        const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
+                        const ProgressCallback& progress, const BasisIlluminance* prebuilt_basis) {
   const auto start = std::chrono::steady_clock::now();
   KeySlice slice;
   slice.grid = grid;
   slice.value.assign(grid.size(), 0.0f);
   slice.terms.assign(grid.size(), KeyLightTerms{});
-  BasisIlluminance own_basis;
-  if (mode == SearchMode::Simplified && !prebuilt_basis) own_basis = basisIlluminance(view, model);
-  const BasisIlluminance& basis = prebuilt_basis ? *prebuilt_basis : own_basis;
-  std::optional<SimplifiedEvaluator> simplified;
-  if (mode == SearchMode::Simplified) simplified.emplace(view, basis, options);
-
-  // One evaluation per distinct node (in grid order of first appearance); copies after.
-  std::vector<int> unique, copy_of(grid.size(), -1), group_size(grid.size(), 1);
-  {
-    std::map<NodeKey, int> first;
-    for (int i = 0; i < grid.size(); ++i) {
-      const auto [it, inserted] = first.emplace(nodeKey(grid, i, mode), i);
-      if (inserted) {
-        unique.push_back(i);
-      } else {
-        copy_of[i] = it->second;
-        ++group_size[it->second];
-      }
-    }
+  slice.evaluated.assign(grid.size(), 0);
+  NodeEvaluator eval(view, model, grid, options, mode, settings, prebuilt_basis, progress, slice);
+  if (settings.coarse_n > 0) {
+    coarseToFine(eval, slice, settings);
+  } else {
+    std::vector<int> all(grid.size());
+    for (int i = 0; i < grid.size(); ++i) all[i] = i;
+    eval.evaluate(all);
   }
-  std::atomic<int> done{0};
-  // Every candidate is independent and writes its own slot: the slice is the same for
-  // any thread count.
-  tbb::parallel_for(0, static_cast<int>(unique.size()), [&](int u) {
-    const int i = unique[u];
-    const LonLat direction = grid.node(i);
-    const glm::dvec3 to_light = grid.worldVector(i, view.frame);
-    if (simplified) {
-      slice.terms[i] = simplified->evaluate(direction);
-    } else {
-      slice.terms[i] = evaluateKeyLight(view, accurateIlluminance(view, model, to_light), to_light, options);
-    }
-    slice.value[i] = static_cast<float>(slice.terms[i].key);
-    const int n = done += group_size[i];
-    if (progress) progress(n, grid.size());
-  });
+  // The best evaluated node; the first one on ties, as the exhaustive search.
+  std::vector<float> exact(grid.size(), std::numeric_limits<float>::quiet_NaN());
   for (int i = 0; i < grid.size(); ++i)
-    if (copy_of[i] >= 0) {
-      slice.terms[i] = slice.terms[copy_of[i]];
-      slice.value[i] = slice.value[copy_of[i]];
-    }
-  slice.best = argmax(slice.value).index;
+    if (slice.evaluated[i]) exact[i] = slice.value[i];
+  slice.best = argmax(exact).index;
   slice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return slice;
 }

@@ -534,8 +534,8 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
     ws.push_back(view.surface_transmittance[p] * contrast / justNoticeableDifference(perceivedLuminance8(lum)));
   }
   t.shadow_pairs = static_cast<int>(ds.size());
-  const double r = std::abs(weightedPearson(ds, dv, ws));
-  t.shadow = options_.fisher_guard ? fisherLowerBound(r, effectiveSampleSize(ws)) : r;
+  // Eq. 9 with the guard and the amount factor, as the accurate evaluator has it.
+  t.shadow = shadowTermOfPairs(ds, dv, ws, static_cast<int>(fg_pixel_.size()), options_);
 
   t.aerial = aerialTerm(beta, used, n_used, l, &t.aerial_pixels);
   t.key = t.local * (options_.alpha * t.shadow + (1.0 - options_.alpha) * t.aerial);  // Eq. 3
@@ -665,8 +665,8 @@ KeyLightTerms SimplifiedEvaluator::evaluateReference(LonLat direction) const {
     }
   }
   t.shadow_pairs = static_cast<int>(ds.size());
-  const double r = std::abs(weightedPearson(ds, dv, ws));
-  t.shadow = options_.fisher_guard ? fisherLowerBound(r, effectiveSampleSize(ws)) : r;
+  // Eq. 9 with the guard and the amount factor, as the accurate evaluator has it.
+  t.shadow = shadowTermOfPairs(ds, dv, ws, static_cast<int>(fg_pixel_.size()), options_);
 
   // C_aerial (Eq. 10).
   std::vector<double> dep, logc, wa;

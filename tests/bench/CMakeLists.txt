@@ -30,3 +30,7 @@ target_compile_definitions(keylight_bench_multistart PRIVATE KEYLIGHT_DEFAULT_DA
 add_executable(keylight_bench_opacity_sweep bench_opacity_sweep.cpp)
 target_link_libraries(keylight_bench_opacity_sweep PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json PkgConfig::CAIRO)
 target_compile_definitions(keylight_bench_opacity_sweep PRIVATE KEYLIGHT_DEFAULT_DATA_DIR="${KEYLIGHT_DEFAULT_DATA_DIR}")
+
+# Speed against accuracy of the simplifications and shortcuts (issue 5, docs/speed-accuracy.md).
+add_executable(keylight_bench_speed_accuracy bench_speed_accuracy.cpp)
+target_link_libraries(keylight_bench_speed_accuracy PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json PkgConfig::CAIRO)

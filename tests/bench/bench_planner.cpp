@@ -57,6 +57,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <numbers>
 #include <optional>
 #include <random>
@@ -212,6 +213,15 @@ int run(int argc, char** argv) {
   std::string out_dir = "bench-out/planner", json_file, code_version;
   int sheet_cell = 200, overall_cell = 72, sheet_step = 4, overall_step = 6;  // PNGs < 150 KB
   bool sheets_only = false;
+  // Readings of the shadow term (key_objective.h), to compare old and new: the defaults
+  // unless given.
+  KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+  std::string caster_search, shadow_amount, fisher_guard;
+  const std::map<std::string, CasterSearch> caster_names = {{"volume", CasterSearch::VolumeMarch},
+                                                            {"depth", CasterSearch::DepthBuffer}};
+  const std::map<std::string, ShadowAmount> amount_names = {{"none", ShadowAmount::None},
+                                                            {"pairs", ShadowAmount::PairCount},
+                                                            {"effective", ShadowAmount::EffectivePairCount}};
   app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
   app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
   app.add_option("--key-n", key_n, "key grid step pi/2^n (both sides unless --accurate-key-n)")->check(CLI::Range(1, 9));
@@ -230,7 +240,26 @@ int run(int argc, char** argv) {
   app.add_option("--sheet-step", sheet_step, "round sheet pixels to multiples of this (1: exact)");
   app.add_option("--overall-step", overall_step, "the same for the overall sheet");
   app.add_flag("--sheets-only", sheets_only, "only rebuild the sheets from the renders already in --out");
+  app.add_option("--caster-search", caster_search, "accurate evaluator's caster rule: volume | depth (default: defaults())")
+      ->check(CLI::IsMember({"volume", "depth"}));
+  app.add_option("--shadow-amount", shadow_amount, "shadow-amount factor F: none (gate) | pairs | effective")
+      ->check(CLI::IsMember({"none", "pairs", "effective"}));
+  app.add_option("--shadow-n0", options.shadow_amount_n0_per_sqrt_px, "F's n0 per sqrt(foreground pixels)");
+  app.add_option("--fisher-guard", fisher_guard, "Fisher lower bound on |corr|: on | off")
+      ->check(CLI::IsMember({"on", "off"}));
   CLI11_PARSE(app, argc, argv);
+  if (!caster_search.empty()) options.caster_search = caster_names.at(caster_search);
+  if (!shadow_amount.empty()) options.shadow_amount = amount_names.at(shadow_amount);
+  if (!fisher_guard.empty()) options.fisher_guard = fisher_guard == "on";
+  std::string options_caster, options_amount;
+  for (const auto& [k, v] : caster_names)
+    if (v == options.caster_search) options_caster = k;
+  for (const auto& [k, v] : amount_names)
+    if (v == options.shadow_amount) options_amount = k;
+  const nlohmann::json shadow_reading = {{"caster_search", options_caster},
+                                         {"shadow_amount", options_amount},
+                                         {"shadow_n0_per_sqrt_px", options.shadow_amount_n0_per_sqrt_px},
+                                         {"fisher_guard", options.fisher_guard}};
   if (sheets_only) {
     makeSheets(fs::path(out_dir), names, sheet_cell, overall_cell, sheet_step, overall_step);
     return 0;
@@ -273,7 +302,6 @@ int run(int argc, char** argv) {
     const auto t1 = Clock::now();
     const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
     const LightingModel model{&extinction, std::numbers::pi / 3.0, 2.0};
-    const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
     AccessoryOptions accessory_options;
     accessory_options.local = options.local;
     const auto t2 = Clock::now();
@@ -411,8 +439,10 @@ int run(int argc, char** argv) {
                       {"accurate_accessory_n", accurate_accessory_n}, {"view", view_size}, {"render", render_size},
                       {"light_volume", 128}, {"aperture_deg", 60}, {"lookup_offset_cells", 2},
                       {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
-                      {"threads", threads}}},
+                      {"threads", threads}, {"shadow_reading", shadow_reading}}},
         {"samples", view.samples.samples.size()},
+        {"foreground_pixels", std::count_if(view.surface_sample.begin(), view.surface_sample.end(),
+                                            [](int s) { return s >= 0; })},
         {"simplified", {{"rig", rigJson(simp.key, simp.accessories)}, {"time_s", timesJson(simp)},
                         {"key_terms_simplified_evaluator", termsJson(simp.slice.terms[simp.slice.best])},
                         {"key_terms_accurate_evaluator", termsJson(simp_exact)}}},

@@ -291,3 +291,113 @@ TEST(KeySearch, FastSimplifiedEvaluationEqualsTheReferenceBitForBit) {
 
 }  // namespace
 }  // namespace keylight
+
+#include <keylight/planner/global_effects.h>
+
+namespace keylight {
+namespace {
+
+TEST(Objectives, ShadowAmountFactorIsZeroWithoutPairsAndGrowsWithThem) {
+  KeyObjectiveOptions options;
+  options.shadow_amount = ShadowAmount::PairCount;
+  options.shadow_amount_n0_per_sqrt_px = 0.25;
+  const int foreground = 6400;  // n0 = 0.25 * 80 = 20
+  EXPECT_EQ(shadowAmountFactor(0.0, foreground, options), 0.0);
+  double previous = 0.0;
+  for (double n : {1.0, 3.0, 10.0, 20.0, 60.0, 200.0}) {
+    const double f = shadowAmountFactor(n, foreground, options);
+    EXPECT_GT(f, previous) << n;
+    EXPECT_LT(f, 1.0 + 1e-15);
+    previous = f;
+  }
+  EXPECT_NEAR(shadowAmountFactor(20.0, foreground, options), 1.0 - std::exp(-1.0), 1e-12);
+  // Resolution independent: twice the image side, twice the contour pixels, same F.
+  EXPECT_NEAR(shadowAmountFactor(40.0, 4 * foreground, options), shadowAmountFactor(20.0, foreground, options), 1e-12);
+  // The gate reading has no factor.
+  options.shadow_amount = ShadowAmount::None;
+  EXPECT_EQ(shadowAmountFactor(0.0, foreground, options), 1.0);
+  EXPECT_EQ(shadowAmountFactor(5.0, foreground, options), 1.0);
+}
+
+TEST(Objectives, ShadowTermOfPairsIsGradedInsteadOfAGate) {
+  // Perfectly collinear pairs: |corr| = 1. Without the factor (and with the Fisher guard)
+  // C_shadow jumps from 0 (n <= 3) to ~1 within a few pairs; with it, it grows smoothly.
+  KeyObjectiveOptions gate;
+  gate.shadow_amount = ShadowAmount::None;
+  gate.fisher_guard = true;
+  KeyObjectiveOptions graded = gate;
+  graded.shadow_amount = ShadowAmount::PairCount;
+  graded.fisher_guard = false;
+  const int foreground = 6400;
+  std::vector<double> ds, dv, w;
+  double previous = 0.0;
+  for (int n = 1; n <= 40; ++n) {
+    ds.push_back(n);
+    dv.push_back(0.5 * n + 0.01 * ((n * 7) % 3));
+    w.push_back(1.0);
+    const double g = shadowTermOfPairs(ds, dv, w, foreground, graded);
+    if (n >= 2) EXPECT_GT(g, previous) << n;
+    EXPECT_LE(g, shadowAmountFactor(n, foreground, graded) + 1e-12);
+    previous = g;
+    if (n == 3) EXPECT_EQ(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.0);
+    if (n == 8) EXPECT_GT(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.9);  // the gate is open
+    if (n == 8) EXPECT_LT(g, 0.4);                                                // graded: still small
+  }
+  // No pairs: 0, never NaN.
+  EXPECT_EQ(shadowTermOfPairs({}, {}, {}, foreground, graded), 0.0);
+}
+
+TEST(Objectives, TheTwoCasterRulesAgreeWhenTheDepthBufferSeesTheCaster) {
+  // Sphere over plane: every cast shadow falls from the sphere, whose front the depth
+  // buffer shows, so marching the volume (the physical occluder, wherever it lies in the
+  // sphere) and marching the depth buffer (the first step at or just behind the visible
+  // surface) find the same shadow pixels. Measured: 332 / 353, 170 / 164, 155 / 185 pairs.
+  // The volume rule's visibility check (the occluder within caster_depth_tolerance_voxels
+  // of the depth buffer) is stricter: the point where the optical depth reaches 1 lies
+  // on the sphere's lit side, which the viewer often does not see (94, 54, 35 pairs).
+  const ShadowScene scene;
+  KeyObjectiveOptions volume_rule = KeyObjectiveOptions::defaults(), depth_rule = volume_rule;
+  volume_rule.caster_search = CasterSearch::VolumeMarch;
+  volume_rule.require_visible_caster = false;
+  depth_rule.caster_search = CasterSearch::DepthBuffer;
+  KeyObjectiveOptions visible_rule = volume_rule;
+  visible_rule.require_visible_caster = true;
+  for (const auto& [lon, lat] : {std::pair{0.0, 45.0}, std::pair{90.0, 40.0}, std::pair{150.0, 30.0}}) {
+    const KeyLightTerms v = scene.terms(lon, lat, volume_rule), d = scene.terms(lon, lat, depth_rule);
+    EXPECT_GT(v.shadow_pairs, 100) << lon << ", " << lat;
+    EXPECT_LT(std::abs(d.shadow_pairs - v.shadow_pairs), 0.25 * std::max(d.shadow_pairs, v.shadow_pairs))
+        << lon << ", " << lat;
+    EXPECT_GT(d.shadow, 0.5) << lon << ", " << lat;
+    EXPECT_GT(v.shadow, 0.5) << lon << ", " << lat;
+    EXPECT_LT(scene.terms(lon, lat, visible_rule).shadow_pairs, d.shadow_pairs) << lon << ", " << lat;
+    EXPECT_EQ(d.local, v.local);  // the rule touches C_shadow only
+    EXPECT_EQ(d.aerial, v.aerial);
+  }
+  // The literal reading keeps the volume march and the bare Eq. 9.
+  EXPECT_EQ(KeyObjectiveOptions::literal().caster_search, CasterSearch::VolumeMarch);
+  EXPECT_EQ(KeyObjectiveOptions::literal().shadow_amount, ShadowAmount::None);
+}
+
+TEST(Objectives, DepthBufferRuleCountsTheSamePairsAsTheSimplifiedEvaluatorForTheSameIll) {
+  // Give the simplified evaluator a basis whose eight directions all carry the exact Ill
+  // of one direction: its interpolated Ill is then that Ill (to float rounding), and with
+  // CasterSearch::DepthBuffer the two evaluators differ in nothing the shadow pairs
+  // depend on.
+  const ShadowScene scene;
+  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+  ASSERT_EQ(options.caster_search, CasterSearch::DepthBuffer);
+  for (const LonLat d : {LonLat{0.0, 0.7}, LonLat{1.6, 0.6}, LonLat{2.6, 0.5}, LonLat{0.8, 0.3}}) {
+    const glm::dvec3 l = worldFromEye(scene.view.frame, eyeVectorFromLonLat(d));
+    const LightVolume lv = buildLightVolume(scene.grid, l, kPi / 3);
+    const std::vector<float> ill = sampleIlluminance(scene.view.samples, lv, 2.0);
+    BasisIlluminance basis;
+    for (auto& b : basis.ill) b = ill;
+    const SimplifiedEvaluator simplified(scene.view, basis, options);
+    const KeyLightTerms s = simplified.evaluate(d), a = evaluateKeyLight(scene.view, ill, l, options);
+    EXPECT_GT(a.shadow_pairs, 5) << d.lon << ", " << d.lat;
+    EXPECT_EQ(s.shadow_pairs, a.shadow_pairs) << d.lon << ", " << d.lat;
+  }
+}
+
+}  // namespace
+}  // namespace keylight

@@ -9,6 +9,36 @@
 
 namespace keylight {
 
+// How the shadow term finds the occluder i that casts the shadow at a contour point p
+// (Eq. 8). The simplified planner has only the depth buffer (section 5), so it always
+// uses DepthBuffer; the accurate evaluator can use either. With DepthBuffer both
+// evaluators apply the same rule with the same thresholds and differ only in Ill
+// (interpolated from the basis, or exact), which is what section 5 approximates.
+enum class CasterSearch {
+  // March through the classified volume toward the light until the optical depth from
+  // p reaches 1 (what casts the shadow physically), then check with the depth buffer
+  // whether it is the visible surface at its own projection (require_visible_caster).
+  VolumeMarch,
+  // March toward the light against the view's depth buffer: the first step at or just
+  // behind the visible surface (within [seen - caster_depth_tolerance_voxels, seen +
+  // caster_thickness_voxels]) is the caster. A caster hidden from the viewer cannot be
+  // perceived (NOTES.md reading 4), so this is the perceived reading by construction.
+  DepthBuffer,
+};
+
+// How much perceivable shadow there is, the factor F of C_shadow = guarded |corr| x F
+// (NOTES.md "Measured", reading 4). Without it (None) C_shadow is a gate: ~0.95-1 as
+// soon as ~5 near-collinear pairs exist, 0 below (docs/accuracy.md). With it,
+// F = 1 - exp(-n / n0) grows smoothly from 0 (no pairs) to 1 (plenty of shadow contour),
+// n0 = shadow_amount_n0_per_sqrt_px * sqrt(foreground pixels): the number of contour
+// pixels scales with the length of the shadow edges, i.e. with the image's linear size,
+// so the factor does not depend on the planner's resolution.
+enum class ShadowAmount {
+  None,                // F = 1 (the gate; the paper's Eq. 9 alone)
+  PairCount,           // n = the number of pairs that entered Eq. 9
+  EffectivePairCount,  // n = Kish's (sum w)^2 / sum w^2 of the Eq. 8 weights
+};
+
 // Every reading of NOTES.md "Measured" as a named option. literal() is the paper read
 // word for word; defaults() are the readings chosen by measurement (docs/objectives.md).
 struct KeyObjectiveOptions {
@@ -18,12 +48,20 @@ struct KeyObjectiveOptions {
   // Shadow (Eqs. 8, 9), reading 4.
   double contour_min_contrast = 0.02;       // |grad Ill| per pixel below which a pixel is no contour
   double min_shadow_length_px = 2.0;        // shorter shadows are slivers, not perceived
-  bool require_visible_caster = true;       // the caster is the visible surface at its projection
+  bool require_visible_caster = true;       // VolumeMarch: the caster is the visible surface at its projection
   double caster_depth_tolerance_voxels = 2.0;
-  // Simplified planner only: how far behind the depth buffer's surface a light ray still
-  // counts as inside the caster (the depth buffer has no back faces).
+  // CasterSearch::DepthBuffer: how far behind the depth buffer's surface a light ray
+  // still counts as inside the caster (the depth buffer has no back faces).
   double caster_thickness_voxels = 6.0;
+  // Accurate evaluator only (the simplified one always searches the depth buffer). The
+  // default gives both evaluators one rule; with VolumeMarch they counted 2-16x different
+  // numbers of pairs at the same direction (docs/accuracy.md, "What changed").
+  CasterSearch caster_search = CasterSearch::DepthBuffer;
   bool fisher_guard = true;                 // lower confidence bound of |corr| (small samples)
+  // The amount factor F and its scale: PairCount with 0.25 met the agreement targets on
+  // the four trial volumes where the gate (None) and other readings did not (measured).
+  ShadowAmount shadow_amount = ShadowAmount::PairCount;
+  double shadow_amount_n0_per_sqrt_px = 0.25;  // n0 / sqrt(foreground pixels)
   // Aerial (Eq. 10), reading 5.
   bool aerial_clamp = true;                 // C_aerial >= 0
   bool aerial_translucent_only = true;      // only behind translucent layers (else every sample in front)
@@ -31,6 +69,12 @@ struct KeyObjectiveOptions {
   static KeyObjectiveOptions defaults() { return {}; }
   static KeyObjectiveOptions literal();
 };
+
+// The revision of what the default and literal readings compute. Anything that caches
+// objective values across runs (the animation's slice cache) keys on it, so it must be
+// raised whenever a change alters a value of defaults() or literal().
+// 2: the depth-buffer caster rule and the graded shadow amount became the defaults.
+inline constexpr int kKeyObjectiveRevision = 2;
 
 struct KeyLightTerms {
   double local = 0.0;   // C_local, Eq. 7
@@ -62,6 +106,15 @@ double shadowPerception(const ViewContext& view, const CandidateImage& image, co
 // layer and surface).
 double aerialPerception(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,
                         const KeyObjectiveOptions& options, int* pixels = nullptr);
+
+// F of ShadowAmount: 1 - exp(-n / n0), n0 = shadow_amount_n0_per_sqrt_px *
+// sqrt(foreground_pixels); 1 for ShadowAmount::None, 0 for n <= 0.
+double shadowAmountFactor(double n, int foreground_pixels, const KeyObjectiveOptions& options);
+
+// Eq. 9 with the options' guard and amount factor, from the pairs of Eq. 8 (d_s, d_v,
+// w_shadow); the one formula both evaluators use.
+double shadowTermOfPairs(std::span<const double> ds, std::span<const double> dv, std::span<const double> w,
+                         int foreground_pixels, const KeyObjectiveOptions& options);
 
 KeyLightTerms evaluateKeyLight(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,
                                const KeyObjectiveOptions& options);

@@ -5,8 +5,10 @@
 
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
+#include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/spherical_grid.h>
 
+#include <cstdint>
 #include <functional>
 #include <vector>
 
@@ -22,13 +24,64 @@ struct KeySlice {
   SphericalGrid grid;
   std::vector<float> value;          // C_key per node (index = lat_index * lon_count + lon_index)
   std::vector<KeyLightTerms> terms;  // every term per node
-  int best = -1;                     // argmax of value
+  int best = -1;                     // argmax of value (over the evaluated nodes)
   double seconds = 0.0;
+  // Per node: 1 where value and terms are the objective's own, 0 where the coarse-to-fine
+  // search filled them in by interpolation of its coarse slice (all 1 for the exhaustive
+  // search). evaluations: how many times the objective ran (nodes that are the same
+  // direction, the pole row, share one evaluation).
+  std::vector<std::uint8_t> evaluated;
+  int evaluations = 0;
+};
+
+// How the key grid is searched (section 5.3 evaluates every node; the coarse-to-fine rule
+// is issue 5's "model no more than a scene needs", measured in docs/speed-accuracy.md).
+//
+// coarse_n > 0: coarse-to-fine. The coarse grid has step pi / 2^coarse_n over the same
+// bounds; its nodes are fine-grid nodes (every 2^(n - coarse_n)-th one, spherical_grid.h),
+// evaluated as such, so their values are the exhaustive slice's. The `refine_maxima` best
+// local maxima of the coarse slice (8-neighbourhood) are refined: every fine node within
+// `refine_radius` coarse steps of one is evaluated, and while the best node of a window
+// lies on its edge (not the grid's edge) that side grows by one coarse step, since the
+// peak then lies outside; a window that reaches the coarse grid's last row also takes in
+// the fine rows beyond it (the key grid's rim, 56.25 to 59.06 deg at n = 4 -> 7, which
+// no coarse node samples and where optima often are). Why this is enough: the optimum of
+// a landscape that is smooth at the scale of a coarse step lies within a coarse step of
+// one of its best coarse maxima; the shared volumes' landscapes have few broad basins
+// (docs/stability.md), and the exhaustive optimum was found on all 16 views measured with
+// coarse_n = 4 (docs/speed-accuracy.md). It is a heuristic, not a bound: a narrow peak
+// between coarse nodes can be missed, which is why the exhaustive search stays the
+// default of the signature without settings. The nodes not evaluated get the bilinear
+// interpolation of the coarse slice, so the slice remains a landscape over the whole grid
+// (e.g. for the animation DP, which needs every node); `evaluated` says which values are exact.
+struct KeySearchSettings {
+  SimplifiedSettings simplified;  // the simplified evaluator's tables
+  int coarse_n = 0;               // 0: exhaustive; else < the grid's n
+  int refine_maxima = 3;          // coarse local maxima refined, best first
+  int refine_radius = 1;          // refinement window half-width, coarse steps
+  int max_window_growth = 8;      // growth steps per window at most (then it stops)
+
+  // The measured choice (docs/speed-accuracy.md): coarse n = 4 found the exhaustive n = 7
+  // optimum on all 16 views of the shared volumes (coarse n = 5 missed one by a node) with
+  // 4-10x fewer evaluations (the key search 3-10x faster).
+  static KeySearchSettings coarseToFine(int coarse_n = 4) {
+    KeySearchSettings s;
+    s.coarse_n = coarse_n;
+    return s;
+  }
 };
 
 // basis: the view's 13-volume basis for the simplified mode (built here when null).
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
                         const KeyObjectiveOptions& options, SearchMode mode,
+                        const ProgressCallback& progress = {}, const BasisIlluminance* basis = nullptr);
+
+// The same with search settings (the signature above is KeySearchSettings{}: exhaustive,
+// default tables). The slice is the same for any thread count. Throws
+// std::invalid_argument when coarse_n is not below the grid's n or the grid's step is not
+// pi / 2^n.
+KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
+                        const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
                         const ProgressCallback& progress = {}, const BasisIlluminance* basis = nullptr);
 
 }  // namespace keylight

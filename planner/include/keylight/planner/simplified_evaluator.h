@@ -13,7 +13,9 @@
 // - C_shadow (Eqs. 8-9): on the depth buffer (the planner's image, default 128^2): contour
 //   pixels from the interpolated Ill image; the occluder is found by marching toward the
 //   light against the depth buffer (the first point at or behind the visible surface),
-//   which is NOTES.md reading 4's "the caster is the visible surface at its projection".
+//   which is NOTES.md reading 4's "the caster is the visible surface at its projection"
+//   (CasterSearch::DepthBuffer; the accurate evaluator applies the same rule with it).
+//   Eq. 9 is then shadowTermOfPairs(): the guarded |corr| times the shadow-amount factor.
 // - C_aerial (Eq. 10): per pixel with a translucent layer, dep and w_aerial are fixed; the
 //   veil and the surface's Ill are interpolated from the basis.
 
@@ -78,6 +80,18 @@ inline bool shadowMarch(glm::dvec3 e, const glm::dvec3& de, int steps, const flo
     }
   }
   return false;
+}
+
+// The number of march steps of length `step` from `start` along `dir` until the ray
+// leaves the box [lo, hi] (nothing can occlude beyond it).
+inline int stepsInsideBox(const glm::dvec3& start, const glm::dvec3& dir, double step, const glm::dvec3& lo,
+                          const glm::dvec3& hi) {
+  double t_exit = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (dir[a] > 1e-12) t_exit = std::min(t_exit, (hi[a] - start[a]) / dir[a]);
+    else if (dir[a] < -1e-12) t_exit = std::min(t_exit, (lo[a] - start[a]) / dir[a]);
+  }
+  return std::isfinite(t_exit) ? std::max(0, static_cast<int>(t_exit / step) + 1) : 0;
 }
 
 // Many marches at once (structure of arrays, one entry per ray): each ray's first

@@ -1,0 +1,36 @@
+#pragma once
+// Resolutions chosen from the scene instead of fixed maxima (issue 5, "model no more than
+// a scene needs"; measured in docs/speed-accuracy.md). The planner of section 5 scores a
+// light on its own image (the depth buffer, 128^2 in the paper) through light volumes
+// sampled at that image's samples: detail finer than either the volume's voxels or one
+// pixel of that image cannot reach the objective.
+
+#include <keylight/camera_paths/camera.h>
+#include <keylight/render/classified_volume.h>
+
+#include <glm/glm.hpp>
+
+namespace keylight {
+
+// The pixel extent of the projection of the box [box_min, box_max] in a width x height
+// image of the camera (perspective, the ray caster's): the larger of the bounding
+// rectangle's width and height, clipped to the image. The whole image's larger side when
+// a corner lies behind the eye.
+double boxFootprintPixels(const glm::dvec3& box_min, const glm::dvec3& box_max, const Camera& camera, int width,
+                          int height);
+
+// Light-volume resolution (nodes along the longest axis, as buildExtinctionGrid takes it):
+// no finer than the volume's largest dimension (a light volume finer than the voxels only
+// interpolates them) nor than the box's footprint in the planner's image (the objective
+// reads Ill at about one sample per pixel across the image, and the box's depth is of the
+// order of its width), and no finer than max_resolution. At least 2.
+int lightVolumeResolutionFor(const glm::ivec3& volume_dims, const glm::dvec3& box_min, const glm::dvec3& box_max,
+                             const Camera& camera, int image_width, int image_height, int max_resolution);
+int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camera, int image_width, int image_height,
+                             int max_resolution);
+
+// The planner's image (the shadow term's depth buffer, section 5) no larger than the
+// image it plans for: a shadow contour finer than the output's pixels is not seen.
+int plannerImageSizeFor(int output_image_size, int max_size);
+
+}  // namespace keylight

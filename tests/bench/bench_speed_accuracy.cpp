@@ -1,0 +1,720 @@
+// Speed against accuracy of the planner's simplifications (issue 5, docs/speed-accuracy.md).
+//
+// For each shared volume and camera frame, the reference is the accurate planner (a light
+// volume per candidate, sections 4.1-4.3) at its finest setting affordable here: key grid
+// n = 7, accessory grid n = 5, light volumes 128^3, cone aperture 60 deg, planner image
+// 128^2. Then each setting of the simplified planner (section 5), one parameter at a time
+// from the defaults (key n 7, accessory n 5, light volume 128, normal table 64, image 128,
+// aperture 60 deg), the accurate key search at coarser grids, and the shortcuts of issue 5
+// (coarse-to-fine key search, light-volume resolution from the scene) are planned and
+// compared with the reference:
+//  plan_s       median over --repeats of view context + basis + key + fill + detail time;
+//  key_angle    great-circle angle between the key and the reference key (deg);
+//  regret       1 - C_key,acc(key) / C_key,acc(reference key), the accurate objective (the
+//               reference's view and light volumes) at the exact key direction;
+//  mad, ssim    of the final rigs rendered at 512^2 (renderFrame, light volumes 128, 60 deg)
+//               against the reference rig's rendering (bench_support.h).
+// One CSV row per volume x frame x setting (--csv, and OUT/speed-accuracy.csv), then charts
+// of the median over views: plan time (log axis) against each error, one series per
+// parameter, the Pareto front and the defaults marked, as PNG and SVG (--images).
+
+#include <keylight/planner/accessory_lights.h>
+#include <keylight/planner/global_effects.h>
+#include <keylight/planner/key_objective.h>
+#include <keylight/planner/key_search.h>
+#include <keylight/planner/scene_budget.h>
+#include <keylight/planner/spherical_grid.h>
+#include <keylight/planner/view_context.h>
+#include <keylight/render/classified_volume.h>
+#include <keylight/render/light_volume.h>
+#include <keylight/render/lights.h>
+#include <keylight/render/ray_caster.h>
+#include <keylight/render/renderer.h>
+#include <keylight/render/scene.h>
+#include <keylight/render/transfer_function.h>
+#include <keylight/render/volume_io.h>
+
+#include "bench_support.h"
+
+#include <CLI/CLI.hpp>
+#include <cairo-svg.h>
+#include <cairo.h>
+#include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using namespace keylight;
+using namespace keylight::bench;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+double since(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+
+// ---------------------------------------------------------------------------------------
+// Settings.
+
+struct Setting {
+  std::string series;  // the parameter varied ("default" for the defaults)
+  double value = 0.0;  // its value
+  bool accurate = false;       // accurate key search (accessories: simplified, see below)
+  int key_n = 7, accessory_n = 5, light_volume = 128, normal_table = 64, view = 128;
+  double aperture_deg = 60.0;
+  int coarse_n = 0;            // coarse-to-fine key search
+  bool light_volume_from_scene = false;  // scene_budget.h, at most 256
+  bool isDefault() const { return series == "default"; }
+};
+
+// One parameter at a time from the defaults. The default appears once ("default") and is
+// drawn in every series.
+std::vector<Setting> sweep(const std::set<std::string>& only) {
+  std::vector<Setting> out;
+  auto want = [&](const std::string& s) { return only.empty() || only.count(s); };
+  out.push_back(Setting{"default", 0.0});
+  auto add = [&](const std::string& series, double v, auto&& set) {
+    if (!want(series)) return;
+    Setting s;
+    s.series = series, s.value = v;
+    set(s);
+    out.push_back(s);
+  };
+  for (int n : {4, 5, 6, 8}) add("key_n", n, [&](Setting& s) { s.key_n = n; });
+  for (int n : {4, 6, 7}) add("accessory_n", n, [&](Setting& s) { s.accessory_n = n; });
+  for (int r : {32, 64, 256}) add("light_volume", r, [&](Setting& s) { s.light_volume = r; });
+  for (int t : {32, 128}) add("normal_table", t, [&](Setting& s) { s.normal_table = t; });
+  for (int v : {32, 64, 256}) add("view", v, [&](Setting& s) { s.view = v; });
+  for (int a : {30, 45, 90}) add("aperture", a, [&](Setting& s) { s.aperture_deg = a; });
+  for (int n : {4, 5, 6}) add("accurate_key_n", n, [&](Setting& s) { s.accurate = true, s.key_n = n; });
+  for (int c : {4, 5}) add("coarse_to_fine", c, [&](Setting& s) { s.coarse_n = c; });
+  add("accurate_coarse_to_fine", 4, [&](Setting& s) { s.accurate = true, s.coarse_n = 4; });
+  add("light_volume_from_scene", 256, [&](Setting& s) { s.light_volume_from_scene = true; });
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------
+// One scene: a volume, its extinction grids, a camera.
+
+struct BenchScene {
+  std::string name;
+  double azimuth = 0.0;
+  Volume volume;
+  ClassifiedVolume cv;
+  Camera camera;
+  std::map<int, ExtinctionGrid> grids;  // by light-volume resolution, built on first use
+  const ExtinctionGrid& grid(int resolution) {
+    auto it = grids.find(resolution);
+    if (it == grids.end()) it = grids.emplace(resolution, buildExtinctionGrid(cv, resolution)).first;
+    return it->second;
+  }
+};
+
+struct Plan {
+  std::vector<Light> rig;
+  Light key;
+  double view_s = 0, basis_s = 0, key_s = 0, fill_s = 0, detail_s = 0;
+  int key_evaluations = 0, light_volume = 0;
+  double total() const { return view_s + basis_s + key_s + fill_s + detail_s; }
+};
+
+std::vector<Light> rigOf(const Light& key, const AccessoryResult& acc) {
+  std::vector<Light> rig{key};
+  for (const auto& f : acc.fills) rig.push_back(f.light);
+  for (const auto& d : acc.details) rig.push_back(d.light);
+  return rig;
+}
+
+// Plans once with a setting. The accurate series searches the key accurately and plans the
+// accessories with the simplified planner: an accurate accessory search takes 5-60 s per
+// view (docs/accuracy.md), which the time budget of the sweep allows for the reference only.
+Plan planOnce(BenchScene& scene, const Setting& s) {
+  Plan p;
+  auto t = Clock::now();
+  const int lv = s.light_volume_from_scene ? lightVolumeResolutionFor(scene.cv, scene.camera, s.view, s.view, 256)
+                                           : s.light_volume;
+  p.light_volume = lv;
+  const ExtinctionGrid& grid = scene.grid(lv);  // per volume, outside the plan time (as the renderer's)
+  t = Clock::now();
+  const ViewContext view = makeViewContext(scene.cv, scene.camera, ViewContextSettings{s.view, s.view, 0.5, 1.5});
+  p.view_s = since(t);
+  const LightingModel model{&grid, s.aperture_deg / kDeg, 2.0};
+  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+  t = Clock::now();
+  const BasisIlluminance basis = basisIlluminance(view, model);
+  p.basis_s = since(t);
+  KeySearchSettings ks;
+  ks.simplified.normal_table_size = s.normal_table;
+  ks.coarse_n = s.coarse_n;
+  t = Clock::now();
+  const KeySlice slice = searchKeyLight(view, model, keyLightGrid(s.key_n), options,
+                                        s.accurate ? SearchMode::Accurate : SearchMode::Simplified, ks, {}, &basis);
+  p.key_s = since(t);
+  p.key_evaluations = slice.evaluations;
+  p.key = Light{slice.grid.node(slice.best), 1.0, LightRole::Key};
+  AccessoryOptions ao;
+  ao.local = options.local;
+  const AccessoryResult acc =
+      planAccessoryLightsSimplified(view, basis, p.key, accessoryLightGrid(s.accessory_n), ao, s.normal_table);
+  p.fill_s = acc.fill_seconds, p.detail_s = acc.detail_seconds;
+  p.rig = rigOf(p.key, acc);
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------
+// The reference (accurate planner), cached as JSON.
+
+struct Reference {
+  std::vector<Light> rig;
+  double best = 0.0;  // C_key,acc at the reference key
+  double key_s = 0, fill_s = 0, detail_s = 0, view_s = 0;
+};
+
+nlohmann::json toJson(const Reference& r) {
+  nlohmann::json lights = nlohmann::json::array();
+  for (const auto& l : r.rig)
+    lights.push_back({{"lon", l.direction.lon}, {"lat", l.direction.lat}, {"intensity", l.intensity},
+                      {"role", lightRoleName(l.role)}});
+  return {{"rig", lights}, {"best", r.best}, {"key_s", r.key_s}, {"fill_s", r.fill_s}, {"detail_s", r.detail_s},
+          {"view_s", r.view_s},
+          {"settings", "accurate key n 7, accessory n 5, light volume 128, aperture 60 deg, view 128"}};
+}
+
+Reference fromJson(const nlohmann::json& j) {
+  Reference r;
+  for (const auto& l : j["rig"])
+    r.rig.push_back(Light{{l["lon"].get<double>(), l["lat"].get<double>()}, l["intensity"].get<double>(),
+                          lightRoleFromName(l["role"].get<std::string>())});
+  r.best = j["best"], r.key_s = j["key_s"], r.fill_s = j["fill_s"], r.detail_s = j["detail_s"], r.view_s = j["view_s"];
+  return r;
+}
+
+Reference computeReference(BenchScene& scene, const ViewContext& view, const LightingModel& model) {
+  Reference r;
+  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+  auto t = Clock::now();
+  const KeySlice slice = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Accurate);
+  r.key_s = since(t);
+  const Light key{slice.grid.node(slice.best), 1.0, LightRole::Key};
+  r.best = slice.value[slice.best];
+  auto toWorld = [&](LonLat d) { return worldFromEye(view.frame, eyeVectorFromLonLat(d)); };
+  const IlluminanceSource source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
+  AccessoryOptions ao;
+  ao.local = options.local;
+  const AccessoryResult acc = planAccessoryLights(view, key, source(key.direction), source, accessoryLightGrid(5), ao);
+  r.fill_s = acc.fill_seconds, r.detail_s = acc.detail_seconds;
+  r.rig = rigOf(key, acc);
+  std::fprintf(stderr, "%s az %g: reference key %.1f s (%.1f, %.1f deg), fill %.1f s, detail %.1f s\n",
+               scene.name.c_str(), scene.azimuth, r.key_s, key.direction.lon * kDeg, key.direction.lat * kDeg,
+               r.fill_s, r.detail_s);
+  return r;
+}
+
+// ---------------------------------------------------------------------------------------
+// Rows.
+
+struct Row {
+  std::string volume;
+  double azimuth = 0;
+  Setting setting;
+  Plan plan;
+  double key_angle = 0, regret = 0, mad = 0, ssim = 1;
+};
+
+const char* kCsvHeader =
+    "volume,azimuth,series,value,is_default,accurate,key_n,accessory_n,light_volume,normal_table,view,aperture_deg,"
+    "coarse_n,plan_s,view_s,basis_s,key_s,fill_s,detail_s,key_evaluations,key_lon_deg,key_lat_deg,lights,"
+    "key_angle_deg,regret,mad,ssim";
+
+std::string csvLine(const Row& r) {
+  const Setting& s = r.setting;
+  const Plan& p = r.plan;
+  char b[1024];
+  std::snprintf(b, sizeof b,
+                "%s,%g,%s,%g,%d,%d,%d,%d,%d,%d,%d,%g,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%.3f,%.3f,%zu,%.3f,%.5f,%.4f,"
+                "%.5f",
+                r.volume.c_str(), r.azimuth, s.series.c_str(), s.value, s.isDefault() ? 1 : 0, s.accurate ? 1 : 0,
+                s.key_n, s.accessory_n, p.light_volume, s.normal_table, s.view, s.aperture_deg, s.coarse_n,
+                p.total(), p.view_s, p.basis_s, p.key_s, p.fill_s, p.detail_s, p.key_evaluations,
+                p.key.direction.lon * kDeg, p.key.direction.lat * kDeg, p.rig.size(), r.key_angle, r.regret, r.mad,
+                r.ssim);
+  return b;
+}
+
+// Reads back what csvLine wrote (for --charts-only).
+std::vector<Row> readCsv(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() < 27 || f[2] == "reference") continue;
+    Row r;
+    r.volume = f[0], r.azimuth = std::stod(f[1]);
+    r.setting.series = f[2], r.setting.value = std::stod(f[3]), r.setting.accurate = f[5] == "1";
+    r.setting.key_n = std::stoi(f[6]), r.setting.accessory_n = std::stoi(f[7]);
+    r.plan.light_volume = std::stoi(f[8]);
+    r.plan.view_s = std::stod(f[14]), r.plan.basis_s = std::stod(f[15]), r.plan.key_s = std::stod(f[16]);
+    r.plan.fill_s = std::stod(f[17]), r.plan.detail_s = std::stod(f[18]);
+    r.key_angle = std::stod(f[23]), r.regret = std::stod(f[24]), r.mad = std::stod(f[25]), r.ssim = std::stod(f[26]);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+// ---------------------------------------------------------------------------------------
+// Charts.
+
+struct Point {
+  std::string series;
+  double value = 0, time = 0, error = 0;
+  bool is_default = false, on_front = false;
+};
+
+struct Metric {
+  std::string id, label;
+  double (*of)(const Row&);
+};
+
+const std::vector<Metric>& metrics() {
+  static const std::vector<Metric> m = {
+      {"key_angle", "key angle to the reference (deg)", [](const Row& r) { return r.key_angle; }},
+      {"regret", "regret 1 - C_acc(key) / C_acc(reference key)", [](const Row& r) { return r.regret; }},
+      {"mad", "MAD of the 512^2 renderings (0-255)", [](const Row& r) { return r.mad; }},
+      {"one_minus_ssim", "1 - SSIM of the 512^2 renderings", [](const Row& r) { return 1.0 - r.ssim; }}};
+  return m;
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double x = q * (v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(x);
+  return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
+}
+
+// Per setting (series, value): the median (or q-quantile) over views of time and error.
+std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, double q) {
+  std::map<std::pair<std::string, double>, std::pair<std::vector<double>, std::vector<double>>> by;
+  for (const Row& r : rows) {
+    auto& e = by[{r.setting.series, r.setting.value}];
+    e.first.push_back(r.plan.total());
+    e.second.push_back(m.of(r));
+  }
+  std::vector<Point> out;
+  for (const auto& [k, v] : by)
+    out.push_back({k.first, k.second, median(v.first), quantile(v.second, q), k.first == "default", false});
+  // The Pareto front: no other point is as fast and as accurate, and better in one.
+  for (auto& p : out) {
+    p.on_front = true;
+    for (const auto& o : out)
+      if (&o != &p && o.time <= p.time && o.error <= p.error && (o.time < p.time || o.error < p.error))
+        p.on_front = false;
+  }
+  return out;
+}
+
+void rgbOf(int k, double* c) {
+  static const double palette[][3] = {{0.12, 0.47, 0.71}, {1.00, 0.50, 0.05}, {0.17, 0.63, 0.17}, {0.84, 0.15, 0.16},
+                                      {0.58, 0.40, 0.74}, {0.55, 0.34, 0.29}, {0.89, 0.47, 0.76}, {0.50, 0.50, 0.50},
+                                      {0.74, 0.74, 0.13}, {0.09, 0.75, 0.81}, {0.0, 0.0, 0.0}};
+  for (int i = 0; i < 3; ++i) c[i] = palette[k % 11][i];
+}
+
+void label(cairo_t* cr, double x, double y, const std::string& s, double size, double align = 0.0) {
+  cairo_set_font_size(cr, size);
+  cairo_text_extents_t e;
+  cairo_text_extents(cr, s.c_str(), &e);
+  cairo_move_to(cr, x - align * e.x_advance, y);
+  cairo_show_text(cr, s.c_str());
+}
+
+std::string numberLabel(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
+// Plan time (log x) against one error (linear y); one polyline per series through its
+// values in order, the defaults' point on every series, the front as a dashed step line.
+void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, const std::string& ylabel,
+               const std::string& title) {
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  const double L = 80, R = 250, T = 40, B = 60;
+  const double pw = W - L - R, ph = H - T - B;
+  double tmin = 1e300, tmax = 0, emin = 0, emax = 0;
+  for (const auto& p : pts) tmin = std::min(tmin, p.time), tmax = std::max(tmax, p.time), emin = std::min(emin, p.error),
+                            emax = std::max(emax, p.error);
+  if (!(tmin > 0)) tmin = 1e-3;
+  double lx0 = std::floor(std::log10(tmin) * 4) / 4 - 0.05, lx1 = std::ceil(std::log10(tmax) * 4) / 4 + 0.05;
+  if (lx1 - lx0 < 0.5) lx1 = lx0 + 0.5;
+  if (emax <= emin) emax = emin + 1;
+  const double y0 = emin - 0.04 * (emax - emin), y1 = emax + 0.06 * (emax - emin);
+  auto px = [&](double t) { return L + (std::log10(t) - lx0) / (lx1 - lx0) * pw; };
+  auto py = [&](double e) { return T + ph - (e - y0) / (y1 - y0) * ph; };
+  // Axes, ticks at 1, 2, 5 x 10^k seconds.
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_set_line_width(cr, 1);
+  cairo_rectangle(cr, L, T, pw, ph);
+  cairo_stroke(cr);
+  for (int k = -3; k <= 4; ++k)
+    for (double m : {1.0, 2.0, 5.0}) {
+      const double t = m * std::pow(10.0, k);
+      if (std::log10(t) < lx0 || std::log10(t) > lx1) continue;
+      cairo_set_source_rgb(cr, 0.9, 0.9, 0.9);
+      cairo_move_to(cr, px(t), T);
+      cairo_line_to(cr, px(t), T + ph);
+      cairo_stroke(cr);
+      cairo_set_source_rgb(cr, 0, 0, 0);
+      label(cr, px(t), T + ph + 16, numberLabel(t), 11, 0.5);
+    }
+  const double ystep = std::pow(10.0, std::floor(std::log10((y1 - y0) / 5)));
+  const double ys = (y1 - y0) / ystep > 25 ? 5 * ystep : (y1 - y0) / ystep > 10 ? 2 * ystep : ystep;
+  for (double y = std::ceil(y0 / ys) * ys; y <= y1; y += ys) {
+    cairo_set_source_rgb(cr, 0.9, 0.9, 0.9);
+    cairo_move_to(cr, L, py(y));
+    cairo_line_to(cr, L + pw, py(y));
+    cairo_stroke(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    label(cr, L - 6, py(y) + 4, numberLabel(std::abs(y) < 1e-12 ? 0.0 : y), 11, 1.0);
+  }
+  label(cr, L + pw / 2, H - 18, "plan time (s, log scale; median over views)", 13, 0.5);
+  label(cr, L, 24, title, 14, 0.0);
+  cairo_save(cr);
+  cairo_translate(cr, 22, T + ph / 2);
+  cairo_rotate(cr, -std::numbers::pi / 2);
+  label(cr, 0, 0, ylabel, 13, 0.5);
+  cairo_restore(cr);
+  // Front.
+  std::vector<Point> front;
+  for (const auto& p : pts)
+    if (p.on_front) front.push_back(p);
+  std::sort(front.begin(), front.end(), [](const Point& a, const Point& b) { return a.time < b.time; });
+  cairo_set_source_rgba(cr, 0, 0, 0, 0.45);
+  cairo_set_line_width(cr, 2.5);
+  const double dash[] = {6, 4};
+  cairo_set_dash(cr, dash, 2, 0);
+  cairo_new_path(cr);
+  for (std::size_t i = 0; i < front.size(); ++i) {
+    if (i == 0) cairo_move_to(cr, px(front[i].time), py(front[i].error));
+    else {
+      cairo_line_to(cr, px(front[i].time), py(front[i - 1].error));
+      cairo_line_to(cr, px(front[i].time), py(front[i].error));
+    }
+  }
+  cairo_stroke(cr);
+  cairo_set_dash(cr, nullptr, 0, 0);
+  // Series.
+  std::vector<std::string> series;
+  for (const auto& p : pts)
+    if (!p.is_default && std::find(series.begin(), series.end(), p.series) == series.end()) series.push_back(p.series);
+  const Point* def = nullptr;
+  for (const auto& p : pts)
+    if (p.is_default) def = &p;
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    double c[3];
+    rgbOf(static_cast<int>(k), c);
+    std::vector<Point> s;
+    for (const auto& p : pts)
+      if (p.series == series[k]) s.push_back(p);
+    // The defaults' point belongs to the parameter series (not to the shortcut ones).
+    const bool parameter = series[k] != "coarse_to_fine" && series[k] != "light_volume_from_scene" &&
+                           series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n";
+    if (def && parameter) {
+      Point d = *def;
+      d.value = series[k] == "key_n" ? 7 : series[k] == "accessory_n" ? 5 : series[k] == "light_volume" ? 128
+                : series[k] == "normal_table" ? 64 : series[k] == "view" ? 128 : 60;
+      s.push_back(d);
+    }
+    std::sort(s.begin(), s.end(), [](const Point& a, const Point& b) { return a.value < b.value; });
+    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
+    cairo_set_line_width(cr, 1.5);
+    cairo_new_path(cr);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      if (i == 0) cairo_move_to(cr, px(s[i].time), py(s[i].error));
+      else cairo_line_to(cr, px(s[i].time), py(s[i].error));
+    }
+    cairo_stroke(cr);
+    for (const auto& p : s) {
+      cairo_new_path(cr);
+      cairo_arc(cr, px(p.time), py(p.error), 4, 0, 2 * std::numbers::pi);
+      cairo_fill(cr);
+      if (!p.is_default) label(cr, px(p.time) + 5, py(p.error) - 5, numberLabel(p.value), 10);
+    }
+    // Legend.
+    const double ly = T + 10 + 18 * k;
+    cairo_rectangle(cr, L + pw + 14, ly - 8, 12, 8);
+    cairo_fill(cr);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    label(cr, L + pw + 32, ly, series[k], 12);
+  }
+  if (def) {
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_line_width(cr, 2);
+    cairo_new_path(cr);
+    cairo_arc(cr, px(def->time), py(def->error), 8, 0, 2 * std::numbers::pi);
+    cairo_stroke(cr);
+    label(cr, px(def->time) + 10, py(def->error) + 14, def->on_front ? "defaults (on front)" : "defaults", 11);
+  }
+  const double ly = T + 10 + 18 * series.size() + 10;
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  cairo_new_path(cr);
+  cairo_arc(cr, L + pw + 20, ly - 4, 6, 0, 2 * std::numbers::pi);
+  cairo_stroke(cr);
+  label(cr, L + pw + 32, ly, "defaults", 12);
+  cairo_set_source_rgba(cr, 0, 0, 0, 0.45);
+  cairo_set_line_width(cr, 2.5);
+  cairo_set_dash(cr, dash, 2, 0);
+  cairo_move_to(cr, L + pw + 12, ly + 14);
+  cairo_line_to(cr, L + pw + 28, ly + 14);
+  cairo_stroke(cr);
+  cairo_set_dash(cr, nullptr, 0, 0);
+  cairo_set_source_rgb(cr, 0, 0, 0);
+  label(cr, L + pw + 32, ly + 18, "Pareto front", 12);
+}
+
+void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::string& subtitle) {
+  fs::create_directories(dir);
+  const double W = 960, H = 600;
+  for (const Metric& m : metrics())
+    for (const auto& [q, tag] : std::vector<std::pair<double, std::string>>{{0.5, ""}, {0.9, "_p90"}}) {
+      const std::vector<Point> pts = aggregate(rows, m, q);
+      const std::string title = (q == 0.5 ? "median " : "90th percentile ") + m.id + " over views; " + subtitle;
+      const fs::path png = dir / (m.id + tag + ".png"), svg = dir / (m.id + tag + ".svg");
+      cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, int(W), int(H));
+      cairo_t* cr = cairo_create(s);
+      drawChart(cr, W, H, pts, m.label, title);
+      cairo_surface_write_to_png(s, png.string().c_str());
+      cairo_destroy(cr);
+      cairo_surface_destroy(s);
+      s = cairo_svg_surface_create(svg.string().c_str(), W, H);
+      cr = cairo_create(s);
+      drawChart(cr, W, H, pts, m.label, title);
+      cairo_destroy(cr);
+      cairo_surface_destroy(s);
+      if (q == 0.5) {
+        std::fprintf(stderr, "%s (median over views): time s, error, on front\n", m.id.c_str());
+        for (const auto& p : pts)
+          std::fprintf(stderr, "  %-24s %6g  %8.3f  %9.4f  %s\n", p.series.c_str(), p.value, p.time, p.error,
+                       p.on_front ? "front" : "");
+      }
+    }
+}
+
+// --landscape-check: on every view, the simplified key search's coarse-to-fine optimum
+// against the exhaustive one on the same grid (n = 7), for coarse n = 4 and 5: the same
+// node? how many evaluations? (The accurate counterpart is the sweep's
+// accurate_coarse_to_fine row: key angle 0 to the exhaustive reference.)
+int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& names, const std::vector<double>& frames) {
+  int mismatches = 0;
+  std::printf("volume,azimuth,coarse_n,exhaustive_best,exhaustive_value,exhaustive_evaluations,c2f_best,c2f_value,"
+              "c2f_evaluations,same_node,exhaustive_s,c2f_s\n");
+  for (const auto& name : names) {
+    fs::path volume_file;
+    for (const auto& e : fs::directory_iterator(data_dir))
+      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) volume_file = e.path();
+    if (volume_file.empty()) throw std::runtime_error("no volume " + name);
+    const Volume volume = readVolume(volume_file);
+    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
+    const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
+    for (const double azimuth : frames) {
+      const ViewContext view =
+          makeViewContext(cv, frameVolume(volume, 30.0, azimuth, 20.0), ViewContextSettings{128, 128, 0.5, 1.5});
+      const LightingModel model{&grid, std::numbers::pi / 3.0, 2.0};
+      const BasisIlluminance basis = basisIlluminance(view, model);
+      const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+      const KeySlice full = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, {}, &basis);
+      for (int coarse_n : {4, 5}) {
+        KeySearchSettings ks;
+        ks.coarse_n = coarse_n;
+        const KeySlice c2f =
+            searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, ks, {}, &basis);
+        const bool same = c2f.best == full.best;
+        mismatches += same ? 0 : 1;
+        std::printf("%s,%g,%d,%d,%.6f,%d,%d,%.6f,%d,%d,%.4f,%.4f\n", name.c_str(), azimuth, coarse_n, full.best,
+                    full.value[full.best], full.evaluations, c2f.best, c2f.value[c2f.best], c2f.evaluations,
+                    same ? 1 : 0, full.seconds, c2f.seconds);
+        std::fflush(stdout);
+      }
+    }
+  }
+  std::fprintf(stderr, "landscape check: %d mismatch(es)\n", mismatches);
+  return mismatches == 0 ? 0 : 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Planner speed against accuracy: simplification settings and shortcuts vs the accurate planner"};
+  std::string data_dir = dataDir();
+  std::vector<std::string> names = {"neghip", "engine", "cthead", "boston_teapot",
+                                    "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
+  std::vector<double> frames = {30.0, 120.0};
+  std::vector<std::string> series_only;
+  std::string out_dir = "bench-out/speed-accuracy", csv_file = "docs/bench-results/speed-accuracy.csv",
+              image_dir = "docs/images/speed-accuracy", cache_dir;
+  int repeats = 3, threads = 0;
+  bool charts_only = false, landscape_check = false, references_only = false;
+  app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
+  app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
+  app.add_option("--frames", frames, "camera azimuths, deg (frameVolume(volume, 30, azimuth, 20))")->delimiter(',');
+  app.add_option("--series", series_only,
+                 "only these series (comma-separated; the defaults always run): key_n, accessory_n, light_volume, "
+                 "normal_table, view, aperture, accurate_key_n, coarse_to_fine, accurate_coarse_to_fine, "
+                 "light_volume_from_scene")
+      ->delimiter(',');
+  app.add_option("--repeats", repeats, "plans per setting; plan_s is their median")->check(CLI::Range(1, 50));
+  app.add_option("--threads", threads, "worker threads (0: all cores)");
+  app.add_option("--out", out_dir, "output folder (CSV copy, reference renders)");
+  app.add_option("--csv", csv_file, "CSV file");
+  app.add_option("--images", image_dir, "chart folder (PNG and SVG)");
+  app.add_option("--reference-cache", cache_dir, "folder of cached accurate references (computed when missing)");
+  app.add_flag("--charts-only", charts_only, "only redraw the charts from --csv");
+  app.add_flag("--references-only", references_only,
+               "only compute the accurate references missing from --reference-cache, then stop");
+  app.add_flag("--landscape-check", landscape_check,
+               "only compare the coarse-to-fine key optimum with the exhaustive one on every view (CSV on stdout)");
+  CLI11_PARSE(app, argc, argv);
+  std::optional<tbb::global_control> limit;
+  if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+  std::string subtitle;
+  {
+    std::set<std::string> v(names.begin(), names.end());
+    subtitle = std::to_string(v.size()) + " volume(s) x " + std::to_string(frames.size()) + " frame(s)";
+  }
+  if (landscape_check) return landscapeCheck(data_dir, names, frames);
+  if (charts_only) {
+    const std::vector<Row> rows = readCsv(csv_file);
+    std::set<std::pair<std::string, double>> views;
+    for (const auto& r : rows) views.insert({r.volume, r.azimuth});
+    writeCharts(rows, image_dir, std::to_string(views.size()) + " views");
+    return 0;
+  }
+  checkSsim();
+  fs::create_directories(out_dir);
+  if (!cache_dir.empty()) fs::create_directories(cache_dir);
+  if (fs::path(csv_file).has_parent_path()) fs::create_directories(fs::path(csv_file).parent_path());
+  std::ofstream csv;  // not opened (writes are no-ops) for --references-only
+  if (!references_only) csv.open(csv_file);
+  csv << kCsvHeader << "\n";
+  const std::set<std::string> only(series_only.begin(), series_only.end());
+  const std::vector<Setting> settings = sweep(only);
+  std::vector<Row> rows;
+  const auto start = Clock::now();
+
+  for (const auto& name : names) {
+    fs::path volume_file;
+    for (const auto& e : fs::directory_iterator(data_dir))
+      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) volume_file = e.path();
+    if (volume_file.empty()) {
+      std::cerr << "no volume " << name << " in " << data_dir << "\n";
+      return 1;
+    }
+    BenchScene scene;
+    scene.name = name;
+    scene.volume = readVolume(volume_file);
+    scene.cv = classifyVolume(scene.volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
+    for (const double azimuth : frames) {
+      scene.azimuth = azimuth;
+      scene.camera = frameVolume(scene.volume, 30.0, azimuth, 20.0);
+      // The reference's view and light volumes: also the accurate objective of the regret.
+      auto t = Clock::now();
+      const ViewContext ref_view = makeViewContext(scene.cv, scene.camera, ViewContextSettings{128, 128, 0.5, 1.5});
+      const double ref_view_s = since(t);
+      const LightingModel ref_model{&scene.grid(128), std::numbers::pi / 3.0, 2.0};
+      const fs::path cache_file =
+          cache_dir.empty() ? fs::path() : fs::path(cache_dir) / (name + "_az" + numberLabel(azimuth) + ".json");
+      Reference ref;
+      if (!cache_file.empty() && fs::exists(cache_file)) {
+        ref = fromJson(nlohmann::json::parse(std::ifstream(cache_file)));
+      } else {
+        ref = computeReference(scene, ref_view, ref_model);
+        ref.view_s = ref_view_s;
+        if (!cache_file.empty()) std::ofstream(cache_file) << toJson(ref).dump(1) << "\n";
+      }
+      if (references_only) continue;
+      auto accurateKey = [&](LonLat d) {
+        const glm::dvec3 l = worldFromEye(ref_view.frame, eyeVectorFromLonLat(d));
+        return evaluateKeyLight(ref_view, accurateIlluminance(ref_view, ref_model, l), l,
+                                KeyObjectiveOptions::defaults())
+            .key;
+      };
+      RayCastSettings rs;
+      rs.width = rs.height = 512;
+      const LightingSettings lighting{128, std::numbers::pi / 3.0};
+      const Picture ref_pic = pictureOf(renderFrame(scene.cv, scene.grid(128), scene.camera, ref.rig, rs, lighting));
+      writeImage8(fs::path(out_dir) / (name + "_az" + numberLabel(azimuth) + "_reference.png"), 512, 512, 3,
+                  ref_pic.rgb);
+      const std::vector<double> ref_luma = luma8(ref_pic);
+      {  // The reference as a row of its own (accurate planner, errors 0 by definition).
+        Row r;
+        r.volume = name, r.azimuth = azimuth;
+        r.setting.series = "reference", r.setting.value = 7, r.setting.accurate = true;
+        r.plan.rig = ref.rig, r.plan.key = ref.rig[0], r.plan.light_volume = 128;
+        r.plan.view_s = ref.view_s, r.plan.key_s = ref.key_s, r.plan.fill_s = ref.fill_s, r.plan.detail_s = ref.detail_s;
+        csv << csvLine(r) << "\n";
+      }
+      // Repeats round-robin over the settings, so that a change of the machine's load
+      // (shared cores) spreads over all settings instead of biasing a few. The accurate
+      // key searches (tens of seconds each) run once.
+      std::vector<std::vector<Plan>> plans(settings.size());
+      for (int k = 0; k < repeats; ++k)
+        for (std::size_t i = 0; i < settings.size(); ++i)
+          if (k == 0 || !settings[i].accurate) plans[i].push_back(planOnce(scene, settings[i]));
+      for (std::size_t i = 0; i < settings.size(); ++i) {
+        const Setting& s = settings[i];
+        std::vector<double> totals;
+        for (const auto& p : plans[i]) totals.push_back(p.total());
+        // The plan of median time (plans are deterministic: every repeat gives the same rig),
+        // its parts scaled to the median where that is the mean of two.
+        const double m = median(totals);
+        std::size_t mid = 0;
+        for (std::size_t k = 0; k < totals.size(); ++k)
+          if (std::abs(totals[k] - m) < std::abs(totals[mid] - m)) mid = k;
+        Row r;
+        r.volume = name, r.azimuth = azimuth, r.setting = s, r.plan = plans[i][mid];
+        const double f = m / r.plan.total();
+        r.plan.view_s *= f, r.plan.basis_s *= f, r.plan.key_s *= f, r.plan.fill_s *= f, r.plan.detail_s *= f;
+        r.key_angle = angleDeg(r.plan.key.direction, ref.rig[0].direction);
+        r.regret = ref.best != 0.0 ? 1.0 - accurateKey(r.plan.key.direction) / ref.best : 0.0;
+        const Picture pic = pictureOf(renderFrame(scene.cv, scene.grid(128), scene.camera, r.plan.rig, rs, lighting));
+        r.mad = meanAbsDiff(pic, ref_pic);
+        r.ssim = bench::ssim(luma8(pic), ref_luma, 512, 512);
+        csv << csvLine(r) << "\n" << std::flush;
+        std::fprintf(stderr, "%s az %g %-24s %5g: plan %.3f s, key %.2f deg, regret %.4f, MAD %.2f, SSIM %.4f (%.0f s)\n",
+                     name.c_str(), azimuth, s.series.c_str(), s.value, r.plan.total(), r.key_angle, r.regret, r.mad,
+                     r.ssim, since(start));
+        rows.push_back(r);
+      }
+    }
+  }
+  csv.close();
+  if (references_only) return 0;
+  if (fs::absolute(csv_file) != fs::absolute(fs::path(out_dir) / "speed-accuracy.csv"))
+    fs::copy_file(csv_file, fs::path(out_dir) / "speed-accuracy.csv", fs::copy_options::overwrite_existing);
+  writeCharts(rows, image_dir, subtitle);
+  std::fprintf(stderr, "done in %.0f s\n", since(start));
+  return 0;
+}

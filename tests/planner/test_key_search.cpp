@@ -1,0 +1,171 @@
+// Coarse-to-fine key search (key_search.h, issue 5) against the exhaustive search of
+// section 5.3, and the scene-derived resolutions (scene_budget.h), on analytic scenes.
+
+#include <keylight/planner/global_effects.h>
+#include <keylight/planner/key_search.h>
+#include <keylight/planner/scene_budget.h>
+#include <keylight/planner/view_context.h>
+#include <keylight/render/classified_volume.h>
+#include <keylight/render/light_volume.h>
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <stdexcept>
+
+#include "analytic_scenes.h"
+
+namespace keylight {
+namespace {
+
+// A sphere above a plane, seen obliquely from above (test_objectives.cpp's ShadowScene):
+// the cast shadow makes the landscape depend on the light's side and height.
+struct ShadowScene {
+  Volume volume = test::sphereAbovePlane({64, 64, 48}, {32.0, 32.0, 26.0}, 8.0, 8.0);
+  ClassifiedVolume classified = classifyVolume(volume, test::stepTransferFunction(0.95));
+  ExtinctionGrid grid = buildExtinctionGrid(classified, 64);
+  LightingModel model{&grid};
+  ViewContext view;
+  BasisIlluminance basis;
+  ShadowScene() {
+    Camera camera;
+    camera.focal_point = {32.0, 32.0, 16.0};
+    camera.position = camera.focal_point + 220.0 * glm::normalize(glm::dvec3(0.0, -0.6, 1.0));
+    camera.view_up = {0.0, 0.0, 1.0};
+    camera.view_angle_deg = 20.0;
+    view = makeViewContext(classified, camera, ViewContextSettings{96, 96, 0.5, 1.5});
+    basis = basisIlluminance(view, model);
+  }
+  KeySlice search(int n, const KeySearchSettings& settings, SearchMode mode = SearchMode::Simplified) const {
+    return searchKeyLight(view, model, keyLightGrid(n), KeyObjectiveOptions::defaults(), mode, settings, {}, &basis);
+  }
+};
+
+const ShadowScene& scene() {
+  static const ShadowScene s;
+  return s;
+}
+
+TEST(KeySearch, TheOldSignatureIsTheExhaustiveSearch) {
+  const KeySlice a = searchKeyLight(scene().view, scene().model, keyLightGrid(5), KeyObjectiveOptions::defaults(),
+                                    SearchMode::Simplified, {}, &scene().basis);
+  const KeySlice b = scene().search(5, KeySearchSettings{});
+  EXPECT_EQ(a.value, b.value);
+  EXPECT_EQ(a.best, b.best);
+  for (auto e : a.evaluated) EXPECT_EQ(e, 1);
+  // The pole row is one direction: evaluations of equal inputs are shared.
+  const SphericalGrid g = keyLightGrid(5);
+  EXPECT_LT(a.evaluations, g.size() - g.lon_count / 2);
+}
+
+TEST(KeySearch, CoarseToFineFindsTheExhaustiveOptimumWithFarFewerEvaluations) {
+  for (int n : {6, 7}) {
+    const KeySlice full = scene().search(n, KeySearchSettings{});
+    for (int coarse_n : {3, 4}) {
+      KeySearchSettings s;
+      s.coarse_n = coarse_n;
+      const KeySlice c2f = scene().search(n, s);
+      SCOPED_TRACE("n " + std::to_string(n) + ", coarse n " + std::to_string(coarse_n));
+      EXPECT_EQ(c2f.best, full.best);
+      EXPECT_EQ(c2f.value[c2f.best], full.value[full.best]);
+      EXPECT_LT(c2f.evaluations, full.evaluations / 3);
+      int exact = 0;
+      for (int i = 0; i < full.grid.size(); ++i) {
+        if (!c2f.evaluated[i]) continue;
+        ++exact;
+        EXPECT_EQ(c2f.value[i], full.value[i]) << i;
+        EXPECT_EQ(c2f.terms[i].shadow_pairs, full.terms[i].shadow_pairs) << i;
+      }
+      EXPECT_GE(exact, c2f.evaluations);
+      // Filled nodes are finite interpolations within the coarse slice's range.
+      for (int i = 0; i < full.grid.size(); ++i) EXPECT_TRUE(std::isfinite(c2f.value[i])) << i;
+    }
+  }
+}
+
+TEST(KeySearch, CoarseToFineIsTheSameForAnyThreadCount) {
+  KeySearchSettings s;
+  s.coarse_n = 4;
+  const KeySlice many = scene().search(7, s);
+  KeySlice one;
+  tbb::task_arena arena(1);
+  arena.execute([&] { one = scene().search(7, s); });
+  EXPECT_EQ(one.value, many.value);
+  EXPECT_EQ(one.evaluated, many.evaluated);
+  EXPECT_EQ(one.best, many.best);
+  EXPECT_EQ(one.evaluations, many.evaluations);
+}
+
+TEST(KeySearch, CoarseToFineMatchesTheAccurateExhaustiveSearchToo) {
+  const KeySlice full = scene().search(4, KeySearchSettings{}, SearchMode::Accurate);
+  KeySearchSettings s;
+  s.coarse_n = 2;
+  const KeySlice c2f = scene().search(4, s, SearchMode::Accurate);
+  EXPECT_EQ(c2f.best, full.best);
+  EXPECT_LT(c2f.evaluations, full.evaluations);
+  for (int i = 0; i < full.grid.size(); ++i) {
+    if (c2f.evaluated[i]) {
+      EXPECT_EQ(c2f.value[i], full.value[i]) << i;
+    }
+  }
+}
+
+TEST(KeySearch, CoarseToFineHandlesAWrappingGrid) {
+  // The accessory grid (longitude a full turn, wrapping): windows cross lon = -pi / pi.
+  const SphericalGrid grid = accessoryLightGrid(5);
+  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+  const KeySlice full = searchKeyLight(scene().view, scene().model, grid, options, SearchMode::Simplified,
+                                       KeySearchSettings{}, {}, &scene().basis);
+  const KeySlice c2f = searchKeyLight(scene().view, scene().model, grid, options, SearchMode::Simplified,
+                                      KeySearchSettings::coarseToFine(3), {}, &scene().basis);
+  EXPECT_EQ(c2f.best, full.best);
+  EXPECT_LT(c2f.evaluations, full.evaluations);
+  for (int i = 0; i < grid.size(); ++i) {
+    if (c2f.evaluated[i]) {
+      EXPECT_EQ(c2f.value[i], full.value[i]) << i;
+    }
+  }
+}
+
+TEST(KeySearch, CoarseToFineRejectsACoarseGridThatIsNotCoarser) {
+  KeySearchSettings s;
+  s.coarse_n = 5;
+  EXPECT_THROW(scene().search(5, s), std::invalid_argument);
+}
+
+// A 2 x 2 x 2 cube at the origin seen from (0, 0, 10) with a 90-degree view: its front
+// face (depth 9) spans +-1/9 of the half-image, i.e. 10 pixels of a 90-pixel image.
+Camera cubeCamera() {
+  Camera c;
+  c.position = {0.0, 0.0, 10.0};
+  c.focal_point = {0.0, 0.0, 0.0};
+  c.view_up = {0.0, 1.0, 0.0};
+  c.view_angle_deg = 90.0;
+  return c;
+}
+
+TEST(SceneBudget, FootprintIsThePixelsSpannedByTheBoxProjection) {
+  EXPECT_NEAR(boxFootprintPixels({-1, -1, -1}, {1, 1, 1}, cubeCamera(), 90, 90), 10.0, 1e-9);
+  // Wider image, same vertical angle: the horizontal extent in pixels is the same.
+  EXPECT_NEAR(boxFootprintPixels({-1, -1, -1}, {1, 1, 1}, cubeCamera(), 180, 90), 10.0, 1e-9);
+  // Larger than the image: clipped to it.
+  EXPECT_NEAR(boxFootprintPixels({-50, -50, -1}, {50, 50, 1}, cubeCamera(), 90, 90), 90.0, 1e-9);
+  // A corner behind the eye: the whole image.
+  EXPECT_EQ(boxFootprintPixels({-1, -1, -1}, {1, 1, 20}, cubeCamera(), 64, 48), 64.0);
+}
+
+TEST(SceneBudget, LightVolumeIsNoFinerThanTheVolumeOrItsFootprint) {
+  const Camera c = cubeCamera();
+  EXPECT_EQ(lightVolumeResolutionFor({64, 64, 64}, {-1, -1, -1}, {1, 1, 1}, c, 90, 90, 256), 10);  // footprint
+  EXPECT_EQ(lightVolumeResolutionFor({8, 6, 4}, {-1, -1, -1}, {1, 1, 1}, c, 90, 90, 256), 8);      // voxels
+  EXPECT_EQ(lightVolumeResolutionFor({64, 64, 64}, {-1, -1, -1}, {1, 1, 1}, c, 90, 90, 6), 6);     // the maximum
+  EXPECT_EQ(lightVolumeResolutionFor({128, 128, 128}, {-1, -1, -1}, {1, 1, 1}, c, 900, 900, 256), 100);
+  EXPECT_EQ(lightVolumeResolutionFor({64, 64, 64}, {-1e-3, -1e-3, -1e-3}, {1e-3, 1e-3, 1e-3}, c, 90, 90, 256), 2);
+  // From a classified volume: 64 x 64 x 48 voxels (spacing 1) framed by the shadow scene.
+  EXPECT_LE(lightVolumeResolutionFor(scene().classified, scene().view.camera, 96, 96, 256), 64);
+  EXPECT_EQ(plannerImageSizeFor(512, 128), 128);
+  EXPECT_EQ(plannerImageSizeFor(96, 128), 96);
+}
+
+}  // namespace
+}  // namespace keylight
