@@ -148,6 +148,7 @@ struct PlanOptions {
   bool accurate = false;
   bool literal = false;
   int key_n = 7;
+  int coarse_n = 4;  // coarse-to-fine key search (0: every node); docs/speed-accuracy.md
   int accessory_n = 5;
   int view_size = 128;
   bool quiet = false;
@@ -217,7 +218,13 @@ int runPlan(const PlanOptions& opt) {
   const SearchMode mode = opt.accurate ? SearchMode::Accurate : SearchMode::Simplified;
   BasisIlluminance basis;
   if (mode == SearchMode::Simplified) basis = basisIlluminance(view, model);
-  const KeySlice slice = searchKeyLight(view, model, grid, options, mode, progress, &basis);
+  // Coarse-to-fine by default (it found the exhaustive optimum on every shared data set,
+  // docs/speed-accuracy.md); every node when the slice itself is an output, so that the
+  // landscape and the slice file hold the objective's own values, not interpolation.
+  KeySearchSettings search;
+  const bool whole_slice = !opt.landscape.empty() || !opt.slice.empty();
+  if (!whole_slice && opt.coarse_n > 0 && opt.coarse_n < opt.key_n) search = KeySearchSettings::coarseToFine(opt.coarse_n);
+  const KeySlice slice = searchKeyLight(view, model, grid, options, mode, search, progress, &basis);
   const double key_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
   const LonLat best = grid.node(slice.best);
@@ -299,6 +306,10 @@ int main(int argc, char** argv) {
   plan_cmd->add_option("--landscape", plan.landscape, "PNG of the key-light objective over (longitude, latitude)");
   plan_cmd->add_option("--slice", plan.slice, "write the key-light slice as PREFIX.raw + PREFIX.json");
   plan_cmd->add_option("--key-n", plan.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
+  plan_cmd->add_option("--coarse-n", plan.coarse_n,
+                       "coarse-to-fine key search from the grid pi/2^n, refined around its best maxima (0: every "
+                       "node; --landscape and --slice always search every node)")
+      ->check(CLI::Range(0, 8));
   plan_cmd->add_option("--accessory-n", plan.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
   plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
   plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));

@@ -51,9 +51,10 @@ nlohmann::json checkSlice(const ViewContext& view, const BasisIlluminance& basis
   double d_key = 0.0, d_local = 0.0, d_shadow = 0.0, d_aerial = 0.0;
   int differing = 0, pair_count_differing = 0;
   for (std::size_t i = 0; i < ref.size(); ++i) {
+    ref_value[i] = static_cast<float>(ref[i].key);
+    if (!slice.evaluated.empty() && !slice.evaluated[i]) continue;  // coarse-to-fine: interpolated there
     const KeyLightTerms& a = slice.terms[i];
     const KeyLightTerms& b = ref[i];
-    ref_value[i] = static_cast<float>(b.key);
     d_key = std::max(d_key, relativeDifference(a.key, b.key));
     d_local = std::max(d_local, relativeDifference(a.local, b.local));
     d_shadow = std::max(d_shadow, relativeDifference(a.shadow, b.shadow));
@@ -73,11 +74,13 @@ int main(int argc, char** argv) {
   std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
   std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain"};
   int repeats = 3, threads = 2, key_n = 7, accessory_n = 5, view_size = 128, image = 512;
+  int coarse_n = 4;  // keylight plan's default key search (0: every node)
   app.add_option("--data", data_dir);
   app.add_option("--volumes", names)->delimiter(',');
   app.add_option("--repeats", repeats);
   app.add_option("--threads", threads);
   app.add_option("--key-n", key_n);
+  app.add_option("--coarse-n", coarse_n, "coarse-to-fine key search from pi/2^n (0: every node), as keylight plan");
   app.add_option("--accessory-n", accessory_n);
   app.add_option("--view-size", view_size);
   bool check = false;
@@ -106,7 +109,9 @@ int main(int argc, char** argv) {
       const BasisIlluminance basis = basisIlluminance(view, model);
       basis_s.push_back(since(t));
       t = Clock::now();
-      const KeySlice slice = searchKeyLight(view, model, keyLightGrid(key_n), options, SearchMode::Simplified, {}, &basis);
+      KeySearchSettings search;
+      if (coarse_n > 0 && coarse_n < key_n) search = KeySearchSettings::coarseToFine(coarse_n);
+      const KeySlice slice = searchKeyLight(view, model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, &basis);
       key_s.push_back(since(t));
       const Light key{slice.grid.node(slice.best), 1.0, LightRole::Key};
       AccessoryOptions accessory;
@@ -126,7 +131,7 @@ int main(int argc, char** argv) {
       render_s.push_back(since(t));
     }
     const nlohmann::json row = {
-        {"volume", name}, {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"accessory_n", accessory_n},
+        {"volume", name}, {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
         {"view_size", view_size}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)}, {"key_s", median(key_s)},
         {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},
         {"render_512_s", median(render_s)}, {"lights", rig.size()}};

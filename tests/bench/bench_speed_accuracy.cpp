@@ -79,7 +79,9 @@ struct Setting {
   bool accurate = false;       // accurate key search (accessories: simplified, see below)
   int key_n = 7, accessory_n = 5, light_volume = 128, normal_table = 64, view = 128;
   double aperture_deg = 60.0;
-  int coarse_n = 0;            // coarse-to-fine key search
+  // Coarse-to-fine key search from the coarse grid pi/2^coarse_n (0: exhaustive). The
+  // planner's default since this chart showed it on the front (docs/speed-accuracy.md).
+  int coarse_n = 4;
   bool light_volume_from_scene = false;  // scene_budget.h, at most 256
   bool isDefault() const { return series == "default"; }
 };
@@ -97,14 +99,17 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
     set(s);
     out.push_back(s);
   };
-  for (int n : {4, 5, 6, 8}) add("key_n", n, [&](Setting& s) { s.key_n = n; });
+  // The key grid's n with the default coarse-to-fine search (exhaustive at n = 4, where
+  // the coarse grid would be the grid itself).
+  for (int n : {4, 5, 6, 8}) add("key_n", n, [&](Setting& s) { s.key_n = n, s.coarse_n = n > 4 ? 4 : 0; });
   for (int n : {4, 6, 7}) add("accessory_n", n, [&](Setting& s) { s.accessory_n = n; });
   for (int r : {32, 64, 256}) add("light_volume", r, [&](Setting& s) { s.light_volume = r; });
   for (int t : {32, 128}) add("normal_table", t, [&](Setting& s) { s.normal_table = t; });
   for (int v : {32, 64, 256}) add("view", v, [&](Setting& s) { s.view = v; });
   for (int a : {30, 45, 90}) add("aperture", a, [&](Setting& s) { s.aperture_deg = a; });
-  for (int n : {4, 5, 6}) add("accurate_key_n", n, [&](Setting& s) { s.accurate = true, s.key_n = n; });
-  for (int c : {4, 5}) add("coarse_to_fine", c, [&](Setting& s) { s.coarse_n = c; });
+  for (int n : {4, 5, 6}) add("accurate_key_n", n, [&](Setting& s) { s.accurate = true, s.key_n = n, s.coarse_n = 0; });
+  // 0: the exhaustive search of every node (the paper's section 5.3, the default before).
+  for (int c : {0, 5}) add("coarse_to_fine", c, [&](Setting& s) { s.coarse_n = c; });
   add("accurate_coarse_to_fine", 4, [&](Setting& s) { s.accurate = true, s.coarse_n = 4; });
   add("light_volume_from_scene", 256, [&](Setting& s) { s.light_volume_from_scene = true; });
   return out;
