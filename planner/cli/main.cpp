@@ -264,8 +264,8 @@ int runPlan(const PlanOptions& opt) {
     std::printf("detail light: longitude %.1f, latitude %.1f, intensity %.3f (S_detail %.3f, P_detail %.4g)\n",
                 d.light.direction.lon * 180.0 / 3.14159265358979323846, d.light.direction.lat * 180.0 / 3.14159265358979323846,
                 d.light.intensity, d.terms.strength, d.terms.perceptibility);
-  std::printf("time (%s): key %.3f s (%d candidates), fill %.3f s, detail %.3f s, total %.3f s\n",
-              opt.accurate ? "accurate" : "simplified", key_s, grid.size(), accessories.fill_seconds,
+  std::printf("time (%s): key %.3f s (%d of %d candidates evaluated), fill %.3f s, detail %.3f s, total %.3f s\n",
+              opt.accurate ? "accurate" : "simplified", key_s, slice.evaluations, grid.size(), accessories.fill_seconds,
               accessories.detail_seconds, key_s + accessories.fill_seconds + accessories.detail_seconds);
   return 0;
 }

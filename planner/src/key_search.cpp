@@ -289,6 +289,8 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
     if (slice.evaluated[i]) exact[i] = slice.value[i];
   slice.best = argmax(exact).index;
   slice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // The coarse-to-fine search ends before its count reaches the grid's: say it is done.
+  if (progress && settings.coarse_n > 0) progress(grid.size(), grid.size());
   return slice;
 }
 
