@@ -28,12 +28,7 @@ struct ShadowScene {
   ViewContext view;
   BasisIlluminance basis;
   ShadowScene() {
-    Camera camera;
-    camera.focal_point = {32.0, 32.0, 16.0};
-    camera.position = camera.focal_point + 220.0 * glm::normalize(glm::dvec3(0.0, -0.6, 1.0));
-    camera.view_up = {0.0, 0.0, 1.0};
-    camera.view_angle_deg = 20.0;
-    view = makeViewContext(classified, camera, ViewContextSettings{96, 96, 0.5, 1.5});
+    view = makeViewContext(classified, test::obliqueShadowSceneCamera(), ViewContextSettings{96, 96, 0.5, 1.5});
     basis = basisIlluminance(view, model);
   }
   KeySlice search(int n, const KeySearchSettings& settings, SearchMode mode = SearchMode::Simplified) const {

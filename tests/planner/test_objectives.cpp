@@ -140,12 +140,7 @@ struct ShadowScene {
   ExtinctionGrid grid = buildExtinctionGrid(classified, 64);
   ViewContext view;
   ShadowScene() {
-    Camera camera;
-    camera.focal_point = {32.0, 32.0, 16.0};
-    camera.position = camera.focal_point + 220.0 * glm::normalize(glm::dvec3(0.0, -0.6, 1.0));
-    camera.view_up = {0.0, 0.0, 1.0};
-    camera.view_angle_deg = 20.0;
-    view = makeViewContext(classified, camera, ViewContextSettings{96, 96, 0.5, 1.5});
+    view = makeViewContext(classified, test::obliqueShadowSceneCamera(), ViewContextSettings{96, 96, 0.5, 1.5});
   }
   KeyLightTerms terms(double lon_deg, double lat_deg, const KeyObjectiveOptions& options) const {
     const glm::dvec3 l = worldLightDirection(view.camera, {lon_deg * kPi / 180.0, lat_deg * kPi / 180.0});

@@ -1,6 +1,7 @@
 #pragma once
 // Small analytic volumes built in code, where the right answer is known exactly.
 
+#include <keylight/camera_paths/camera.h>
 #include <keylight/render/transfer_function.h>
 #include <keylight/render/volume.h>
 
@@ -44,6 +45,18 @@ inline Volume sphereAbovePlane(glm::ivec3 dims, glm::dvec3 center, double radius
     const bool in_plane = p.z <= plane_top;
     return (in_sphere || in_plane) ? 1.0f : 0.0f;
   });
+}
+
+// The camera of the planner tests' sphere-over-plane scene (sphereAbovePlane({64, 64, 48},
+// {32, 32, 26}, 8, 8)): obliquely from above and in front, 20 degree view angle, so a cast
+// shadow on the plane shows only when the light comes from the side.
+inline Camera obliqueShadowSceneCamera() {
+  Camera camera;
+  camera.focal_point = {32.0, 32.0, 16.0};
+  camera.position = camera.focal_point + 220.0 * glm::normalize(glm::dvec3(0.0, -0.6, 1.0));
+  camera.view_up = {0.0, 0.0, 1.0};
+  camera.view_angle_deg = 20.0;
+  return camera;
 }
 
 }  // namespace keylight::test
