@@ -491,7 +491,6 @@ std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewCo
     }();
     const Candidate c = best_index >= 0 ? cached(best_index) : candidate(best.light.direction);
     const double I = best.light.intensity / key_intensity;
-    std::vector<float> ratio_all(n, 0.0f);
     // The reference adds I * ratio to every element; only attached ones are ever read.
     for (std::size_t j = 0; j < na; ++j) detail_sum[attached[j]] += I * c.ratio[j];
     for (std::size_t i = 0; i < n; ++i) detail_vec[i] += I * c.vec[i];
