@@ -11,7 +11,7 @@ default_key = {(r["volume"], r["azimuth"]): (r["key_lon_deg"], r["key_lat_deg"])
 groups = {}
 for r in rows:
     groups.setdefault((r["series"], float(r["value"])), []).append(r)
-order = ["reference", "default", "coarse_to_fine", "key_n", "accessory_n", "light_volume", "normal_table", "view",
+order = ["reference", "default", "coarse_to_fine", "key_n", "accessory_n", "basis", "light_volume", "normal_table", "view",
          "aperture", "light_volume_from_scene", "accurate_key_n", "accurate_coarse_to_fine"]
 print("%d views: %s" % (len(views), ", ".join("%s/%s" % v for v in views)))
 print("| series | value | views | plan s (median) | key angle deg | regret | MAD | 1 - SSIM | same key as default |")

@@ -1,6 +1,8 @@
 #pragma once
 // The subcommands main.cpp dispatches to that live in their own files.
 
+#include <keylight/planner/spherical_grid.h>
+
 #include <optional>
 #include <string>
 
@@ -15,7 +17,7 @@ struct AnimateOptions {
   std::string frames;  // "A", "A-B", "A-"
   bool relax = false;
   bool accurate = false, literal = false;
-  int key_n = 7, accessory_n = 5, view_size = 128;
+  int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, view_size = 128;
   double slice_spacing_deg = 0.0;
   bool no_accessories = false, no_render = false, no_video = false, exr = false;
   bool quiet = false;

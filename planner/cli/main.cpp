@@ -147,9 +147,10 @@ struct PlanOptions {
   std::string slice;
   bool accurate = false;
   bool literal = false;
-  int key_n = 7;
+  int key_n = kDefaultKeyGridN;
   int coarse_n = 4;  // coarse-to-fine key search (0: every node); docs/speed-accuracy.md
-  int accessory_n = 5;
+  int accessory_n = kDefaultAccessoryGridN;  // docs/speed-accuracy.md
+  std::string basis = basisLayoutName(kDefaultBasisLayout);  // docs/accuracy.md "Basis layout"
   int view_size = 128;
   bool quiet = false;
 };
@@ -217,7 +218,7 @@ int runPlan(const PlanOptions& opt) {
   };
   const SearchMode mode = opt.accurate ? SearchMode::Accurate : SearchMode::Simplified;
   BasisIlluminance basis;
-  if (mode == SearchMode::Simplified) basis = basisIlluminance(view, model);
+  if (mode == SearchMode::Simplified) basis = basisIlluminance(view, model, basisLayoutFromName(opt.basis));
   // Coarse-to-fine by default (it found the exhaustive optimum on every shared data set,
   // docs/speed-accuracy.md); every node when the slice itself is an output, so that the
   // landscape and the slice file hold the objective's own values, not interpolation.
@@ -311,6 +312,9 @@ int main(int argc, char** argv) {
                        "node; --landscape and --slice always search every node)")
       ->check(CLI::Range(0, 8));
   plan_cmd->add_option("--accessory-n", plan.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
+  plan_cmd->add_option("--basis", plan.basis,
+                       "simplified planner's basis: paper-mean (the paper's 8 directions) or two-rings (13)")
+      ->check(CLI::IsMember({"paper-mean", "two-rings"}));
   plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
   plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");

@@ -180,6 +180,19 @@ AccessoryStep bestCandidate(const SphericalGrid& grid, const std::vector<glm::dv
   return best;
 }
 
+}  // namespace
+
+const char* accessoryStopName(AccessoryStop stop) {
+  switch (stop) {
+    case AccessoryStop::MaxLights: return "max_lights";
+    case AccessoryStop::Strength: return "strength";
+    case AccessoryStop::Gain: return "gain";
+  }
+  return "?";
+}
+
+namespace {
+
 bool worthAdding(const AccessoryTerms& before, const AccessoryTerms& after, const AccessoryOptions& o) {
   if (after.strength < o.min_strength) return false;
   if (before.value <= 0.0) return after.value > 0.0;
@@ -189,6 +202,8 @@ bool worthAdding(const AccessoryTerms& before, const AccessoryTerms& after, cons
 struct FillOutcome {
   std::vector<AccessoryStep> fills;
   AccessoryTerms without;
+  AccessoryStop stop = AccessoryStop::MaxLights;
+  AccessoryStep rejected{{}, {0.0, 0.0, -1.0}};
   std::vector<double> ill_after;  // per element, after the fills (normalised)
 };
 
@@ -243,7 +258,11 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
       }
       return step;
     });
-    if (!worthAdding(current, best.terms, options)) break;
+    if (!worthAdding(current, best.terms, options)) {
+      out.stop = best.terms.strength < options.min_strength ? AccessoryStop::Strength : AccessoryStop::Gain;
+      out.rejected = best;
+      break;
+    }
     const std::vector<float> ill = source(best.light.direction);
     const double I = best.light.intensity / key_intensity;
     for (std::size_t i = 0; i < n; ++i) fill_sum[i] += I * ill[i];
@@ -544,6 +563,8 @@ AccessoryResult planAccessoryLights(const ViewContext& view, const Light& key, s
   }, grid, options, key_intensity);
   result.fills = fills.fills;
   result.fill_without = fills.without;
+  result.fill_stop = fills.stop;
+  result.fill_rejected = fills.rejected;
   result.fill_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
   const auto t1 = Clock::now();
@@ -584,29 +605,30 @@ AccessoryResult planAccessoryLightsSimplified(const ViewContext& view, const Bas
 
   // Per pixel and basis: visibility-weighted Ill; per pixel: its visibility (opacity).
   const auto t0 = Clock::now();
-  std::array<std::vector<float>, 8> pixel_ill;
-  for (auto& v : pixel_ill) v.assign(pixels, 0.0f);
+  const int K = basis.count;
+  std::array<std::vector<float>, kMaxBasisCount> pixel_ill;
+  for (int b = 0; b < K; ++b) pixel_ill[b].assign(pixels, 0.0f);
   std::vector<std::uint32_t> foreground;
   FillProblem fp;
   for (std::size_t p = 0; p < pixels; ++p) {
     const PixelComposite& px = view.samples.pixels[p];
     double vis = 0.0;
-    std::array<double, 8> sum{};
+    std::array<double, kMaxBasisCount> sum{};
     for (std::uint32_t k = px.first_sample; k < px.first_sample + px.sample_count; ++k) {
       const float v = view.samples.samples[k].visibility;
       vis += v;
-      for (int b = 0; b < 8; ++b) sum[b] += static_cast<double>(v) * basis.ill[b][k];
+      for (int b = 0; b < K; ++b) sum[b] += static_cast<double>(v) * basis.ill[b][k];
     }
     if (vis <= 0.0) continue;
     foreground.push_back(static_cast<std::uint32_t>(p));
     fp.vis.push_back(static_cast<float>(vis));
-    for (int b = 0; b < 8; ++b) pixel_ill[b][p] = static_cast<float>(sum[b] / vis);
+    for (int b = 0; b < K; ++b) pixel_ill[b][p] = static_cast<float>(sum[b] / vis);
   }
   const std::size_t n = foreground.size();
   auto interpolate = [&](LonLat d) {
-    const BasisWeights beta = basisWeights(d);
+    const BasisWeights beta = basisWeights(d, basis.layout);
     std::vector<float> out(n, 0.0f);
-    for (int b = 0; b < 8; ++b) {
+    for (int b = 0; b < K; ++b) {
       if (beta.w[b] == 0.0f) continue;
       for (std::size_t i = 0; i < n; ++i) out[i] += beta.w[b] * pixel_ill[b][foreground[i]];
     }
@@ -616,6 +638,8 @@ AccessoryResult planAccessoryLightsSimplified(const ViewContext& view, const Bas
   const FillOutcome fills = planFills(fp, interpolate, grid, options, key_intensity);
   result.fills = fills.fills;
   result.fill_without = fills.without;
+  result.fill_stop = fills.stop;
+  result.fill_rejected = fills.rejected;
   result.fill_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
   // The normal table: bins of the eye-frame normal, each with the weights of Eqs. 15 and

@@ -105,14 +105,14 @@ LightingModel frameModel(const SceneData& data) {
 std::string sliceKey(const SceneData& data, const AnimationSettings& s) {
   Fingerprint f;
   f.add(std::string("keylight-slice-v1")).add(kKeyObjectiveRevision).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
-  f.add(s.key_n).add(s.view_size);
+  f.add(s.key_n).add(s.view_size).add(static_cast<int>(s.basis_layout));
   return hex(f.value());
 }
 
 std::string accessoryKey(const SceneData& data, const AnimationSettings& s, const Light& key) {
   Fingerprint f;
   f.add(std::string("keylight-accessory-v2")).add(kKeyObjectiveRevision).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
-  f.add(s.accessory_n).add(s.view_size).add(key.direction.lon).add(key.direction.lat).add(key.intensity);
+  f.add(s.accessory_n).add(s.view_size).add(static_cast<int>(s.basis_layout)).add(key.direction.lon).add(key.direction.lat).add(key.intensity);
   return hex(f.value());
 }
 
@@ -235,7 +235,7 @@ KeySlice keyLightSlice(const SceneData& data, const Camera& camera, const Animat
   const ViewContext view = frameView(data, camera, s);
   const LightingModel model = frameModel(data);
   BasisIlluminance basis;
-  if (s.mode == SearchMode::Simplified) basis = basisIlluminance(view, model);
+  if (s.mode == SearchMode::Simplified) basis = basisIlluminance(view, model, s.basis_layout);
   return searchKeyLight(view, model, keyLightGrid(s.key_n), objectiveOptions(s), s.mode, {},
                         s.mode == SearchMode::Simplified ? &basis : nullptr);
 }
@@ -360,7 +360,7 @@ AccessoryResult fitAccessoryLights(const SceneData& data, const Camera& camera, 
   options.local = objectiveOptions(s).local;
   const SphericalGrid grid = accessoryLightGrid(s.accessory_n);
   if (s.mode == SearchMode::Simplified) {
-    const BasisIlluminance basis = basisIlluminance(view, model);
+    const BasisIlluminance basis = basisIlluminance(view, model, s.basis_layout);
     return planAccessoryLightsSimplified(view, basis, key, grid, options);
   }
   const IlluminanceSource illuminance = [&](LonLat direction) {

@@ -24,9 +24,33 @@ std::vector<float> accurateIlluminance(const ViewContext& view, const LightingMo
   return sampleIlluminance(view.samples, lv, model.lookup_offset_cells);
 }
 
-BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model) {
+int basisCount(BasisLayout layout) { return layout == BasisLayout::TwoRings ? 13 : 8; }
+
+const char* basisLayoutName(BasisLayout layout) {
+  return layout == BasisLayout::TwoRings ? "two-rings" : "paper-mean";
+}
+
+BasisLayout basisLayoutFromName(const std::string& name) {
+  if (name == "paper-mean") return BasisLayout::PaperMean;
+  if (name == "two-rings") return BasisLayout::TwoRings;
+  throw std::invalid_argument("unknown basis layout \"" + name + "\" (paper-mean, two-rings)");
+}
+
+std::vector<std::vector<LonLat>> basisDirections(BasisLayout layout) {
+  std::vector<std::vector<LonLat>> d = {{{0.0, 0.0}}};
+  for (int k = 0; k < 6; ++k) d.push_back({{k * kPi / 3.0, kPi / 6.0}});
+  if (layout == BasisLayout::TwoRings) {
+    for (int k = 0; k < 6; ++k) d.push_back({{k * kPi / 3.0, kPi / 3.0}});
+  } else {
+    d.emplace_back();
+    for (int k = 0; k < 6; ++k) d.back().push_back({k * kPi / 3.0, kPi / 3.0});
+  }
+  return d;
+}
+
+BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model, BasisLayout layout) {
   if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  // 13 directions: pole, six at pi/6, six at pi/3.
+  // 13 light volumes: pole, six at pi/6, six at pi/3 (both layouts).
   std::vector<LonLat> directions = {{0.0, 0.0}};
   for (int k = 0; k < 6; ++k) directions.push_back({k * kPi / 3.0, kPi / 6.0});
   for (int k = 0; k < 6; ++k) directions.push_back({k * kPi / 3.0, kPi / 3.0});
@@ -35,6 +59,12 @@ BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& 
     ill[i] = sampleIlluminance(view.samples, buildFor(view, model, directions[i]), model.lookup_offset_cells);
   });
   BasisIlluminance basis;
+  basis.layout = layout;
+  basis.count = basisCount(layout);
+  if (layout == BasisLayout::TwoRings) {
+    for (int i = 0; i < 13; ++i) basis.ill[i] = std::move(ill[i]);
+    return basis;
+  }
   for (int i = 0; i < 7; ++i) basis.ill[i] = std::move(ill[i]);
   basis.ill[7].assign(view.samples.samples.size(), 0.0f);
   for (int i = 7; i < 13; ++i)
@@ -42,34 +72,43 @@ BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& 
   return basis;
 }
 
-BasisWeights basisWeights(LonLat direction) {
+BasisWeights basisWeights(LonLat direction, BasisLayout layout) {
   BasisWeights b;
   const double lat = std::max(0.0, direction.lat);
-  // Longitude position on the ring of six: between ring nodes k0 and k0 + 1.
+  // Longitude position on a ring of six: between ring nodes k0 and k0 + 1.
   double u = std::fmod(direction.lon / (kPi / 3.0), 6.0);
   if (u < 0.0) u += 6.0;
   const int k0 = static_cast<int>(std::floor(u)) % 6, k1 = (k0 + 1) % 6;
   const float f = static_cast<float>(u - std::floor(u));
+  // The outer basis at weight t: the mean, or the pi/3 ring's two neighbours.
+  auto outer = [&](float t) {
+    if (layout == BasisLayout::TwoRings) {
+      b.w[7 + k0] += t * (1.0f - f);
+      b.w[7 + k1] += t * f;
+    } else {
+      b.w[7] = t;
+    }
+  };
   if (lat >= kPi / 3.0) {
-    b.w[7] = 1.0f;
+    outer(1.0f);
   } else if (lat <= kPi / 6.0) {
     const float t = static_cast<float>(lat / (kPi / 6.0));  // 0 at the pole
     b.w[0] = 1.0f - t;
     b.w[1 + k0] += t * (1.0f - f);
     b.w[1 + k1] += t * f;
   } else {
-    const float t = static_cast<float>((lat - kPi / 6.0) / (kPi / 6.0));  // 0 on the ring
+    const float t = static_cast<float>((lat - kPi / 6.0) / (kPi / 6.0));  // 0 on the pi/6 ring
     b.w[1 + k0] += (1.0f - t) * (1.0f - f);
     b.w[1 + k1] += (1.0f - t) * f;
-    b.w[7] = t;
+    outer(t);
   }
   return b;
 }
 
 std::vector<float> interpolatedIlluminance(const BasisIlluminance& basis, LonLat direction) {
-  const BasisWeights b = basisWeights(direction);
+  const BasisWeights b = basisWeights(direction, basis.layout);
   std::vector<float> out(basis.ill[0].size(), 0.0f);
-  for (int k = 0; k < 8; ++k) {
+  for (int k = 0; k < basis.count; ++k) {
     if (b.w[k] == 0.0f) continue;
     const float w = b.w[k];
     const std::vector<float>& src = basis.ill[k];

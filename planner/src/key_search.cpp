@@ -25,19 +25,21 @@ namespace {
 // simplified mode the basis weights (the only ways evaluate() sees the direction).
 // Nodes with equal keys get equal terms, so one evaluation serves them all: the key
 // grid's pole row is lon_count copies of the headlight (spherical_grid.h).
-using NodeKey = std::array<std::uint64_t, 7>;
+using NodeKey = std::array<std::uint64_t, 3 + (kMaxBasisCount + 1) / 2>;
 
-NodeKey nodeKey(const SphericalGrid& grid, int i, SearchMode mode) {
+NodeKey nodeKey(const SphericalGrid& grid, int i, SearchMode mode, BasisLayout layout) {
   NodeKey key{};
   const glm::dvec3 e = grid.eyeVector(i);
   key[0] = std::bit_cast<std::uint64_t>(e.x);
   key[1] = std::bit_cast<std::uint64_t>(e.y);
   key[2] = std::bit_cast<std::uint64_t>(e.z);
   if (mode == SearchMode::Simplified) {
-    const BasisWeights beta = basisWeights(grid.node(i));
-    for (int k = 0; k < 8; k += 2)
-      key[3 + k / 2] = (static_cast<std::uint64_t>(std::bit_cast<std::uint32_t>(beta.w[k])) << 32) |
-                       std::bit_cast<std::uint32_t>(beta.w[k + 1]);
+    const BasisWeights beta = basisWeights(grid.node(i), layout);
+    for (int k = 0; k < kMaxBasisCount; k += 2) {
+      const std::uint32_t hi = std::bit_cast<std::uint32_t>(beta.w[k]);
+      const std::uint32_t lo = k + 1 < kMaxBasisCount ? std::bit_cast<std::uint32_t>(beta.w[k + 1]) : 0u;
+      key[3 + k / 2] = (static_cast<std::uint64_t>(hi) << 32) | lo;
+    }
   }
   return key;
 }
@@ -54,7 +56,9 @@ class NodeEvaluator {
       : view_(view), model_(model), grid_(grid), options_(options), mode_(mode), progress_(progress), slice_(slice) {
     if (mode == SearchMode::Simplified) {
       if (!prebuilt_basis) own_basis_ = basisIlluminance(view, model);
-      simplified_.emplace(view, prebuilt_basis ? *prebuilt_basis : own_basis_, options, settings.simplified);
+      const BasisIlluminance& basis = prebuilt_basis ? *prebuilt_basis : own_basis_;
+      layout_ = basis.layout;
+      simplified_.emplace(view, basis, options, settings.simplified);
     }
   }
 
@@ -66,7 +70,7 @@ class NodeEvaluator {
     std::vector<std::pair<int, int>> copies;  // (node, node it copies)
     for (const int i : nodes) {
       if (done(i) || queued_.count(i)) continue;
-      const auto [it, inserted] = first_.emplace(nodeKey(grid_, i, mode_), i);
+      const auto [it, inserted] = first_.emplace(nodeKey(grid_, i, mode_, layout_), i);
       if (inserted) unique.push_back(i);
       else copies.emplace_back(i, it->second);
       queued_.insert(i);
@@ -103,6 +107,7 @@ class NodeEvaluator {
   const ProgressCallback& progress_;
   KeySlice& slice_;
   BasisIlluminance own_basis_;
+  BasisLayout layout_ = BasisLayout::PaperMean;
   std::optional<SimplifiedEvaluator> simplified_;
   std::map<NodeKey, int> first_;  // direction -> the node that holds its evaluation
   std::set<int> queued_;

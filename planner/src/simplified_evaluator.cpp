@@ -156,16 +156,6 @@ bool haveAvx512() {
 #endif
 }
 
-// The eye-frame direction each basis stands for, for its diffuse ratio; the mean basis
-// averages the ratios of its six directions.
-std::vector<std::vector<LonLat>> basisDirections() {
-  std::vector<std::vector<LonLat>> d(8);
-  d[0] = {{0.0, 0.0}};
-  for (int k = 0; k < 6; ++k) d[1 + k] = {{k * kPi / 3.0, kPi / 6.0}};
-  for (int k = 0; k < 6; ++k) d[7].push_back({k * kPi / 3.0, kPi / 3.0});
-  return d;
-}
-
 float ratioOf(const ViewSample& s, const glm::vec3& l) {
   return glm::dot(s.normal, s.normal) > 0.0f ? std::max(0.0f, glm::dot(s.normal, l)) : 1.0f;
 }
@@ -188,9 +178,14 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   const ViewContext& view = *view_;
   const ViewSamples& vs = view.samples;
   pixels_ = view.width * view.height;
-  const auto dirs = basisDirections();
-  std::array<std::vector<glm::vec3>, 8> to_light;
-  for (int k = 0; k < 8; ++k)
+  layout_ = basis.layout;
+  basis_count_ = basis.count;
+  const int K = basis_count_;
+  // The diffuse ratio each basis stands for: its direction's, or for the mean basis the
+  // mean of its six directions' ratios.
+  const auto dirs = basisDirections(layout_);
+  std::array<std::vector<glm::vec3>, kMaxBasisCount> to_light;
+  for (int k = 0; k < K; ++k)
     for (const LonLat& d : dirs[k]) to_light[k].push_back(glm::vec3(worldFromEye(view.frame, eyeVectorFromLonLat(d))));
   auto basisRatio = [&](const ViewSample& s, int k) {
     float r = 0.0f;
@@ -198,7 +193,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     return r / static_cast<float>(to_light[k].size());
   };
 
-  for (int k = 0; k < 8; ++k) {
+  for (int k = 0; k < K; ++k) {
     pixel_ill_[k].assign(pixels_, 0.0f);
     pixel_luminance_[k].assign(pixels_, 0.0f);
   }
@@ -206,7 +201,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   surface_world_.assign(pixels_, glm::vec3(0.0f));
   depth_buffer_.assign(pixels_, std::numeric_limits<float>::infinity());
   const int S = settings.normal_table_size;
-  std::vector<std::array<double, 8>> table(static_cast<std::size_t>(S) * S, std::array<double, 8>{});
+  std::vector<std::array<double, kMaxBasisCount>> table(static_cast<std::size_t>(S) * S, std::array<double, kMaxBasisCount>{});
   std::vector<glm::dvec3> table_normal(table.size(), glm::dvec3(0.0));
 
   for (int p = 0; p < pixels_; ++p) {
@@ -218,16 +213,16 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
       depth_buffer_[p] = px.depth;
     }
     double vis_sum = 0.0;
-    std::array<double, 8> ill_sum{}, lum{};
+    std::array<double, kMaxBasisCount> ill_sum{}, lum{};
     for (std::uint32_t i = px.first_sample; i < px.first_sample + px.sample_count; ++i) {
       const ViewSample& s = vs.samples[i];
       vis_sum += s.visibility;
-      for (int k = 0; k < 8; ++k) {
+      for (int k = 0; k < K; ++k) {
         ill_sum[k] += static_cast<double>(s.visibility) * basis.ill[k][i];
         lum[k] += static_cast<double>(s.visibility) * basis.ill[k][i] * basisRatio(s, k);  // Eq. 1
       }
     }
-    for (int k = 0; k < 8; ++k) {
+    for (int k = 0; k < K; ++k) {
       pixel_ill_[k][p] = vis_sum > 0.0 ? static_cast<float>(ill_sum[k] / vis_sum) : 0.0f;
       pixel_luminance_[k][p] = static_cast<float>(lum[k]);
     }
@@ -241,7 +236,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
       const int ip = std::min(S - 1, static_cast<int>((phi + kPi) / (2.0 * kPi) * S));
       const std::size_t b = static_cast<std::size_t>(it) * S + ip;
       table_normal[b] += static_cast<double>(s.visibility) * glm::dvec3(s.normal);
-      for (int k = 0; k < 8; ++k) {
+      for (int k = 0; k < K; ++k) {
         const double dl = options_.jnd == JndReading::PerPixel
                               ? justNoticeableDifference(perceivedLuminance8(lum[k]))
                               : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * basisRatio(s, k)));
@@ -262,7 +257,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     for (std::uint32_t i = px.first_sample; i < static_cast<std::uint32_t>(surface); ++i) {
       if (options_.aerial_translucent_only && !view.translucent[i]) continue;
       const ViewSample& s = vs.samples[i];
-      for (int k = 0; k < 8; ++k) a.veil[k] += s.visibility * basis.ill[k][i] * basisRatio(s, k);
+      for (int k = 0; k < K; ++k) a.veil[k] += s.visibility * basis.ill[k][i] * basisRatio(s, k);
       transmittance *= 1.0 - s.alpha;
       const glm::dvec3 m = material(s);
       mean += static_cast<double>(s.visibility) * m;
@@ -282,7 +277,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     a.weight = 1.0 / (var.x + var.y + var.z + 1e-3);
     a.transmittance = transmittance;
     a.surface_normal = s.normal;
-    for (int k = 0; k < 8; ++k) a.surface_ill[k] = basis.ill[k][surface];
+    for (int k = 0; k < K; ++k) a.surface_ill[k] = basis.ill[k][surface];
     aerial_.push_back(a);
   }
   // Image gradients of each basis Ill image: central differences where both neighbours
@@ -290,7 +285,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   {
     const int W = view.width, H = view.height;
     auto fg = [&](int x, int y) { return view.inImage(x, y) && view.surface_sample[y * W + x] >= 0; };
-    for (int k = 0; k < 8; ++k) {
+    for (int k = 0; k < K; ++k) {
       grad_x_[k].assign(pixels_, 0.0f);
       grad_y_[k].assign(pixels_, 0.0f);
       const std::vector<float>& ill = pixel_ill_[k];
@@ -316,7 +311,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     bin_nx_.push_back(static_cast<float>(ne.x));
     bin_ny_.push_back(static_cast<float>(ne.y));
     bin_nz_.push_back(static_cast<float>(ne.z));
-    for (int k = 0; k < 8; ++k) bin_sum_[k].push_back(static_cast<float>(table[b][k]));
+    for (int k = 0; k < K; ++k) bin_sum_[k].push_back(static_cast<float>(table[b][k]));
   }
   prepareShadow();
 }
@@ -324,11 +319,12 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
 void SimplifiedEvaluator::prepareShadow() {
   const ViewContext& view = *view_;
   const int W = view.width, H = view.height;
+  const int K = basis_count_;
   const double voxel = view.volume->minSpacing();
   for (int p = 0; p < pixels_; ++p) {
     if (view.surface_sample[p] < 0) continue;
     fg_pixel_.push_back(p);
-    for (int k = 0; k < 8; ++k) {
+    for (int k = 0; k < K; ++k) {
       fg_grad_x_[k].push_back(grad_x_[k][p]);
       fg_grad_y_[k].push_back(grad_y_[k][p]);
       fg_luminance_[k].push_back(pixel_luminance_[k][p]);
@@ -379,7 +375,7 @@ double SimplifiedEvaluator::localTerm(const BasisWeights& beta, const int* used,
       const float w = std::sqrt(std::max(0.0f, 1.0f - c * c) * nz * nz + a * a);
       wb[b] = (!gate || c > 0.0f) ? w : 0.0f;
     }
-    float total[8] = {};
+    float total[kMaxBasisCount] = {};
     int j = 0;
     for (; j + 3 <= n_used; j += 3) {
       const float *s0 = bin_sum_[used[j]].data(), *s1 = bin_sum_[used[j + 1]].data(), *s2 = bin_sum_[used[j + 2]].data();
@@ -445,9 +441,9 @@ double SimplifiedEvaluator::aerialTerm(const BasisWeights& beta, const int* used
 
 KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
   const ViewContext& view = *view_;
-  const BasisWeights beta = basisWeights(direction);
-  int used[8], n_used = 0;
-  for (int k = 0; k < 8; ++k)
+  const BasisWeights beta = basisWeights(direction, layout_);
+  int used[kMaxBasisCount], n_used = 0;
+  for (int k = 0; k < basis_count_; ++k)
     if (beta.w[k] != 0.0f) used[n_used++] = k;
   const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(direction));
   KeyLightTerms t;
@@ -545,9 +541,9 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
 // The evaluation as it was before the speed-ups (the reference; see the header).
 KeyLightTerms SimplifiedEvaluator::evaluateReference(LonLat direction) const {
   const ViewContext& view = *view_;
-  const BasisWeights beta = basisWeights(direction);
-  int used[8], n_used = 0;
-  for (int k = 0; k < 8; ++k)
+  const BasisWeights beta = basisWeights(direction, layout_);
+  int used[kMaxBasisCount], n_used = 0;
+  for (int k = 0; k < basis_count_; ++k)
     if (beta.w[k] != 0.0f) used[n_used++] = k;
   const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(direction));
   KeyLightTerms t;

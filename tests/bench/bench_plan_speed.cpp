@@ -4,6 +4,7 @@
 
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
+#include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/simplified_evaluator.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
@@ -73,7 +74,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Keylight planning speed (Table 1)"};
   std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
   std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain"};
-  int repeats = 3, threads = 2, key_n = 7, accessory_n = 5, view_size = 128, image = 512;
+  int repeats = 3, threads = 2, key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, view_size = 128, image = 512;
   int coarse_n = 4;  // keylight plan's default key search (0: every node)
   app.add_option("--data", data_dir);
   app.add_option("--volumes", names)->delimiter(',');

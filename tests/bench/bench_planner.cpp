@@ -146,7 +146,15 @@ nlohmann::json rigJson(const Light& key, const AccessoryResult& acc) {
   for (const auto& d : acc.details)
     details.push_back({{"dir", lonLatJson(d.light.direction)}, {"intensity", d.light.intensity},
                        {"S", d.terms.strength}, {"P", d.terms.perceptibility}, {"C", d.terms.value}});
-  return {{"key", lonLatJson(key.direction)}, {"fills", fills}, {"details", details}};
+  const auto& rj = acc.fill_rejected;
+  nlohmann::json rejected = nullptr;
+  if (rj.terms.value >= 0.0)
+    rejected = {{"dir", lonLatJson(rj.light.direction)}, {"intensity", rj.light.intensity},
+                {"S", rj.terms.strength}, {"P", rj.terms.perceptibility}, {"C", rj.terms.value}};
+  return {{"key", lonLatJson(key.direction)}, {"fills", fills}, {"details", details},
+          {"fill_without", {{"S", acc.fill_without.strength}, {"P", acc.fill_without.perceptibility},
+                            {"C", acc.fill_without.value}}},
+          {"fill_stop", accessoryStopName(acc.fill_stop)}, {"fill_rejected", rejected}};
 }
 
 // The contact sheets, from the full-size renders in `out` (see the header comment). Every
@@ -196,6 +204,79 @@ struct Plan {
   double total() const { return basis_s + key_s + accessories.fill_seconds + accessories.detail_seconds; }
 };
 
+// --accurate-cache: the accurate side (its slice with every term, its accessories, its
+// times) of one volume and setting, so that a second run with another simplified setting
+// (e.g. --basis) does not repeat the minutes of accurate search. `tag` names everything
+// the accurate side depends on; a file with another tag is recomputed.
+nlohmann::json stepsJson(const std::vector<AccessoryStep>& steps) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& s : steps)
+    a.push_back({{"lon", s.light.direction.lon}, {"lat", s.light.direction.lat}, {"intensity", s.light.intensity},
+                 {"role", lightRoleName(s.light.role)}, {"S", s.terms.strength}, {"P", s.terms.perceptibility},
+                 {"C", s.terms.value}});
+  return a;
+}
+std::vector<AccessoryStep> stepsFromJson(const nlohmann::json& a) {
+  std::vector<AccessoryStep> steps;
+  for (const auto& s : a)
+    steps.push_back({Light{{s["lon"].get<double>(), s["lat"].get<double>()}, s["intensity"].get<double>(),
+                           lightRoleFromName(s["role"].get<std::string>())},
+                     {s["S"].get<double>(), s["P"].get<double>(), s["C"].get<double>()}});
+  return steps;
+}
+nlohmann::json termsJson(const AccessoryTerms& t) { return {t.strength, t.perceptibility, t.value}; }
+AccessoryTerms termsFromJson(const nlohmann::json& j) { return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()}; }
+
+void writeAccurateCache(const fs::path& file, const std::string& tag, const Plan& p) {
+  nlohmann::json terms = nlohmann::json::array();
+  for (const auto& t : p.slice.terms) terms.push_back({t.local, t.shadow, t.aerial, t.key, t.shadow_pairs, t.aerial_pixels});
+  const AccessoryResult& a = p.accessories;
+  const nlohmann::json j = {
+      {"tag", tag}, {"best", p.slice.best}, {"value", p.slice.value}, {"terms", terms},
+      {"evaluations", p.slice.evaluations}, {"key_s", p.key_s}, {"fills", stepsJson(a.fills)},
+      {"details", stepsJson(a.details)}, {"fill_without", termsJson(a.fill_without)},
+      {"detail_without", termsJson(a.detail_without)}, {"fill_stop", static_cast<int>(a.fill_stop)},
+      {"fill_rejected", stepsJson(a.fill_rejected.terms.value >= 0.0 ? std::vector<AccessoryStep>{a.fill_rejected}
+                                                                     : std::vector<AccessoryStep>{})},
+      {"fill_seconds", a.fill_seconds}, {"detail_seconds", a.detail_seconds}};
+  fs::create_directories(file.parent_path());
+  const fs::path tmp = file.string() + ".part";
+  std::ofstream(tmp) << j.dump() << "\n";
+  fs::rename(tmp, file);
+}
+
+bool readAccurateCache(const fs::path& file, const std::string& tag, const SphericalGrid& grid, Plan* p) {
+  std::ifstream in(file);
+  if (!in) return false;
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const std::exception&) {
+    return false;
+  }
+  if (j.value("tag", std::string()) != tag || j["value"].size() != static_cast<std::size_t>(grid.size())) return false;
+  p->slice.grid = grid;
+  p->slice.value = j["value"].get<std::vector<float>>();
+  p->slice.best = j["best"];
+  p->slice.evaluations = j["evaluations"];
+  p->slice.evaluated.assign(grid.size(), 1);
+  for (const auto& t : j["terms"])
+    p->slice.terms.push_back({t[0].get<double>(), t[1].get<double>(), t[2].get<double>(), t[3].get<double>(),
+                              t[4].get<int>(), t[5].get<int>()});
+  p->key_s = j["key_s"];
+  p->key = Light{grid.node(p->slice.best), 1.0, LightRole::Key};
+  AccessoryResult& a = p->accessories;
+  a.fills = stepsFromJson(j["fills"]);
+  a.details = stepsFromJson(j["details"]);
+  a.fill_without = termsFromJson(j["fill_without"]);
+  a.detail_without = termsFromJson(j["detail_without"]);
+  a.fill_stop = static_cast<AccessoryStop>(j["fill_stop"].get<int>());
+  const auto rejected = stepsFromJson(j["fill_rejected"]);
+  if (!rejected.empty()) a.fill_rejected = rejected[0];
+  a.fill_seconds = j["fill_seconds"], a.detail_seconds = j["detail_seconds"];
+  return true;
+}
+
 nlohmann::json timesJson(const Plan& p) {
   return {{"basis", p.basis_s}, {"key", p.key_s}, {"fill", p.accessories.fill_seconds},
           {"detail", p.accessories.detail_seconds}, {"total", p.total()}};
@@ -208,7 +289,7 @@ int run(int argc, char** argv) {
   std::string data_dir = dataDir();
   std::vector<std::string> names = {"neghip", "engine", "cthead", "boston_teapot",
                                     "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
-  int key_n = 7, accessory_n = 5, accurate_key_n = -1, accurate_accessory_n = -1, threads = 0;
+  int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, accurate_key_n = -1, accurate_accessory_n = -1, threads = 0;
   int view_size = 128, render_size = 512;
   std::string out_dir = "bench-out/planner", json_file, code_version;
   int sheet_cell = 200, overall_cell = 72, sheet_step = 4, overall_step = 6;  // PNGs < 150 KB
@@ -217,6 +298,8 @@ int run(int argc, char** argv) {
   // unless given.
   KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
   std::string caster_search, shadow_amount, fisher_guard;
+  std::string basis_layout = basisLayoutName(kDefaultBasisLayout);
+  std::string accurate_cache;
   const std::map<std::string, CasterSearch> caster_names = {{"volume", CasterSearch::VolumeMarch},
                                                             {"depth", CasterSearch::DepthBuffer}};
   const std::map<std::string, ShadowAmount> amount_names = {{"none", ShadowAmount::None},
@@ -229,10 +312,14 @@ int run(int argc, char** argv) {
   app.add_option("--accurate-key-n", accurate_key_n, "key grid of the accurate side (default --key-n)")->check(CLI::Range(1, 9));
   app.add_option("--accurate-accessory-n", accurate_accessory_n, "accessory grid of the accurate side (default --accessory-n)")
       ->check(CLI::Range(1, 8));
+  app.add_option("--basis", basis_layout, "simplified side's basis layout (global_effects.h)")
+      ->check(CLI::IsMember({"paper-mean", "two-rings"}));
   app.add_option("--view", view_size, "planner view size (pixels, square)");
   app.add_option("--render", render_size, "render size (pixels, square)");
   app.add_option("--threads", threads, "worker threads (0: all cores)");
   app.add_option("--out", out_dir, "output folder (renders, slices, sheets)");
+  app.add_option("--accurate-cache", accurate_cache,
+                 "folder of cached accurate sides (one JSON per volume and setting; computed when missing)");
   app.add_option("--code-version", code_version, "free text stored in every line (e.g. the git commit)");
   app.add_option("--json", json_file, "JSON lines file (default OUT/planner-accuracy.json)");
   app.add_option("--sheet-cell", sheet_cell, "cell size of the per-volume contact sheets (pixels)");
@@ -319,7 +406,7 @@ int run(int argc, char** argv) {
     Plan simp;
     {
       const auto a = Clock::now();
-      const BasisIlluminance basis = basisIlluminance(view, model);
+      const BasisIlluminance basis = basisIlluminance(view, model, basisLayoutFromName(basis_layout));
       const auto b = Clock::now();
       simp.basis_s = seconds(a, b);
       simp.slice = searchKeyLight(view, model, keyLightGrid(key_n), options, SearchMode::Simplified, {}, &basis);
@@ -334,7 +421,19 @@ int run(int argc, char** argv) {
 
     // Accurate planner: a light volume per candidate.
     Plan acc;
-    {
+    // Everything the accurate side depends on besides the code.
+    const std::string acc_tag = name + " acc_key_n " + std::to_string(accurate_key_n) + " acc_accessory_n " +
+                                std::to_string(accurate_accessory_n) + " view " + std::to_string(view_size) +
+                                " reading " + shadow_reading.dump() + " revision " + std::to_string(kKeyObjectiveRevision);
+    const fs::path acc_file = accurate_cache.empty()
+                                  ? fs::path()
+                                  : fs::path(accurate_cache) / (name + "_acc" + std::to_string(accurate_key_n) + "_" +
+                                                                std::to_string(accurate_accessory_n) + ".json");
+    const bool cached = !acc_file.empty() && readAccurateCache(acc_file, acc_tag, keyLightGrid(accurate_key_n), &acc);
+    if (cached) {
+      finishRig(acc);
+      std::fprintf(stderr, "%s: accurate side from %s\n", name.c_str(), acc_file.string().c_str());
+    } else {
       const auto a = Clock::now();
       std::atomic<long long> last{0};
       const ProgressCallback progress = [&](int done, int total) {
@@ -352,6 +451,7 @@ int run(int argc, char** argv) {
       acc.accessories = planAccessoryLights(view, acc.key, key_ill, source, accessoryLightGrid(accurate_accessory_n),
                                             accessory_options);
       finishRig(acc);
+      if (!acc_file.empty()) writeAccurateCache(acc_file, acc_tag, acc);
     }
     std::fprintf(stderr, "%s: accurate plan %.1f s (key %.1f s at %.1f, %.1f; fill %.1f s, detail %.1f s)\n", name.c_str(),
                  acc.total(), acc.key_s, acc.key.direction.lon * kDeg, acc.key.direction.lat * kDeg,
@@ -439,7 +539,7 @@ int run(int argc, char** argv) {
                       {"accurate_accessory_n", accurate_accessory_n}, {"view", view_size}, {"render", render_size},
                       {"light_volume", 128}, {"aperture_deg", 60}, {"lookup_offset_cells", 2},
                       {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
-                      {"threads", threads}, {"shadow_reading", shadow_reading}}},
+                      {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout}}},
         {"samples", view.samples.samples.size()},
         {"foreground_pixels", std::count_if(view.surface_sample.begin(), view.surface_sample.end(),
                                             [](int s) { return s >= 0; })},

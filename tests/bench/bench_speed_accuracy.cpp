@@ -4,7 +4,7 @@
 // volume per candidate, sections 4.1-4.3) at its finest setting affordable here: key grid
 // n = 7, accessory grid n = 5, light volumes 128^3, cone aperture 60 deg, planner image
 // 128^2. Then each setting of the simplified planner (section 5), one parameter at a time
-// from the defaults (key n 7, accessory n 5, light volume 128, normal table 64, image 128,
+// from the defaults (key n 7, accessory n 4, light volume 128, normal table 64, image 128,
 // aperture 60 deg), the accurate key search at coarser grids, and the shortcuts of issue 5
 // (coarse-to-fine key search, light-volume resolution from the scene) are planned and
 // compared with the reference:
@@ -77,12 +77,13 @@ struct Setting {
   std::string series;  // the parameter varied ("default" for the defaults)
   double value = 0.0;  // its value
   bool accurate = false;       // accurate key search (accessories: simplified, see below)
-  int key_n = 7, accessory_n = 5, light_volume = 128, normal_table = 64, view = 128;
+  int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, light_volume = 128, normal_table = 64, view = 128;
   double aperture_deg = 60.0;
   // Coarse-to-fine key search from the coarse grid pi/2^coarse_n (0: exhaustive). The
   // planner's default since this chart showed it on the front (docs/speed-accuracy.md).
   int coarse_n = 4;
   bool light_volume_from_scene = false;  // scene_budget.h, at most 256
+  BasisLayout basis = kDefaultBasisLayout;  // series "basis": 0 paper-mean, 1 two-rings
   bool isDefault() const { return series == "default"; }
 };
 
@@ -102,7 +103,11 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
   // The key grid's n with the default coarse-to-fine search (exhaustive at n = 4, where
   // the coarse grid would be the grid itself).
   for (int n : {4, 5, 6, 8}) add("key_n", n, [&](Setting& s) { s.key_n = n, s.coarse_n = n > 4 ? 4 : 0; });
-  for (int n : {4, 6, 7}) add("accessory_n", n, [&](Setting& s) { s.accessory_n = n; });
+  const Setting base;
+  for (int n : {4, 5, 6, 7})
+    if (n != base.accessory_n) add("accessory_n", n, [&](Setting& s) { s.accessory_n = n; });
+  for (const BasisLayout b : {BasisLayout::PaperMean, BasisLayout::TwoRings})
+    if (b != base.basis) add("basis", b == BasisLayout::TwoRings ? 1 : 0, [&](Setting& s) { s.basis = b; });
   for (int r : {32, 64, 256}) add("light_volume", r, [&](Setting& s) { s.light_volume = r; });
   for (int t : {32, 128}) add("normal_table", t, [&](Setting& s) { s.normal_table = t; });
   for (int v : {32, 64, 256}) add("view", v, [&](Setting& s) { s.view = v; });
@@ -137,6 +142,10 @@ struct Plan {
   Light key;
   double view_s = 0, basis_s = 0, key_s = 0, fill_s = 0, detail_s = 0;
   int key_evaluations = 0, light_volume = 0;
+  // Over the repeats of this setting: the fastest and slowest plan, and how many ran
+  // (the spread is the timing noise that the Pareto front allows for).
+  double total_min = 0, total_max = 0;
+  int repeats = 1;
   double total() const { return view_s + basis_s + key_s + fill_s + detail_s; }
 };
 
@@ -163,7 +172,7 @@ Plan planOnce(BenchScene& scene, const Setting& s) {
   const LightingModel model{&grid, s.aperture_deg / kDeg, 2.0};
   const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
   t = Clock::now();
-  const BasisIlluminance basis = basisIlluminance(view, model);
+  const BasisIlluminance basis = basisIlluminance(view, model, s.basis);
   p.basis_s = since(t);
   KeySearchSettings ks;
   ks.simplified.normal_table_size = s.normal_table;
@@ -246,7 +255,7 @@ struct Row {
 const char* kCsvHeader =
     "volume,azimuth,series,value,is_default,accurate,key_n,accessory_n,light_volume,normal_table,view,aperture_deg,"
     "coarse_n,plan_s,view_s,basis_s,key_s,fill_s,detail_s,key_evaluations,key_lon_deg,key_lat_deg,lights,"
-    "key_angle_deg,regret,mad,ssim";
+    "key_angle_deg,regret,mad,ssim,plan_s_min,plan_s_max,repeats";
 
 std::string csvLine(const Row& r) {
   const Setting& s = r.setting;
@@ -254,12 +263,12 @@ std::string csvLine(const Row& r) {
   char b[1024];
   std::snprintf(b, sizeof b,
                 "%s,%g,%s,%g,%d,%d,%d,%d,%d,%d,%d,%g,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%.3f,%.3f,%zu,%.3f,%.5f,%.4f,"
-                "%.5f",
+                "%.5f,%.4f,%.4f,%d",
                 r.volume.c_str(), r.azimuth, s.series.c_str(), s.value, s.isDefault() ? 1 : 0, s.accurate ? 1 : 0,
                 s.key_n, s.accessory_n, p.light_volume, s.normal_table, s.view, s.aperture_deg, s.coarse_n,
                 p.total(), p.view_s, p.basis_s, p.key_s, p.fill_s, p.detail_s, p.key_evaluations,
                 p.key.direction.lon * kDeg, p.key.direction.lat * kDeg, p.rig.size(), r.key_angle, r.regret, r.mad,
-                r.ssim);
+                r.ssim, p.total_min, p.total_max, p.repeats);
   return b;
 }
 
@@ -282,6 +291,11 @@ std::vector<Row> readCsv(const fs::path& file) {
     r.plan.view_s = std::stod(f[14]), r.plan.basis_s = std::stod(f[15]), r.plan.key_s = std::stod(f[16]);
     r.plan.fill_s = std::stod(f[17]), r.plan.detail_s = std::stod(f[18]);
     r.key_angle = std::stod(f[23]), r.regret = std::stod(f[24]), r.mad = std::stod(f[25]), r.ssim = std::stod(f[26]);
+    if (f.size() >= 30) {  // files of before the timing spread have one time per row
+      r.plan.total_min = std::stod(f[27]), r.plan.total_max = std::stod(f[28]), r.plan.repeats = std::stoi(f[29]);
+    } else {
+      r.plan.total_min = r.plan.total_max = r.plan.total();
+    }
     rows.push_back(r);
   }
   return rows;
@@ -318,6 +332,16 @@ double quantile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
 }
 
+// The timing noise of the sweep: the median over the rows that ran more than once of the
+// relative spread of their plan times, max / min - 1 (0 when no row repeated). Settings
+// whose plan times differ by less than this are not told apart by the front.
+double timingNoise(const std::vector<Row>& rows) {
+  std::vector<double> spread;
+  for (const Row& r : rows)
+    if (r.plan.repeats > 1 && r.plan.total_min > 0.0) spread.push_back(r.plan.total_max / r.plan.total_min - 1.0);
+  return spread.empty() ? 0.0 : median(spread);
+}
+
 // Per setting (series, value): the median (or q-quantile) over views of time and error.
 std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, double q) {
   std::map<std::pair<std::string, double>, std::pair<std::vector<double>, std::vector<double>>> by;
@@ -329,12 +353,18 @@ std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, doub
   std::vector<Point> out;
   for (const auto& [k, v] : by)
     out.push_back({k.first, k.second, median(v.first), quantile(v.second, q), k.first == "default", false});
-  // The Pareto front: no other point is as fast and as accurate, and better in one.
+  // The Pareto front, with the measured timing noise tau (timingNoise): a point is off the
+  // front when another is faster beyond the noise and no less accurate, or no slower
+  // beyond the noise and more accurate. With tau = 0 this is the usual front.
+  const double tau = timingNoise(rows);
   for (auto& p : out) {
     p.on_front = true;
-    for (const auto& o : out)
-      if (&o != &p && o.time <= p.time && o.error <= p.error && (o.time < p.time || o.error < p.error))
-        p.on_front = false;
+    for (const auto& o : out) {
+      if (&o == &p) continue;
+      const bool faster = o.time * (1.0 + tau) < p.time && o.error <= p.error;
+      const bool better = o.time <= p.time * (1.0 + tau) && o.error < p.error;
+      if (faster || better) p.on_front = false;
+    }
   }
   return out;
 }
@@ -449,8 +479,11 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
                            series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n";
     if (def && parameter) {
       Point d = *def;
-      d.value = series[k] == "key_n" ? 7 : series[k] == "accessory_n" ? 5 : series[k] == "light_volume" ? 128
-                : series[k] == "normal_table" ? 64 : series[k] == "view" ? 128 : 60;
+      const Setting base;
+      d.value = series[k] == "key_n" ? base.key_n : series[k] == "accessory_n" ? base.accessory_n
+                : series[k] == "light_volume" ? base.light_volume : series[k] == "normal_table" ? base.normal_table
+                : series[k] == "view" ? base.view
+                : series[k] == "basis" ? (base.basis == BasisLayout::TwoRings ? 1 : 0) : base.aperture_deg;
       s.push_back(d);
     }
     std::sort(s.begin(), s.end(), [](const Point& a, const Point& b) { return a.value < b.value; });
@@ -506,7 +539,9 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
   for (const Metric& m : metrics())
     for (const auto& [q, tag] : std::vector<std::pair<double, std::string>>{{0.5, ""}, {0.9, "_p90"}}) {
       const std::vector<Point> pts = aggregate(rows, m, q);
-      const std::string title = (q == 0.5 ? "median " : "90th percentile ") + m.id + " over views; " + subtitle;
+      char noise[64];
+      std::snprintf(noise, sizeof noise, "; front within %.0f %% timing noise", 100.0 * timingNoise(rows));
+      const std::string title = (q == 0.5 ? "median " : "90th percentile ") + m.id + " over views; " + subtitle + noise;
       const fs::path png = dir / (m.id + tag + ".png"), svg = dir / (m.id + tag + ".svg");
       cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, int(W), int(H));
       cairo_t* cr = cairo_create(s);
@@ -520,7 +555,8 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
       cairo_destroy(cr);
       cairo_surface_destroy(s);
       if (q == 0.5) {
-        std::fprintf(stderr, "%s (median over views): time s, error, on front\n", m.id.c_str());
+        std::fprintf(stderr, "%s (median over views): time s, error, on front (timing noise %.1f %%)\n", m.id.c_str(),
+                     100.0 * timingNoise(rows));
         for (const auto& p : pts)
           std::fprintf(stderr, "  %-24s %6g  %8.3f  %9.4f  %s\n", p.series.c_str(), p.value, p.time, p.error,
                        p.on_front ? "front" : "");
@@ -702,6 +738,9 @@ int main(int argc, char** argv) {
         r.volume = name, r.azimuth = azimuth, r.setting = s, r.plan = plans[i][mid];
         const double f = m / r.plan.total();
         r.plan.view_s *= f, r.plan.basis_s *= f, r.plan.key_s *= f, r.plan.fill_s *= f, r.plan.detail_s *= f;
+        r.plan.total_min = *std::min_element(totals.begin(), totals.end());
+        r.plan.total_max = *std::max_element(totals.begin(), totals.end());
+        r.plan.repeats = static_cast<int>(totals.size());
         r.key_angle = angleDeg(r.plan.key.direction, ref.rig[0].direction);
         r.regret = ref.best != 0.0 ? 1.0 - accurateKey(r.plan.key.direction) / ref.best : 0.0;
         const Picture pic = pictureOf(renderFrame(scene.cv, scene.grid(128), scene.camera, r.plan.rig, rs, lighting));

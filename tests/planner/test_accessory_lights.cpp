@@ -48,17 +48,27 @@ TEST(AccessoryLights, StopRulesStop) {
   AccessoryResult r = planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options);
   EXPECT_TRUE(r.fills.empty());
   EXPECT_TRUE(r.details.empty());
+  options.min_strength = -1.0;  // only the gain can stop the fill stage now
+  r = planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options);
+  EXPECT_TRUE(r.fills.empty());
+  EXPECT_EQ(r.fill_stop, AccessoryStop::Gain);
+  EXPECT_GE(r.fill_rejected.terms.value, 0.0);  // the candidate it turned down
   options = AccessoryOptions{};
   options.min_strength = 1.01;  // no correlation reaches it
   r = planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options);
   EXPECT_TRUE(r.fills.empty());
   EXPECT_TRUE(r.details.empty());
+  EXPECT_EQ(r.fill_stop, AccessoryStop::Strength);
+  EXPECT_LT(r.fill_rejected.terms.strength, 1.01);
   options = AccessoryOptions{};
   options.min_gain = -1.0;  // every candidate "gains": only the count limits stop it
+  options.min_strength = -1.0;
   options.max_fill_lights = 2;
   options.max_detail_lights = 1;
   r = planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options);
-  EXPECT_LE(r.fills.size(), 2u);
+  EXPECT_EQ(r.fills.size(), 2u);
+  EXPECT_EQ(r.fill_stop, AccessoryStop::MaxLights);
+  EXPECT_LT(r.fill_rejected.terms.value, 0.0);  // none turned down
   EXPECT_LE(r.details.size(), 1u);
 }
 

@@ -45,7 +45,7 @@ TEST(SphericalGrid, KeyLightGridHasThePapersNodeCount) {
 }
 
 TEST(SphericalGrid, AccessoryLightGridWrapsAndExcludesLonMax) {
-  const SphericalGrid grid = accessoryLightGrid();
+  const SphericalGrid grid = accessoryLightGrid(5);
   EXPECT_EQ(grid.lon_count, 64);
   EXPECT_EQ(grid.lat_count, 17);
   EXPECT_EQ(grid.size(), 64 * 17);
@@ -77,7 +77,7 @@ TEST(SphericalGrid, KeyGridCornerNodes) {
 }
 
 TEST(SphericalGrid, AccessoryGridCornerNodes) {
-  const SphericalGrid grid = accessoryLightGrid();
+  const SphericalGrid grid = accessoryLightGrid(5);
   const double step = kPi / 32.0;
   LonLat n = grid.node(0);
   EXPECT_DOUBLE_EQ(n.lon, -kPi);
@@ -90,7 +90,7 @@ TEST(SphericalGrid, AccessoryGridCornerNodes) {
 }
 
 TEST(SphericalGrid, IndexRoundTrip) {
-  for (const SphericalGrid& grid : {keyLightGrid(), accessoryLightGrid(), keyLightGrid(3)}) {
+  for (const SphericalGrid& grid : {keyLightGrid(), accessoryLightGrid(5), keyLightGrid(3)}) {
     for (int k = 0; k < grid.size(); ++k) {
       const int i = grid.lonIndex(k), j = grid.latIndex(k);
       ASSERT_EQ(grid.index(i, j), k);
@@ -136,7 +136,7 @@ TEST(SphericalGrid, MakeGridRejectsBadArguments) {
 TEST(SphericalGrid, PoleRowIsTheHeadlight) {
   // Every node of the latitude-0 row is the same direction, the vector toward the eye;
   // the grid keeps the row on purpose (NOTES.md "Coordinates").
-  for (const SphericalGrid& grid : {keyLightGrid(), accessoryLightGrid()})
+  for (const SphericalGrid& grid : {keyLightGrid(), accessoryLightGrid(5)})
     for (int i = 0; i < grid.lon_count; ++i) expectNear(grid.eyeVector(grid.index(i, 0)), {0.0, 0.0, 1.0});
 }
 
@@ -168,7 +168,7 @@ TEST(SphericalGrid, WorldVectorFollowsTheCameraFrame) {
   expectNear(frame.back, {1.0, 0.0, 0.0});
   expectNear(frame.up, {0.0, 0.0, 1.0});
 
-  const SphericalGrid grid = accessoryLightGrid();
+  const SphericalGrid grid = accessoryLightGrid(5);
   // Headlight: toward the eye.
   expectNear(grid.worldVector(grid.index(5, 0), frame), {1.0, 0.0, 0.0});
   // lon pi/2, lat pi/2: straight up in the image, i.e. the camera's view-up.
@@ -180,7 +180,7 @@ TEST(SphericalGrid, WorldVectorFollowsTheCameraFrame) {
 }
 
 TEST(SphericalGridBilinear, ExactAtNodes) {
-  for (const SphericalGrid& grid : {keyLightGrid(), accessoryLightGrid()}) {
+  for (const SphericalGrid& grid : {keyLightGrid(), accessoryLightGrid(5)}) {
     const std::vector<float> slice = randomSlice(grid, 7);
     for (int k = 0; k < grid.size(); ++k)
       ASSERT_EQ(grid.bilinear(slice, grid.node(k)), static_cast<double>(slice[k])) << k;
@@ -224,7 +224,7 @@ TEST(SphericalGridBilinear, ClampsLatitudeAndNonWrappingLongitude) {
 }
 
 TEST(SphericalGridBilinear, WrapsAroundOnTheAccessoryGrid) {
-  const SphericalGrid grid = accessoryLightGrid();
+  const SphericalGrid grid = accessoryLightGrid(5);
   const std::vector<float> slice = randomSlice(grid, 5);
   const double step = grid.step;
   for (int j : {0, 5, 16}) {

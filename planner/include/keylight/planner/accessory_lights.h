@@ -45,11 +45,20 @@ struct AccessoryStep {
   AccessoryTerms terms;
 };
 
+// Which rule ended an accessory stage: it placed its maximum number of lights, or its
+// best remaining candidate had S below min_strength, or gained less than min_gain.
+enum class AccessoryStop { MaxLights, Strength, Gain };
+const char* accessoryStopName(AccessoryStop stop);  // "max_lights", "strength", "gain"
+
 struct AccessoryResult {
   std::vector<AccessoryStep> fills;    // in the order they were added
   std::vector<AccessoryStep> details;
   AccessoryTerms fill_without;         // C_fill with the key light alone
   AccessoryTerms detail_without;       // C_detail with no detail light
+  // Why the fill stage stopped, and the candidate it turned down then (the best of the
+  // last round; none when it stopped at max_fill_lights): what says why a rig has no fill.
+  AccessoryStop fill_stop = AccessoryStop::MaxLights;
+  AccessoryStep fill_rejected{{}, {0.0, 0.0, -1.0}};
   double fill_seconds = 0.0, detail_seconds = 0.0;
 };
 

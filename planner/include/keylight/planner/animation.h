@@ -18,6 +18,7 @@
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/light_path.h>
+#include <keylight/planner/spherical_grid.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/scene.h>
@@ -51,8 +52,9 @@ struct AnimationSettings {
   bool relax_infeasible = false;
   SearchMode mode = SearchMode::Simplified;
   bool literal = false;  // the paper's objective read literally (KeyObjectiveOptions::literal)
-  int key_n = 7;
-  int accessory_n = 5;
+  int key_n = kDefaultKeyGridN;
+  int accessory_n = kDefaultAccessoryGridN;
+  BasisLayout basis_layout = kDefaultBasisLayout;  // simplified mode (global_effects.h)
   int view_size = 128;
   bool fit_accessories = true;
   // Model no more than the animation needs (issue 5, docs/animation.md "Slice spacing"):

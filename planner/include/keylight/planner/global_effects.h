@@ -8,6 +8,7 @@
 #include <keylight/render/light_volume.h>
 
 #include <array>
+#include <string>
 #include <vector>
 
 namespace keylight {
@@ -23,22 +24,50 @@ struct LightingModel {
 // Accurate: Ill of one world direction at every sample (one light volume).
 std::vector<float> accurateIlluminance(const ViewContext& view, const LightingModel& model, const glm::dvec3& to_light);
 
-// Section 5: the 8 basis directions in the eye frame (latitude 0; six at latitude pi/6,
-// longitudes k pi/3; and a "mean" standing for latitude pi/3 and beyond, the mean of six
-// light volumes at latitude pi/3, longitudes k pi/3): 13 light volumes in all.
+// Section 5: global effects of any direction interpolated from a few fixed ones. 13 light
+// volumes are rendered once per view: the pole (latitude 0), six at latitude pi/6 and six
+// at latitude pi/3 (longitudes k pi/3). Two ways to use them:
+//
+// - BasisLayout::PaperMean, the paper's 8 basis directions: the pole, the pi/6 ring, and
+//   a "mean" standing for latitude pi/3 and beyond, the mean of the six pi/3 volumes
+//   (section 5: "the shadows stay consistent when the latitude is between pi/3 and pi/2",
+//   Fig. 13).
+// - BasisLayout::TwoRings, 13 basis directions: the six pi/3 volumes kept apart, so that
+//   above pi/6 the interpolation still follows the longitude. It renders no more light
+//   volumes than the paper's layout; it keeps what the mean throws away, at the price of
+//   one more basis in each blend (4 instead of 3) and 13 tables instead of 8.
+//
+// docs/accuracy.md "Basis layout" measures the two against the accurate planner.
+enum class BasisLayout { PaperMean, TwoRings };
+inline constexpr BasisLayout kDefaultBasisLayout = BasisLayout::PaperMean;
+inline constexpr int kMaxBasisCount = 13;
+int basisCount(BasisLayout layout);  // 8 or 13
+const char* basisLayoutName(BasisLayout layout);  // "paper-mean", "two-rings"
+BasisLayout basisLayoutFromName(const std::string& name);  // throws std::invalid_argument
+
+// The eye-frame directions each basis stands for (one, or the six of the mean), in the
+// order of BasisIlluminance::ill.
+std::vector<std::vector<LonLat>> basisDirections(BasisLayout layout);
+
 struct BasisIlluminance {
-  // [0] pole, [1..6] ring at pi/6 (longitude (k - 1) pi/3), [7] mean of the pi/3 ring.
-  std::array<std::vector<float>, 8> ill;
+  BasisLayout layout = BasisLayout::PaperMean;
+  int count = 8;  // basisCount(layout); entries past it are empty
+  // PaperMean: [0] pole, [1..6] the pi/6 ring (longitude (k - 1) pi/3), [7] mean of the
+  // pi/3 ring. TwoRings: [0..6] as PaperMean, [7..12] the pi/3 ring (longitude (k - 7) pi/3).
+  std::array<std::vector<float>, kMaxBasisCount> ill;
 };
-BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model);
+BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model,
+                                  BasisLayout layout = kDefaultBasisLayout);
 
 // Bilinear interpolation in (latitude, longitude) between the basis directions: between
 // the pole and the pi/6 ring for latitude below pi/6 (linear in longitude between the two
-// ring neighbours), between the ring and the mean up to pi/3, the mean beyond.
+// ring neighbours), then up to pi/3 between the pi/6 ring and the mean (PaperMean) or the
+// pi/3 ring's two neighbours (TwoRings); beyond pi/3 the mean, or the pi/3 ring. The
+// weights are non-negative and sum to 1; at most 3 (PaperMean) or 4 (TwoRings) are non-zero.
 struct BasisWeights {
-  std::array<float, 8> w{};
+  std::array<float, kMaxBasisCount> w{};
 };
-BasisWeights basisWeights(LonLat direction);
+BasisWeights basisWeights(LonLat direction, BasisLayout layout);
 std::vector<float> interpolatedIlluminance(const BasisIlluminance& basis, LonLat direction);
 
 }  // namespace keylight

@@ -184,7 +184,8 @@ class SimplifiedEvaluator {
  public:
   SimplifiedEvaluator(const ViewContext& view, const LightingModel& model, const KeyObjectiveOptions& options,
                       const SimplifiedSettings& settings = {});
-  // Reuses an existing basis (13 light volumes) of the same view and model.
+  // Reuses an existing basis (13 light volumes) of the same view and model; its layout
+  // is the evaluator's.
   SimplifiedEvaluator(const ViewContext& view, const BasisIlluminance& basis, const KeyObjectiveOptions& options,
                       const SimplifiedSettings& settings = {});
 
@@ -209,22 +210,24 @@ class SimplifiedEvaluator {
 
   const ViewContext* view_;
   KeyObjectiveOptions options_;
+  BasisLayout layout_ = BasisLayout::PaperMean;
+  int basis_count_ = 8;
   int pixels_ = 0;
   // Per pixel and basis: visibility-weighted Ill, and Eq. 1 luminance under that basis.
-  std::array<std::vector<float>, 8> pixel_ill_;
-  std::array<std::vector<float>, 8> pixel_luminance_;
+  std::array<std::vector<float>, kMaxBasisCount> pixel_ill_;
+  std::array<std::vector<float>, kMaxBasisCount> pixel_luminance_;
   // Per pixel and basis: the image gradient of pixel_ill_ (foreground-aware).
-  std::array<std::vector<float>, 8> grad_x_, grad_y_;
+  std::array<std::vector<float>, kMaxBasisCount> grad_x_, grad_y_;
   // Normal table: occupied bins, structure of arrays for the vectorised loop: the bin's
   // mean normal in the eye frame, and per basis the sums of vis Ill_k / dL_k.
   std::vector<float> bin_nx_, bin_ny_, bin_nz_;
-  std::array<std::vector<float>, 8> bin_sum_;
+  std::array<std::vector<float>, kMaxBasisCount> bin_sum_;
   // Aerial pixels: fixed dep, weight, transmittance, surface normal; per basis the veil
   // and the surface's Ill.
   struct AerialPixel {
     double dep, weight, transmittance;
     glm::vec3 surface_normal;
-    std::array<float, 8> veil, surface_ill;
+    std::array<float, kMaxBasisCount> veil, surface_ill;
   };
   std::vector<AerialPixel> aerial_;
   // Per pixel: the surface sample in eye coordinates (right, up, depth), and the depth
@@ -235,7 +238,7 @@ class SimplifiedEvaluator {
   // The fast shadow path (evaluate()): the foreground pixels in scan order, with what
   // the march needs per pixel gathered contiguously (structure of arrays).
   std::vector<int> fg_pixel_;
-  std::array<std::vector<float>, 8> fg_grad_x_, fg_grad_y_, fg_luminance_;
+  std::array<std::vector<float>, kMaxBasisCount> fg_grad_x_, fg_grad_y_, fg_luminance_;
   std::vector<double> fg_step_;  // march step, world units
   std::vector<glm::dvec3> fg_eye_, fg_world_;
   // Early stop of the march (exact): per octant of the march's image-space direction, the

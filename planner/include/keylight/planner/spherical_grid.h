@@ -60,12 +60,20 @@ struct SphericalGrid {
 SphericalGrid makeGrid(double lon_min, double lon_max, double lat_min, double lat_max, int n,
                        bool lon_wraps);
 
+// The planner's default grids. The key grid is the paper's (section 5.3, n = 7). The
+// accessory grid is one step coarser than the paper's n = 5: on the speed-accuracy chart
+// (docs/speed-accuracy.md, 16 views) n = 4 renders the final rigs as close to the accurate
+// reference as n = 5 does (MAD per view better on 5, worse on 4, equal on 7) at about
+// 0.6x the plan time, so n = 5 is off the Pareto front and n = 4 on it.
+inline constexpr int kDefaultKeyGridN = 7;
+inline constexpr int kDefaultAccessoryGridN = 4;
+
 // Key light: lon [0, pi] (light from the right, top or left, never from below), lat
-// [0, pi/3]; 129 x 43 = 5547 nodes at the paper's n = 7 (section 5.3).
-SphericalGrid keyLightGrid(int n = 7);
+// [0, pi/3]; 129 x 43 = 5547 nodes at n = 7.
+SphericalGrid keyLightGrid(int n = kDefaultKeyGridN);
 // Accessory (fill, detail) lights: lon [-pi, pi) wrapping, lat [0, pi/2]; 64 x 17 nodes
-// at the paper's n = 5 (sections 4.2, 4.3, 5.3).
-SphericalGrid accessoryLightGrid(int n = 5);
+// at the paper's n = 5 (sections 4.2, 4.3, 5.3), 32 x 9 at the default n = 4.
+SphericalGrid accessoryLightGrid(int n = kDefaultAccessoryGridN);
 
 struct GridArgmax {
   int index = -1;
