@@ -39,7 +39,7 @@ std::vector<float> accurateIlluminance(const ViewContext& view, const LightingMo
 //
 // docs/accuracy.md "Basis layout" measures the two against the accurate planner.
 enum class BasisLayout { PaperMean, TwoRings };
-inline constexpr BasisLayout kDefaultBasisLayout = BasisLayout::PaperMean;
+inline constexpr BasisLayout kDefaultBasisLayout = BasisLayout::TwoRings;
 inline constexpr int kMaxBasisCount = 13;
 int basisCount(BasisLayout layout);  // 8 or 13
 const char* basisLayoutName(BasisLayout layout);  // "paper-mean", "two-rings"
