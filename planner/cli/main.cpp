@@ -302,7 +302,7 @@ int main(int argc, char** argv) {
   auto* plan_cmd = app.add_subcommand("plan", "design the lights for the scene's camera (key light: section 4.1)");
   plan_cmd->add_option("scene", plan.scene, "scene JSON file")->required();
   plan_cmd->add_option("-o,--output", plan.output, "rig JSON to write")->required();
-  plan_cmd->add_flag("--accurate", plan.accurate, "render a light volume per candidate instead of interpolating 8 basis directions");
+  plan_cmd->add_flag("--accurate", plan.accurate, "render a light volume per candidate instead of interpolating the basis directions");
   plan_cmd->add_flag("--literal", plan.literal, "the paper's objective read literally (NOTES.md), for comparison");
   plan_cmd->add_option("--landscape", plan.landscape, "PNG of the key-light objective over (longitude, latitude)");
   plan_cmd->add_option("--slice", plan.slice, "write the key-light slice as PREFIX.raw + PREFIX.json");

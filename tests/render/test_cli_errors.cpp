@@ -289,6 +289,20 @@ TEST_F(CliTest, PlanWritesRigSliceAndLandscape) {
   EXPECT_EQ(r2.status, 0) << r2.err;
 }
 
+TEST_F(CliTest, PlanTakesEitherBasisLayoutAndRejectsOthers) {
+  const fs::path rig = out / "rig.json";
+  for (const char* basis : {"paper-mean", "two-rings"}) {
+    const CliResult r = run({"plan", scene().string(), "-o", rig.string(), "--basis", basis, "--key-n", "2",
+                             "--accessory-n", "2", "--view-size", "24", "-q"});
+    EXPECT_EQ(r.status, 0) << basis << ": " << r.err;
+    EXPECT_TRUE(fs::exists(rig)) << basis;
+    fs::remove(rig);
+  }
+  const CliResult r = run({"plan", scene().string(), "-o", rig.string(), "--basis", "mean", "--key-n", "2", "-q"});
+  expectCleanFailure(r, "mean");
+  EXPECT_FALSE(fs::exists(rig));
+}
+
 TEST_F(CliTest, PlanIntoMissingFolderFailsCleanly) {
   const CliResult r = run({"plan", scene().string(), "-o", (out / "nope" / "rig.json").string(), "--key-n", "2", "-q"});
   expectCleanFailure(r, "nope");
