@@ -3,9 +3,11 @@
 one row per series and value, medians over the views of plan time, key angle, regret,
 MAD and 1 - SSIM, and the number of views where the key is the default's.
 
-usage: speed_accuracy_table.py CSV"""
+usage: speed_accuracy_table.py CSV [AZIMUTH]   (AZIMUTH: only the views of that camera frame)"""
 import csv, sys, statistics as st
 rows = list(csv.DictReader(open(sys.argv[1])))
+if len(sys.argv) > 2:
+    rows = [r for r in rows if float(r["azimuth"]) == float(sys.argv[2])]
 views = sorted({(r["volume"], r["azimuth"]) for r in rows})
 default_key = {(r["volume"], r["azimuth"]): (r["key_lon_deg"], r["key_lat_deg"]) for r in rows if r["series"] == "default"}
 groups = {}

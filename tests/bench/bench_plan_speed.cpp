@@ -84,7 +84,12 @@ int main(int argc, char** argv) {
   app.add_option("--coarse-n", coarse_n, "coarse-to-fine key search from pi/2^n (0: every node), as keylight plan");
   app.add_option("--accessory-n", accessory_n);
   app.add_option("--view-size", view_size);
-  bool check = false;
+  bool check = false, accurate = false;
+  std::string basis_layout = basisLayoutName(kDefaultBasisLayout);
+  app.add_option("--basis", basis_layout, "simplified planner's basis layout")->check(CLI::IsMember({"paper-mean", "two-rings"}));
+  app.add_flag("--accurate", accurate,
+               "the accurate planner as keylight plan --accurate runs it (a light volume per candidate, key and "
+               "accessories; the key search coarse-to-fine unless --coarse-n 0)");
   app.add_flag("--check", check, "compare the key slice with SimplifiedEvaluator::evaluateReference");
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
@@ -107,21 +112,28 @@ int main(int argc, char** argv) {
       const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
       view_s.push_back(since(t0));
       auto t = Clock::now();
-      const BasisIlluminance basis = basisIlluminance(view, model);
+      BasisIlluminance basis;
+      if (!accurate) basis = basisIlluminance(view, model, basisLayoutFromName(basis_layout));
       basis_s.push_back(since(t));
       t = Clock::now();
       KeySearchSettings search;
       if (coarse_n > 0 && coarse_n < key_n) search = KeySearchSettings::coarseToFine(coarse_n);
-      const KeySlice slice = searchKeyLight(view, model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, &basis);
+      const KeySlice slice = searchKeyLight(view, model, keyLightGrid(key_n), options,
+                                            accurate ? SearchMode::Accurate : SearchMode::Simplified, search, {},
+                                            accurate ? nullptr : &basis);
       key_s.push_back(since(t));
       const Light key{slice.grid.node(slice.best), 1.0, LightRole::Key};
       AccessoryOptions accessory;
       accessory.local = options.local;
-      const AccessoryResult acc = planAccessoryLightsSimplified(view, basis, key, accessoryLightGrid(accessory_n), accessory);
+      auto toWorld = [&](LonLat d) { return worldFromEye(view.frame, eyeVectorFromLonLat(d)); };
+      const IlluminanceSource source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
+      const AccessoryResult acc =
+          accurate ? planAccessoryLights(view, key, source(key.direction), source, accessoryLightGrid(accessory_n), accessory)
+                   : planAccessoryLightsSimplified(view, basis, key, accessoryLightGrid(accessory_n), accessory);
       fill_s.push_back(acc.fill_seconds);
       detail_s.push_back(acc.detail_seconds);
       total_s.push_back(since(t0));
-      if (check && r == 0) check_result = checkSlice(view, basis, options, slice);  // not timed
+      if (check && r == 0 && !accurate) check_result = checkSlice(view, basis, options, slice);  // not timed
       rig = {key};
       for (const auto& f : acc.fills) rig.push_back(f.light);
       for (const auto& d : acc.details) rig.push_back(d.light);
@@ -132,7 +144,8 @@ int main(int argc, char** argv) {
       render_s.push_back(since(t));
     }
     const nlohmann::json row = {
-        {"volume", name}, {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
+        {"volume", name}, {"mode", accurate ? "accurate" : "simplified"}, {"basis", accurate ? "" : basis_layout},
+        {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
         {"view_size", view_size}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)}, {"key_s", median(key_s)},
         {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},
         {"render_512_s", median(render_s)}, {"lights", rig.size()}};

@@ -57,6 +57,7 @@
 #include <stdexcept>
 #include <sstream>
 #include <string>
+#include <array>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -308,6 +309,7 @@ struct Point {
   std::string series;
   double value = 0, time = 0, error = 0;
   bool is_default = false, on_front = false;
+  std::string beaten_by;  // the first setting that beats it (off the front), "series value"
 };
 
 struct Metric {
@@ -332,6 +334,12 @@ double quantile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
 }
 
+std::string numberLabel(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 // The timing noise of the sweep: the median over the rows that ran more than once of the
 // relative spread of their plan times, max / min - 1 (0 when no row repeated). Settings
 // whose plan times differ by less than this are not told apart by the front.
@@ -343,6 +351,58 @@ double timingNoise(const std::vector<Row>& rows) {
 }
 
 // Per setting (series, value): the median (or q-quantile) over views of time and error.
+// The Pareto front over plan time and all four errors at once (the charts are its
+// projections), on the medians over views that the charts plot, with the measured timing
+// noise tau (timingNoise): setting o beats p when it is no worse in any of the four median
+// errors and either faster beyond the noise (o.time * (1 + tau) < p.time) or, no slower
+// beyond the noise (o.time <= p.time * (1 + tau)), better in at least one error. A setting
+// is on the front when nothing beats it; `beaten_by` names the first that does. A front
+// per chart would let a setting that wins one error by a hair and loses the other three
+// push the defaults off it.
+struct FrontEntry {
+  bool on_front = true;
+  std::string beaten_by;
+};
+std::map<std::pair<std::string, double>, FrontEntry> paretoFront(const std::vector<Row>& rows) {
+  using SettingKey = std::pair<std::string, double>;
+  std::map<SettingKey, std::pair<std::vector<double>, std::array<std::vector<double>, 4>>> by;
+  for (const Row& r : rows) {
+    auto& e = by[{r.setting.series, r.setting.value}];
+    e.first.push_back(r.plan.total());
+    for (std::size_t i = 0; i < 4; ++i) e.second[i].push_back(metrics()[i].of(r));
+  }
+  struct Med {
+    SettingKey key;
+    double time;
+    std::array<double, 4> error;
+  };
+  std::vector<Med> med;
+  for (const auto& [k, v] : by) {
+    Med m{k, median(v.first), {}};
+    for (std::size_t i = 0; i < 4; ++i) m.error[i] = median(v.second[i]);
+    med.push_back(m);
+  }
+  const double tau = timingNoise(rows);
+  std::map<SettingKey, FrontEntry> front;
+  for (const Med& p : med) {
+    FrontEntry& f = front[p.key];
+    for (const Med& o : med) {
+      if (o.key == p.key) continue;
+      bool no_worse = true, better = false;
+      for (std::size_t i = 0; i < 4; ++i) no_worse &= o.error[i] <= p.error[i], better |= o.error[i] < p.error[i];
+      const bool faster = o.time * (1.0 + tau) < p.time, not_slower = o.time <= p.time * (1.0 + tau);
+      if (no_worse && (faster || (not_slower && better))) {
+        f.on_front = false;
+        f.beaten_by = o.key.first + " " + numberLabel(o.key.second);
+        break;
+      }
+    }
+  }
+  return front;
+}
+
+// Per setting (series, value): the median (or q-quantile) over views of time and error,
+// with its place on the front (paretoFront, the same for every chart).
 std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, double q) {
   std::map<std::pair<std::string, double>, std::pair<std::vector<double>, std::vector<double>>> by;
   for (const Row& r : rows) {
@@ -350,21 +410,12 @@ std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, doub
     e.first.push_back(r.plan.total());
     e.second.push_back(m.of(r));
   }
+  const auto front = paretoFront(rows);
   std::vector<Point> out;
-  for (const auto& [k, v] : by)
-    out.push_back({k.first, k.second, median(v.first), quantile(v.second, q), k.first == "default", false});
-  // The Pareto front, with the measured timing noise tau (timingNoise): a point is off the
-  // front when another is faster beyond the noise and no less accurate, or no slower
-  // beyond the noise and more accurate. With tau = 0 this is the usual front.
-  const double tau = timingNoise(rows);
-  for (auto& p : out) {
-    p.on_front = true;
-    for (const auto& o : out) {
-      if (&o == &p) continue;
-      const bool faster = o.time * (1.0 + tau) < p.time && o.error <= p.error;
-      const bool better = o.time <= p.time * (1.0 + tau) && o.error < p.error;
-      if (faster || better) p.on_front = false;
-    }
+  for (const auto& [k, v] : by) {
+    const FrontEntry& f = front.at(k);
+    out.push_back({k.first, k.second, median(v.first), quantile(v.second, q), k.first == "default", f.on_front,
+                   f.beaten_by});
   }
   return out;
 }
@@ -384,11 +435,6 @@ void label(cairo_t* cr, double x, double y, const std::string& s, double size, d
   cairo_show_text(cr, s.c_str());
 }
 
-std::string numberLabel(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%g", v);
-  return b;
-}
 
 // Plan time (log x) against one error (linear y); one polyline per series through its
 // values in order, the defaults' point on every series, the front as a dashed step line.
@@ -452,15 +498,19 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
   const double dash[] = {6, 4};
   cairo_set_dash(cr, dash, 2, 0);
   cairo_new_path(cr);
+  // Through the front's points in time order (a front over four errors need not be
+  // monotone in one of them, so no step line), each point outlined by a square.
   for (std::size_t i = 0; i < front.size(); ++i) {
     if (i == 0) cairo_move_to(cr, px(front[i].time), py(front[i].error));
-    else {
-      cairo_line_to(cr, px(front[i].time), py(front[i - 1].error));
-      cairo_line_to(cr, px(front[i].time), py(front[i].error));
-    }
+    else cairo_line_to(cr, px(front[i].time), py(front[i].error));
   }
   cairo_stroke(cr);
   cairo_set_dash(cr, nullptr, 0, 0);
+  cairo_set_line_width(cr, 1.5);
+  for (const auto& p : front) {
+    cairo_rectangle(cr, px(p.time) - 8, py(p.error) - 8, 16, 16);
+    cairo_stroke(cr);
+  }
   // Series.
   std::vector<std::string> series;
   for (const auto& p : pts)
@@ -530,7 +580,8 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
   cairo_stroke(cr);
   cairo_set_dash(cr, nullptr, 0, 0);
   cairo_set_source_rgb(cr, 0, 0, 0);
-  label(cr, L + pw + 32, ly + 18, "Pareto front", 12);
+  label(cr, L + pw + 32, ly + 18, "Pareto front (time and", 12);
+  label(cr, L + pw + 32, ly + 34, "all four errors)", 12);
 }
 
 void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::string& subtitle) {
@@ -559,7 +610,7 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
                      100.0 * timingNoise(rows));
         for (const auto& p : pts)
           std::fprintf(stderr, "  %-24s %6g  %8.3f  %9.4f  %s\n", p.series.c_str(), p.value, p.time, p.error,
-                       p.on_front ? "front" : "");
+                       p.on_front ? "front" : ("beaten by " + p.beaten_by).c_str());
       }
     }
 }
