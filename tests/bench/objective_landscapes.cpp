@@ -168,6 +168,9 @@ int main(int argc, char** argv) {
                  "accurate: evaluateKeyLight on one light volume per candidate")
       ->check(CLI::IsMember({"simplified", "interpolated", "accurate"}));
   app.add_flag("--accurate", accurate, "same as --evaluator accurate");
+  std::string basis_layout = basisLayoutName(kDefaultBasisLayout);
+  app.add_option("--basis", basis_layout, "basis layout of the simplified and interpolated evaluators")
+      ->check(CLI::IsMember({"paper-mean", "two-rings"}));
   app.add_option("--threads", threads);
   app.add_option("--view", view_size, "planner view size (pixels, square)");
   app.add_option("--render", render_size, "render size (pixels, square)");
@@ -208,7 +211,7 @@ int main(int argc, char** argv) {
                                        Reading{"default", KeyObjectiveOptions::defaults(), {}}};
     if (evaluator == "simplified") {
       // The library's search as the planner runs it; one basis (13 light volumes) for both.
-      const BasisIlluminance basis = basisIlluminance(view, model);
+      const BasisIlluminance basis = basisIlluminance(view, model, basisLayoutFromName(basis_layout));
       for (auto& r : readings) r.slice = searchKeyLight(view, model, grid, r.options, SearchMode::Simplified, {}, &basis);
     } else {
       // evaluateKeyLight per node (key_objective.cpp), with Ill interpolated from the basis
@@ -216,7 +219,7 @@ int main(int argc, char** argv) {
       // per node for both readings.
       const auto start = Clock::now();
       BasisIlluminance basis;
-      if (evaluator == "interpolated") basis = basisIlluminance(view, model);
+      if (evaluator == "interpolated") basis = basisIlluminance(view, model, basisLayoutFromName(basis_layout));
       for (auto& r : readings) {
         r.slice.grid = grid;
         r.slice.value.assign(grid.size(), 0.0f);
