@@ -14,7 +14,7 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "analytic_scenes.h"
+#include "planner_scenes.h"
 
 namespace keylight {
 namespace {
@@ -77,23 +77,10 @@ TEST(BasisLayout, NamesRoundTripAndUnknownNamesThrow) {
 
 // A sphere over a plane seen obliquely: Ill depends on the light's longitude through the
 // cast shadow, so a basis that averages over longitude loses something.
-struct ShadowScene {
-  Volume volume = test::sphereAbovePlane({48, 48, 36}, {24.0, 24.0, 20.0}, 6.0, 6.0);
-  ClassifiedVolume classified = classifyVolume(volume, test::stepTransferFunction(0.95));
-  ExtinctionGrid grid = buildExtinctionGrid(classified, 48);
-  LightingModel model{&grid};
-  ViewContext view;
-  BasisIlluminance paper, rings;
-  ShadowScene() {
-    Camera camera;
-    camera.focal_point = {24.0, 24.0, 12.0};
-    camera.position = camera.focal_point + 170.0 * glm::normalize(glm::dvec3(0.0, -0.6, 1.0));
-    camera.view_up = {0.0, 0.0, 1.0};
-    camera.view_angle_deg = 20.0;
-    view = makeViewContext(classified, camera, ViewContextSettings{64, 64, 0.5, 1.5});
-    paper = basisIlluminance(view, model, BasisLayout::PaperMean);
-    rings = basisIlluminance(view, model, BasisLayout::TwoRings);
-  }
+struct ShadowScene : test::ObliqueShadowScene {
+  BasisIlluminance paper = basisIlluminance(view, model, BasisLayout::PaperMean);
+  BasisIlluminance rings = basisIlluminance(view, model, BasisLayout::TwoRings);
+  ShadowScene() : test::ObliqueShadowScene(64) {}
   std::vector<float> exact(LonLat d) const {
     return accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(d)));
   }

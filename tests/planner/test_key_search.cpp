@@ -14,23 +14,16 @@
 #include <stdexcept>
 
 #include "analytic_scenes.h"
+#include "planner_scenes.h"
 
 namespace keylight {
 namespace {
 
 // A sphere above a plane, seen obliquely from above (test_objectives.cpp's ShadowScene):
 // the cast shadow makes the landscape depend on the light's side and height.
-struct ShadowScene {
-  Volume volume = test::sphereAbovePlane({64, 64, 48}, {32.0, 32.0, 26.0}, 8.0, 8.0);
-  ClassifiedVolume classified = classifyVolume(volume, test::stepTransferFunction(0.95));
-  ExtinctionGrid grid = buildExtinctionGrid(classified, 64);
-  LightingModel model{&grid};
-  ViewContext view;
-  BasisIlluminance basis;
-  ShadowScene() {
-    view = makeViewContext(classified, test::obliqueShadowSceneCamera(), ViewContextSettings{96, 96, 0.5, 1.5});
-    basis = basisIlluminance(view, model);
-  }
+struct ShadowScene : test::ObliqueShadowScene {
+  BasisIlluminance basis = basisIlluminance(view, model);
+  ShadowScene() : test::ObliqueShadowScene(96) {}
   KeySlice search(int n, const KeySearchSettings& settings, SearchMode mode = SearchMode::Simplified) const {
     return searchKeyLight(view, model, keyLightGrid(n), KeyObjectiveOptions::defaults(), mode, settings, {}, &basis);
   }
