@@ -50,10 +50,10 @@ std::vector<std::vector<LonLat>> basisDirections(BasisLayout layout) {
 
 BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model, BasisLayout layout) {
   if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  // 13 light volumes: pole, six at pi/6, six at pi/3 (both layouts).
-  std::vector<LonLat> directions = {{0.0, 0.0}};
-  for (int k = 0; k < 6; ++k) directions.push_back({k * kPi / 3.0, kPi / 6.0});
-  for (int k = 0; k < 6; ++k) directions.push_back({k * kPi / 3.0, kPi / 3.0});
+  // 13 light volumes, the same for both layouts: the two-ring layout's directions (pole,
+  // six at pi/6, six at pi/3), one each.
+  std::vector<LonLat> directions;
+  for (const auto& d : basisDirections(BasisLayout::TwoRings)) directions.push_back(d.front());
   std::vector<std::vector<float>> ill(directions.size());
   tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
     ill[i] = sampleIlluminance(view.samples, buildFor(view, model, directions[i]), model.lookup_offset_cells);

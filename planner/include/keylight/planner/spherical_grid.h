@@ -62,9 +62,9 @@ SphericalGrid makeGrid(double lon_min, double lon_max, double lat_min, double la
 
 // The planner's default grids. The key grid is the paper's (section 5.3, n = 7). The
 // accessory grid is one step coarser than the paper's n = 5: on the speed-accuracy chart
-// (docs/speed-accuracy.md, 16 views) n = 4 renders the final rigs as close to the accurate
-// reference as n = 5 does (MAD per view better on 5, worse on 4, equal on 7) at about
-// 0.6x the plan time, so n = 5 is off the Pareto front and n = 4 on it.
+// (docs/speed-accuracy.md, 16 views) n = 5 takes 1.5x the plan time of n = 4 for final
+// rigs no closer to the accurate reference (MAD per view better on 4, worse on 5, equal
+// on 7), so n = 4 is on the Pareto front and n = 5 off it.
 inline constexpr int kDefaultKeyGridN = 7;
 inline constexpr int kDefaultAccessoryGridN = 4;
 
