@@ -605,7 +605,7 @@ AccessoryResult planAccessoryLightsSimplified(const ViewContext& view, const Bas
 
   // Per pixel and basis: visibility-weighted Ill; per pixel: its visibility (opacity).
   const auto t0 = Clock::now();
-  const int K = basis.count;
+  const int K = basis.count();
   std::array<std::vector<float>, kMaxBasisCount> pixel_ill;
   for (int b = 0; b < K; ++b) pixel_ill[b].assign(pixels, 0.0f);
   std::vector<std::uint32_t> foreground;

@@ -60,7 +60,6 @@ BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& 
   });
   BasisIlluminance basis;
   basis.layout = layout;
-  basis.count = basisCount(layout);
   if (layout == BasisLayout::TwoRings) {
     for (int i = 0; i < 13; ++i) basis.ill[i] = std::move(ill[i]);
     return basis;
@@ -108,7 +107,7 @@ BasisWeights basisWeights(LonLat direction, BasisLayout layout) {
 std::vector<float> interpolatedIlluminance(const BasisIlluminance& basis, LonLat direction) {
   const BasisWeights b = basisWeights(direction, basis.layout);
   std::vector<float> out(basis.ill[0].size(), 0.0f);
-  for (int k = 0; k < basis.count; ++k) {
+  for (int k = 0; k < basis.count(); ++k) {
     if (b.w[k] == 0.0f) continue;
     const float w = b.w[k];
     const std::vector<float>& src = basis.ill[k];

@@ -179,7 +179,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   const ViewSamples& vs = view.samples;
   pixels_ = view.width * view.height;
   layout_ = basis.layout;
-  basis_count_ = basis.count;
+  basis_count_ = basis.count();
   const int K = basis_count_;
   // The diffuse ratio each basis stands for: its direction's, or for the mean basis the
   // mean of its six directions' ratios.

@@ -363,7 +363,8 @@ struct FrontEntry {
   bool on_front = true;
   std::string beaten_by;
 };
-std::map<std::pair<std::string, double>, FrontEntry> paretoFront(const std::vector<Row>& rows) {
+using Front = std::map<std::pair<std::string, double>, FrontEntry>;
+Front paretoFront(const std::vector<Row>& rows) {
   using SettingKey = std::pair<std::string, double>;
   std::map<SettingKey, std::pair<std::vector<double>, std::array<std::vector<double>, 4>>> by;
   for (const Row& r : rows) {
@@ -383,7 +384,7 @@ std::map<std::pair<std::string, double>, FrontEntry> paretoFront(const std::vect
     med.push_back(m);
   }
   const double tau = timingNoise(rows);
-  std::map<SettingKey, FrontEntry> front;
+  Front front;
   for (const Med& p : med) {
     FrontEntry& f = front[p.key];
     for (const Med& o : med) {
@@ -403,14 +404,13 @@ std::map<std::pair<std::string, double>, FrontEntry> paretoFront(const std::vect
 
 // Per setting (series, value): the median (or q-quantile) over views of time and error,
 // with its place on the front (paretoFront, the same for every chart).
-std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, double q) {
+std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, double q, const Front& front) {
   std::map<std::pair<std::string, double>, std::pair<std::vector<double>, std::vector<double>>> by;
   for (const Row& r : rows) {
     auto& e = by[{r.setting.series, r.setting.value}];
     e.first.push_back(r.plan.total());
     e.second.push_back(m.of(r));
   }
-  const auto front = paretoFront(rows);
   std::vector<Point> out;
   for (const auto& [k, v] : by) {
     const FrontEntry& f = front.at(k);
@@ -585,13 +585,15 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
 }
 
 void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::string& subtitle) {
+  const Front front = paretoFront(rows);
+  const double tau = timingNoise(rows);
   fs::create_directories(dir);
   const double W = 960, H = 600;
   for (const Metric& m : metrics())
     for (const auto& [q, tag] : std::vector<std::pair<double, std::string>>{{0.5, ""}, {0.9, "_p90"}}) {
-      const std::vector<Point> pts = aggregate(rows, m, q);
+      const std::vector<Point> pts = aggregate(rows, m, q, front);
       char noise[64];
-      std::snprintf(noise, sizeof noise, "; front within %.0f %% timing noise", 100.0 * timingNoise(rows));
+      std::snprintf(noise, sizeof noise, "; front within %.0f %% timing noise", 100.0 * tau);
       const std::string title = (q == 0.5 ? "median " : "90th percentile ") + m.id + " over views; " + subtitle + noise;
       const fs::path png = dir / (m.id + tag + ".png"), svg = dir / (m.id + tag + ".svg");
       cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, int(W), int(H));
@@ -607,7 +609,7 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
       cairo_surface_destroy(s);
       if (q == 0.5) {
         std::fprintf(stderr, "%s (median over views): time s, error, on front (timing noise %.1f %%)\n", m.id.c_str(),
-                     100.0 * timingNoise(rows));
+                     100.0 * tau);
         for (const auto& p : pts)
           std::fprintf(stderr, "  %-24s %6g  %8.3f  %9.4f  %s\n", p.series.c_str(), p.value, p.time, p.error,
                        p.on_front ? "front" : ("beaten by " + p.beaten_by).c_str());

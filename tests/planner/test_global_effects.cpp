@@ -99,8 +99,8 @@ double meanAbsDifference(const std::vector<float>& a, const std::vector<float>& 
 
 TEST(BasisIlluminance, TheLayoutsShareTheirVolumesAndThePaperMeanIsTheRingsMean) {
   const ShadowScene& s = scene();
-  ASSERT_EQ(s.paper.count, 8);
-  ASSERT_EQ(s.rings.count, 13);
+  ASSERT_EQ(s.paper.count(), 8);
+  ASSERT_EQ(s.rings.count(), 13);
   for (int k = 0; k < 7; ++k) EXPECT_EQ(s.paper.ill[k], s.rings.ill[k]) << k;
   const std::size_t n = s.paper.ill[7].size();
   ASSERT_GT(n, 0u);

@@ -51,7 +51,7 @@ std::vector<std::vector<LonLat>> basisDirections(BasisLayout layout);
 
 struct BasisIlluminance {
   BasisLayout layout = BasisLayout::PaperMean;
-  int count = 8;  // basisCount(layout); entries past it are empty
+  int count() const { return basisCount(layout); }  // entries past it are empty
   // PaperMean: [0] pole, [1..6] the pi/6 ring (longitude (k - 1) pi/3), [7] mean of the
   // pi/3 ring. TwoRings: [0..6] as PaperMean, [7..12] the pi/3 ring (longitude (k - 7) pi/3).
   std::array<std::vector<float>, kMaxBasisCount> ill;
