@@ -14,7 +14,9 @@ groups = {}
 for r in rows:
     groups.setdefault((r["series"], float(r["value"])), []).append(r)
 order = ["reference", "default", "coarse_to_fine", "key_n", "accessory_n", "basis", "light_volume", "normal_table", "view",
-         "aperture", "light_volume_from_scene", "accurate_key_n", "accurate_coarse_to_fine"]
+         "aperture", "light_volume_from_scene", "accurate_check", "accurate_check_no_climb", "accurate_key_n",
+         "accurate_coarse_to_fine"]
+order += sorted({r["series"] for r in rows} - set(order))  # any series not listed above, last
 print("%d views: %s" % (len(views), ", ".join("%s/%s" % v for v in views)))
 print("| series | value | views | plan s (median) | key angle deg | regret | MAD | 1 - SSIM | same key as default |")
 print("|---|---|---|---|---|---|---|---|---|")

@@ -148,6 +148,8 @@ int runAnimate(const AnimateOptions& opt) {
   s.literal = opt.literal;
   s.key_n = opt.key_n;
   s.accessory_n = opt.accessory_n;
+  s.basis_layout = basisLayoutFromName(opt.basis);
+  s.basis_aperture = opt.basis_aperture_deg * std::numbers::pi / 180.0;
   s.view_size = opt.view_size;
   s.slice_spacing_deg = opt.slice_spacing_deg;
   s.fit_accessories = !opt.no_accessories;

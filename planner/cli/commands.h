@@ -1,6 +1,7 @@
 #pragma once
 // The subcommands main.cpp dispatches to that live in their own files.
 
+#include <keylight/planner/global_effects.h>
 #include <keylight/planner/spherical_grid.h>
 
 #include <optional>
@@ -18,6 +19,8 @@ struct AnimateOptions {
   bool relax = false;
   bool accurate = false, literal = false;
   int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, view_size = 128;
+  std::string basis = basisLayoutName(kDefaultBasisLayout);
+  double basis_aperture_deg = kDefaultBasisAperture * 180.0 / 3.14159265358979323846;  // docs/speed-accuracy.md
   double slice_spacing_deg = 0.0;
   bool no_accessories = false, no_render = false, no_video = false, exr = false;
   bool quiet = false;

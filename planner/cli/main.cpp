@@ -29,6 +29,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -148,9 +149,12 @@ struct PlanOptions {
   bool accurate = false;
   bool literal = false;
   int key_n = kDefaultKeyGridN;
-  int coarse_n = 4;  // coarse-to-fine key search (0: every node); docs/speed-accuracy.md
+  int coarse_n = -1;  // coarse-to-fine key search (0: every node; -1: the mode's default); docs/speed-accuracy.md
   int accessory_n = kDefaultAccessoryGridN;  // docs/speed-accuracy.md
   std::string basis = basisLayoutName(kDefaultBasisLayout);  // docs/accuracy.md "Basis layout"
+  double basis_aperture_deg = kDefaultBasisAperture * 180.0 / std::numbers::pi;  // docs/speed-accuracy.md
+  int accurate_check = kDefaultAccurateCheck;  // key_search.h; docs/speed-accuracy.md
+  bool accurate_climb = kDefaultAccurateClimb;
   int view_size = 128;
   bool quiet = false;
 };
@@ -203,7 +207,8 @@ int runPlan(const PlanOptions& opt) {
 
   const auto t0 = Clock::now();
   const ViewContext view = makeViewContext(classified, camera, ViewContextSettings{opt.view_size, opt.view_size, scene.render.sample_step, 1.5});
-  const LightingModel model{&extinction, scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
+  const LightingModel model{&extinction, scene.lighting.cone_aperture, scene.render.shadow_offset_cells,
+                            opt.basis_aperture_deg * std::numbers::pi / 180.0};
   const KeyObjectiveOptions options = opt.literal ? KeyObjectiveOptions::literal() : KeyObjectiveOptions::defaults();
   const SphericalGrid grid = keyLightGrid(opt.key_n);
   auto last_report = std::make_shared<std::atomic<long long>>(0);
@@ -224,7 +229,9 @@ int runPlan(const PlanOptions& opt) {
   // landscape and the slice file hold the objective's own values, not interpolation.
   KeySearchSettings search;
   const bool whole_slice = !opt.landscape.empty() || !opt.slice.empty();
-  if (!whole_slice && opt.coarse_n > 0 && opt.coarse_n < opt.key_n) search = KeySearchSettings::coarseToFine(opt.coarse_n);
+  const int coarse_n = opt.coarse_n >= 0 ? opt.coarse_n : opt.accurate ? kDefaultAccurateCoarseN : kDefaultCoarseN;
+  if (!whole_slice && coarse_n > 0 && coarse_n < opt.key_n) search = KeySearchSettings::coarseToFine(coarse_n);
+  search.accurate_check = opt.accurate_check, search.accurate_climb = opt.accurate_climb;
   const KeySlice slice = searchKeyLight(view, model, grid, options, mode, search, progress, &basis);
   const double key_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
@@ -253,10 +260,15 @@ int runPlan(const PlanOptions& opt) {
   if (!opt.landscape.empty()) writeLandscapePng(opt.landscape, grid, slice.value, slice.best);
   if (!opt.slice.empty()) writeSlice(opt.slice, slice);
 
-  const KeyLightTerms& t = slice.terms[slice.best];
-  std::printf("key light: longitude %.1f, latitude %.1f (C_key %.4g = C_local %.4g x (%.2f C_shadow %.3f + %.2f C_aerial %.3f))\n",
+  // The key's terms by the accurate objective where the accurate check evaluated it.
+  const KeyLightTerms* key_terms = &slice.terms[slice.best];
+  for (const auto& [node, terms] : slice.accurate_checked)
+    if (node == slice.best) key_terms = &terms;
+  const KeyLightTerms& t = *key_terms;
+  std::printf("key light: longitude %.1f, latitude %.1f (C_key %.4g = C_local %.4g x (%.2f C_shadow %.3f + %.2f C_aerial %.3f)%s)\n",
               best.lon * 180.0 / 3.14159265358979323846, best.lat * 180.0 / 3.14159265358979323846, t.key, t.local,
-              options.alpha, t.shadow, 1.0 - options.alpha, t.aerial);
+              options.alpha, t.shadow, 1.0 - options.alpha, t.aerial,
+              key_terms != &slice.terms[slice.best] ? ", accurate objective" : "");
   for (const auto& f : accessories.fills)
     std::printf("fill light: longitude %.1f, latitude %.1f, intensity %.3f (S_fill %.3f, P_fill %.4g)\n",
                 f.light.direction.lon * 180.0 / 3.14159265358979323846, f.light.direction.lat * 180.0 / 3.14159265358979323846,
@@ -265,9 +277,14 @@ int runPlan(const PlanOptions& opt) {
     std::printf("detail light: longitude %.1f, latitude %.1f, intensity %.3f (S_detail %.3f, P_detail %.4g)\n",
                 d.light.direction.lon * 180.0 / 3.14159265358979323846, d.light.direction.lat * 180.0 / 3.14159265358979323846,
                 d.light.intensity, d.terms.strength, d.terms.perceptibility);
-  std::printf("time (%s): key %.3f s (%d of %d candidates evaluated), fill %.3f s, detail %.3f s, total %.3f s\n",
-              opt.accurate ? "accurate" : "simplified", key_s, slice.evaluations, grid.size(), accessories.fill_seconds,
-              accessories.detail_seconds, key_s + accessories.fill_seconds + accessories.detail_seconds);
+  char check_note[96] = "";
+  if (!slice.accurate_checked.empty())
+    std::snprintf(check_note, sizeof check_note, "; accurate check %.3f s, %zu directions", slice.accurate_check_seconds,
+                  slice.accurate_checked.size());
+  std::printf("time (%s): key %.3f s (%d of %d candidates evaluated%s), fill %.3f s, detail %.3f s, total %.3f s\n",
+              opt.accurate ? "accurate" : "simplified", key_s, slice.evaluations, grid.size(), check_note,
+              accessories.fill_seconds, accessories.detail_seconds,
+              key_s + accessories.fill_seconds + accessories.detail_seconds);
   return 0;
 }
 
@@ -308,13 +325,23 @@ int main(int argc, char** argv) {
   plan_cmd->add_option("--slice", plan.slice, "write the key-light slice as PREFIX.raw + PREFIX.json");
   plan_cmd->add_option("--key-n", plan.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
   plan_cmd->add_option("--coarse-n", plan.coarse_n,
-                       "coarse-to-fine key search from the grid pi/2^n, refined around its best maxima (0: every "
-                       "node; --landscape and --slice always search every node)")
+                       "coarse-to-fine key search from the grid pi/2^n, refined around its best maxima (default 5, "
+                       "with --accurate 4; 0: every node; --landscape and --slice always search every node)")
       ->check(CLI::Range(0, 8));
   plan_cmd->add_option("--accessory-n", plan.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
   plan_cmd->add_option("--basis", plan.basis,
                        "simplified planner's basis: paper-mean (the paper's 8 directions) or two-rings (13)")
       ->check(CLI::IsMember({"paper-mean", "two-rings"}));
+  plan_cmd->add_option("--basis-aperture", plan.basis_aperture_deg,
+                       "cone aperture of the simplified planner's basis light volumes, deg (the renderer keeps the "
+                       "scene's; docs/speed-accuracy.md)")
+      ->check(CLI::Range(1.0, 150.0));
+  plan_cmd->add_option("--accurate-check", plan.accurate_check,
+                       "simplified planner: re-rank its best K key maxima by the accurate objective, a light volume "
+                       "each (0: off, section 5's search alone)")
+      ->check(CLI::Range(0, 64));
+  plan_cmd->add_flag("--accurate-climb,!--no-accurate-climb", plan.accurate_climb,
+                     "after the check, climb the accurate objective on the key grid (default on)");
   plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
   plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");
@@ -336,6 +363,12 @@ int main(int argc, char** argv) {
   animate_cmd->add_flag("--literal", animate.literal, "the paper's objective read literally (NOTES.md)");
   animate_cmd->add_option("--key-n", animate.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
   animate_cmd->add_option("--accessory-n", animate.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
+  animate_cmd->add_option("--basis", animate.basis,
+                          "simplified planner's basis: paper-mean (the paper's 8 directions) or two-rings (13)")
+      ->check(CLI::IsMember({"paper-mean", "two-rings"}));
+  animate_cmd->add_option("--basis-aperture", animate.basis_aperture_deg,
+                          "cone aperture of the simplified planner's basis light volumes, deg (docs/speed-accuracy.md)")
+      ->check(CLI::Range(1.0, 150.0));
   animate_cmd->add_option("--view-size", animate.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
   animate_cmd->add_option("--slice-spacing", animate.slice_spacing_deg,
                           "compute key-light slices only at keyframes this many degrees of camera turn apart and "

@@ -97,22 +97,23 @@ ViewContext frameView(const SceneData& data, const Camera& camera, const Animati
                          ViewContextSettings{s.view_size, s.view_size, data.scene.render.sample_step, 1.5});
 }
 
-LightingModel frameModel(const SceneData& data) {
-  return LightingModel{&data.extinction, data.scene.lighting.cone_aperture, data.scene.render.shadow_offset_cells};
+LightingModel frameModel(const SceneData& data, const AnimationSettings& s) {
+  return LightingModel{&data.extinction, data.scene.lighting.cone_aperture, data.scene.render.shadow_offset_cells,
+                       s.basis_aperture};
 }
 
 // Everything besides the camera that a key-light slice depends on.
 std::string sliceKey(const SceneData& data, const AnimationSettings& s) {
   Fingerprint f;
   f.add(std::string("keylight-slice-v1")).add(kKeyObjectiveRevision).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
-  f.add(s.key_n).add(s.view_size).add(static_cast<int>(s.basis_layout));
+  f.add(s.key_n).add(s.view_size).add(static_cast<int>(s.basis_layout)).add(s.basis_aperture);
   return hex(f.value());
 }
 
 std::string accessoryKey(const SceneData& data, const AnimationSettings& s, const Light& key) {
   Fingerprint f;
   f.add(std::string("keylight-accessory-v2")).add(kKeyObjectiveRevision).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
-  f.add(s.accessory_n).add(s.view_size).add(static_cast<int>(s.basis_layout)).add(key.direction.lon).add(key.direction.lat).add(key.intensity);
+  f.add(s.accessory_n).add(s.view_size).add(static_cast<int>(s.basis_layout)).add(s.basis_aperture).add(key.direction.lon).add(key.direction.lat).add(key.intensity);
   return hex(f.value());
 }
 
@@ -233,7 +234,7 @@ std::vector<AnimationFrame> animationFrames(const CameraPath& path, double fps, 
 
 KeySlice keyLightSlice(const SceneData& data, const Camera& camera, const AnimationSettings& s) {
   const ViewContext view = frameView(data, camera, s);
-  const LightingModel model = frameModel(data);
+  const LightingModel model = frameModel(data, s);
   BasisIlluminance basis;
   if (s.mode == SearchMode::Simplified) basis = basisIlluminance(view, model, s.basis_layout);
   return searchKeyLight(view, model, keyLightGrid(s.key_n), objectiveOptions(s), s.mode, {},
@@ -355,7 +356,7 @@ std::vector<glm::dvec3> smoothKeyPath(const std::vector<glm::dvec3>& p, Continui
 AccessoryResult fitAccessoryLights(const SceneData& data, const Camera& camera, const Light& key,
                                    const AnimationSettings& s) {
   const ViewContext view = frameView(data, camera, s);
-  const LightingModel model = frameModel(data);
+  const LightingModel model = frameModel(data, s);
   AccessoryOptions options;
   options.local = objectiveOptions(s).local;
   const SphericalGrid grid = accessoryLightGrid(s.accessory_n);

@@ -12,8 +12,9 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-LightVolume buildFor(const ViewContext& view, const LightingModel& model, LonLat direction) {
-  return buildLightVolume(*model.extinction, worldFromEye(view.frame, eyeVectorFromLonLat(direction)), model.aperture);
+LightVolume buildBasisVolume(const ViewContext& view, const LightingModel& model, LonLat direction) {
+  return buildLightVolume(*model.extinction, worldFromEye(view.frame, eyeVectorFromLonLat(direction)),
+                          model.basis_aperture);
 }
 
 }  // namespace
@@ -56,7 +57,7 @@ BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& 
   for (const auto& d : basisDirections(BasisLayout::TwoRings)) directions.push_back(d.front());
   std::vector<std::vector<float>> ill(directions.size());
   tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
-    ill[i] = sampleIlluminance(view.samples, buildFor(view, model, directions[i]), model.lookup_offset_cells);
+    ill[i] = sampleIlluminance(view.samples, buildBasisVolume(view, model, directions[i]), model.lookup_offset_cells);
   });
   BasisIlluminance basis;
   basis.layout = layout;

@@ -263,6 +263,72 @@ void coarseToFine(NodeEvaluator& eval, KeySlice& slice, const KeySearchSettings&
   fillFromCoarse(slice, coarse, fine_of_coarse);
 }
 
+// The accurate check of the simplified optimum (KeySearchSettings::accurate_check): the
+// best simplified local maxima re-ranked by the accurate objective, then optionally an
+// accurate steepest ascent. Each accurate evaluation is independent and the order of the
+// candidates is fixed (best first, index on ties), so the outcome does not depend on the
+// thread count.
+void checkAccurately(const ViewContext& view, const LightingModel& model, const KeyObjectiveOptions& options,
+                     const KeySearchSettings& s, KeySlice& slice) {
+  const SphericalGrid& g = slice.grid;
+  std::vector<float> exact(g.size(), std::numeric_limits<float>::quiet_NaN());
+  for (int i = 0; i < g.size(); ++i)
+    if (slice.evaluated[i]) exact[i] = slice.value[i];
+  std::vector<int> candidates = localMaximaBestFirst(g, exact);
+  if (candidates.empty()) return;
+  if (static_cast<int>(candidates.size()) > s.accurate_check) candidates.resize(s.accurate_check);
+  std::map<int, KeyLightTerms> done;  // node -> accurate terms
+  // One evaluation per direction: the pole row's nodes are one direction (the first one).
+  auto canonical = [&](int i) { return g.latIndex(i) == 0 && g.lat_min == 0.0 ? g.index(0, 0) : i; };
+  auto evaluate = [&](std::vector<int> nodes) {
+    for (int& i : nodes) i = canonical(i);
+    std::sort(nodes.begin(), nodes.end());
+    nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+    std::erase_if(nodes, [&](int i) { return done.count(i) > 0; });
+    std::vector<KeyLightTerms> terms(nodes.size());
+    tbb::parallel_for(0, static_cast<int>(nodes.size()), [&](int k) {
+      const glm::dvec3 l = g.worldVector(nodes[k], view.frame);
+      terms[k] = evaluateKeyLight(view, accurateIlluminance(view, model, l), l, options);
+    });
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      done.emplace(nodes[k], terms[k]);
+      slice.accurate_checked.emplace_back(nodes[k], terms[k]);
+    }
+  };
+  auto better = [&](int a, int b) {  // a above b by the accurate objective (index on ties)
+    const double va = done.at(a).key, vb = done.at(b).key;
+    return va > vb || (va == vb && a < b);
+  };
+  evaluate(candidates);
+  int best = canonical(candidates.front());
+  for (const int c : candidates)
+    if (better(canonical(c), best)) best = canonical(c);
+  for (int step = 0; s.accurate_climb && step < s.max_climb_steps; ++step) {
+    std::vector<int> neighbours;
+    const int i = g.lonIndex(best), j = g.latIndex(best);
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di) {
+        if (!di && !dj) continue;
+        int ni = i + di;
+        const int nj = j + dj;
+        if (nj < 0 || nj >= g.lat_count) continue;
+        if (g.lon_wraps) ni = (ni + g.lon_count) % g.lon_count;
+        else if (ni < 0 || ni >= g.lon_count) continue;
+        neighbours.push_back(g.index(ni, nj));
+      }
+    // At the pole every node of the first ring is a neighbour.
+    if (j == 0 && g.lat_min == 0.0 && g.lat_count > 1)
+      for (int u = 0; u < g.lon_count; ++u) neighbours.push_back(g.index(u, 1));
+    evaluate(neighbours);
+    int next = best;
+    for (const int nb : neighbours)
+      if (better(canonical(nb), next)) next = canonical(nb);
+    if (next == best) break;
+    best = next;
+  }
+  slice.best = best;
+}
+
 }  // namespace
 
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
@@ -293,6 +359,11 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
   for (int i = 0; i < grid.size(); ++i)
     if (slice.evaluated[i]) exact[i] = slice.value[i];
   slice.best = argmax(exact).index;
+  if (mode == SearchMode::Simplified && settings.accurate_check > 0) {
+    const auto check_start = std::chrono::steady_clock::now();
+    checkAccurately(view, model, options, settings, slice);
+    slice.accurate_check_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - check_start).count();
+  }
   slice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // The coarse-to-fine search ends before its count reaches the grid's: say it is done.
   if (progress && settings.coarse_n > 0) progress(grid.size(), grid.size());

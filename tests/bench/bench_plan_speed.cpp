@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
   std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
   std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain"};
   int repeats = 3, threads = 2, key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, view_size = 128, image = 512;
-  int coarse_n = 4;  // keylight plan's default key search (0: every node)
+  int coarse_n = -1;  // keylight plan's default key search (0: every node; -1: the mode's default)
   app.add_option("--data", data_dir);
   app.add_option("--volumes", names)->delimiter(',');
   app.add_option("--repeats", repeats);
@@ -85,6 +85,12 @@ int main(int argc, char** argv) {
   app.add_option("--accessory-n", accessory_n);
   app.add_option("--view-size", view_size);
   bool check = false, accurate = false;
+  int accurate_check = kDefaultAccurateCheck;  // as keylight plan
+  bool accurate_climb = kDefaultAccurateClimb;
+  app.add_option("--accurate-check", accurate_check,
+                 "simplified: re-rank the best K key maxima by the accurate objective (0: off), as keylight plan")
+      ->check(CLI::Range(0, 64));
+  app.add_flag("--accurate-climb,!--no-accurate-climb", accurate_climb, "simplified: then climb (default on)");
   std::string basis_layout = basisLayoutName(kDefaultBasisLayout);
   app.add_option("--basis", basis_layout, "simplified planner's basis layout")->check(CLI::IsMember({"paper-mean", "two-rings"}));
   app.add_flag("--accurate", accurate,
@@ -104,7 +110,8 @@ int main(int argc, char** argv) {
     const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
     const LightingModel model{&grid, std::numbers::pi / 3, 2.0};
     const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
-    std::vector<double> view_s, basis_s, key_s, fill_s, detail_s, render_s, total_s;
+    std::vector<double> view_s, basis_s, key_s, check_s, fill_s, detail_s, render_s, total_s;
+    std::vector<int> checked;
     std::vector<Light> rig;
     nlohmann::json check_result;
     for (int r = 0; r < repeats; ++r) {
@@ -117,11 +124,15 @@ int main(int argc, char** argv) {
       basis_s.push_back(since(t));
       t = Clock::now();
       KeySearchSettings search;
-      if (coarse_n > 0 && coarse_n < key_n) search = KeySearchSettings::coarseToFine(coarse_n);
+      const int c = coarse_n >= 0 ? coarse_n : accurate ? kDefaultAccurateCoarseN : kDefaultCoarseN;
+      if (c > 0 && c < key_n) search = KeySearchSettings::coarseToFine(c);
+      search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
       const KeySlice slice = searchKeyLight(view, model, keyLightGrid(key_n), options,
                                             accurate ? SearchMode::Accurate : SearchMode::Simplified, search, {},
                                             accurate ? nullptr : &basis);
       key_s.push_back(since(t));
+      check_s.push_back(slice.accurate_check_seconds);
+      checked.push_back(static_cast<int>(slice.accurate_checked.size()));
       const Light key{slice.grid.node(slice.best), 1.0, LightRole::Key};
       AccessoryOptions accessory;
       accessory.local = options.local;
@@ -146,7 +157,9 @@ int main(int argc, char** argv) {
     const nlohmann::json row = {
         {"volume", name}, {"mode", accurate ? "accurate" : "simplified"}, {"basis", accurate ? "" : basis_layout},
         {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
-        {"view_size", view_size}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)}, {"key_s", median(key_s)},
+        {"view_size", view_size}, {"accurate_check", accurate ? 0 : accurate_check},
+        {"accurate_climb", !accurate && accurate_climb}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
+        {"key_s", median(key_s)}, {"key_check_s", median(check_s)}, {"accurate_checked", checked.empty() ? 0 : checked.front()},
         {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},
         {"render_512_s", median(render_s)}, {"lights", rig.size()}};
     nlohmann::json out = row;

@@ -299,6 +299,9 @@ int run(int argc, char** argv) {
   KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
   std::string caster_search, shadow_amount, fisher_guard;
   std::string basis_layout = basisLayoutName(kDefaultBasisLayout);
+  double basis_aperture_deg = kDefaultBasisAperture * 180.0 / std::numbers::pi;
+  int accurate_check = kDefaultAccurateCheck;  // as `keylight plan`
+  bool accurate_climb = kDefaultAccurateClimb;
   std::string accurate_cache;
   const std::map<std::string, CasterSearch> caster_names = {{"volume", CasterSearch::VolumeMarch},
                                                             {"depth", CasterSearch::DepthBuffer}};
@@ -314,6 +317,13 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(1, 8));
   app.add_option("--basis", basis_layout, "simplified side's basis layout (global_effects.h)")
       ->check(CLI::IsMember({"paper-mean", "two-rings"}));
+  app.add_option("--basis-aperture", basis_aperture_deg, "simplified side's basis cone aperture, deg (global_effects.h)")
+      ->check(CLI::Range(1.0, 150.0));
+  app.add_option("--accurate-check", accurate_check,
+                 "simplified side: re-rank its best K maxima by the accurate objective (key_search.h; 0: off)")
+      ->check(CLI::Range(0, 64));
+  app.add_flag("--accurate-climb,!--no-accurate-climb", accurate_climb,
+               "simplified side: then climb the accurate objective (key_search.h; default on)");
   app.add_option("--view", view_size, "planner view size (pixels, square)");
   app.add_option("--render", render_size, "render size (pixels, square)");
   app.add_option("--threads", threads, "worker threads (0: all cores)");
@@ -388,7 +398,7 @@ int run(int argc, char** argv) {
     const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
     const auto t1 = Clock::now();
     const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
-    const LightingModel model{&extinction, std::numbers::pi / 3.0, 2.0};
+    const LightingModel model{&extinction, std::numbers::pi / 3.0, 2.0, basis_aperture_deg * std::numbers::pi / 180.0};
     AccessoryOptions accessory_options;
     accessory_options.local = options.local;
     const auto t2 = Clock::now();
@@ -409,7 +419,9 @@ int run(int argc, char** argv) {
       const BasisIlluminance basis = basisIlluminance(view, model, basisLayoutFromName(basis_layout));
       const auto b = Clock::now();
       simp.basis_s = seconds(a, b);
-      simp.slice = searchKeyLight(view, model, keyLightGrid(key_n), options, SearchMode::Simplified, {}, &basis);
+      KeySearchSettings search;
+      search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
+      simp.slice = searchKeyLight(view, model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, &basis);
       simp.key_s = seconds(b, Clock::now());
       simp.key = Light{simp.slice.grid.node(simp.slice.best), 1.0, LightRole::Key};
       simp.accessories = planAccessoryLightsSimplified(view, basis, simp.key, accessoryLightGrid(accessory_n), accessory_options);
@@ -539,13 +551,16 @@ int run(int argc, char** argv) {
                       {"accurate_accessory_n", accurate_accessory_n}, {"view", view_size}, {"render", render_size},
                       {"light_volume", 128}, {"aperture_deg", 60}, {"lookup_offset_cells", 2},
                       {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
-                      {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout}}},
+                      {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout},
+                      {"basis_aperture_deg", basis_aperture_deg}, {"accurate_check", accurate_check},
+                      {"accurate_climb", accurate_climb}}},
         {"samples", view.samples.samples.size()},
         {"foreground_pixels", std::count_if(view.surface_sample.begin(), view.surface_sample.end(),
                                             [](int s) { return s >= 0; })},
         {"simplified", {{"rig", rigJson(simp.key, simp.accessories)}, {"time_s", timesJson(simp)},
                         {"key_terms_simplified_evaluator", termsJson(simp.slice.terms[simp.slice.best])},
-                        {"key_terms_accurate_evaluator", termsJson(simp_exact)}}},
+                        {"key_terms_accurate_evaluator", termsJson(simp_exact)},
+                        {"accurate_checked", simp.slice.accurate_checked.size()}}},
         {"accurate", {{"rig", rigJson(acc.key, acc.accessories)}, {"time_s", timesJson(acc)},
                       {"key_terms", termsJson(acc.slice.terms[acc.slice.best])}}},
         {"comparison", {{"key_angle_deg", key_angle},

@@ -5,7 +5,7 @@
 // n = 7, accessory grid n = 5, light volumes 128^3, cone aperture 60 deg, planner image
 // 128^2. Then each setting of the simplified planner (section 5), one parameter at a time
 // from the defaults (key n 7, accessory n 4, light volume 128, normal table 64, image 128,
-// aperture 60 deg), the accurate key search at coarser grids, and the shortcuts of issue 5
+// basis aperture 90 deg), the accurate key search at coarser grids, and the shortcuts of issue 5
 // (coarse-to-fine key search, light-volume resolution from the scene) are planned and
 // compared with the reference:
 //  plan_s       median over --repeats of view context + basis + key + fill + detail time;
@@ -79,12 +79,18 @@ struct Setting {
   double value = 0.0;  // its value
   bool accurate = false;       // accurate key search (accessories: simplified, see below)
   int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, light_volume = 128, normal_table = 64, view = 128;
-  double aperture_deg = 60.0;
+  // Cone of the simplified planner's 13 basis light volumes (LightingModel::basis_aperture);
+  // the accurate key search, the reference and the renderer keep the scene's 60 deg.
+  double aperture_deg = kDefaultBasisAperture * kDeg;
   // Coarse-to-fine key search from the coarse grid pi/2^coarse_n (0: exhaustive). The
   // planner's default since this chart showed it on the front (docs/speed-accuracy.md).
-  int coarse_n = 4;
+  int coarse_n = kDefaultCoarseN;
   bool light_volume_from_scene = false;  // scene_budget.h, at most 256
   BasisLayout basis = kDefaultBasisLayout;  // series "basis": 0 paper-mean, 1 two-rings
+  // The accurate check of the simplified key search (KeySearchSettings::accurate_check,
+  // accurate_climb), as `keylight plan` runs it.
+  int accurate_check = kDefaultAccurateCheck;
+  bool accurate_climb = kDefaultAccurateClimb;
   bool isDefault() const { return series == "default"; }
 };
 
@@ -103,8 +109,9 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
   };
   // The key grid's n with the default coarse-to-fine search (exhaustive at n = 4, where
   // the coarse grid would be the grid itself).
-  for (int n : {4, 5, 6, 8}) add("key_n", n, [&](Setting& s) { s.key_n = n, s.coarse_n = n > 4 ? 4 : 0; });
   const Setting base;
+  for (int n : {4, 5, 6, 8})
+    add("key_n", n, [&](Setting& s) { s.key_n = n, s.coarse_n = n > 4 ? std::min(base.coarse_n, n - 1) : 0; });
   for (int n : {4, 5, 6, 7})
     if (n != base.accessory_n) add("accessory_n", n, [&](Setting& s) { s.accessory_n = n; });
   for (const BasisLayout b : {BasisLayout::PaperMean, BasisLayout::TwoRings})
@@ -112,12 +119,21 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
   for (int r : {32, 64, 256}) add("light_volume", r, [&](Setting& s) { s.light_volume = r; });
   for (int t : {32, 128}) add("normal_table", t, [&](Setting& s) { s.normal_table = t; });
   for (int v : {32, 64, 256}) add("view", v, [&](Setting& s) { s.view = v; });
-  for (int a : {30, 45, 90}) add("aperture", a, [&](Setting& s) { s.aperture_deg = a; });
+  for (int a : {45, 60, 75, 90, 120})
+    if (a != static_cast<int>(std::lround(base.aperture_deg))) add("aperture", a, [&](Setting& s) { s.aperture_deg = a; });
   for (int n : {4, 5, 6}) add("accurate_key_n", n, [&](Setting& s) { s.accurate = true, s.key_n = n, s.coarse_n = 0; });
   // 0: the exhaustive search of every node (the paper's section 5.3, the default before).
-  for (int c : {0, 5}) add("coarse_to_fine", c, [&](Setting& s) { s.coarse_n = c; });
-  add("accurate_coarse_to_fine", 4, [&](Setting& s) { s.accurate = true, s.coarse_n = 4; });
+  for (int c : {0, 4, 5})
+    if (c != base.coarse_n) add("coarse_to_fine", c, [&](Setting& s) { s.coarse_n = c; });
+  add("accurate_coarse_to_fine", kDefaultAccurateCoarseN,
+      [&](Setting& s) { s.accurate = true, s.coarse_n = kDefaultAccurateCoarseN; });
   add("light_volume_from_scene", 256, [&](Setting& s) { s.light_volume_from_scene = true; });
+  // The accurate check of the simplified optimum (key_search.h): K maxima re-ranked, and
+  // the same followed by an accurate climb.
+  // K maxima, then the climb (0: no check, section 5's search alone); and without the climb.
+  for (int k : {0, 3, 12})
+    if (k != base.accurate_check) add("accurate_check", k, [&](Setting& s) { s.accurate_check = k; });
+  for (int k : {3, 6}) add("accurate_check_no_climb", k, [&](Setting& s) { s.accurate_check = k, s.accurate_climb = false; });
   return out;
 }
 
@@ -170,7 +186,7 @@ Plan planOnce(BenchScene& scene, const Setting& s) {
   t = Clock::now();
   const ViewContext view = makeViewContext(scene.cv, scene.camera, ViewContextSettings{s.view, s.view, 0.5, 1.5});
   p.view_s = since(t);
-  const LightingModel model{&grid, s.aperture_deg / kDeg, 2.0};
+  const LightingModel model{&grid, std::numbers::pi / 3.0, 2.0, s.aperture_deg / kDeg};
   const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
   t = Clock::now();
   const BasisIlluminance basis = basisIlluminance(view, model, s.basis);
@@ -178,6 +194,7 @@ Plan planOnce(BenchScene& scene, const Setting& s) {
   KeySearchSettings ks;
   ks.simplified.normal_table_size = s.normal_table;
   ks.coarse_n = s.coarse_n;
+  ks.accurate_check = s.accurate_check, ks.accurate_climb = s.accurate_climb;
   t = Clock::now();
   const KeySlice slice = searchKeyLight(view, model, keyLightGrid(s.key_n), options,
                                         s.accurate ? SearchMode::Accurate : SearchMode::Simplified, ks, {}, &basis);
@@ -423,8 +440,10 @@ std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, doub
 void rgbOf(int k, double* c) {
   static const double palette[][3] = {{0.12, 0.47, 0.71}, {1.00, 0.50, 0.05}, {0.17, 0.63, 0.17}, {0.84, 0.15, 0.16},
                                       {0.58, 0.40, 0.74}, {0.55, 0.34, 0.29}, {0.89, 0.47, 0.76}, {0.50, 0.50, 0.50},
-                                      {0.74, 0.74, 0.13}, {0.09, 0.75, 0.81}, {0.0, 0.0, 0.0}};
-  for (int i = 0; i < 3; ++i) c[i] = palette[k % 11][i];
+                                      {0.74, 0.74, 0.13}, {0.09, 0.75, 0.81}, {0.0, 0.0, 0.0},  {0.0, 0.45, 0.35},
+                                      {0.60, 0.0, 0.30}};
+  constexpr int count = sizeof(palette) / sizeof(palette[0]);
+  for (int i = 0; i < 3; ++i) c[i] = palette[k % count][i];
 }
 
 void label(cairo_t* cr, double x, double y, const std::string& s, double size, double align = 0.0) {
@@ -526,14 +545,16 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
       if (p.series == series[k]) s.push_back(p);
     // The defaults' point belongs to the parameter series (not to the shortcut ones).
     const bool parameter = series[k] != "coarse_to_fine" && series[k] != "light_volume_from_scene" &&
-                           series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n";
+                           series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n" &&
+                           series[k] != "accurate_check_no_climb";
     if (def && parameter) {
       Point d = *def;
       const Setting base;
       d.value = series[k] == "key_n" ? base.key_n : series[k] == "accessory_n" ? base.accessory_n
                 : series[k] == "light_volume" ? base.light_volume : series[k] == "normal_table" ? base.normal_table
                 : series[k] == "view" ? base.view
-                : series[k] == "basis" ? (base.basis == BasisLayout::TwoRings ? 1 : 0) : base.aperture_deg;
+                : series[k] == "basis" ? (base.basis == BasisLayout::TwoRings ? 1 : 0)
+                : series[k] == "accurate_check" ? base.accurate_check : base.aperture_deg;
       s.push_back(d);
     }
     std::sort(s.begin(), s.end(), [](const Point& a, const Point& b) { return a.value < b.value; });
@@ -658,6 +679,76 @@ int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& 
   return mismatches == 0 ? 0 : 2;
 }
 
+// --interpolation-check: how close the interpolated global effects of section 5 are to
+// the rendered ones, as a function of the basis cone (LightingModel::basis_aperture). On
+// every view, for directions between the bases (the key grid n = 4, and the accessory
+// grid n = 3 above the horizon), Ill interpolated from the 13 basis light volumes built
+// with each aperture is compared with Ill of that direction's own light volume at the
+// render cone (60 deg): the visibility-weighted mean |Ill_interp - Ill_rendered| over the
+// view's samples, per direction. One CSV row per view x grid x aperture (stdout): the
+// median and 90th percentile over the directions. It isolates the interpolation from the
+// objective: the sweep's `aperture` series measures what it does to the chosen lights.
+int interpolationCheck(const std::string& data_dir, const std::vector<std::string>& names,
+                       const std::vector<double>& frames) {
+  const std::vector<int> apertures = {45, 60, 75, 90, 120};
+  std::printf("volume,azimuth,grid,aperture_deg,directions,median_abs_err,p90_abs_err,mean_ill\n");
+  std::map<std::pair<std::string, int>, std::vector<double>> medians;  // (grid, aperture) -> per view
+  for (const auto& name : names) {
+    fs::path volume_file;
+    for (const auto& e : fs::directory_iterator(data_dir))
+      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) volume_file = e.path();
+    if (volume_file.empty()) throw std::runtime_error("no volume " + name);
+    const Volume volume = readVolume(volume_file);
+    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
+    const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
+    for (const double azimuth : frames) {
+      const ViewContext view =
+          makeViewContext(cv, frameVolume(volume, 30.0, azimuth, 20.0), ViewContextSettings{128, 128, 0.5, 1.5});
+      const std::vector<ViewSample>& samples = view.samples.samples;
+      std::vector<BasisIlluminance> bases;
+      for (const int a : apertures)
+        bases.push_back(basisIlluminance(view, LightingModel{&grid, std::numbers::pi / 3.0, 2.0, a / kDeg}));
+      const LightingModel render_model{&grid, std::numbers::pi / 3.0, 2.0};
+      for (const std::string grid_name : {"key", "accessory"}) {
+        const SphericalGrid g = grid_name == "key" ? keyLightGrid(4) : accessoryLightGrid(3);
+        std::vector<std::vector<double>> err(apertures.size());
+        double ill_sum = 0.0, w_sum = 0.0;
+        for (int i = 0; i < g.size(); ++i) {
+          const LonLat d = g.node(i);
+          if (grid_name == "key" && d.lat == 0.0 && i > 0) continue;  // the pole, once
+          const std::vector<float> rendered =
+              accurateIlluminance(view, render_model, worldFromEye(view.frame, eyeVectorFromLonLat(d)));
+          for (std::size_t a = 0; a < apertures.size(); ++a) {
+            const std::vector<float> interp = interpolatedIlluminance(bases[a], d);
+            double e = 0.0, w = 0.0;
+            for (std::size_t k = 0; k < samples.size(); ++k) {
+              e += samples[k].visibility * std::abs(double(interp[k]) - rendered[k]);
+              w += samples[k].visibility;
+              if (a == 0) ill_sum += samples[k].visibility * rendered[k], w_sum += samples[k].visibility;
+            }
+            err[a].push_back(w > 0.0 ? e / w : 0.0);
+          }
+        }
+        for (std::size_t a = 0; a < apertures.size(); ++a) {
+          std::vector<double> v = err[a];
+          std::sort(v.begin(), v.end());
+          const double med = v[v.size() / 2], p90 = v[std::min(v.size() - 1, v.size() * 9 / 10)];
+          medians[{grid_name, apertures[a]}].push_back(med);
+          std::printf("%s,%g,%s,%d,%zu,%.5f,%.5f,%.4f\n", name.c_str(), azimuth, grid_name.c_str(), apertures[a],
+                      v.size(), med, p90, w_sum > 0.0 ? ill_sum / w_sum : 0.0);
+        }
+        std::fflush(stdout);
+      }
+    }
+  }
+  std::fprintf(stderr, "interpolation check: median over views of the per-view median |Ill_interp - Ill_rendered|\n");
+  for (auto& [key, v] : medians) {
+    std::sort(v.begin(), v.end());
+    std::fprintf(stderr, "  %-9s aperture %3d deg: %.5f\n", key.first.c_str(), key.second, v[v.size() / 2]);
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -670,14 +761,14 @@ int main(int argc, char** argv) {
   std::string out_dir = "bench-out/speed-accuracy", csv_file = "docs/bench-results/speed-accuracy.csv",
               image_dir = "docs/images/speed-accuracy", cache_dir;
   int repeats = 3, threads = 0;
-  bool charts_only = false, landscape_check = false, references_only = false;
+  bool charts_only = false, landscape_check = false, references_only = false, interpolation_check = false;
   app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
   app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
   app.add_option("--frames", frames, "camera azimuths, deg (frameVolume(volume, 30, azimuth, 20))")->delimiter(',');
   app.add_option("--series", series_only,
                  "only these series (comma-separated; the defaults always run): key_n, accessory_n, light_volume, "
                  "normal_table, view, aperture, accurate_key_n, coarse_to_fine, accurate_coarse_to_fine, "
-                 "light_volume_from_scene")
+                 "light_volume_from_scene, accurate_check, accurate_check_no_climb")
       ->delimiter(',');
   app.add_option("--repeats", repeats, "plans per setting; plan_s is their median")->check(CLI::Range(1, 50));
   app.add_option("--threads", threads, "worker threads (0: all cores)");
@@ -690,6 +781,8 @@ int main(int argc, char** argv) {
                "only compute the accurate references missing from --reference-cache, then stop");
   app.add_flag("--landscape-check", landscape_check,
                "only compare the coarse-to-fine key optimum with the exhaustive one on every view (CSV on stdout)");
+  app.add_flag("--interpolation-check", interpolation_check,
+               "only compare interpolated with rendered Ill for each basis aperture on every view (CSV on stdout)");
   CLI11_PARSE(app, argc, argv);
   std::optional<tbb::global_control> limit;
   if (threads > 0) limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
@@ -699,6 +792,7 @@ int main(int argc, char** argv) {
     subtitle = std::to_string(v.size()) + " volume(s) x " + std::to_string(frames.size()) + " frame(s)";
   }
   if (landscape_check) return landscapeCheck(data_dir, names, frames);
+  if (interpolation_check) return interpolationCheck(data_dir, names, frames);
   if (charts_only) {
     const std::vector<Row> rows = readCsv(csv_file);
     std::set<std::pair<std::string, double>> views;
@@ -766,6 +860,9 @@ int main(int argc, char** argv) {
         Row r;
         r.volume = name, r.azimuth = azimuth;
         r.setting.series = "reference", r.setting.value = 7, r.setting.accurate = true;
+        // Its own settings (computeReference), not the simplified defaults.
+        r.setting.key_n = 7, r.setting.accessory_n = 5, r.setting.aperture_deg = 60.0, r.setting.coarse_n = 0;
+        r.setting.accurate_check = 0, r.setting.accurate_climb = false;
         r.plan.rig = ref.rig, r.plan.key = ref.rig[0], r.plan.light_volume = 128;
         r.plan.view_s = ref.view_s, r.plan.key_s = ref.key_s, r.plan.fill_s = ref.fill_s, r.plan.detail_s = ref.detail_s;
         csv << csvLine(r) << "\n";

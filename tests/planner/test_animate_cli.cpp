@@ -159,6 +159,8 @@ TEST_F(AnimateCli, BadInputFailsCleanly) {
   expectCleanFailure(run(animateArgs({"--frame", "3-99"})), "--frame");
   expectCleanFailure(run(animateArgs({"--continuity", "c3"})), "c3");
   expectCleanFailure(run(animateArgs({"--max-accel", "10"})), "--max-accel");
+  expectCleanFailure(run(animateArgs({"--basis", "mean"})), "mean");
+  expectCleanFailure(run(animateArgs({"--basis-aperture", "200"})), "--basis-aperture");
   std::ofstream(dir / "bad.json") << R"({"type": "orbit", "Distance": 90})";
   const auto args = std::vector<std::string>{"animate", (dir / "scene.json").string(), "--path",
                                              (dir / "bad.json").string(), "-o", out.string(), "-q"};

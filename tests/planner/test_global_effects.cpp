@@ -77,10 +77,17 @@ TEST(BasisLayout, NamesRoundTripAndUnknownNamesThrow) {
 
 // A sphere over a plane seen obliquely: Ill depends on the light's longitude through the
 // cast shadow, so a basis that averages over longitude loses something.
+// The bases here use the render cone (basis_aperture = aperture), so that the layouts'
+// tests compare interpolation alone; the basis cone has its own test below.
 struct ShadowScene : test::ObliqueShadowScene {
-  BasisIlluminance paper = basisIlluminance(view, model, BasisLayout::PaperMean);
-  BasisIlluminance rings = basisIlluminance(view, model, BasisLayout::TwoRings);
+  LightingModel matched = matchedCone(model);
+  BasisIlluminance paper = basisIlluminance(view, matched, BasisLayout::PaperMean);
+  BasisIlluminance rings = basisIlluminance(view, matched, BasisLayout::TwoRings);
   ShadowScene() : test::ObliqueShadowScene(64) {}
+  static LightingModel matchedCone(LightingModel m) {
+    m.basis_aperture = m.aperture;
+    return m;
+  }
   std::vector<float> exact(LonLat d) const {
     return accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(d)));
   }
@@ -134,6 +141,22 @@ TEST(BasisIlluminance, TwoRingsFollowsTheCastShadowAboveThePiOverSixRing) {
     const double rings = meanAbsDifference(interpolatedIlluminance(s.rings, d), exact);
     EXPECT_LT(rings, 0.7 * paper) << "lon " << d.lon << ": two rings " << rings << ", paper " << paper;
   }
+}
+
+TEST(BasisIlluminance, TheBasisVolumesUseTheBasisConeAndTheAccurateOnesTheRenderCone) {
+  const ShadowScene& s = scene();
+  ASSERT_NE(s.model.basis_aperture, s.model.aperture);  // the default planner cone is wider
+  const BasisIlluminance wide = basisIlluminance(s.view, s.model, BasisLayout::TwoRings);
+  LightingModel wide_render = s.model;
+  wide_render.aperture = s.model.basis_aperture;
+  // Basis 8 is the direction (pi/3, pi/3): exactly the light volume of the basis cone.
+  const LonLat d{kPi / 3.0, kPi / 3.0};
+  const glm::dvec3 l = worldFromEye(s.view.frame, eyeVectorFromLonLat(d));
+  EXPECT_EQ(wide.ill[8], accurateIlluminance(s.view, wide_render, l));
+  // The accurate planner renders with the render cone whatever the basis cone.
+  EXPECT_EQ(accurateIlluminance(s.view, s.model, l), accurateIlluminance(s.view, s.matched, l));
+  // And the cone matters here: the sphere's cast shadow is softer under the wider cone.
+  EXPECT_GT(meanAbsDifference(wide.ill[8], s.rings.ill[8]), 1e-3);
 }
 
 }  // namespace

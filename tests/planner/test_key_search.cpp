@@ -98,6 +98,62 @@ TEST(KeySearch, CoarseToFineMatchesTheAccurateExhaustiveSearchToo) {
   }
 }
 
+// The accurate check of the simplified optimum (KeySearchSettings::accurate_check): its
+// accurate values are the accurate search's, its choice is the best of what it checked,
+// never below the simplified choice by the accurate objective, and the climb ends on a
+// local maximum of the accurate slice.
+TEST(KeySearch, TheAccurateCheckPicksTheAccuratelyBestOfTheSimplifiedMaxima) {
+  const KeySlice accurate = scene().search(4, KeySearchSettings{}, SearchMode::Accurate);
+  const KeySlice plain = scene().search(4, KeySearchSettings{});
+  EXPECT_TRUE(plain.accurate_checked.empty());
+  const SphericalGrid& g = plain.grid;
+  for (const bool climb : {false, true}) {
+    SCOPED_TRACE(climb ? "with climb" : "re-rank only");
+    KeySearchSettings s;
+    s.accurate_check = 3, s.accurate_climb = climb;
+    const KeySlice checked = scene().search(4, s);
+    EXPECT_EQ(checked.value, plain.value);  // the landscape stays the simplified one
+    ASSERT_FALSE(checked.accurate_checked.empty());
+    bool best_checked = false;
+    for (const auto& [node, terms] : checked.accurate_checked) {
+      EXPECT_FLOAT_EQ(static_cast<float>(terms.key), accurate.value[node]) << node;
+      EXPECT_LE(accurate.value[node], accurate.value[checked.best]) << node;
+      best_checked = best_checked || node == checked.best;
+    }
+    EXPECT_TRUE(best_checked);
+    EXPECT_GE(accurate.value[checked.best], accurate.value[plain.best]);
+    if (!climb) {
+      EXPECT_LE(checked.accurate_checked.size(), 3u);
+      continue;
+    }
+    const int i = g.lonIndex(checked.best), j = g.latIndex(checked.best);
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di) {
+        if (j + dj < 0 || j + dj >= g.lat_count || i + di < 0 || i + di >= g.lon_count) continue;
+        EXPECT_LE(accurate.value[g.index(i + di, j + dj)], accurate.value[checked.best]) << di << " " << dj;
+      }
+  }
+  // One candidate and no climb: the simplified optimum itself.
+  KeySearchSettings one;
+  one.accurate_check = 1;
+  EXPECT_EQ(scene().search(4, one).best, plain.best);
+}
+
+TEST(KeySearch, TheAccurateCheckIsTheSameForAnyThreadCount) {
+  KeySearchSettings s;
+  s.coarse_n = 3, s.accurate_check = 4, s.accurate_climb = true;
+  const KeySlice many = scene().search(5, s);
+  KeySlice one;
+  tbb::task_arena arena(1);
+  arena.execute([&] { one = scene().search(5, s); });
+  EXPECT_EQ(one.best, many.best);
+  ASSERT_EQ(one.accurate_checked.size(), many.accurate_checked.size());
+  for (std::size_t k = 0; k < one.accurate_checked.size(); ++k) {
+    EXPECT_EQ(one.accurate_checked[k].first, many.accurate_checked[k].first);
+    EXPECT_EQ(one.accurate_checked[k].second.key, many.accurate_checked[k].second.key);
+  }
+}
+
 TEST(KeySearch, CoarseToFineHandlesAWrappingGrid) {
   // The accessory grid (longitude a full turn, wrapping): windows cross lon = -pi / pi.
   const SphericalGrid grid = accessoryLightGrid(5);

@@ -303,6 +303,16 @@ TEST_F(CliTest, PlanTakesEitherBasisLayoutAndRejectsOthers) {
   EXPECT_FALSE(fs::exists(rig));
 }
 
+TEST_F(CliTest, PlanRejectsABasisApertureOutsideItsRange) {
+  const fs::path rig = out / "rig.json";
+  for (const char* aperture : {"0", "180", "wide"}) {
+    const CliResult r = run({"plan", scene().string(), "-o", rig.string(), "--basis-aperture", aperture, "--key-n", "2",
+                             "--view-size", "24", "-q"});
+    expectCleanFailure(r, "basis-aperture");
+    EXPECT_FALSE(fs::exists(rig)) << aperture;
+  }
+}
+
 TEST_F(CliTest, PlanIntoMissingFolderFailsCleanly) {
   const CliResult r = run({"plan", scene().string(), "-o", (out / "nope" / "rig.json").string(), "--key-n", "2", "-q"});
   expectCleanFailure(r, "nope");

@@ -55,6 +55,7 @@ struct AnimationSettings {
   int key_n = kDefaultKeyGridN;
   int accessory_n = kDefaultAccessoryGridN;
   BasisLayout basis_layout = kDefaultBasisLayout;  // simplified mode (global_effects.h)
+  double basis_aperture = kDefaultBasisAperture;   // simplified mode, radians (LightingModel)
   int view_size = 128;
   bool fit_accessories = true;
   // Model no more than the animation needs (issue 5, docs/animation.md "Slice spacing"):

@@ -13,12 +13,26 @@
 
 namespace keylight {
 
-// How light volumes are built for the planner; the renderer's settings, so that the
-// planner scores what is rendered.
+// The cone aperture of the simplified planner's 13 basis light volumes: 90 deg, wider
+// than the renderer's 60, chosen on the speed-accuracy front (docs/speed-accuracy.md "The
+// basis aperture": against the accurate planner, median regret 1.24 % at 90 deg against
+// 1.78 % at the render cone, the other errors tied, within the timing noise). It is not
+// a closer Ill: the interpolated Ill is slightly further from the rendered one at 90 deg
+// (same page). The bases lie 30 deg apart and their shadows are blended bilinearly
+// (section 5), so a hard shadow edge appears as a staircase of shifted copies; a softer
+// basis shadow blurs those copies, which plausibly is what keeps the shadow term from
+// ranking near-tied peaks by them. That explanation is not measured.
+inline constexpr double kDefaultBasisAperture = 1.5707963267948966;  // pi / 2
+
+// How light volumes are built for the planner. `aperture` and `lookup_offset_cells` are
+// the renderer's settings, so that the accurate planner scores what is rendered;
+// `basis_aperture` is the simplified planner's own (above) and only its 13 basis light
+// volumes read it.
 struct LightingModel {
   const ExtinctionGrid* extinction = nullptr;
-  double aperture = 1.0471975511965976;  // pi / 3
+  double aperture = 1.0471975511965976;  // pi / 3, full cone angle (radians)
   double lookup_offset_cells = 2.0;      // RayCastSettings::shadow_offset_cells
+  double basis_aperture = kDefaultBasisAperture;
 };
 
 // Accurate: Ill of one world direction at every sample (one light volume).

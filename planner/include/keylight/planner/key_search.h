@@ -32,6 +32,11 @@ struct KeySlice {
   // direction, the pole row, share one evaluation).
   std::vector<std::uint8_t> evaluated;
   int evaluations = 0;
+  // Simplified mode with KeySearchSettings::accurate_check > 0: the nodes the accurate
+  // objective was evaluated at (the simplified maxima checked, then the climb), with
+  // their accurate terms, in evaluation order; `best` is the best of them. Empty otherwise.
+  std::vector<std::pair<int, KeyLightTerms>> accurate_checked;
+  double accurate_check_seconds = 0.0;  // the part of `seconds` the check took
 };
 
 // How the key grid is searched (section 5.3 evaluates every node; the coarse-to-fine rule
@@ -61,15 +66,40 @@ struct KeySearchSettings {
   int refine_radius = 1;          // refinement window half-width, coarse steps
   int max_window_growth = 8;      // growth steps per window at most (then it stops)
 
-  // The measured choice (docs/speed-accuracy.md): coarse n = 4 found the exhaustive n = 7
-  // optimum on all 16 views of the shared volumes (coarse n = 5 missed one by a node) with
-  // 4-10x fewer evaluations (the key search 3-10x faster).
-  static KeySearchSettings coarseToFine(int coarse_n = 4) {
+  // Simplified mode only: the accurate check of the simplified optimum. The
+  // `accurate_check` best local maxima of the simplified slice (8-neighbourhood, over the
+  // evaluated nodes, best first) are evaluated with the accurate objective (a light volume
+  // each, the render cone), and the best of them by that objective becomes `best`; with
+  // `accurate_climb`, steepest ascent of the accurate objective on the grid from there
+  // (the 8 neighbours per step, at most `max_climb_steps`). Why: the simplified
+  // landscape's peaks are where the accurate one's are, but near-tied peaks far apart can
+  // swap their order under the interpolation (docs/accuracy.md: chest_ct_lidc, aneurism,
+  // boston_teapot), and a handful of accurate evaluations settles which is higher. It
+  // costs one light volume per evaluation. 0: off (the paper's section 5).
+  int accurate_check = 0;
+  bool accurate_climb = false;
+  int max_climb_steps = 16;
+
+  // Coarse-to-fine from coarse_n (kDefaultCoarseN below is `keylight plan`'s choice).
+  static KeySearchSettings coarseToFine(int coarse_n) {
     KeySearchSettings s;
     s.coarse_n = coarse_n;
     return s;
   }
 };
+
+// `keylight plan`'s accurate check (docs/speed-accuracy.md "The accurate check"): the 6
+// best simplified maxima, then the climb. The library's KeySearchSettings{} leaves it off
+// (section 5's search alone), as it leaves the coarse-to-fine search off.
+inline constexpr int kDefaultAccurateCheck = 6;
+inline constexpr bool kDefaultAccurateClimb = true;
+
+// `keylight plan`'s coarse grids (docs/speed-accuracy.md "The shortcuts"): n = 5 for the
+// simplified search with the accurate check (the speed-accuracy front: 0.95x the time of
+// n = 4 and no worse a median error), n = 4 for the accurate search (the exhaustive
+// accurate key on 15 of 16 views in 0.5x the time of n = 5's neighbour, accurate_key_n 6).
+inline constexpr int kDefaultCoarseN = 5;
+inline constexpr int kDefaultAccurateCoarseN = 4;
 
 // basis: the view's 13-volume basis for the simplified mode (built here when null).
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
