@@ -53,8 +53,9 @@ struct KeySlice {
 // no coarse node samples and where optima often are). Why this is enough: the optimum of
 // a landscape that is smooth at the scale of a coarse step lies within a coarse step of
 // one of its best coarse maxima; the shared volumes' landscapes have few broad basins
-// (docs/stability.md), and the exhaustive optimum was found on all 16 views measured with
-// coarse_n = 4 (docs/speed-accuracy.md). It is a heuristic, not a bound: a narrow peak
+// (docs/stability.md), and the exhaustive optimum was found on 15 of the 16 views measured
+// with coarse_n = 5 (the 16th 0.2 % below it; docs/speed-accuracy.md). It is a heuristic,
+// not a bound: a narrow peak
 // between coarse nodes can be missed, which is why the exhaustive search stays the
 // default of the signature without settings. The nodes not evaluated get the bilinear
 // interpolation of the coarse slice, so the slice remains a landscape over the whole grid
@@ -95,9 +96,9 @@ inline constexpr int kDefaultAccurateCheck = 6;
 inline constexpr bool kDefaultAccurateClimb = true;
 
 // `keylight plan`'s coarse grids (docs/speed-accuracy.md "The shortcuts"): n = 5 for the
-// simplified search with the accurate check (the speed-accuracy front: 0.95x the time of
+// simplified search with the accurate check (the speed-accuracy front: 0.96x the time of
 // n = 4 and no worse a median error), n = 4 for the accurate search (the exhaustive
-// accurate key on 15 of 16 views in 0.5x the time of n = 5's neighbour, accurate_key_n 6).
+// accurate key on 15 of 16 views in half the time of the exhaustive search at n = 6).
 inline constexpr int kDefaultCoarseN = 5;
 inline constexpr int kDefaultAccurateCoarseN = 4;
 
