@@ -131,8 +131,24 @@ bool above(const std::vector<float>& v, int a, int b) {
   return v[a] > v[b] || (v[a] == v[b] && a < b);
 }
 
-// Local maxima of a slice on its grid (8-neighbourhood, longitude wrapping where the grid
-// wraps), best first.
+// The 8-neighbourhood of node (i, j) on its grid, longitude wrapping where the grid wraps
+// (a neighbour may be the node itself on a grid one node wide).
+std::vector<int> gridNeighbours(const SphericalGrid& g, int i, int j) {
+  std::vector<int> out;
+  for (int dj = -1; dj <= 1; ++dj)
+    for (int di = -1; di <= 1; ++di) {
+      if (!di && !dj) continue;
+      int ni = i + di;
+      const int nj = j + dj;
+      if (nj < 0 || nj >= g.lat_count) continue;
+      if (g.lon_wraps) ni = (ni + g.lon_count) % g.lon_count;
+      else if (ni < 0 || ni >= g.lon_count) continue;
+      out.push_back(g.index(ni, nj));
+    }
+  return out;
+}
+
+// Local maxima of a slice on its grid (8-neighbourhood), best first.
 std::vector<int> localMaximaBestFirst(const SphericalGrid& g, const std::vector<float>& v) {
   std::vector<int> maxima;
   for (int j = 0; j < g.lat_count; ++j)
@@ -140,17 +156,8 @@ std::vector<int> localMaximaBestFirst(const SphericalGrid& g, const std::vector<
       const int c = g.index(i, j);
       if (std::isnan(v[c])) continue;
       bool is_max = true;
-      for (int dj = -1; dj <= 1 && is_max; ++dj)
-        for (int di = -1; di <= 1 && is_max; ++di) {
-          if (!di && !dj) continue;
-          int ni = i + di;
-          const int nj = j + dj;
-          if (nj < 0 || nj >= g.lat_count) continue;
-          if (g.lon_wraps) ni = (ni + g.lon_count) % g.lon_count;
-          else if (ni < 0 || ni >= g.lon_count) continue;
-          const int nb = g.index(ni, nj);
-          if (nb != c && above(v, nb, c)) is_max = false;
-        }
+      for (const int nb : gridNeighbours(g, i, j))
+        if (nb != c && above(v, nb, c)) is_max = false;
       if (is_max) maxima.push_back(c);
     }
   std::sort(maxima.begin(), maxima.end(), [&](int a, int b) { return above(v, a, b); });
@@ -304,18 +311,8 @@ void checkAccurately(const ViewContext& view, const LightingModel& model, const 
   for (const int c : candidates)
     if (better(canonical(c), best)) best = canonical(c);
   for (int step = 0; s.accurate_climb && step < s.max_climb_steps; ++step) {
-    std::vector<int> neighbours;
-    const int i = g.lonIndex(best), j = g.latIndex(best);
-    for (int dj = -1; dj <= 1; ++dj)
-      for (int di = -1; di <= 1; ++di) {
-        if (!di && !dj) continue;
-        int ni = i + di;
-        const int nj = j + dj;
-        if (nj < 0 || nj >= g.lat_count) continue;
-        if (g.lon_wraps) ni = (ni + g.lon_count) % g.lon_count;
-        else if (ni < 0 || ni >= g.lon_count) continue;
-        neighbours.push_back(g.index(ni, nj));
-      }
+    const int j = g.latIndex(best);
+    std::vector<int> neighbours = gridNeighbours(g, g.lonIndex(best), j);
     // At the pole every node of the first ring is a neighbour.
     if (j == 0 && g.lat_min == 0.0 && g.lat_count > 1)
       for (int u = 0; u < g.lon_count; ++u) neighbours.push_back(g.index(u, 1));

@@ -638,6 +638,13 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
     }
 }
 
+// The shared volume NAME_*.nrrd in data_dir (README of the shared data).
+fs::path sharedVolumeFile(const std::string& data_dir, const std::string& name) {
+  for (const auto& e : fs::directory_iterator(data_dir))
+    if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) return e.path();
+  throw std::runtime_error("no volume " + name + " in " + data_dir);
+}
+
 // --landscape-check: on every view, the simplified key search's coarse-to-fine optimum
 // against the exhaustive one on the same grid (n = 7), for coarse n = 4 and 5: the same
 // node? how many evaluations? (The accurate counterpart is the sweep's
@@ -647,11 +654,7 @@ int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& 
   std::printf("volume,azimuth,coarse_n,exhaustive_best,exhaustive_value,exhaustive_evaluations,c2f_best,c2f_value,"
               "c2f_evaluations,same_node,exhaustive_s,c2f_s\n");
   for (const auto& name : names) {
-    fs::path volume_file;
-    for (const auto& e : fs::directory_iterator(data_dir))
-      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) volume_file = e.path();
-    if (volume_file.empty()) throw std::runtime_error("no volume " + name);
-    const Volume volume = readVolume(volume_file);
+    const Volume volume = readVolume(sharedVolumeFile(data_dir, name));
     const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
     const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
     for (const double azimuth : frames) {
@@ -694,11 +697,7 @@ int interpolationCheck(const std::string& data_dir, const std::vector<std::strin
   std::printf("volume,azimuth,grid,aperture_deg,directions,median_abs_err,p90_abs_err,mean_ill\n");
   std::map<std::pair<std::string, int>, std::vector<double>> medians;  // (grid, aperture) -> per view
   for (const auto& name : names) {
-    fs::path volume_file;
-    for (const auto& e : fs::directory_iterator(data_dir))
-      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) volume_file = e.path();
-    if (volume_file.empty()) throw std::runtime_error("no volume " + name);
-    const Volume volume = readVolume(volume_file);
+    const Volume volume = readVolume(sharedVolumeFile(data_dir, name));
     const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
     const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
     for (const double azimuth : frames) {
