@@ -313,9 +313,15 @@ void checkAccurately(const ViewContext& view, const LightingModel& model, const 
   for (int step = 0; s.accurate_climb && step < s.max_climb_steps; ++step) {
     const int j = g.latIndex(best);
     std::vector<int> neighbours = gridNeighbours(g, g.lonIndex(best), j);
-    // At the pole every node of the first ring is a neighbour.
-    if (j == 0 && g.lat_min == 0.0 && g.lat_count > 1)
-      for (int u = 0; u < g.lon_count; ++u) neighbours.push_back(g.index(u, 1));
+    // At the pole every node of the first ring is a neighbour, one grid step away; eight
+    // of them at most, evenly spread in longitude (and the ring's last node on a grid that
+    // does not wrap), since adjacent ones lie only step x sin(step) apart and all of them
+    // would cost a light volume each (129 at n = 7).
+    if (j == 0 && g.lat_min == 0.0 && g.lat_count > 1) {
+      const int stride = std::max(1, g.lon_count / 8);
+      for (int u = 0; u < g.lon_count; u += stride) neighbours.push_back(g.index(u, 1));
+      if (!g.lon_wraps) neighbours.push_back(g.index(g.lon_count - 1, 1));
+    }
     evaluate(neighbours);
     int next = best;
     for (const int nb : neighbours)
