@@ -645,6 +645,22 @@ fs::path sharedVolumeFile(const std::string& data_dir, const std::string& name) 
   throw std::runtime_error("no volume " + name + " in " + data_dir);
 }
 
+// Calls fn(name, azimuth, grid, view) for every volume and frame: the volume classified
+// with its reference transfer function, its 128^3 extinction grid, and the planner's view
+// (128^2) of frameVolume(volume, 30, azimuth, 20), as the sweep's views.
+template <class Fn>
+void forEachView(const std::string& data_dir, const std::vector<std::string>& names, const std::vector<double>& frames,
+                 Fn&& fn) {
+  for (const auto& name : names) {
+    const Volume volume = readVolume(sharedVolumeFile(data_dir, name));
+    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
+    const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
+    for (const double azimuth : frames)
+      fn(name, azimuth, grid,
+         makeViewContext(cv, frameVolume(volume, 30.0, azimuth, 20.0), ViewContextSettings{128, 128, 0.5, 1.5}));
+  }
+}
+
 // --landscape-check: on every view, the simplified key search's coarse-to-fine optimum
 // against the exhaustive one on the same grid (n = 7), for coarse n = 4 and 5: the same
 // node? how many evaluations? (The accurate counterpart is the sweep's
@@ -653,31 +669,25 @@ int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& 
   int mismatches = 0;
   std::printf("volume,azimuth,coarse_n,exhaustive_best,exhaustive_value,exhaustive_evaluations,c2f_best,c2f_value,"
               "c2f_evaluations,same_node,exhaustive_s,c2f_s\n");
-  for (const auto& name : names) {
-    const Volume volume = readVolume(sharedVolumeFile(data_dir, name));
-    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
-    const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
-    for (const double azimuth : frames) {
-      const ViewContext view =
-          makeViewContext(cv, frameVolume(volume, 30.0, azimuth, 20.0), ViewContextSettings{128, 128, 0.5, 1.5});
-      const LightingModel model{&grid, std::numbers::pi / 3.0, 2.0};
-      const BasisIlluminance basis = basisIlluminance(view, model);
-      const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
-      const KeySlice full = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, {}, &basis);
-      for (int coarse_n : {4, 5}) {
-        KeySearchSettings ks;
-        ks.coarse_n = coarse_n;
-        const KeySlice c2f =
-            searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, ks, {}, &basis);
-        const bool same = c2f.best == full.best;
-        mismatches += same ? 0 : 1;
-        std::printf("%s,%g,%d,%d,%.6f,%d,%d,%.6f,%d,%d,%.4f,%.4f\n", name.c_str(), azimuth, coarse_n, full.best,
-                    full.value[full.best], full.evaluations, c2f.best, c2f.value[c2f.best], c2f.evaluations,
-                    same ? 1 : 0, full.seconds, c2f.seconds);
-        std::fflush(stdout);
-      }
+  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const ExtinctionGrid& grid,
+                                         const ViewContext& view) {
+    const LightingModel model{&grid, std::numbers::pi / 3.0, 2.0};
+    const BasisIlluminance basis = basisIlluminance(view, model);
+    const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+    const KeySlice full = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, {}, &basis);
+    for (int coarse_n : {4, 5}) {
+      KeySearchSettings ks;
+      ks.coarse_n = coarse_n;
+      const KeySlice c2f =
+          searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, ks, {}, &basis);
+      const bool same = c2f.best == full.best;
+      mismatches += same ? 0 : 1;
+      std::printf("%s,%g,%d,%d,%.6f,%d,%d,%.6f,%d,%d,%.4f,%.4f\n", name.c_str(), azimuth, coarse_n, full.best,
+                  full.value[full.best], full.evaluations, c2f.best, c2f.value[c2f.best], c2f.evaluations,
+                  same ? 1 : 0, full.seconds, c2f.seconds);
+      std::fflush(stdout);
     }
-  }
+  });
   std::fprintf(stderr, "landscape check: %d mismatch(es)\n", mismatches);
   return mismatches == 0 ? 0 : 2;
 }
@@ -696,50 +706,44 @@ int interpolationCheck(const std::string& data_dir, const std::vector<std::strin
   const std::vector<int> apertures = {45, 60, 75, 90, 120};
   std::printf("volume,azimuth,grid,aperture_deg,directions,median_abs_err,p90_abs_err,mean_ill\n");
   std::map<std::pair<std::string, int>, std::vector<double>> medians;  // (grid, aperture) -> per view
-  for (const auto& name : names) {
-    const Volume volume = readVolume(sharedVolumeFile(data_dir, name));
-    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
-    const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
-    for (const double azimuth : frames) {
-      const ViewContext view =
-          makeViewContext(cv, frameVolume(volume, 30.0, azimuth, 20.0), ViewContextSettings{128, 128, 0.5, 1.5});
-      const std::vector<ViewSample>& samples = view.samples.samples;
-      std::vector<BasisIlluminance> bases;
-      for (const int a : apertures)
-        bases.push_back(basisIlluminance(view, LightingModel{&grid, std::numbers::pi / 3.0, 2.0, a / kDeg}));
-      const LightingModel render_model{&grid, std::numbers::pi / 3.0, 2.0};
-      for (const std::string grid_name : {"key", "accessory"}) {
-        const SphericalGrid g = grid_name == "key" ? keyLightGrid(4) : accessoryLightGrid(3);
-        std::vector<std::vector<double>> err(apertures.size());
-        double ill_sum = 0.0, w_sum = 0.0;
-        for (int i = 0; i < g.size(); ++i) {
-          const LonLat d = g.node(i);
-          if (grid_name == "key" && d.lat == 0.0 && i > 0) continue;  // the pole, once
-          const std::vector<float> rendered =
-              accurateIlluminance(view, render_model, worldFromEye(view.frame, eyeVectorFromLonLat(d)));
-          for (std::size_t a = 0; a < apertures.size(); ++a) {
-            const std::vector<float> interp = interpolatedIlluminance(bases[a], d);
-            double e = 0.0, w = 0.0;
-            for (std::size_t k = 0; k < samples.size(); ++k) {
-              e += samples[k].visibility * std::abs(double(interp[k]) - rendered[k]);
-              w += samples[k].visibility;
-              if (a == 0) ill_sum += samples[k].visibility * rendered[k], w_sum += samples[k].visibility;
-            }
-            err[a].push_back(w > 0.0 ? e / w : 0.0);
-          }
-        }
+  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const ExtinctionGrid& grid,
+                                         const ViewContext& view) {
+    const std::vector<ViewSample>& samples = view.samples.samples;
+    std::vector<BasisIlluminance> bases;
+    for (const int a : apertures)
+      bases.push_back(basisIlluminance(view, LightingModel{&grid, std::numbers::pi / 3.0, 2.0, a / kDeg}));
+    const LightingModel render_model{&grid, std::numbers::pi / 3.0, 2.0};
+    for (const std::string grid_name : {"key", "accessory"}) {
+      const SphericalGrid g = grid_name == "key" ? keyLightGrid(4) : accessoryLightGrid(3);
+      std::vector<std::vector<double>> err(apertures.size());
+      double ill_sum = 0.0, w_sum = 0.0;
+      for (int i = 0; i < g.size(); ++i) {
+        const LonLat d = g.node(i);
+        if (grid_name == "key" && d.lat == 0.0 && i > 0) continue;  // the pole, once
+        const std::vector<float> rendered =
+            accurateIlluminance(view, render_model, worldFromEye(view.frame, eyeVectorFromLonLat(d)));
         for (std::size_t a = 0; a < apertures.size(); ++a) {
-          std::vector<double> v = err[a];
-          std::sort(v.begin(), v.end());
-          const double med = v[v.size() / 2], p90 = v[std::min(v.size() - 1, v.size() * 9 / 10)];
-          medians[{grid_name, apertures[a]}].push_back(med);
-          std::printf("%s,%g,%s,%d,%zu,%.5f,%.5f,%.4f\n", name.c_str(), azimuth, grid_name.c_str(), apertures[a],
-                      v.size(), med, p90, w_sum > 0.0 ? ill_sum / w_sum : 0.0);
+          const std::vector<float> interp = interpolatedIlluminance(bases[a], d);
+          double e = 0.0, w = 0.0;
+          for (std::size_t k = 0; k < samples.size(); ++k) {
+            e += samples[k].visibility * std::abs(double(interp[k]) - rendered[k]);
+            w += samples[k].visibility;
+            if (a == 0) ill_sum += samples[k].visibility * rendered[k], w_sum += samples[k].visibility;
+          }
+          err[a].push_back(w > 0.0 ? e / w : 0.0);
         }
-        std::fflush(stdout);
       }
+      for (std::size_t a = 0; a < apertures.size(); ++a) {
+        std::vector<double> v = err[a];
+        std::sort(v.begin(), v.end());
+        const double med = v[v.size() / 2], p90 = v[std::min(v.size() - 1, v.size() * 9 / 10)];
+        medians[{grid_name, apertures[a]}].push_back(med);
+        std::printf("%s,%g,%s,%d,%zu,%.5f,%.5f,%.4f\n", name.c_str(), azimuth, grid_name.c_str(), apertures[a],
+                    v.size(), med, p90, w_sum > 0.0 ? ill_sum / w_sum : 0.0);
+      }
+      std::fflush(stdout);
     }
-  }
+  });
   std::fprintf(stderr, "interpolation check: median over views of the per-view median |Ill_interp - Ill_rendered|\n");
   for (auto& [key, v] : medians) {
     std::sort(v.begin(), v.end());
