@@ -303,6 +303,22 @@ TEST_F(CliTest, PlanTakesEitherBasisLayoutAndRejectsOthers) {
   EXPECT_FALSE(fs::exists(rig));
 }
 
+TEST_F(CliTest, PlanRunsTheAccurateCheckByDefaultAndNotWithZero) {
+  const fs::path rig = out / "rig.json";
+  const std::vector<std::string> base = {"plan", scene().string(), "-o", rig.string(), "--key-n", "3",
+                                         "--accessory-n", "2", "--view-size", "24", "-q"};
+  const CliResult checked = run(base);
+  ASSERT_EQ(checked.status, 0) << checked.err;
+  EXPECT_NE(checked.out.find("accurate check"), std::string::npos) << checked.out;
+  EXPECT_NE(checked.out.find("accurate objective"), std::string::npos) << checked.out;
+  std::vector<std::string> off = base;
+  off.insert(off.end(), {"--accurate-check", "0"});
+  const CliResult plain = run(off);
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_EQ(plain.out.find("accurate check"), std::string::npos) << plain.out;
+  fs::remove(rig);
+}
+
 TEST_F(CliTest, PlanRejectsABasisApertureOutsideItsRange) {
   const fs::path rig = out / "rig.json";
   for (const char* aperture : {"0", "180", "wide"}) {
