@@ -275,12 +275,10 @@ void coarseToFine(NodeEvaluator& eval, KeySlice& slice, const KeySearchSettings&
 // accurate steepest ascent. Each accurate evaluation is independent and the order of the
 // candidates is fixed (best first, index on ties), so the outcome does not depend on the
 // thread count.
+// `exact`: the slice's evaluated values, NaN elsewhere.
 void checkAccurately(const ViewContext& view, const LightingModel& model, const KeyObjectiveOptions& options,
-                     const KeySearchSettings& s, KeySlice& slice) {
+                     const KeySearchSettings& s, const std::vector<float>& exact, KeySlice& slice) {
   const SphericalGrid& g = slice.grid;
-  std::vector<float> exact(g.size(), std::numeric_limits<float>::quiet_NaN());
-  for (int i = 0; i < g.size(); ++i)
-    if (slice.evaluated[i]) exact[i] = slice.value[i];
   std::vector<int> candidates = localMaximaBestFirst(g, exact);
   if (candidates.empty()) return;
   if (static_cast<int>(candidates.size()) > s.accurate_check) candidates.resize(s.accurate_check);
@@ -364,7 +362,7 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
   slice.best = argmax(exact).index;
   if (mode == SearchMode::Simplified && settings.accurate_check > 0) {
     const auto check_start = std::chrono::steady_clock::now();
-    checkAccurately(view, model, options, settings, slice);
+    checkAccurately(view, model, options, settings, exact, slice);
     slice.accurate_check_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - check_start).count();
   }
   slice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

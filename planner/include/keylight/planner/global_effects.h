@@ -14,14 +14,15 @@
 namespace keylight {
 
 // The cone aperture of the simplified planner's 13 basis light volumes: 90 deg, wider
-// than the renderer's 60, chosen on the speed-accuracy front (docs/speed-accuracy.md "The
-// basis aperture": against the accurate planner, median regret 1.24 % at 90 deg against
-// 1.78 % at the render cone, the other errors tied, within the timing noise). It is not
-// a closer Ill: the interpolated Ill is slightly further from the rendered one at 90 deg
-// (same page). The bases lie 30 deg apart and their shadows are blended bilinearly
-// (section 5), so a hard shadow edge appears as a staircase of shifted copies; a softer
-// basis shadow blurs those copies, which plausibly is what keeps the shadow term from
-// ranking near-tied peaks by them. That explanation is not measured.
+// than the renderer's 60, chosen on the speed-accuracy front (docs/speed-accuracy.md,
+// "How this revision's defaults were settled", round 1: without the accurate check,
+// median regret 1.24 % at 90 deg against 1.78 % at the render cone, the other errors
+// tied, within the timing noise; with the check, the final round, the cone barely
+// matters). It is not a closer Ill: the interpolated Ill is slightly further from the
+// rendered one at 90 deg (same page). The bases lie 30 deg apart and their shadows are
+// blended bilinearly (section 5), so a hard shadow edge appears as shifted copies; a
+// softer basis shadow blurs them, which plausibly is what changes how the shadow term
+// ranks near-tied peaks. That explanation is not measured.
 inline constexpr double kDefaultBasisAperture = 1.5707963267948966;  // pi / 2
 
 // How light volumes are built for the planner. `aperture` and `lookup_offset_cells` are
