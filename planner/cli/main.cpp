@@ -14,6 +14,7 @@
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/landscape_image.h>
+#include <keylight/planner/scene_budget.h>
 #include <keylight/planner/view_context.h>
 
 #include "commands.h"
@@ -156,6 +157,9 @@ struct PlanOptions {
   int accurate_check = kDefaultAccurateCheck;  // key_search.h; docs/speed-accuracy.md
   bool accurate_climb = kDefaultAccurateClimb;
   int view_size = 128;
+  // Light-volume resolution of the planner (0: the simplified planner's from the scene,
+  // plannerLightVolumeResolution; the accurate planner the scene's own); docs/speed-accuracy.md.
+  int light_volume = 0;
   bool quiet = false;
 };
 
@@ -202,8 +206,15 @@ int runPlan(const PlanOptions& opt) {
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(scene.volume_path.string() + ": " + e.what());
   }
-  const ExtinctionGrid extinction = buildExtinctionGrid(classified, scene.lighting.light_volume_resolution);
   const Camera camera = sceneCamera(scene, volume);
+  // The simplified planner's light volumes no finer than the scene needs (round 5 of
+  // docs/speed-accuracy.md: same accuracy at about 0.75x the plan time of the scene's
+  // 128^3); the accurate planner, the reference, keeps the scene's resolution.
+  const int light_volume = opt.light_volume > 0 ? opt.light_volume
+                           : opt.accurate       ? scene.lighting.light_volume_resolution
+                                                : plannerLightVolumeResolution(classified, camera, opt.view_size,
+                                                                               scene.lighting.light_volume_resolution);
+  const ExtinctionGrid extinction = buildExtinctionGrid(classified, light_volume);
 
   const auto t0 = Clock::now();
   const ViewContext view = makeViewContext(classified, camera, ViewContextSettings{opt.view_size, opt.view_size, scene.render.sample_step, 1.5});
@@ -281,6 +292,7 @@ int runPlan(const PlanOptions& opt) {
   if (!slice.accurate_checked.empty())
     std::snprintf(check_note, sizeof check_note, "; accurate check %.3f s, %zu directions", slice.accurate_check_seconds,
                   slice.accurate_checked.size());
+  std::printf("light volumes: %d per axis (scene %d)\n", light_volume, scene.lighting.light_volume_resolution);
   std::printf("time (%s): key %.3f s (%d of %d candidates evaluated%s), fill %.3f s, detail %.3f s, total %.3f s\n",
               opt.accurate ? "accurate" : "simplified", key_s, slice.evaluations, grid.size(), check_note,
               accessories.fill_seconds, accessories.detail_seconds,
@@ -343,6 +355,10 @@ int main(int argc, char** argv) {
   plan_cmd->add_flag("--accurate-climb,!--no-accurate-climb", plan.accurate_climb,
                      "after the check, climb the accurate objective on the key grid (default on)");
   plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
+  plan_cmd->add_option("--light-volume", plan.light_volume,
+                       "planner light-volume resolution (default: the simplified planner's from the scene's footprint "
+                       "in the planner image, at most the scene's; the accurate planner the scene's)")
+      ->check(CLI::Range(0, 1024));
   plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");
 

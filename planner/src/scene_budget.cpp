@@ -42,6 +42,11 @@ int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camer
                                   max_resolution);
 }
 
+int plannerLightVolumeResolution(const ClassifiedVolume& volume, const Camera& camera, int view_size,
+                                 int scene_resolution) {
+  return lightVolumeResolutionFor(volume, camera, view_size, view_size, scene_resolution);
+}
+
 int plannerImageSizeFor(int output_image_size, int max_size) { return std::max(1, std::min(output_image_size, max_size)); }
 
 }  // namespace keylight

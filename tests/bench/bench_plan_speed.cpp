@@ -4,6 +4,7 @@
 
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
+#include <keylight/planner/scene_budget.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/simplified_evaluator.h>
 #include <keylight/render/renderer.h>
@@ -84,6 +85,10 @@ int main(int argc, char** argv) {
   app.add_option("--coarse-n", coarse_n, "coarse-to-fine key search from pi/2^n (0: every node), as keylight plan");
   app.add_option("--accessory-n", accessory_n);
   app.add_option("--view-size", view_size);
+  int light_volume = 0;
+  app.add_option("--light-volume", light_volume,
+                 "planner light-volume resolution (0: as keylight plan: the simplified planner's from the scene, at "
+                 "most 128; the accurate planner 128)");
   bool check = false, accurate = false;
   int accurate_check = kDefaultAccurateCheck;  // as keylight plan
   bool accurate_climb = kDefaultAccurateClimb;
@@ -106,9 +111,15 @@ int main(int argc, char** argv) {
       if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) file = e.path();
     const Volume volume = readVolume(file);
     const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
-    const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
     const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
-    const LightingModel model{&grid, std::numbers::pi / 3, 2.0};
+    // The renderer's light volumes (128, the scene default) and the planner's, as
+    // `keylight plan` chooses them; built outside the plan time, as there.
+    const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
+    const int planner_resolution = light_volume > 0 ? light_volume
+                                   : accurate       ? 128
+                                                    : plannerLightVolumeResolution(cv, camera, view_size, 128);
+    const ExtinctionGrid planner_grid = planner_resolution == 128 ? ExtinctionGrid{} : buildExtinctionGrid(cv, planner_resolution);
+    const LightingModel model{planner_resolution == 128 ? &grid : &planner_grid, std::numbers::pi / 3, 2.0};
     const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
     std::vector<double> view_s, basis_s, key_s, check_s, fill_s, detail_s, render_s, total_s;
     std::vector<int> checked;
@@ -157,7 +168,7 @@ int main(int argc, char** argv) {
     const nlohmann::json row = {
         {"volume", name}, {"mode", accurate ? "accurate" : "simplified"}, {"basis", accurate ? "" : basis_layout},
         {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
-        {"view_size", view_size}, {"accurate_check", accurate ? 0 : accurate_check},
+        {"view_size", view_size}, {"light_volume", planner_resolution}, {"accurate_check", accurate ? 0 : accurate_check},
         {"accurate_climb", !accurate && accurate_climb}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
         {"key_s", median(key_s)}, {"key_check_s", median(check_s)}, {"accurate_checked", checked.empty() ? 0 : checked.front()},
         {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},

@@ -28,6 +28,7 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
+#include <keylight/planner/scene_budget.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/render/classified_volume.h>
@@ -300,6 +301,7 @@ int run(int argc, char** argv) {
   std::string caster_search, shadow_amount, fisher_guard;
   std::string basis_layout = basisLayoutName(kDefaultBasisLayout);
   double basis_aperture_deg = kDefaultBasisAperture * 180.0 / std::numbers::pi;
+  int simplified_light_volume = 0;  // 0: from the scene, as keylight plan (plannerLightVolumeResolution)
   int accurate_check = kDefaultAccurateCheck;  // as `keylight plan`
   bool accurate_climb = kDefaultAccurateClimb;
   std::string accurate_cache;
@@ -325,6 +327,9 @@ int run(int argc, char** argv) {
   app.add_flag("--accurate-climb,!--no-accurate-climb", accurate_climb,
                "simplified side: then climb the accurate objective (key_search.h; default on)");
   app.add_option("--view", view_size, "planner view size (pixels, square)");
+  app.add_option("--light-volume", simplified_light_volume,
+                 "simplified side's light-volume resolution (0: from the scene, at most 128, as keylight plan; the "
+                 "accurate side and the renders keep 128)");
   app.add_option("--render", render_size, "render size (pixels, square)");
   app.add_option("--threads", threads, "worker threads (0: all cores)");
   app.add_option("--out", out_dir, "output folder (renders, slices, sheets)");
@@ -399,6 +404,12 @@ int run(int argc, char** argv) {
     const auto t1 = Clock::now();
     const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
     const LightingModel model{&extinction, std::numbers::pi / 3.0, 2.0, basis_aperture_deg * std::numbers::pi / 180.0};
+    // The simplified side's own light volumes, as `keylight plan` builds them.
+    const int simp_resolution = simplified_light_volume > 0 ? simplified_light_volume
+                                                            : plannerLightVolumeResolution(cv, camera, view_size, 128);
+    const ExtinctionGrid simp_extinction = buildExtinctionGrid(cv, simp_resolution);
+    LightingModel simp_model = model;
+    simp_model.extinction = &simp_extinction;
     AccessoryOptions accessory_options;
     accessory_options.local = options.local;
     const auto t2 = Clock::now();
@@ -416,12 +427,12 @@ int run(int argc, char** argv) {
     Plan simp;
     {
       const auto a = Clock::now();
-      const BasisIlluminance basis = basisIlluminance(view, model, basisLayoutFromName(basis_layout));
+      const BasisIlluminance basis = basisIlluminance(view, simp_model, basisLayoutFromName(basis_layout));
       const auto b = Clock::now();
       simp.basis_s = seconds(a, b);
       KeySearchSettings search;
       search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
-      simp.slice = searchKeyLight(view, model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, &basis);
+      simp.slice = searchKeyLight(view, simp_model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, &basis);
       simp.key_s = seconds(b, Clock::now());
       simp.key = Light{simp.slice.grid.node(simp.slice.best), 1.0, LightRole::Key};
       simp.accessories = planAccessoryLightsSimplified(view, basis, simp.key, accessoryLightGrid(accessory_n), accessory_options);
@@ -549,7 +560,8 @@ int run(int argc, char** argv) {
         {"code_version", code_version},
         {"settings", {{"key_n", key_n}, {"accurate_key_n", accurate_key_n}, {"accessory_n", accessory_n},
                       {"accurate_accessory_n", accurate_accessory_n}, {"view", view_size}, {"render", render_size},
-                      {"light_volume", 128}, {"aperture_deg", 60}, {"lookup_offset_cells", 2},
+                      {"light_volume", 128}, {"simplified_light_volume", simp_resolution},
+                      {"aperture_deg", 60}, {"lookup_offset_cells", 2},
                       {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
                       {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout},
                       {"basis_aperture_deg", basis_aperture_deg}, {"accurate_check", accurate_check},

@@ -4,10 +4,11 @@
 // volume per candidate, sections 4.1-4.3) at its finest setting affordable here: key grid
 // n = 7, accessory grid n = 5, light volumes 128^3, cone aperture 60 deg, planner image
 // 128^2. Then each setting of the simplified planner (section 5), one parameter at a time
-// from the defaults (key n 7, accessory n 4, light volume 128, normal table 64, image 128,
-// basis aperture 90 deg), the accurate key search at coarser grids, and the shortcuts of issue 5
-// (coarse-to-fine key search, light-volume resolution from the scene) are planned and
-// compared with the reference:
+// from the defaults (key n 7 coarse-to-fine from n 5, accessory n 4, light volume from the
+// scene, normal table 64, image 128, basis aperture 90 deg, accurate check of 6 maxima with
+// the climb), the accurate key search at coarser grids, and the shortcuts of issue 5
+// (coarse-to-fine key search; fixed light volumes against the scene-derived one) are planned
+// and compared with the reference:
 //  plan_s       median over --repeats of view context + basis + key + fill + detail time;
 //  key_angle    great-circle angle between the key and the reference key (deg);
 //  regret       1 - C_key,acc(key) / C_key,acc(reference key), the accurate objective (the
@@ -68,6 +69,10 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
+// The renderer's light-volume resolution here (the references and every rendering), which
+// caps the planner's scene-derived one as the scene's `light_volume_resolution` does in
+// `keylight plan`.
+constexpr int kRenderLightVolume = 128;
 
 double since(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
 
@@ -78,14 +83,15 @@ struct Setting {
   std::string series;  // the parameter varied ("default" for the defaults)
   double value = 0.0;  // its value
   bool accurate = false;       // accurate key search (accessories: simplified, see below)
-  int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, light_volume = 128, normal_table = 64, view = 128;
+  // light_volume 0: the planner's light volume from the scene (plannerLightVolumeResolution,
+  // scene_budget.h, capped by the renderer's 128), `keylight plan`'s default since round 5.
+  int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, light_volume = 0, normal_table = 64, view = 128;
   // Cone of the simplified planner's 13 basis light volumes (LightingModel::basis_aperture);
   // the accurate key search, the reference and the renderer keep the scene's 60 deg.
   double aperture_deg = kDefaultBasisAperture * kDeg;
   // Coarse-to-fine key search from the coarse grid pi/2^coarse_n (0: exhaustive). The
   // planner's default since this chart showed it on the front (docs/speed-accuracy.md).
   int coarse_n = kDefaultCoarseN;
-  bool light_volume_from_scene = false;  // scene_budget.h, at most 256
   BasisLayout basis = kDefaultBasisLayout;  // series "basis": 0 paper-mean, 1 two-rings
   // The accurate check of the simplified key search (KeySearchSettings::accurate_check,
   // accurate_climb), as `keylight plan` runs it.
@@ -116,7 +122,8 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
     if (n != base.accessory_n) add("accessory_n", n, [&](Setting& s) { s.accessory_n = n; });
   for (const BasisLayout b : {BasisLayout::PaperMean, BasisLayout::TwoRings})
     if (b != base.basis) add("basis", b == BasisLayout::TwoRings ? 1 : 0, [&](Setting& s) { s.basis = b; });
-  for (int r : {32, 64, 256}) add("light_volume", r, [&](Setting& s) { s.light_volume = r; });
+  // Fixed resolutions (capped at the volume's voxels); 128 was the default of rounds 1-4.
+  for (int r : {32, 64, 128, 256}) add("light_volume", r, [&](Setting& s) { s.light_volume = r; });
   for (int t : {32, 128}) add("normal_table", t, [&](Setting& s) { s.normal_table = t; });
   for (int v : {32, 64, 256}) add("view", v, [&](Setting& s) { s.view = v; });
   for (int a : {45, 60, 75, 90, 120})
@@ -127,7 +134,6 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
     if (c != base.coarse_n) add("coarse_to_fine", c, [&](Setting& s) { s.coarse_n = c; });
   add("accurate_coarse_to_fine", kDefaultAccurateCoarseN,
       [&](Setting& s) { s.accurate = true, s.coarse_n = kDefaultAccurateCoarseN; });
-  add("light_volume_from_scene", 256, [&](Setting& s) { s.light_volume_from_scene = true; });
   // The accurate check of the simplified optimum (key_search.h): K maxima re-ranked, and
   // the same followed by an accurate climb.
   // K maxima, then the climb (0: no check, section 5's search alone); and without the climb.
@@ -179,8 +185,8 @@ std::vector<Light> rigOf(const Light& key, const AccessoryResult& acc) {
 Plan planOnce(BenchScene& scene, const Setting& s) {
   Plan p;
   auto t = Clock::now();
-  const int lv = s.light_volume_from_scene ? lightVolumeResolutionFor(scene.cv, scene.camera, s.view, s.view, 256)
-                                           : s.light_volume;
+  const int lv = s.light_volume > 0 ? s.light_volume
+                                    : plannerLightVolumeResolution(scene.cv, scene.camera, s.view, kRenderLightVolume);
   p.light_volume = lv;
   const ExtinctionGrid& grid = scene.grid(lv);  // per volume, outside the plan time (as the renderer's)
   t = Clock::now();
@@ -367,56 +373,155 @@ double timingNoise(const std::vector<Row>& rows) {
   return spread.empty() ? 0.0 : median(spread);
 }
 
-// Per setting (series, value): the median (or q-quantile) over views of time and error.
+// Ties per error: differences below these are not told apart per view (the CSV's
+// precision is finer; identical rigs give identical errors).
+constexpr std::array<double, 4> kErrorTie = {0.01, 1e-4, 0.01, 1e-4};  // deg, regret, MAD, 1 - SSIM
+// One-sided significance of the per-view sign test below.
+constexpr double kSignTestAlpha = 0.05;
+
+// P(X >= k) for X ~ Binomial(n, 1/2): the one-sided sign test's p-value of k of n views
+// going one way.
+double signTestTail(int k, int n) {
+  if (k <= 0) return 1.0;
+  double p = 0.0, c = 1.0;  // c = C(n, i)
+  for (int i = 0; i <= n; ++i) {
+    if (i >= k) p += c;
+    c = c * (n - i) / (i + 1);
+  }
+  return p / std::pow(2.0, n);
+}
+
+// Per view (volume, azimuth), setting o against setting p in each error: how many views
+// o is better on and how many worse (ties, within kErrorTie, not counted), over the views
+// both ran.
+struct PerViewRecord {
+  std::array<int, 4> better{}, worse{};
+  bool significantlyBetter(std::size_t i) const { return signTestTail(better[i], better[i] + worse[i]) < kSignTestAlpha; }
+  bool significantlyWorse(std::size_t i) const { return signTestTail(worse[i], better[i] + worse[i]) < kSignTestAlpha; }
+};
+using SettingKey = std::pair<std::string, double>;
+using ViewKey = std::pair<std::string, double>;
+using ErrorsByView = std::map<ViewKey, std::array<double, 4>>;
+
+PerViewRecord perViewRecord(const ErrorsByView& o, const ErrorsByView& p) {
+  PerViewRecord r;
+  for (const auto& [view, eo] : o) {
+    const auto it = p.find(view);
+    if (it == p.end()) continue;
+    for (std::size_t i = 0; i < 4; ++i) {
+      const double d = eo[i] - it->second[i];
+      if (d < -kErrorTie[i]) ++r.better[i];
+      else if (d > kErrorTie[i]) ++r.worse[i];
+    }
+  }
+  return r;
+}
+
+// Per setting: its plan time and errors per view, and their medians over views.
+struct SettingSummary {
+  SettingKey key;
+  double time = 0;
+  std::array<double, 4> error{};
+  ErrorsByView by_view;
+  std::map<ViewKey, double> time_by_view;
+};
+
+// The median over the views both ran of o's plan time over p's: the paired time ratio
+// (a ratio of the two medians over views would compare different views' times).
+double timeRatio(const SettingSummary& o, const SettingSummary& p) {
+  std::vector<double> r;
+  for (const auto& [view, t] : o.time_by_view) {
+    const auto it = p.time_by_view.find(view);
+    if (it != p.time_by_view.end() && it->second > 0.0) r.push_back(t / it->second);
+  }
+  return r.empty() ? 1.0 : median(r);
+}
+std::vector<SettingSummary> summarize(const std::vector<Row>& rows) {
+  std::map<SettingKey, std::pair<std::vector<double>, std::array<std::vector<double>, 4>>> by;
+  std::map<SettingKey, ErrorsByView> views;
+  std::map<SettingKey, std::map<ViewKey, double>> times;
+  for (const Row& r : rows) {
+    const SettingKey k{r.setting.series, r.setting.value};
+    auto& e = by[k];
+    e.first.push_back(r.plan.total());
+    times[k][{r.volume, r.azimuth}] = r.plan.total();
+    auto& v = views[k][{r.volume, r.azimuth}];
+    for (std::size_t i = 0; i < 4; ++i) e.second[i].push_back(v[i] = metrics()[i].of(r));
+  }
+  std::vector<SettingSummary> out;
+  for (const auto& [k, v] : by) {
+    SettingSummary s{k, median(v.first), {}, views[k], times[k]};
+    for (std::size_t i = 0; i < 4; ++i) s.error[i] = median(v.second[i]);
+    out.push_back(s);
+  }
+  return out;
+}
+
 // The Pareto front over plan time and all four errors at once (the charts are its
-// projections), on the medians over views that the charts plot, with the measured timing
-// noise tau (timingNoise): setting o beats p when it is no worse in any of the four median
-// errors and either faster beyond the noise (o.time * (1 + tau) < p.time) or, no slower
-// beyond the noise (o.time <= p.time * (1 + tau)), better in at least one error. A setting
-// is on the front when nothing beats it; `beaten_by` names the first that does. A front
-// per chart would let a setting that wins one error by a hair and loses the other three
-// push the defaults off it.
+// projections), with a noise term on each axis:
+//  - time: the paired time ratio over the views (timeRatio) against the measured timing
+//    noise tau (timingNoise);
+//  - errors: the views. Setting o is worse than p in an error when its median over views
+//    is higher, or when the per-view sign test says o is worse on significantly more views
+//    than it is better (one-sided, kSignTestAlpha); o is better than p in an error only
+//    when the sign test says so. A lower median alone is not a gain: with the accurate
+//    check most views match the reference exactly, so a median moves when two of 16
+//    views change, and rounds 2-4 (docs/speed-accuracy.md) moved defaults on such ties.
+// o beats p when it is worse in no error and either faster beyond the noise
+// (ratio * (1 + tau) < 1) or, no slower beyond the noise (ratio <= 1 + tau), better in at
+// least one error. A setting is on the front when nothing beats it; `beaten_by` names the first that
+// does. A front per chart would let a setting that wins one error by a hair and loses the
+// other three push the defaults off it.
 struct FrontEntry {
   bool on_front = true;
   std::string beaten_by;
 };
-using Front = std::map<std::pair<std::string, double>, FrontEntry>;
+using Front = std::map<SettingKey, FrontEntry>;
+bool beats(const SettingSummary& o, const SettingSummary& p, double tau) {
+  const PerViewRecord rec = perViewRecord(o.by_view, p.by_view);
+  bool worse = false, better = false;
+  for (std::size_t i = 0; i < 4; ++i) {
+    worse |= o.error[i] > p.error[i] || rec.significantlyWorse(i);
+    better |= rec.significantlyBetter(i);
+  }
+  const double ratio = timeRatio(o, p);
+  const bool faster = ratio * (1.0 + tau) < 1.0, not_slower = ratio <= 1.0 + tau;
+  return !worse && (faster || (not_slower && better));
+}
 Front paretoFront(const std::vector<Row>& rows) {
-  using SettingKey = std::pair<std::string, double>;
-  std::map<SettingKey, std::pair<std::vector<double>, std::array<std::vector<double>, 4>>> by;
-  for (const Row& r : rows) {
-    auto& e = by[{r.setting.series, r.setting.value}];
-    e.first.push_back(r.plan.total());
-    for (std::size_t i = 0; i < 4; ++i) e.second[i].push_back(metrics()[i].of(r));
-  }
-  struct Med {
-    SettingKey key;
-    double time;
-    std::array<double, 4> error;
-  };
-  std::vector<Med> med;
-  for (const auto& [k, v] : by) {
-    Med m{k, median(v.first), {}};
-    for (std::size_t i = 0; i < 4; ++i) m.error[i] = median(v.second[i]);
-    med.push_back(m);
-  }
+  const std::vector<SettingSummary> summary = summarize(rows);
   const double tau = timingNoise(rows);
   Front front;
-  for (const Med& p : med) {
+  for (const SettingSummary& p : summary) {
     FrontEntry& f = front[p.key];
-    for (const Med& o : med) {
-      if (o.key == p.key) continue;
-      bool no_worse = true, better = false;
-      for (std::size_t i = 0; i < 4; ++i) no_worse &= o.error[i] <= p.error[i], better |= o.error[i] < p.error[i];
-      const bool faster = o.time * (1.0 + tau) < p.time, not_slower = o.time <= p.time * (1.0 + tau);
-      if (no_worse && (faster || (not_slower && better))) {
-        f.on_front = false;
-        f.beaten_by = o.key.first + " " + numberLabel(o.key.second);
-        break;
-      }
+    for (const SettingSummary& o : summary) {
+      if (o.key == p.key || !beats(o, p, tau)) continue;
+      f.on_front = false;
+      f.beaten_by = o.key.first + " " + numberLabel(o.key.second);
+      break;
     }
   }
   return front;
+}
+
+// For the reading of the chart (stderr): every setting against the defaults, per view, as
+// "better/worse" view counts per error (a '*' where the sign test is significant), with
+// the median time ratio.
+void printAgainstDefaults(const std::vector<Row>& rows) {
+  const std::vector<SettingSummary> summary = summarize(rows);
+  const auto def = std::find_if(summary.begin(), summary.end(), [](const SettingSummary& s) { return s.key.first == "default"; });
+  if (def == summary.end()) return;
+  std::fprintf(stderr, "against the defaults, views better/worse (* sign test p < %.2f): median over views of the time ratio to the defaults, key angle, regret, "
+               "MAD, 1 - SSIM\n", kSignTestAlpha);
+  for (const SettingSummary& s : summary) {
+    if (s.key == def->key) continue;
+    const PerViewRecord r = perViewRecord(s.by_view, def->by_view);
+    std::fprintf(stderr, "  %-24s %6g  %6.3fx", s.key.first.c_str(), s.key.second, timeRatio(s, *def));
+    for (std::size_t i = 0; i < 4; ++i)
+      std::fprintf(stderr, "  %2d/%-2d%s", r.better[i], r.worse[i],
+                   r.significantlyBetter(i) ? "*+" : r.significantlyWorse(i) ? "*-" : "  ");
+    std::fprintf(stderr, "\n");
+  }
 }
 
 // Per setting (series, value): the median (or q-quantile) over views of time and error,
@@ -544,14 +649,16 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
     for (const auto& p : pts)
       if (p.series == series[k]) s.push_back(p);
     // The defaults' point belongs to the parameter series (not to the shortcut ones).
+    // Nor to light_volume: the default's light volume follows the scene (66-106 here).
     const bool parameter = series[k] != "coarse_to_fine" && series[k] != "light_volume_from_scene" &&
+                           series[k] != "light_volume" &&
                            series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n" &&
                            series[k] != "accurate_check_no_climb";
     if (def && parameter) {
       Point d = *def;
       const Setting base;
       d.value = series[k] == "key_n" ? base.key_n : series[k] == "accessory_n" ? base.accessory_n
-                : series[k] == "light_volume" ? base.light_volume : series[k] == "normal_table" ? base.normal_table
+                : series[k] == "normal_table" ? base.normal_table
                 : series[k] == "view" ? base.view
                 : series[k] == "basis" ? (base.basis == BasisLayout::TwoRings ? 1 : 0)
                 : series[k] == "accurate_check" ? base.accurate_check : base.aperture_deg;
@@ -636,6 +743,7 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
                        p.on_front ? "front" : ("beaten by " + p.beaten_by).c_str());
       }
     }
+  printAgainstDefaults(rows);
 }
 
 // The shared volume NAME_*.nrrd in data_dir (README of the shared data).
@@ -771,7 +879,7 @@ int main(int argc, char** argv) {
   app.add_option("--series", series_only,
                  "only these series (comma-separated; the defaults always run): key_n, accessory_n, light_volume, "
                  "normal_table, view, aperture, accurate_key_n, coarse_to_fine, accurate_coarse_to_fine, "
-                 "light_volume_from_scene, accurate_check, accurate_check_no_climb")
+                 "accurate_check, accurate_check_no_climb")
       ->delimiter(',');
   app.add_option("--repeats", repeats, "plans per setting; plan_s is their median")->check(CLI::Range(1, 50));
   app.add_option("--threads", threads, "worker threads (0: all cores)");

@@ -207,6 +207,10 @@ TEST(SceneBudget, LightVolumeIsNoFinerThanTheVolumeOrItsFootprint) {
   EXPECT_EQ(lightVolumeResolutionFor({64, 64, 64}, {-1e-3, -1e-3, -1e-3}, {1e-3, 1e-3, 1e-3}, c, 90, 90, 256), 2);
   // From a classified volume: 64 x 64 x 48 voxels (spacing 1) framed by the shadow scene.
   EXPECT_LE(lightVolumeResolutionFor(scene().classified, scene().view.camera, 96, 96, 256), 64);
+  // The planner's: the same rule at its square image, capped by the scene's resolution.
+  EXPECT_EQ(plannerLightVolumeResolution(scene().classified, scene().view.camera, 96, 256),
+            lightVolumeResolutionFor(scene().classified, scene().view.camera, 96, 96, 256));
+  EXPECT_EQ(plannerLightVolumeResolution(scene().classified, scene().view.camera, 96, 5), 5);
   EXPECT_EQ(plannerImageSizeFor(512, 128), 128);
   EXPECT_EQ(plannerImageSizeFor(96, 128), 96);
 }

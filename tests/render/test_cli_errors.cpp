@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -317,6 +318,34 @@ TEST_F(CliTest, PlanRunsTheAccurateCheckByDefaultAndNotWithZero) {
   ASSERT_EQ(plain.status, 0) << plain.err;
   EXPECT_EQ(plain.out.find("accurate check"), std::string::npos) << plain.out;
   fs::remove(rig);
+}
+
+// The planner's light volumes (plannerLightVolumeResolution): the simplified planner's no
+// finer than the 16^3 volume even though the scene asks for 64; the accurate planner's the
+// scene's own; --light-volume fixes them.
+TEST_F(CliTest, PlanSizesItsLightVolumesByTheSceneUnlessTold) {
+  const fs::path scene_file = in / "scene64.json";
+  writeText(scene_file, R"({"volume": "ball.nrrd", "transfer_function": "tf.json", "light_volume": {"resolution": 64},
+                            "image": {"width": 40, "height": 30}})");
+  const fs::path rig = out / "rig.json";
+  auto resolution = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = {"plan", scene_file.string(), "-o", rig.string(), "--key-n", "2",
+                                     "--accessory-n", "2", "--view-size", "24", "-q"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const CliResult r = run(args);
+    EXPECT_EQ(r.status, 0) << r.err;
+    int n = -1, scene_n = -1;
+    const std::size_t at = r.out.find("light volumes: ");
+    EXPECT_NE(at, std::string::npos) << r.out;
+    if (at != std::string::npos) std::sscanf(r.out.c_str() + at, "light volumes: %d per axis (scene %d)", &n, &scene_n);
+    EXPECT_EQ(scene_n, 64) << r.out;
+    return n;
+  };
+  const int simplified = resolution({});
+  EXPECT_GE(simplified, 2);
+  EXPECT_LE(simplified, 16);
+  EXPECT_EQ(resolution({"--accurate"}), 64);
+  EXPECT_EQ(resolution({"--light-volume", "7"}), 7);
 }
 
 TEST_F(CliTest, PlanRejectsABasisApertureOutsideItsRange) {

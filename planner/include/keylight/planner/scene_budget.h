@@ -29,6 +29,15 @@ int lightVolumeResolutionFor(const glm::ivec3& volume_dims, const glm::dvec3& bo
 int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camera, int image_width, int image_height,
                              int max_resolution);
 
+// The simplified planner's light-volume resolution, `keylight plan`'s default: the
+// footprint rule above at the planner's square image of view_size^2 (one sample per
+// pixel), no finer than the volume, and no finer than the scene's own light volumes
+// (scene_resolution, the renderer's), which the planner has no reason to exceed. Measured
+// on the chart (docs/speed-accuracy.md, round 5): 66-106 on the shared data at 128^2,
+// about three quarters of the 128^3 plan time at the same accuracy.
+int plannerLightVolumeResolution(const ClassifiedVolume& volume, const Camera& camera, int view_size,
+                                 int scene_resolution);
+
 // The planner's image (the shadow term's depth buffer, section 5) no larger than the
 // image it plans for: a shadow contour finer than the output's pixels is not seen.
 int plannerImageSizeFor(int output_image_size, int max_size);
