@@ -362,7 +362,8 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
   slice.best = argmax(exact).index;
   if (mode == SearchMode::Simplified && settings.accurate_check > 0) {
     const auto check_start = std::chrono::steady_clock::now();
-    checkAccurately(view, model, options, settings, exact, slice);
+    checkAccurately(view, settings.accurate_check_model ? *settings.accurate_check_model : model, options, settings,
+                    exact, slice);
     slice.accurate_check_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - check_start).count();
   }
   slice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -86,6 +86,9 @@ int main(int argc, char** argv) {
   app.add_option("--accessory-n", accessory_n);
   app.add_option("--view-size", view_size);
   int light_volume = 0;
+  bool check_at_planner_resolution = false;
+  app.add_flag("--check-at-planner-resolution", check_at_planner_resolution,
+               "the accurate check on the planner's light volumes instead of the renderer's 128 (round 5)");
   app.add_option("--light-volume", light_volume,
                  "planner light-volume resolution (0: as keylight plan: the simplified planner's from the scene, at "
                  "most 128; the accurate planner 128)");
@@ -138,6 +141,9 @@ int main(int argc, char** argv) {
       const int c = coarse_n >= 0 ? coarse_n : accurate ? kDefaultAccurateCoarseN : kDefaultCoarseN;
       if (c > 0 && c < key_n) search = KeySearchSettings::coarseToFine(c);
       search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
+      // As keylight plan: the check on the scene's (the renderer's) light volumes.
+      const LightingModel check_model{&grid, std::numbers::pi / 3, 2.0};
+      if (!check_at_planner_resolution) search.accurate_check_model = &check_model;
       const KeySlice slice = searchKeyLight(view, model, keyLightGrid(key_n), options,
                                             accurate ? SearchMode::Accurate : SearchMode::Simplified, search, {},
                                             accurate ? nullptr : &basis);
@@ -168,7 +174,8 @@ int main(int argc, char** argv) {
     const nlohmann::json row = {
         {"volume", name}, {"mode", accurate ? "accurate" : "simplified"}, {"basis", accurate ? "" : basis_layout},
         {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
-        {"view_size", view_size}, {"light_volume", planner_resolution}, {"accurate_check", accurate ? 0 : accurate_check},
+        {"view_size", view_size}, {"light_volume", planner_resolution},
+        {"check_light_volume", check_at_planner_resolution ? planner_resolution : 128}, {"accurate_check", accurate ? 0 : accurate_check},
         {"accurate_climb", !accurate && accurate_climb}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
         {"key_s", median(key_s)}, {"key_check_s", median(check_s)}, {"accurate_checked", checked.empty() ? 0 : checked.front()},
         {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},

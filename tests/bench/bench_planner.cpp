@@ -302,6 +302,7 @@ int run(int argc, char** argv) {
   std::string basis_layout = basisLayoutName(kDefaultBasisLayout);
   double basis_aperture_deg = kDefaultBasisAperture * 180.0 / std::numbers::pi;
   int simplified_light_volume = 0;  // 0: from the scene, as keylight plan (plannerLightVolumeResolution)
+  bool check_at_planner_resolution = false;  // the accurate check on the simplified side's light volumes
   int accurate_check = kDefaultAccurateCheck;  // as `keylight plan`
   bool accurate_climb = kDefaultAccurateClimb;
   std::string accurate_cache;
@@ -330,6 +331,9 @@ int run(int argc, char** argv) {
   app.add_option("--light-volume", simplified_light_volume,
                  "simplified side's light-volume resolution (0: from the scene, at most 128, as keylight plan; the "
                  "accurate side and the renders keep 128)");
+  app.add_flag("--check-at-planner-resolution", check_at_planner_resolution,
+               "the accurate check on the simplified side's light volumes instead of the accurate side's 128 (round 5 "
+               "of docs/speed-accuracy.md)");
   app.add_option("--render", render_size, "render size (pixels, square)");
   app.add_option("--threads", threads, "worker threads (0: all cores)");
   app.add_option("--out", out_dir, "output folder (renders, slices, sheets)");
@@ -432,6 +436,7 @@ int run(int argc, char** argv) {
       simp.basis_s = seconds(a, b);
       KeySearchSettings search;
       search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
+      if (!check_at_planner_resolution) search.accurate_check_model = &model;  // as keylight plan
       simp.slice = searchKeyLight(view, simp_model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, &basis);
       simp.key_s = seconds(b, Clock::now());
       simp.key = Light{simp.slice.grid.node(simp.slice.best), 1.0, LightRole::Key};
@@ -561,6 +566,7 @@ int run(int argc, char** argv) {
         {"settings", {{"key_n", key_n}, {"accurate_key_n", accurate_key_n}, {"accessory_n", accessory_n},
                       {"accurate_accessory_n", accurate_accessory_n}, {"view", view_size}, {"render", render_size},
                       {"light_volume", 128}, {"simplified_light_volume", simp_resolution},
+                      {"check_light_volume", check_at_planner_resolution ? simp_resolution : 128},
                       {"aperture_deg", 60}, {"lookup_offset_cells", 2},
                       {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
                       {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout},

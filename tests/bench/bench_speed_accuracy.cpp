@@ -97,6 +97,9 @@ struct Setting {
   // accurate_climb), as `keylight plan` runs it.
   int accurate_check = kDefaultAccurateCheck;
   bool accurate_climb = kDefaultAccurateClimb;
+  // The check on the planner's own light volumes (round 5's default) instead of the
+  // renderer's 128 (`keylight plan`'s since round 6).
+  bool check_at_planner_resolution = false;
   bool isDefault() const { return series == "default"; }
 };
 
@@ -140,6 +143,8 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
   for (int k : {0, 3, 12})
     if (k != base.accurate_check) add("accurate_check", k, [&](Setting& s) { s.accurate_check = k; });
   for (int k : {3, 6}) add("accurate_check_no_climb", k, [&](Setting& s) { s.accurate_check = k, s.accurate_climb = false; });
+  // 0: the check on the planner's light volumes (the value is a label).
+  add("check_light_volume", 0, [&](Setting& s) { s.check_at_planner_resolution = true; });
   return out;
 }
 
@@ -185,7 +190,10 @@ std::vector<Light> rigOf(const Light& key, const AccessoryResult& acc) {
 Plan planOnce(BenchScene& scene, const Setting& s) {
   Plan p;
   auto t = Clock::now();
+  // As `keylight plan`: the simplified planner's light volume from the scene, the accurate
+  // planner's the scene's (the renderer's) own.
   const int lv = s.light_volume > 0 ? s.light_volume
+                 : s.accurate       ? kRenderLightVolume
                                     : plannerLightVolumeResolution(scene.cv, scene.camera, s.view, kRenderLightVolume);
   p.light_volume = lv;
   const ExtinctionGrid& grid = scene.grid(lv);  // per volume, outside the plan time (as the renderer's)
@@ -201,6 +209,8 @@ Plan planOnce(BenchScene& scene, const Setting& s) {
   ks.simplified.normal_table_size = s.normal_table;
   ks.coarse_n = s.coarse_n;
   ks.accurate_check = s.accurate_check, ks.accurate_climb = s.accurate_climb;
+  const LightingModel check_model{&scene.grid(kRenderLightVolume), std::numbers::pi / 3.0, 2.0};
+  if (!s.check_at_planner_resolution) ks.accurate_check_model = &check_model;
   t = Clock::now();
   const KeySlice slice = searchKeyLight(view, model, keyLightGrid(s.key_n), options,
                                         s.accurate ? SearchMode::Accurate : SearchMode::Simplified, ks, {}, &basis);
@@ -653,7 +663,7 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
     const bool parameter = series[k] != "coarse_to_fine" && series[k] != "light_volume_from_scene" &&
                            series[k] != "light_volume" &&
                            series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n" &&
-                           series[k] != "accurate_check_no_climb";
+                           series[k] != "accurate_check_no_climb" && series[k] != "check_light_volume";
     if (def && parameter) {
       Point d = *def;
       const Setting base;
@@ -879,7 +889,7 @@ int main(int argc, char** argv) {
   app.add_option("--series", series_only,
                  "only these series (comma-separated; the defaults always run): key_n, accessory_n, light_volume, "
                  "normal_table, view, aperture, accurate_key_n, coarse_to_fine, accurate_coarse_to_fine, "
-                 "accurate_check, accurate_check_no_climb")
+                 "accurate_check, accurate_check_no_climb, check_light_volume")
       ->delimiter(',');
   app.add_option("--repeats", repeats, "plans per setting; plan_s is their median")->check(CLI::Range(1, 50));
   app.add_option("--threads", threads, "worker threads (0: all cores)");

@@ -80,6 +80,12 @@ struct KeySearchSettings {
   int accurate_check = 0;
   bool accurate_climb = false;
   int max_climb_steps = 16;
+  // The lighting model of the check (null: the search's own). `keylight plan` gives the
+  // basis light volumes the scene-derived resolution (plannerLightVolumeResolution) and
+  // the check the scene's own, the renderer's and the accurate planner's, so that the
+  // check climbs the objective the accurate planner maximizes (docs/speed-accuracy.md,
+  // round 6). Must outlive the search.
+  const LightingModel* accurate_check_model = nullptr;
 
   // Coarse-to-fine from coarse_n (kDefaultCoarseN below is `keylight plan`'s choice).
   static KeySearchSettings coarseToFine(int coarse_n) {
