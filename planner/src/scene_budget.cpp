@@ -44,7 +44,7 @@ int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camer
 
 int plannerLightVolumeResolution(const ClassifiedVolume& volume, const Camera& camera, int view_size,
                                  int scene_resolution) {
-  return lightVolumeResolutionFor(volume, camera, view_size, view_size, scene_resolution);
+  return lightVolumeResolutionFor(volume, camera, view_size, view_size, std::min(scene_resolution, kMaxBasisLightVolume));
 }
 
 int plannerImageSizeFor(int output_image_size, int max_size) { return std::max(1, std::min(output_image_size, max_size)); }

@@ -84,7 +84,8 @@ struct Setting {
   double value = 0.0;  // its value
   bool accurate = false;       // accurate key search (accessories: simplified, see below)
   // light_volume 0: the planner's light volume from the scene (plannerLightVolumeResolution,
-  // scene_budget.h, capped by the renderer's 128), `keylight plan`'s default since round 5.
+  // scene_budget.h: at most 64 and the renderer's 128), `keylight plan`'s default since
+  // round 5 (the cap of 64 since round 7).
   int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, light_volume = 0, normal_table = 64, view = 128;
   // Cone of the simplified planner's 13 basis light volumes (LightingModel::basis_aperture);
   // the accurate key search, the reference and the renderer keep the scene's 60 deg.
@@ -125,8 +126,9 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
     if (n != base.accessory_n) add("accessory_n", n, [&](Setting& s) { s.accessory_n = n; });
   for (const BasisLayout b : {BasisLayout::PaperMean, BasisLayout::TwoRings})
     if (b != base.basis) add("basis", b == BasisLayout::TwoRings ? 1 : 0, [&](Setting& s) { s.basis = b; });
-  // Fixed resolutions (capped at the volume's voxels); 128 was the default of rounds 1-4.
-  for (int r : {32, 64, 128, 256}) add("light_volume", r, [&](Setting& s) { s.light_volume = r; });
+  // Fixed resolutions (capped at the volume's voxels); 128 was the default of rounds 1-4,
+  // 64 (the default's cap, kMaxBasisLightVolume) is the default's value on every view here.
+  for (int r : {32, 96, 128, 256}) add("light_volume", r, [&](Setting& s) { s.light_volume = r; });
   for (int t : {32, 128}) add("normal_table", t, [&](Setting& s) { s.normal_table = t; });
   for (int v : {32, 64, 256}) add("view", v, [&](Setting& s) { s.view = v; });
   for (int a : {45, 60, 75, 90, 120})

@@ -1,16 +1,20 @@
 // Coarse-to-fine key search (key_search.h, issue 5) against the exhaustive search of
 // section 5.3, and the scene-derived resolutions (scene_budget.h), on analytic scenes.
 
+#include <keylight/camera_paths/camera.h>
 #include <keylight/planner/global_effects.h>
+#include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
+#include <keylight/render/scene.h>
 
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include <cmath>
 #include <stdexcept>
 
 #include "analytic_scenes.h"
@@ -139,6 +143,31 @@ TEST(KeySearch, TheAccurateCheckPicksTheAccuratelyBestOfTheSimplifiedMaxima) {
   EXPECT_EQ(scene().search(4, one).best, plain.best);
 }
 
+// keylight plan searches on coarser light volumes than it checks on: the check's terms
+// are the accurate objective of its own model (here a 24^3 grid against the search's 64^3),
+// and the landscape stays the search's.
+TEST(KeySearch, TheAccurateCheckEvaluatesItsOwnModel) {
+  const ExtinctionGrid coarse = buildExtinctionGrid(scene().classified, 24);
+  LightingModel check_model = scene().model;
+  check_model.extinction = &coarse;
+  KeySearchSettings s;
+  s.accurate_check = 3, s.accurate_climb = true, s.accurate_check_model = &check_model;
+  const KeySlice checked = scene().search(4, s);
+  EXPECT_EQ(checked.value, scene().search(4, KeySearchSettings{}).value);
+  ASSERT_FALSE(checked.accurate_checked.empty());
+  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+  bool differs = false;
+  for (const auto& [node, terms] : checked.accurate_checked) {
+    const glm::dvec3 l = worldFromEye(scene().view.frame, eyeVectorFromLonLat(checked.grid.node(node)));
+    const double own = evaluateKeyLight(scene().view, accurateIlluminance(scene().view, check_model, l), l, options).key;
+    const double search_model =
+        evaluateKeyLight(scene().view, accurateIlluminance(scene().view, scene().model, l), l, options).key;
+    EXPECT_DOUBLE_EQ(terms.key, own) << node;
+    differs = differs || std::abs(own - search_model) > 1e-6 * std::abs(search_model);
+  }
+  EXPECT_TRUE(differs);  // the two models do give different objectives here
+}
+
 TEST(KeySearch, TheAccurateCheckIsTheSameForAnyThreadCount) {
   KeySearchSettings s;
   s.coarse_n = 3, s.accurate_check = 4, s.accurate_climb = true;
@@ -207,10 +236,16 @@ TEST(SceneBudget, LightVolumeIsNoFinerThanTheVolumeOrItsFootprint) {
   EXPECT_EQ(lightVolumeResolutionFor({64, 64, 64}, {-1e-3, -1e-3, -1e-3}, {1e-3, 1e-3, 1e-3}, c, 90, 90, 256), 2);
   // From a classified volume: 64 x 64 x 48 voxels (spacing 1) framed by the shadow scene.
   EXPECT_LE(lightVolumeResolutionFor(scene().classified, scene().view.camera, 96, 96, 256), 64);
-  // The planner's: the same rule at its square image, capped by the scene's resolution.
+  // The planner's: the same rule at its square image, capped by the scene's resolution
+  // and by kMaxBasisLightVolume.
   EXPECT_EQ(plannerLightVolumeResolution(scene().classified, scene().view.camera, 96, 256),
-            lightVolumeResolutionFor(scene().classified, scene().view.camera, 96, 96, 256));
+            lightVolumeResolutionFor(scene().classified, scene().view.camera, 96, 96, kMaxBasisLightVolume));
   EXPECT_EQ(plannerLightVolumeResolution(scene().classified, scene().view.camera, 96, 5), 5);
+  // A 100^3 volume framed in a 512^2 planner image spans hundreds of pixels: the cap binds.
+  const Volume big = test::makeVolume({100, 100, 100}, glm::dvec3(1.0), [](const glm::dvec3&) { return 1.0f; });
+  const ClassifiedVolume big_classified = classifyVolume(big, test::stepTransferFunction(0.5));
+  EXPECT_EQ(plannerLightVolumeResolution(big_classified, frameVolume(big, 30.0, 30.0, 20.0), 512, 128),
+            kMaxBasisLightVolume);
   EXPECT_EQ(plannerImageSizeFor(512, 128), 128);
   EXPECT_EQ(plannerImageSizeFor(96, 128), 96);
 }

@@ -29,12 +29,17 @@ int lightVolumeResolutionFor(const glm::ivec3& volume_dims, const glm::dvec3& bo
 int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camera, int image_width, int image_height,
                              int max_resolution);
 
-// The simplified planner's light-volume resolution, `keylight plan`'s default: the
-// footprint rule above at the planner's square image of view_size^2 (one sample per
-// pixel), no finer than the volume, and no finer than the scene's own light volumes
-// (scene_resolution, the renderer's), which the planner has no reason to exceed. Measured
-// on the chart (docs/speed-accuracy.md, round 5): 66-106 on the shared data at 128^2,
-// about three quarters of the 128^3 plan time at the same accuracy.
+// The simplified planner's basis light volumes are never finer than this (measured on the
+// chart, docs/speed-accuracy.md, round 6: with the accurate check on the scene's own light
+// volumes, a 64^3 basis is 0.93x the time of the footprint rule's 93-106 with no error
+// worse on the views; 32^3 moves the key on 7 of 16 views).
+inline constexpr int kMaxBasisLightVolume = 64;
+
+// The simplified planner's light-volume resolution (the 13 basis volumes), `keylight
+// plan`'s default: the footprint rule above at the planner's square image of view_size^2,
+// no finer than the volume, than the scene's own light volumes (scene_resolution, the
+// renderer's) or than kMaxBasisLightVolume. The accurate check after the search reads the
+// scene's own light volumes (KeySearchSettings::accurate_check_model).
 int plannerLightVolumeResolution(const ClassifiedVolume& volume, const Camera& camera, int view_size,
                                  int scene_resolution);
 
