@@ -157,8 +157,8 @@ struct PlanOptions {
   int accurate_check = kDefaultAccurateCheck;  // key_search.h; docs/speed-accuracy.md
   bool accurate_climb = kDefaultAccurateClimb;
   int view_size = 128;
-  // Light-volume resolution of the planner (0: the simplified planner's from the scene,
-  // plannerLightVolumeResolution; the accurate planner the scene's own); docs/speed-accuracy.md.
+  // Basis light-volume resolution of the simplified planner (0: from the scene,
+  // plannerLightVolumeResolution); the accurate planner and the check use the scene's own.
   int light_volume = 0;
   bool quiet = false;
 };
@@ -207,9 +207,9 @@ int runPlan(const PlanOptions& opt) {
     throw std::runtime_error(scene.volume_path.string() + ": " + e.what());
   }
   const Camera camera = sceneCamera(scene, volume);
-  // The simplified planner's light volumes no finer than the scene needs (round 5 of
-  // docs/speed-accuracy.md: same accuracy at about 0.75x the plan time of the scene's
-  // 128^3); the accurate planner, the reference, keeps the scene's resolution.
+  // The simplified planner's basis light volumes no finer than the scene needs and at most
+  // 64^3 (rounds 5 and 7 of docs/speed-accuracy.md: the same accuracy at about 0.8x the
+  // plan time of the scene's 128^3); the accurate planner, the reference, keeps the scene's.
   const int light_volume = opt.light_volume > 0 ? opt.light_volume
                            : opt.accurate       ? scene.lighting.light_volume_resolution
                                                 : plannerLightVolumeResolution(classified, camera, opt.view_size,
@@ -365,8 +365,9 @@ int main(int argc, char** argv) {
                      "after the check, climb the accurate objective on the key grid (default on)");
   plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
   plan_cmd->add_option("--light-volume", plan.light_volume,
-                       "planner light-volume resolution (default: the simplified planner's from the scene's footprint "
-                       "in the planner image, at most the scene's; the accurate planner the scene's)")
+                       "basis light-volume resolution of the simplified planner (default: from the scene's footprint "
+                       "in the planner image, at most 64 and the scene's; the accurate check and --accurate use the "
+                       "scene's)")
       ->check(CLI::Range(0, 1024));
   plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");
