@@ -765,8 +765,8 @@ fs::path sharedVolumeFile(const std::string& data_dir, const std::string& name) 
   throw std::runtime_error("no volume " + name + " in " + data_dir);
 }
 
-// Calls fn(name, azimuth, grid, view) for every volume and frame: the volume classified
-// with its reference transfer function, its 128^3 extinction grid, and the planner's view
+// Calls fn(name, azimuth, cv, grid, view) for every volume and frame: the volume classified
+// with its reference transfer function (cv), its 128^3 extinction grid, and the planner's view
 // (128^2) of frameVolume(volume, 30, azimuth, 20), as the sweep's views.
 template <class Fn>
 void forEachView(const std::string& data_dir, const std::vector<std::string>& names, const std::vector<double>& frames,
@@ -776,7 +776,7 @@ void forEachView(const std::string& data_dir, const std::vector<std::string>& na
     const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
     const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
     for (const double azimuth : frames)
-      fn(name, azimuth, grid,
+      fn(name, azimuth, cv, grid,
          makeViewContext(cv, frameVolume(volume, 30.0, azimuth, 20.0), ViewContextSettings{128, 128, 0.5, 1.5}));
   }
 }
@@ -789,9 +789,14 @@ int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& 
   int mismatches = 0;
   std::printf("volume,azimuth,coarse_n,exhaustive_best,exhaustive_value,exhaustive_evaluations,c2f_best,c2f_value,"
               "c2f_evaluations,same_node,exhaustive_s,c2f_s\n");
-  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const ExtinctionGrid& grid,
-                                         const ViewContext& view) {
-    const LightingModel model{&grid, std::numbers::pi / 3.0, 2.0};
+  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const ClassifiedVolume& cv,
+                                         const ExtinctionGrid& grid, const ViewContext& view) {
+    // The simplified slice as `keylight plan` computes it: the basis on the planner's light
+    // volumes (plannerLightVolumeResolution, 64^3 here).
+    (void)grid;
+    const ExtinctionGrid planner_grid =
+        buildExtinctionGrid(cv, plannerLightVolumeResolution(cv, view.camera, 128, kRenderLightVolume));
+    const LightingModel model{&planner_grid, std::numbers::pi / 3.0, 2.0};
     const BasisIlluminance basis = basisIlluminance(view, model);
     const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
     const KeySlice full = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, {}, &basis);
@@ -826,8 +831,8 @@ int interpolationCheck(const std::string& data_dir, const std::vector<std::strin
   const std::vector<int> apertures = {45, 60, 75, 90, 120};
   std::printf("volume,azimuth,grid,aperture_deg,directions,median_abs_err,p90_abs_err,mean_ill\n");
   std::map<std::pair<std::string, int>, std::vector<double>> medians;  // (grid, aperture) -> per view
-  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const ExtinctionGrid& grid,
-                                         const ViewContext& view) {
+  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const ClassifiedVolume&,
+                                         const ExtinctionGrid& grid, const ViewContext& view) {
     const std::vector<ViewSample>& samples = view.samples.samples;
     std::vector<BasisIlluminance> bases;
     for (const int a : apertures)
