@@ -733,7 +733,7 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
     for (const auto& [q, tag] : std::vector<std::pair<double, std::string>>{{0.5, ""}, {0.9, "_p90"}}) {
       const std::vector<Point> pts = aggregate(rows, m, q, front);
       char noise[64];
-      std::snprintf(noise, sizeof noise, "; front within %.0f %% timing noise", 100.0 * tau);
+      std::snprintf(noise, sizeof noise, "; front: %.0f %% timing noise, per-view sign test", 100.0 * tau);
       const std::string title = (q == 0.5 ? "median " : "90th percentile ") + m.id + " over views; " + subtitle + noise;
       const fs::path png = dir / (m.id + tag + ".png"), svg = dir / (m.id + tag + ".svg");
       cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, int(W), int(H));
