@@ -790,10 +790,9 @@ int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& 
   std::printf("volume,azimuth,coarse_n,exhaustive_best,exhaustive_value,exhaustive_evaluations,c2f_best,c2f_value,"
               "c2f_evaluations,same_node,exhaustive_s,c2f_s\n");
   forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const ClassifiedVolume& cv,
-                                         const ExtinctionGrid& grid, const ViewContext& view) {
+                                         const ExtinctionGrid&, const ViewContext& view) {
     // The simplified slice as `keylight plan` computes it: the basis on the planner's light
     // volumes (plannerLightVolumeResolution, 64^3 here).
-    (void)grid;
     const ExtinctionGrid planner_grid =
         buildExtinctionGrid(cv, plannerLightVolumeResolution(cv, view.camera, 128, kRenderLightVolume));
     const LightingModel model{&planner_grid, std::numbers::pi / 3.0, 2.0};
