@@ -217,8 +217,8 @@ int runPlan(const PlanOptions& opt) {
   const ExtinctionGrid extinction = buildExtinctionGrid(classified, light_volume);
   // The accurate check evaluates the objective the accurate planner maximizes: on the
   // scene's own light volumes (round 6 of docs/speed-accuracy.md).
-  const bool check_on_scene_grid = !opt.accurate && opt.accurate_check > 0 &&
-                                   extinction.dims != glm::min(classified.dims, glm::ivec3(scene.lighting.light_volume_resolution));
+  const bool check_on_scene_grid =
+      !opt.accurate && opt.accurate_check > 0 && light_volume != scene.lighting.light_volume_resolution;
   const ExtinctionGrid scene_extinction =
       check_on_scene_grid ? buildExtinctionGrid(classified, scene.lighting.light_volume_resolution) : ExtinctionGrid{};
 
@@ -250,8 +250,10 @@ int runPlan(const PlanOptions& opt) {
   if (!whole_slice && coarse_n > 0 && coarse_n < opt.key_n) search = KeySearchSettings::coarseToFine(coarse_n);
   search.accurate_check = opt.accurate_check, search.accurate_climb = opt.accurate_climb;
   LightingModel check_model = model;
-  check_model.extinction = &scene_extinction;
-  if (check_on_scene_grid) search.accurate_check_model = &check_model;
+  if (check_on_scene_grid) {
+    check_model.extinction = &scene_extinction;
+    search.accurate_check_model = &check_model;
+  }
   const KeySlice slice = searchKeyLight(view, model, grid, options, mode, search, progress, &basis);
   const double key_s = std::chrono::duration<double>(Clock::now() - t0).count();
 

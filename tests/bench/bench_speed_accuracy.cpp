@@ -449,21 +449,23 @@ double timeRatio(const SettingSummary& o, const SettingSummary& p) {
   return r.empty() ? 1.0 : median(r);
 }
 std::vector<SettingSummary> summarize(const std::vector<Row>& rows) {
-  std::map<SettingKey, std::pair<std::vector<double>, std::array<std::vector<double>, 4>>> by;
-  std::map<SettingKey, ErrorsByView> views;
-  std::map<SettingKey, std::map<ViewKey, double>> times;
+  std::map<SettingKey, SettingSummary> by;
   for (const Row& r : rows) {
-    const SettingKey k{r.setting.series, r.setting.value};
-    auto& e = by[k];
-    e.first.push_back(r.plan.total());
-    times[k][{r.volume, r.azimuth}] = r.plan.total();
-    auto& v = views[k][{r.volume, r.azimuth}];
-    for (std::size_t i = 0; i < 4; ++i) e.second[i].push_back(v[i] = metrics()[i].of(r));
+    SettingSummary& s = by[{r.setting.series, r.setting.value}];
+    const ViewKey view{r.volume, r.azimuth};
+    s.time_by_view[view] = r.plan.total();
+    for (std::size_t i = 0; i < 4; ++i) s.by_view[view][i] = metrics()[i].of(r);
   }
   std::vector<SettingSummary> out;
-  for (const auto& [k, v] : by) {
-    SettingSummary s{k, median(v.first), {}, views[k], times[k]};
-    for (std::size_t i = 0; i < 4; ++i) s.error[i] = median(v.second[i]);
+  for (auto& [k, s] : by) {
+    s.key = k;
+    std::vector<double> t;
+    std::array<std::vector<double>, 4> e;
+    for (const auto& [view, time] : s.time_by_view) t.push_back(time);
+    for (const auto& [view, errors] : s.by_view)
+      for (std::size_t i = 0; i < 4; ++i) e[i].push_back(errors[i]);
+    s.time = median(t);
+    for (std::size_t i = 0; i < 4; ++i) s.error[i] = median(e[i]);
     out.push_back(s);
   }
   return out;
@@ -478,7 +480,7 @@ std::vector<SettingSummary> summarize(const std::vector<Row>& rows) {
 //    than it is better (one-sided, kSignTestAlpha); o is better than p in an error only
 //    when the sign test says so. A lower median alone is not a gain: with the accurate
 //    check most views match the reference exactly, so a median moves when two of 16
-//    views change, and rounds 2-4 (docs/speed-accuracy.md) moved defaults on such ties.
+//    views change, and rounds 1 and 3 (docs/speed-accuracy.md) moved defaults on such ties.
 // o beats p when it is worse in no error and either faster beyond the noise
 // (ratio * (1 + tau) < 1) or, no slower beyond the noise (ratio <= 1 + tau), better in at
 // least one error. A setting is on the front when nothing beats it; `beaten_by` names the first that
@@ -661,7 +663,7 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
     for (const auto& p : pts)
       if (p.series == series[k]) s.push_back(p);
     // The defaults' point belongs to the parameter series (not to the shortcut ones).
-    // Nor to light_volume: the default's light volume follows the scene (66-106 here).
+    // Nor to light_volume: the default's light volume follows the scene (at most 64).
     const bool parameter = series[k] != "coarse_to_fine" && series[k] != "light_volume_from_scene" &&
                            series[k] != "light_volume" &&
                            series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n" &&
