@@ -12,17 +12,17 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-LightVolume buildBasisVolume(const ViewContext& view, const LightingModel& model, LonLat direction) {
-  return buildLightVolume(*model.extinction, worldFromEye(view.frame, eyeVectorFromLonLat(direction)),
-                          model.basis_aperture);
+std::vector<float> basisVolumeIlluminance(const ViewContext& view, const LightingModel& model, LonLat direction) {
+  return sweepShadingIlluminance(*model.extinction, worldFromEye(view.frame, eyeVectorFromLonLat(direction)),
+                                 model.basis_aperture, model.lookup_offset_cells, view.samples.samples);
 }
 
 }  // namespace
 
 std::vector<float> accurateIlluminance(const ViewContext& view, const LightingModel& model, const glm::dvec3& to_light) {
   if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  const LightVolume lv = buildLightVolume(*model.extinction, to_light, model.aperture);
-  return sampleIlluminance(view.samples, lv, model.lookup_offset_cells);
+  return sweepShadingIlluminance(*model.extinction, to_light, model.aperture, model.lookup_offset_cells,
+                                 view.samples.samples);
 }
 
 int basisCount(BasisLayout layout) { return layout == BasisLayout::TwoRings ? 13 : 8; }
@@ -57,7 +57,7 @@ BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& 
   for (const auto& d : basisDirections(BasisLayout::TwoRings)) directions.push_back(d.front());
   std::vector<std::vector<float>> ill(directions.size());
   tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
-    ill[i] = sampleIlluminance(view.samples, buildBasisVolume(view, model, directions[i]), model.lookup_offset_cells);
+    ill[i] = basisVolumeIlluminance(view, model, directions[i]);
   });
   BasisIlluminance basis;
   basis.layout = layout;

@@ -1,5 +1,11 @@
 #include <keylight/render/light_volume.h>
 
+// The row kernel's helpers take and return 64-byte vectors (RowLanes); they are inlined
+// into each clone of coneSweepRow, so no call crosses an ABI boundary, which is what
+// -Wpsabi warns about (at the end of the file, hence for the whole file).
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -67,8 +73,6 @@ inline float expNonPositive(float x) {
   std::memcpy(&scale, &bits, sizeof scale);
   return p * scale;
 }
-
-constexpr int kMaxRow = 256;  // row chunk of the sweep's inner loops
 
 }  // namespace
 
@@ -139,38 +143,49 @@ float LightVolume::illuminanceAt(const glm::dvec3& world) const {
   return sampleLightVolume(view(), glm::vec3(g));
 }
 
-LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3& to_light_in,
-                             double aperture) {
+namespace {
+
+// Everything one cone sweep needs, derived from the grid and the light (see
+// buildLightVolume's comment in the header for the scheme).
+struct ConeSweep {
+  glm::dvec3 l{0.0};  // unit vector toward the light
+  int a = 0, b = 1, c = 2;
+  int na = 0, nb = 0, nc = 0;
+  int first = 0, step = 1;  // the face slice that sees the light, and the direction of travel
+  double ds = 0.0;          // path length between slices
+  glm::dvec2 shift{0.0};    // in-slice shift of the upstream point per slice (grid units)
+  SliceKernel spread;
+  int pad = 0, pb = 0, pc = 0;  // padded slice buffers
+  std::vector<glm::vec2> slice_offset;  // per slice (LightVolumeView)
+};
+
+ConeSweep planConeSweep(const ExtinctionGrid& extinction, const glm::dvec3& to_light_in, double aperture) {
   const double length = glm::length(to_light_in);
   if (!(length > 0.0) || !std::isfinite(length)) throw std::invalid_argument("light direction must be a non-zero vector");
   if (!(aperture >= 0.0) || aperture >= std::numbers::pi) throw std::invalid_argument("cone aperture must lie in [0, pi)");
-  const glm::dvec3 l = to_light_in / length;
-
-  LightVolume lv;
-  lv.dims = extinction.dims;
-  lv.origin = extinction.origin;
-  lv.spacing = extinction.spacing;
-  lv.to_light = l;
-  lv.aperture = aperture;
-  lv.ill.assign(extinction.tau.size(), 1.0f);
+  ConeSweep w;
+  w.l = to_light_in / length;
+  const glm::dvec3& l = w.l;
+  const glm::dvec3& spacing = extinction.spacing;
 
   // Sweep along the axis most aligned with the light, from the face that sees it.
   const glm::dvec3 al = glm::abs(l);
-  const int a = (al.x >= al.y && al.x >= al.z) ? 0 : (al.y >= al.z ? 1 : 2);
-  const int b = (a + 1) % 3, c = (a + 2) % 3;
-  const int na = lv.dims[a], nb = lv.dims[b], nc = lv.dims[c];
-  const int first = l[a] > 0.0 ? na - 1 : 0;
-  const int step = l[a] > 0.0 ? -1 : 1;
+  w.a = (al.x >= al.y && al.x >= al.z) ? 0 : (al.y >= al.z ? 1 : 2);
+  w.b = (w.a + 1) % 3, w.c = (w.a + 2) % 3;
+  const int a = w.a, b = w.b, c = w.c;
+  w.na = extinction.dims[a], w.nb = extinction.dims[b], w.nc = extinction.dims[c];
+  w.first = l[a] > 0.0 ? w.na - 1 : 0;
+  w.step = l[a] > 0.0 ? -1 : 1;
 
   // Upstream point one slice toward the light: path length ds, in-slice shift (grid units).
-  const double ds = lv.spacing[a] / al[a];
-  const glm::dvec2 shift(l[b] * ds / lv.spacing[b], l[c] * ds / lv.spacing[c]);
+  w.ds = spacing[a] / al[a];
+  w.shift = glm::dvec2(l[b] * w.ds / spacing[b], l[c] * w.ds / spacing[c]);
 
   // Cone cross-section: a disk of radius ds tan(aperture/2) perpendicular to the light,
   // sampled on a sunflower pattern (uniform in area) and projected along the light onto
   // the previous slice, around the upstream node.
   std::vector<glm::dvec2> cone_points;
-  const double radius = ds * std::tan(0.5 * aperture);
+  const double radius = w.ds * std::tan(0.5 * aperture);
   if (radius <= 0.0) {
     cone_points.push_back(glm::dvec2(0.0));
   } else {
@@ -184,98 +199,234 @@ LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3&
       const double phi = k * golden;
       const glm::dvec3 o = rho * (std::cos(phi) * u + std::sin(phi) * v);
       const double t = -o[a] / l[a];  // slide along the light back onto the slice plane
-      cone_points.push_back(glm::dvec2((o[b] + l[b] * t) / lv.spacing[b], (o[c] + l[c] * t) / lv.spacing[c]));
+      cone_points.push_back(glm::dvec2((o[b] + l[b] * t) / spacing[b], (o[c] + l[c] * t) / spacing[c]));
     }
   }
-  const SliceKernel spread = kernelFromPoints(cone_points);
+  w.spread = kernelFromPoints(cone_points);
 
-  // The upstream point is followed Bresenham-style: slice k reads the node at the
-  // rounded accumulated shift, so illuminance is never resampled between slices and a
-  // hard shadow (aperture 0) is not blurred by repeated bilinear interpolation
-  // (numerical diffusion).
-  const int max_step_b = static_cast<int>(std::ceil(std::abs(shift.x))) + 1;
-  const int max_step_c = static_cast<int>(std::ceil(std::abs(shift.y))) + 1;
-  const int pad = spread.reach + std::max(max_step_b, max_step_c) + 2;
-  const int pb = nb + 2 * pad, pc = nc + 2 * pad;
-  // Padded slice buffers: outside the grid Ill = 1 and tau = 0 (empty space), so the
-  // inner loop needs no bounds checks.
-  std::vector<float> prev_ill(static_cast<std::size_t>(pb) * pc, 1.0f), cur_ill = prev_ill;
-  std::vector<float> prev_tau(static_cast<std::size_t>(pb) * pc, 0.0f), cur_tau = prev_tau;
-  auto padded = [&](int ib, int ic) { return static_cast<std::size_t>(ic + pad) * pb + (ib + pad); };
-  const std::vector<float>& tau_sweep = extinction.tau_by_axis[a];
-  auto gatherTau = [&](int s, std::vector<float>& out) {
-    for (int ic = 0; ic < nc; ++ic)
-      std::memcpy(&out[padded(0, ic)], &tau_sweep[(static_cast<std::size_t>(s) * nc + ic) * nb], sizeof(float) * nb);
-  };
+  const int max_step_b = static_cast<int>(std::ceil(std::abs(w.shift.x))) + 1;
+  const int max_step_c = static_cast<int>(std::ceil(std::abs(w.shift.y))) + 1;
+  w.pad = w.spread.reach + std::max(max_step_b, max_step_c) + 2;
+  w.pb = w.nb + 2 * w.pad, w.pc = w.nc + 2 * w.pad;
 
   // The chain of rounded reads from node p at step k is the exact light ray through
   // p + eps_k, eps_k = round(k shift) - k shift, as long as extinction is read on that
-  // ray (below); lookups undo the per-slice offset eps_k, which would otherwise show as
-  // slice-periodic stripes on thin layers.
-  lv.axis = a;
-  lv.slice_offset.assign(na, glm::vec2(0.0f));
-  for (int k = 0; k < na; ++k) {
-    const int s = first + k * step;
-    lv.slice_offset[s] = glm::vec2(static_cast<float>(std::lround(k * shift.x) - k * shift.x),
-                                   static_cast<float>(std::lround(k * shift.y) - k * shift.y));
+  // ray (runConeSweep); lookups undo the per-slice offset eps_k, which would otherwise
+  // show as slice-periodic stripes on thin layers.
+  w.slice_offset.assign(w.na, glm::vec2(0.0f));
+  for (int k = 0; k < w.na; ++k) {
+    const int s = w.first + k * w.step;
+    w.slice_offset[s] = glm::vec2(static_cast<float>(std::lround(k * w.shift.x) - k * w.shift.x),
+                                  static_cast<float>(std::lround(k * w.shift.y) - k * w.shift.y));
   }
+  return w;
+}
 
-  gatherTau(first, prev_tau);  // the face slice receives Ill = 1 (already set)
-  const float half_ds = static_cast<float>(0.5 * ds);
-  std::vector<std::ptrdiff_t> offsets(spread.offsets.size());
-  // Bilinear taps at a fractional in-slice offset (relative to the node).
-  struct Taps {
-    std::ptrdiff_t at[4];
-    float w[4];
+// Bilinear taps at a fractional in-slice offset (relative to the node).
+struct BilinearTaps {
+  std::ptrdiff_t at[4];
+  float w[4];
+};
+
+// Sixteen nodes of a slice row as one value (GCC vector extension): each clone of
+// coneSweepRow compiles it to its widest vectors (one AVX-512 register, two AVX2, four
+// SSE2), with the same per-lane arithmetic as the scalar code.
+constexpr int kRowBlock = 16;
+typedef float RowLanes __attribute__((vector_size(kRowBlock * sizeof(float))));
+typedef std::int32_t RowLaneInts __attribute__((vector_size(kRowBlock * sizeof(float))));
+
+inline RowLanes loadLanes(const float* p) {
+  RowLanes v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// expNonPositive, lane by lane, operation for operation.
+inline RowLanes expNonPositiveLanes(RowLanes x) {
+  x = x < -87.0f ? RowLanes{} - 87.0f : x;
+  const RowLaneInts truncated = __builtin_convertvector(0.5f - x * 1.44269504088896341f, RowLaneInts);
+  const RowLanes n = -__builtin_convertvector(truncated, RowLanes);
+  const RowLanes r = x - n * 0.693145751953125f - n * 1.42860682030941723212e-6f;
+  RowLanes p = RowLanes{} + 1.0f / 720.0f;
+  p = p * r + 1.0f / 120.0f;
+  p = p * r + 1.0f / 24.0f;
+  p = p * r + 1.0f / 6.0f;
+  p = p * r + 0.5f;
+  p = p * r + 1.0f;
+  p = p * r + 1.0f;
+  const RowLaneInts bits = (__builtin_convertvector(n, RowLaneInts) + 127) << 23;
+  RowLanes scale;
+  std::memcpy(&scale, &bits, sizeof scale);
+  return p * scale;
+}
+
+// One slice row of the sweep: out[i] = (sum_t w_t prev_ill[i + offset_t]) x
+// exp(-ds/2 (sum of the 4 + 4 bilinear extinction taps)), for i in [0, n), sixteen nodes
+// at a time, so that their sums stay in registers across all taps. The taps are summed in
+// a fixed order and nothing is contracted into fused multiply-adds (-ffp-contract=off), so
+// every clone gives the same floats. Reads up to kRowBlock - 1 nodes past n (the padded
+// buffers have room).
+__attribute__((target_clones("avx512f", "avx2", "default"))) void coneSweepRow(
+    const float* prev_ill, const std::ptrdiff_t* offsets, const float* weights, int taps, const float* cur_tau,
+    const float* prev_tau, const BilinearTaps& here, const BilinearTaps& there, float half_ds, float* out, int n) {
+  for (int i0 = 0; i0 < n; i0 += kRowBlock) {
+    RowLanes acc = {};
+    for (int t = 0; t < taps; ++t) acc = acc + weights[t] * loadLanes(prev_ill + i0 + offsets[t]);
+    RowLanes tau = {};
+    for (int t = 0; t < 4; ++t)
+      tau = tau + (here.w[t] * loadLanes(cur_tau + i0 + here.at[t]) + there.w[t] * loadLanes(prev_tau + i0 + there.at[t]));
+    const RowLanes lit = acc * expNonPositiveLanes(-half_ds * tau);
+    std::memcpy(out + i0, &lit, sizeof(float) * static_cast<std::size_t>(std::min(kRowBlock, n - i0)));
+  }
+}
+
+// Runs the sweep. After each slice s but the face slice, on_slice(s, cur, prev) gets the
+// padded buffers of slice s and of the slice before it in travel (s - step); node (ib, ic)
+// of a slice is at (ic + pad) * pb + ib + pad. The face slice receives Ill = 1.
+template <class OnSlice>
+void runConeSweep(const ExtinctionGrid& extinction, const ConeSweep& w, OnSlice&& on_slice) {
+  const int nb = w.nb, nc = w.nc, pb = w.pb, pad = w.pad;
+  // Padded slice buffers: outside the grid Ill = 1 and tau = 0 (empty space), so the
+  // inner loop needs no bounds checks; kRowBlock more at the end for the row kernel's
+  // overrun.
+  const std::size_t buffer = static_cast<std::size_t>(pb) * w.pc + kRowBlock;
+  std::vector<float> prev_ill(buffer, 1.0f), cur_ill = prev_ill;
+  std::vector<float> prev_tau(buffer, 0.0f), cur_tau = prev_tau;
+  auto padded = [&](int ib, int ic) { return static_cast<std::size_t>(ic + pad) * pb + (ib + pad); };
+  const std::vector<float>& tau_sweep = extinction.tau_by_axis[w.a];
+  auto gatherTau = [&](int s, std::vector<float>& out) {
+    for (int ic = 0; ic < nc; ++ic)
+      std::memcpy(&out[padded(0, ic)], &tau_sweep[(static_cast<std::size_t>(s) * nc + ic) * nb], sizeof(float) * nb);
   };
   auto bilinearTaps = [&](glm::dvec2 o) {
     const double fb = std::floor(o.x), fc = std::floor(o.y);
     const float tb = static_cast<float>(o.x - fb), tc = static_cast<float>(o.y - fc);
     const std::ptrdiff_t base = static_cast<std::ptrdiff_t>(fc) * pb + static_cast<std::ptrdiff_t>(fb);
-    return Taps{{base, base + 1, base + pb, base + pb + 1},
-                {(1 - tb) * (1 - tc), tb * (1 - tc), (1 - tb) * tc, tb * tc}};
+    return BilinearTaps{{base, base + 1, base + pb, base + pb + 1},
+                        {(1 - tb) * (1 - tc), tb * (1 - tc), (1 - tb) * tc, tb * tc}};
   };
+
+  gatherTau(w.first, prev_tau);
+  const float half_ds = static_cast<float>(0.5 * w.ds);
+  const SliceKernel& spread = w.spread;
+  std::vector<std::ptrdiff_t> offsets(spread.offsets.size());
   int k = 1;
-  for (int s = first + step; s >= 0 && s < na; s += step, ++k) {
-    const int db = static_cast<int>(std::lround(k * shift.x) - std::lround((k - 1) * shift.x));
-    const int dc = static_cast<int>(std::lround(k * shift.y) - std::lround((k - 1) * shift.y));
+  for (int s = w.first + w.step; s >= 0 && s < w.na; s += w.step, ++k) {
+    // The upstream point is followed Bresenham-style: slice k reads the node at the
+    // rounded accumulated shift, so illuminance is never resampled between slices and a
+    // hard shadow (aperture 0) is not blurred by repeated bilinear interpolation
+    // (numerical diffusion).
+    const int db = static_cast<int>(std::lround(k * w.shift.x) - std::lround((k - 1) * w.shift.x));
+    const int dc = static_cast<int>(std::lround(k * w.shift.y) - std::lround((k - 1) * w.shift.y));
     const std::ptrdiff_t upstream = static_cast<std::ptrdiff_t>(dc) * pb + db;
     for (std::size_t t = 0; t < offsets.size(); ++t)
       offsets[t] = upstream + static_cast<std::ptrdiff_t>(spread.offsets[t].second) * pb + spread.offsets[t].first;
     // Extinction is read on the exact light ray (bilinear), which passes this slice at
     // p + eps_k and the previous one at p + eps_k + shift.
-    const glm::dvec2 eps(std::lround(k * shift.x) - k * shift.x, std::lround(k * shift.y) - k * shift.y);
-    const Taps here = bilinearTaps(eps), there = bilinearTaps(eps + shift);
+    const glm::dvec2 eps(std::lround(k * w.shift.x) - k * w.shift.x, std::lround(k * w.shift.y) - k * w.shift.y);
+    const BilinearTaps here = bilinearTaps(eps), there = bilinearTaps(eps + w.shift);
     gatherTau(s, cur_tau);
     tbb::parallel_for(0, nc, [&](int ic) {
-      // One row at a time, tap by tap, so that every inner loop runs over contiguous
-      // floats and vectorises.
       const std::size_t row = padded(0, ic);
-      float* out = cur_ill.data() + row;
-      float tau[kMaxRow];
-      for (int ib0 = 0; ib0 < nb; ib0 += kMaxRow) {
-        const int n = std::min(kMaxRow, nb - ib0);
-        float* o = out + ib0;
-        for (int ib = 0; ib < n; ++ib) o[ib] = 0.0f, tau[ib] = 0.0f;
-        for (std::size_t t = 0; t < offsets.size(); ++t) {
-          const float w = spread.weights[t];
-          const float* src = prev_ill.data() + row + ib0 + offsets[t];
-          for (int ib = 0; ib < n; ++ib) o[ib] += w * src[ib];
-        }
-        for (int t = 0; t < 4; ++t) {
-          const float wh = here.w[t], wt = there.w[t];
-          const float* h = cur_tau.data() + row + ib0 + here.at[t];
-          const float* u = prev_tau.data() + row + ib0 + there.at[t];
-          for (int ib = 0; ib < n; ++ib) tau[ib] += wh * h[ib] + wt * u[ib];
-        }
-        for (int ib = 0; ib < n; ++ib) o[ib] *= expNonPositive(-half_ds * tau[ib]);
-      }
-      std::memcpy(lv.ill.data() + (static_cast<std::size_t>(s) * nc + ic) * nb, out, sizeof(float) * nb);
+      coneSweepRow(prev_ill.data() + row, offsets.data(), spread.weights.data(), static_cast<int>(offsets.size()),
+                   cur_tau.data() + row, prev_tau.data() + row, here, there, half_ds, cur_ill.data() + row, nb);
     });
+    on_slice(s, static_cast<const float*>(cur_ill.data()), static_cast<const float*>(prev_ill.data()));
     std::swap(prev_ill, cur_ill);
     std::swap(prev_tau, cur_tau);
   }
+}
+
+}  // namespace
+
+LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3& to_light, double aperture) {
+  const ConeSweep w = planConeSweep(extinction, to_light, aperture);
+  LightVolume lv;
+  lv.dims = extinction.dims;
+  lv.origin = extinction.origin;
+  lv.spacing = extinction.spacing;
+  lv.to_light = w.l;
+  lv.aperture = aperture;
+  lv.axis = w.a;
+  lv.slice_offset = w.slice_offset;
+  lv.ill.resize(extinction.tau.size());
+  const std::size_t slice_size = static_cast<std::size_t>(w.nb) * w.nc;
+  std::fill_n(lv.ill.begin() + static_cast<std::ptrdiff_t>(w.first * slice_size), slice_size, 1.0f);
+  runConeSweep(extinction, w, [&](int s, const float* cur, const float*) {
+    for (int ic = 0; ic < w.nc; ++ic)
+      std::memcpy(lv.ill.data() + (static_cast<std::size_t>(s) * w.nc + ic) * w.nb,
+                  cur + static_cast<std::size_t>(ic + w.pad) * w.pb + w.pad, sizeof(float) * w.nb);
+  });
   return lv;
+}
+
+std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, const glm::dvec3& to_light,
+                                           double aperture, double offset_cells, std::span<const ViewSample> samples) {
+  const ConeSweep w = planConeSweep(extinction, to_light, aperture);
+  std::vector<float> ill(samples.size(), 1.0f);
+  const int a = w.a, b = w.b, c = w.c, na = w.na, nb = w.nb, nc = w.nc;
+  if (na < 2 || nb < 2 || nc < 2) {  // no slab to sweep through: the stored volume's lookup
+    const LightVolume lv = buildLightVolume(extinction, to_light, aperture);
+    tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t i) {
+      ill[i] = lv.shadingIlluminanceAt(glm::dvec3(samples[i].position), offset_cells);
+    });
+    return ill;
+  }
+  // Each sample's light-grid coordinate, as LightVolume::shadingIlluminanceAt computes
+  // it (in double, then to float), and the lower slice k0 of its trilinear lookup; the
+  // samples are bucketed by k0 so that each is read while its two slices are in the
+  // sweep's buffers. Samples outside the grid keep Ill = 1.
+  const double cell = std::max({extinction.spacing.x, extinction.spacing.y, extinction.spacing.z});
+  const glm::dvec3 toward = offset_cells * cell * w.l;
+  std::vector<glm::vec3> g(samples.size());
+  std::vector<int> slab(samples.size(), -1);
+  tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t i) {
+    const glm::dvec3 gd = (glm::dvec3(samples[i].position) + toward - extinction.origin) / extinction.spacing;
+    if (glm::any(glm::lessThan(gd, glm::dvec3(0.0))) || glm::any(glm::greaterThan(gd, glm::dvec3(extinction.dims - 1))))
+      return;
+    g[i] = glm::vec3(gd);
+    const float ga = std::clamp(g[i][a], 0.0f, static_cast<float>(na - 1));
+    slab[i] = std::min(static_cast<int>(ga), na - 2);
+  });
+  std::vector<std::size_t> begin(na + 1, 0);
+  for (const int k0 : slab)
+    if (k0 >= 0) ++begin[k0 + 1];
+  for (int k = 0; k < na; ++k) begin[k + 1] += begin[k];
+  std::vector<std::uint32_t> order(begin[na]);
+  {
+    std::vector<std::size_t> next(begin.begin(), begin.end() - 1);
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (slab[i] >= 0) order[next[slab[i]]++] = static_cast<std::uint32_t>(i);
+  }
+  // sampleLightVolume's arithmetic, reading slice k from its padded sweep buffer.
+  auto readSlice = [&](const float* buffer, int k, const glm::vec3& p) {
+    const float ub = std::clamp(p[b] - w.slice_offset[k].x, 0.0f, static_cast<float>(nb - 1));
+    const float uc = std::clamp(p[c] - w.slice_offset[k].y, 0.0f, static_cast<float>(nc - 1));
+    const int ib = std::min(static_cast<int>(ub), nb - 2), ic = std::min(static_cast<int>(uc), nc - 2);
+    const float fb = ub - static_cast<float>(ib), fc = uc - static_cast<float>(ic);
+    const float* q = buffer + static_cast<std::size_t>(ic + w.pad) * w.pb + (ib + w.pad);
+    const float r0 = q[0] + (q[1] - q[0]) * fb;
+    const float r1 = q[w.pb] + (q[w.pb + 1] - q[w.pb]) * fb;
+    return r0 + (r1 - r0) * fc;
+  };
+  auto readSlab = [&](int k0, const float* lower, const float* upper) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(begin[k0], begin[k0 + 1], 512), [&](const auto& r) {
+      for (std::size_t j = r.begin(); j < r.end(); ++j) {
+        const std::uint32_t i = order[j];
+        const glm::vec3& p = g[i];
+        const float ga = std::clamp(p[a], 0.0f, static_cast<float>(na - 1));
+        const float fa = ga - static_cast<float>(k0);
+        const float s0 = readSlice(lower, k0, p);
+        ill[i] = s0 + (readSlice(upper, k0 + 1, p) - s0) * fa;
+      }
+    });
+  };
+  runConeSweep(extinction, w, [&](int s, const float* cur, const float* prev) {
+    // cur is slice s, prev slice s - step: the slab between them is k0 = min(s, s - step).
+    if (w.step < 0) readSlab(s, cur, prev);
+    else readSlab(s - 1, prev, cur);
+  });
+  return ill;
 }
 
 }  // namespace keylight

@@ -34,3 +34,7 @@ target_compile_definitions(keylight_bench_opacity_sweep PRIVATE KEYLIGHT_DEFAULT
 # Speed against accuracy of the simplifications and shortcuts (issue 5, docs/speed-accuracy.md).
 add_executable(keylight_bench_speed_accuracy bench_speed_accuracy.cpp)
 target_link_libraries(keylight_bench_speed_accuracy PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json PkgConfig::CAIRO)
+
+# The parts of one accurate key-light evaluation (docs/benchmarks.md, "Planning speed").
+add_executable(keylight_bench_accurate_evaluation bench_accurate_evaluation.cpp)
+target_link_libraries(keylight_bench_accurate_evaluation PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)

@@ -157,12 +157,61 @@ TEST(LightVolume, CoarserGridKeepsOpticalDepth) {
   EXPECT_LT(fine.illuminanceAt(below), 0.9f);
 }
 
+// The planner reads Ill at its view samples during the sweep (sweepShadingIlluminance)
+// instead of from a stored volume; it must read the same floats. Directions along each
+// axis in both senses and oblique ones, hard and soft cones, on a grid whose rows are no
+// multiple of the row kernel's 16 lanes, at points inside, on the faces of and outside
+// the grid.
+TEST(LightVolume, TheSweptLookupEqualsTheStoredVolumesBitForBit) {
+  const glm::dvec3 spacing(1.0, 1.5, 0.75);
+  const Volume v = test::makeVolume({41, 31, 49}, spacing, [](const glm::dvec3& p) {
+    return glm::length(p - glm::dvec3(20.0, 22.0, 18.0)) < 9.0 ? 1.0f : 0.1f;
+  });
+  const ClassifiedVolume cv = classifyVolume(v, test::stepTransferFunction(0.3));
+  const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
+  std::vector<ViewSample> samples;
+  std::uint32_t state = 12345u;
+  auto uniform = [&] {
+    state = state * 1664525u + 1013904223u;
+    return static_cast<double>(state >> 8) / static_cast<double>(1u << 24);
+  };
+  const glm::dvec3 lo = v.boundsMin() - 2.0, hi = v.boundsMax() + 2.0;
+  for (int i = 0; i < 6000; ++i) {
+    ViewSample s{};
+    s.position = glm::vec3(lo + glm::dvec3(uniform(), uniform(), uniform()) * (hi - lo));
+    samples.push_back(s);
+  }
+  for (int i = 0; i < 8; ++i) {  // corners and face centres
+    ViewSample s{};
+    s.position = glm::vec3(glm::mix(v.boundsMin(), v.boundsMax(), glm::dvec3(i & 1, (i >> 1) & 1, 0.5 * (i >> 2))));
+    samples.push_back(s);
+  }
+  const std::vector<glm::dvec3> directions = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},         {0, -1, 0},
+                                              {0, 0, 1}, {0, 0, -1}, {0.4, -0.3, 1.0},  {-0.7, 0.5, 0.2},
+                                              {0.3, 0.9, -0.4}};
+  for (const glm::dvec3& l : directions)
+    for (double aperture : {0.0, kPi / 3, kPi / 2}) {
+      const LightVolume lv = buildLightVolume(grid, l, aperture);
+      const std::vector<float> swept = sweepShadingIlluminance(grid, l, aperture, 2.0, samples);
+      ASSERT_EQ(swept.size(), samples.size());
+      int shadowed = 0;
+      for (std::size_t i = 0; i < samples.size(); ++i) {
+        const float stored = lv.shadingIlluminanceAt(glm::dvec3(samples[i].position), 2.0);
+        ASSERT_EQ(swept[i], stored) << "sample " << i << " direction " << l.x << "," << l.y << "," << l.z
+                                    << " aperture " << aperture;
+        shadowed += stored < 0.5f;
+      }
+      EXPECT_GT(shadowed, 100) << "the comparison must include shadowed samples";
+    }
+}
+
 TEST(LightVolume, RejectsBadArguments) {
   const Volume v = test::makeVolume({8, 8, 8}, glm::dvec3(1.0), [](const glm::dvec3&) { return 1.0f; });
   const ClassifiedVolume cv = classifyVolume(v, test::stepTransferFunction(0.1));
   const ExtinctionGrid grid = buildExtinctionGrid(cv, 8);
   EXPECT_THROW(buildLightVolume(grid, {0, 0, 0}, 0.0), std::invalid_argument);
   EXPECT_THROW(buildLightVolume(grid, {0, 0, 1}, -0.1), std::invalid_argument);
+  EXPECT_THROW(sweepShadingIlluminance(grid, {0, 0, 0}, 0.0, 2.0, {}), std::invalid_argument);
   EXPECT_THROW(buildExtinctionGrid(cv, 1), std::invalid_argument);
 }
 

@@ -5,11 +5,13 @@
 
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/sampling.h>
+#include <keylight/render/view_samples.h>
 
 #include <glm/glm.hpp>
 
 #include <algorithm>
 #include <array>
+#include <span>
 #include <vector>
 
 namespace keylight {
@@ -103,5 +105,14 @@ struct LightVolume {
 // distance to the occluder, monotonically with the aperture. Threads: rows of a slice.
 LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3& to_light,
                              double aperture);
+
+// The same sweep, read at the samples instead of stored: for every sample, the value of
+// buildLightVolume(extinction, to_light, aperture).shadingIlluminanceAt(position,
+// offset_cells), bit for bit, without the volume (8 MiB at 128^3, most of it never read
+// by a 128^2 view). Each sample is read while the two slices around it are in the sweep's
+// buffers, so the lookups stay in cache. This is what the planner needs per candidate
+// direction (accurate evaluation, basis).
+std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, const glm::dvec3& to_light,
+                                           double aperture, double offset_cells, std::span<const ViewSample> samples);
 
 }  // namespace keylight
