@@ -16,9 +16,6 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(KeylightDependencies)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
-# No fused multiply-add contraction: the SIMD clones (target_clones) and a -march=native
-# build then compute the same floats as the portable build, and results stay reproducible.
-add_compile_options(-ffp-contract=off)
 if(KEYLIGHT_NATIVE)
   add_compile_options(-march=native)
 endif()

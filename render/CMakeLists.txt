@@ -16,3 +16,7 @@ target_include_directories(keylight_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(keylight_render
   PUBLIC keylight::camera_paths glm::glm TBB::tbb nlohmann_json::nlohmann_json
   PRIVATE OpenImageIO::OpenImageIO OpenEXR::OpenEXR ZLIB::ZLIB PkgConfig::CAIRO)
+# The light-volume sweep's row kernel is cloned for AVX-512, AVX2 and the baseline
+# (target_clones). Without fused multiply-add contraction every clone computes the same
+# floats as the baseline, which has no FMA: results do not depend on the CPU.
+set_source_files_properties(src/light_volume.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -58,7 +58,7 @@ CandidateImage candidateImage(const ViewContext& view, std::span<const float> il
   CandidateImage image;
   image.luminance = pixelPerceivedLuminance(view.samples, ill, to_light);
   image.illuminance.assign(view.samples.pixels.size(), 0.0f);
-  for (std::size_t p = 0; p < view.samples.pixels.size(); ++p) {
+  tbb::parallel_for(std::size_t{0}, view.samples.pixels.size(), [&](std::size_t p) {
     const PixelComposite& px = view.samples.pixels[p];
     double num = 0.0, den = 0.0;
     for (std::uint32_t k = px.first_sample; k < px.first_sample + px.sample_count; ++k) {
@@ -66,7 +66,7 @@ CandidateImage candidateImage(const ViewContext& view, std::span<const float> il
       den += view.samples.samples[k].visibility;
     }
     image.illuminance[p] = den > 0.0 ? static_cast<float>(num / den) : 0.0f;
-  }
+  });
   return image;
 }
 
@@ -202,46 +202,28 @@ double shadowPerception(const ViewContext& view, const CandidateImage& image, co
 double aerialPerception(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,
                         const KeyObjectiveOptions& options, int* pixels) {
   const glm::vec3 l(to_light);
-  std::vector<double> dep, logc, w;
-  for (std::size_t p = 0; p < view.samples.pixels.size(); ++p) {
-    // The opaque surface seen through the layer; with the literal reading, the pixel's
-    // surface (opacity 0.5) and every sample in front of it.
-    const int surface = options.aerial_translucent_only ? view.opaque_sample[p] : view.surface_sample[p];
-    if (surface < 0) continue;
-    const PixelComposite& px = view.samples.pixels[p];
-    const std::uint32_t end = static_cast<std::uint32_t>(surface);
-    double veil = 0.0, transmittance = 1.0, wsum = 0.0;
-    glm::dvec3 mean(0.0), mean_sq(0.0);
-    int layer_samples = 0;
-    auto material = [&](const ViewSample& s) {
-      const glm::dvec3 lab = linearRgbToLab(glm::dvec3(s.color));
-      return glm::dvec3(lab.y / 128.0, lab.z / 128.0, s.alpha);
-    };
-    for (std::uint32_t k = px.first_sample; k < end; ++k) {
+  // The layers are light-independent (ViewContext::aerial_layers); a view put together by
+  // hand may lack them.
+  const std::vector<AerialLayer> computed =
+      view.has_aerial_layers ? std::vector<AerialLayer>{} : aerialLayers(view, options.aerial_translucent_only);
+  const std::vector<AerialLayer>& layers =
+      view.has_aerial_layers ? view.aerial_layers[options.aerial_translucent_only] : computed;
+  std::vector<double> dep(layers.size()), logc(layers.size()), w(layers.size());
+  tbb::parallel_for(std::size_t{0}, layers.size(), [&](std::size_t j) {
+    const AerialLayer& a = layers[j];
+    const PixelComposite& px = view.samples.pixels[a.pixel];
+    double veil = 0.0;
+    for (std::uint32_t k = px.first_sample; k < static_cast<std::uint32_t>(a.surface); ++k) {
       if (options.aerial_translucent_only && !view.translucent[k]) continue;
       const ViewSample& s = view.samples.samples[k];
       veil += static_cast<double>(s.visibility) * ill[k] * sampleRatio(s, l);
-      transmittance *= 1.0 - s.alpha;
-      const glm::dvec3 m = material(s);
-      mean += static_cast<double>(s.visibility) * m;
-      mean_sq += static_cast<double>(s.visibility) * m * m;
-      wsum += s.visibility;
-      ++layer_samples;
     }
-    if (layer_samples == 0) continue;
-    const ViewSample& s = view.samples.samples[surface];
-    const glm::dvec3 m = material(s);
-    mean += static_cast<double>(s.visibility) * m;
-    mean_sq += static_cast<double>(s.visibility) * m * m;
-    wsum += s.visibility;
-    if (wsum <= 0.0) continue;
-    mean /= wsum;
-    const glm::dvec3 var = glm::max(mean_sq / wsum - mean * mean, glm::dvec3(0.0));
-    const double surface_seen = static_cast<double>(ill[surface]) * sampleRatio(s, l) * transmittance;
-    dep.push_back(layer_samples * view.step_world);
-    logc.push_back(std::log1p(veil / std::max(surface_seen, 1e-6)));
-    w.push_back(1.0 / (var.x + var.y + var.z + 1e-3));
-  }
+    const ViewSample& s = view.samples.samples[a.surface];
+    const double surface_seen = static_cast<double>(ill[a.surface]) * sampleRatio(s, l) * a.transmittance;
+    dep[j] = a.dep;
+    logc[j] = std::log1p(veil / std::max(surface_seen, 1e-6));
+    w[j] = a.weight;
+  });
   if (pixels) *pixels = static_cast<int>(dep.size());
   const double r = weightedPearson(dep, logc, w);  // Eq. 10
   return options.aerial_clamp ? std::max(0.0, r) : r;
@@ -250,8 +232,10 @@ double aerialPerception(const ViewContext& view, std::span<const float> ill, con
 KeyLightTerms evaluateKeyLight(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,
                                const KeyObjectiveOptions& options) {
   KeyLightTerms t;
-  t.local = localShapePerception(view.samples, ill, to_light, view.camera.position, options.jnd, options.local);
   const CandidateImage image = candidateImage(view, ill, to_light);
+  // The image's luminance is Eq. 1's per-pixel composite, which the per-pixel JND reads.
+  t.local = localShapePerception(view.samples, ill, to_light, view.camera.position, options.jnd, options.local,
+                                 image.luminance);
   t.shadow = shadowPerception(view, image, to_light, options, &t.shadow_pairs);
   t.aerial = aerialPerception(view, ill, to_light, options, &t.aerial_pixels);
   t.key = t.local * (options.alpha * t.shadow + (1.0 - options.alpha) * t.aerial);  // Eq. 3

@@ -46,6 +46,15 @@ double localShapePerception(const ViewSamples& view, std::span<const float> ill,
   checkSizes(view, ill);
   const std::vector<float> pixel_luminance =
       jnd == JndReading::PerPixel ? pixelPerceivedLuminance(view, ill, to_light) : std::vector<float>{};
+  return localShapePerception(view, ill, to_light, eye, jnd, reading, pixel_luminance);
+}
+
+double localShapePerception(const ViewSamples& view, std::span<const float> ill, const glm::dvec3& to_light,
+                            const glm::dvec3& eye, JndReading jnd, const LocalShapeReading& reading,
+                            std::span<const float> pixel_luminance) {
+  checkSizes(view, ill);
+  if (jnd == JndReading::PerPixel && pixel_luminance.size() != view.pixels.size())
+    throw std::invalid_argument("localShapePerception: one perceived luminance per pixel is needed");
   // Sum per pixel row, then over rows in order: the same result for any thread count.
   std::vector<double> row_sums(view.height, 0.0);
   tbb::parallel_for(0, view.height, [&](int y) {
@@ -53,6 +62,7 @@ double localShapePerception(const ViewSamples& view, std::span<const float> ill,
     for (int x = 0; x < view.width; ++x) {
       const std::size_t p = static_cast<std::size_t>(y) * view.width + x;
       const PixelComposite& px = view.pixels[p];
+      if (px.sample_count == 0) continue;
       const double pixel_jnd = jnd == JndReading::PerPixel
                                    ? justNoticeableDifference(perceivedLuminance8(pixel_luminance[p]))
                                    : 0.0;
@@ -60,6 +70,8 @@ double localShapePerception(const ViewSamples& view, std::span<const float> ill,
         const ViewSample& s = view.samples[k];
         if (glm::dot(s.normal, s.normal) == 0.0f) continue;  // no surface, no diffuse gradient
         const glm::dvec3 n(s.normal);
+        // Reading 2's gate before the angles: w_l would be 0 (localShapeWeight).
+        if (reading.gate_attached_shadow && glm::dot(n, to_light) <= 0.0) continue;
         const glm::dvec3 v = glm::normalize(eye - glm::dvec3(s.position));
         const TangentAngles angles = tangentAngles(n, to_light, v);
         const double w = localShapeWeight(angles, reading);  // Eq. 6

@@ -2,6 +2,10 @@
 #include <keylight/render/lights.h>
 #include <keylight/render/ray_caster.h>
 
+#include <keylight/render/transfer_function.h>
+
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 #include <numbers>
 
@@ -59,9 +63,10 @@ ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera
         }
     return false;
   };
-  for (std::size_t p = 0; p < n; ++p) {
+  // Pixels are independent (each writes its own entries): in parallel.
+  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t p) {
     const PixelComposite& px = view.samples.pixels[p];
-    if (px.sample_count == 0) continue;
+    if (px.sample_count == 0) return;
     float transmittance = 1.0f;
     int surface = -1, dominant = -1;
     float best = -1.0f, before_surface = 1.0f;
@@ -89,15 +94,64 @@ ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera
       if (-std::log1p(-alpha) / view.step_world >= opaque_tau) opaque = static_cast<int>(k);
     }
     view.opaque_sample[p] = opaque;
-    if (opaque < 0) continue;
+    if (opaque < 0) return;
     const float surface_depth = view.samples.samples[opaque].depth;
     for (std::uint32_t k = px.first_sample; k < static_cast<std::uint32_t>(opaque); ++k) {
       const ViewSample& s = view.samples.samples[k];
       if (s.depth >= surface_depth - static_cast<float>(margin)) break;
       view.translucent[k] = nearOpaque(glm::dvec3(s.position)) ? 0 : 1;
     }
-  }
+  });
+  for (const bool translucent_only : {false, true})
+    view.aerial_layers[translucent_only] = aerialLayers(view, translucent_only);
+  view.has_aerial_layers = true;
   return view;
+}
+
+std::vector<AerialLayer> aerialLayers(const ViewContext& view, bool translucent_only) {
+  const std::size_t n = view.samples.pixels.size();
+  std::vector<AerialLayer> per_pixel(n);
+  std::vector<std::uint8_t> present(n, 0);
+  auto material = [](const ViewSample& s) {
+    const glm::dvec3 lab = linearRgbToLab(glm::dvec3(s.color));
+    return glm::dvec3(lab.y / 128.0, lab.z / 128.0, s.alpha);
+  };
+  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t p) {
+    // The opaque surface seen through the layer; with the literal reading, the pixel's
+    // surface (opacity 0.5) and every sample in front of it.
+    const int surface = translucent_only ? view.opaque_sample[p] : view.surface_sample[p];
+    if (surface < 0) return;
+    const PixelComposite& px = view.samples.pixels[p];
+    double transmittance = 1.0, wsum = 0.0;
+    glm::dvec3 mean(0.0), mean_sq(0.0);
+    int layer_samples = 0;
+    for (std::uint32_t k = px.first_sample; k < static_cast<std::uint32_t>(surface); ++k) {
+      if (translucent_only && !view.translucent[k]) continue;
+      const ViewSample& s = view.samples.samples[k];
+      transmittance *= 1.0 - s.alpha;
+      const glm::dvec3 m = material(s);
+      mean += static_cast<double>(s.visibility) * m;
+      mean_sq += static_cast<double>(s.visibility) * m * m;
+      wsum += s.visibility;
+      ++layer_samples;
+    }
+    if (layer_samples == 0) return;
+    const ViewSample& s = view.samples.samples[surface];
+    const glm::dvec3 m = material(s);
+    mean += static_cast<double>(s.visibility) * m;
+    mean_sq += static_cast<double>(s.visibility) * m * m;
+    wsum += s.visibility;
+    if (wsum <= 0.0) return;
+    mean /= wsum;
+    const glm::dvec3 var = glm::max(mean_sq / wsum - mean * mean, glm::dvec3(0.0));
+    per_pixel[p] = {static_cast<std::uint32_t>(p), surface, layer_samples * view.step_world,
+                    1.0 / (var.x + var.y + var.z + 1e-3), transmittance};
+    present[p] = 1;
+  });
+  std::vector<AerialLayer> layers;  // in pixel order, as Eq. 10's sums run
+  for (std::size_t p = 0; p < n; ++p)
+    if (present[p]) layers.push_back(per_pixel[p]);
+  return layers;
 }
 
 }  // namespace keylight

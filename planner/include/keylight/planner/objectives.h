@@ -32,5 +32,10 @@ std::vector<float> pixelPerceivedLuminance(const ViewSamples& view, std::span<co
 // the camera position (the eye ray of a sample points from it toward the eye).
 double localShapePerception(const ViewSamples& view, std::span<const float> ill, const glm::dvec3& to_light,
                             const glm::dvec3& eye, JndReading jnd, const LocalShapeReading& reading);
+// The same, given pixelPerceivedLuminance(view, ill, to_light) (read with
+// JndReading::PerPixel only), for callers that have it already.
+double localShapePerception(const ViewSamples& view, std::span<const float> ill, const glm::dvec3& to_light,
+                            const glm::dvec3& eye, JndReading jnd, const LocalShapeReading& reading,
+                            std::span<const float> pixel_luminance);
 
 }  // namespace keylight

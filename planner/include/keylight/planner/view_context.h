@@ -9,10 +9,21 @@
 
 #include <glm/glm.hpp>
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
 namespace keylight {
+
+// One pixel of Eq. 10 (C_aerial): a pixel with a layer in front of its surface, and what
+// of it does not depend on the light.
+struct AerialLayer {
+  std::uint32_t pixel = 0;
+  int surface = -1;            // the sample seen through the layer
+  double dep = 0.0;            // path length through the layer, world units
+  double weight = 0.0;         // w_aerial: 1 / (variance of normalised (a*, b*, opacity) + 1e-3)
+  double transmittance = 1.0;  // prod (1 - alpha) over the layer's samples
+};
 
 struct ViewContext {
   Camera camera;
@@ -37,6 +48,10 @@ struct ViewContext {
   // within that distance in 3D, which excludes the soft edge ramp of opaque surfaces
   // that grazing rays cross at silhouettes.
   std::vector<std::uint8_t> translucent;
+  // The pixels of Eq. 10 in pixel order, for either reading of the layer (index:
+  // KeyObjectiveOptions::aerial_translucent_only): aerialLayers(*this, reading).
+  std::array<std::vector<AerialLayer>, 2> aerial_layers;
+  bool has_aerial_layers = false;  // set by makeViewContext
 
   bool inImage(int x, int y) const { return x >= 0 && y >= 0 && x < width && y < height; }
   // Continuous pixel coordinates (x right, y down, pixel centres at +0.5) and eye-space
@@ -51,5 +66,10 @@ struct ViewContextSettings {
 };
 
 ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera, const ViewContextSettings& settings);
+
+// The pixels of Eq. 10 with their light-independent parts. translucent_only (NOTES.md
+// reading 5): the layer is the translucent samples in front of the opaque surface;
+// otherwise every sample in front of the pixel's surface sample (the literal reading).
+std::vector<AerialLayer> aerialLayers(const ViewContext& view, bool translucent_only);
 
 }  // namespace keylight
