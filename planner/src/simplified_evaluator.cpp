@@ -10,6 +10,8 @@
 #include <keylight/planner/perception.h>
 #include <keylight/planner/weighted_stats.h>
 
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -204,7 +206,17 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   std::vector<std::array<double, kMaxBasisCount>> table(static_cast<std::size_t>(S) * S, std::array<double, kMaxBasisCount>{});
   std::vector<glm::dvec3> table_normal(table.size(), glm::dvec3(0.0));
 
-  for (int p = 0; p < pixels_; ++p) {
+  // Per pixel, in parallel: the surface, the composites, each sample's normal-table bin,
+  // and the aerial pixel. The normal table's sums run over the samples in index order (as
+  // a serial pass would), bin by bin below, so the table is the same for any thread count.
+  const std::size_t sample_count = vs.samples.size();
+  std::vector<int> sample_bin(sample_count, -1);
+  const bool per_pixel_jnd = options_.jnd == JndReading::PerPixel;
+  std::vector<std::array<double, kMaxBasisCount>> pixel_jnd(per_pixel_jnd ? pixels_ : 0);
+  std::vector<std::uint32_t> sample_pixel(sample_count, 0);
+  std::vector<AerialPixel> aerial_of_pixel(pixels_);
+  std::vector<std::uint8_t> has_aerial(pixels_, 0);
+  tbb::parallel_for(0, pixels_, [&](int p) {
     const PixelComposite& px = vs.pixels[p];
     if (view.surface_sample[p] >= 0) {
       const glm::dvec3 e = glm::dvec3(vs.samples[view.surface_sample[p]].position) - view.camera.position;
@@ -225,27 +237,22 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     for (int k = 0; k < K; ++k) {
       pixel_ill_[k][p] = vis_sum > 0.0 ? static_cast<float>(ill_sum[k] / vis_sum) : 0.0f;
       pixel_luminance_[k][p] = static_cast<float>(lum[k]);
+      if (per_pixel_jnd) pixel_jnd[p][k] = justNoticeableDifference(perceivedLuminance8(lum[k]));
     }
-    // Normal table (Eq. 7's sum regrouped by normal).
+    // The normal-table bin of each sample with a normal (Eq. 7's sum regrouped by normal).
     for (std::uint32_t i = px.first_sample; i < px.first_sample + px.sample_count; ++i) {
       const ViewSample& s = vs.samples[i];
+      sample_pixel[i] = static_cast<std::uint32_t>(p);
       if (glm::dot(s.normal, s.normal) == 0.0f) continue;
       const glm::dvec3 ne = eyeFromWorld(view.frame, glm::dvec3(s.normal));
       const double theta = std::acos(std::clamp(ne.z, -1.0, 1.0)), phi = std::atan2(ne.y, ne.x);
       const int it = std::min(S - 1, static_cast<int>(theta / kPi * S));
       const int ip = std::min(S - 1, static_cast<int>((phi + kPi) / (2.0 * kPi) * S));
-      const std::size_t b = static_cast<std::size_t>(it) * S + ip;
-      table_normal[b] += static_cast<double>(s.visibility) * glm::dvec3(s.normal);
-      for (int k = 0; k < K; ++k) {
-        const double dl = options_.jnd == JndReading::PerPixel
-                              ? justNoticeableDifference(perceivedLuminance8(lum[k]))
-                              : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * basisRatio(s, k)));
-        table[b][k] += static_cast<double>(s.visibility) * basis.ill[k][i] / dl;
-      }
+      sample_bin[i] = it * S + ip;
     }
     // Aerial pixels (Eq. 10), as aerialPerception reads them.
     const int surface = options_.aerial_translucent_only ? view.opaque_sample[p] : view.surface_sample[p];
-    if (surface < 0) continue;
+    if (surface < 0) return;
     AerialPixel a{};
     double transmittance = 1.0, wsum = 0.0;
     glm::dvec3 mean(0.0), mean_sq(0.0);
@@ -265,7 +272,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
       wsum += s.visibility;
       ++layer;
     }
-    if (layer == 0) continue;
+    if (layer == 0) return;
     const ViewSample& s = vs.samples[surface];
     const glm::dvec3 m = material(s);
     mean += static_cast<double>(s.visibility) * m;
@@ -278,14 +285,44 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     a.transmittance = transmittance;
     a.surface_normal = s.normal;
     for (int k = 0; k < K; ++k) a.surface_ill[k] = basis.ill[k][surface];
-    aerial_.push_back(a);
+    aerial_of_pixel[p] = a;
+    has_aerial[p] = 1;
+  });
+  for (int p = 0; p < pixels_; ++p)
+    if (has_aerial[p]) aerial_.push_back(aerial_of_pixel[p]);
+  // The samples of each bin in scan order (pixel by pixel, each pixel's samples front to
+  // back), then each bin's sums in that order.
+  std::vector<std::size_t> bin_begin(table.size() + 1, 0);
+  for (const int b : sample_bin)
+    if (b >= 0) ++bin_begin[b + 1];
+  for (std::size_t b = 0; b < table.size(); ++b) bin_begin[b + 1] += bin_begin[b];
+  std::vector<std::uint32_t> by_bin(bin_begin.back());
+  {
+    std::vector<std::size_t> next(bin_begin.begin(), bin_begin.end() - 1);
+    for (int p = 0; p < pixels_; ++p) {
+      const PixelComposite& px = vs.pixels[p];
+      for (std::uint32_t i = px.first_sample; i < px.first_sample + px.sample_count; ++i)
+        if (sample_bin[i] >= 0) by_bin[next[sample_bin[i]]++] = i;
+    }
   }
+  tbb::parallel_for(std::size_t{0}, table.size(), [&](std::size_t b) {
+    for (std::size_t j = bin_begin[b]; j < bin_begin[b + 1]; ++j) {
+      const std::uint32_t i = by_bin[j];
+      const ViewSample& s = vs.samples[i];
+      table_normal[b] += static_cast<double>(s.visibility) * glm::dvec3(s.normal);
+      for (int k = 0; k < K; ++k) {
+        const double dl = per_pixel_jnd ? pixel_jnd[sample_pixel[i]][k]
+                                        : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * basisRatio(s, k)));
+        table[b][k] += static_cast<double>(s.visibility) * basis.ill[k][i] / dl;
+      }
+    }
+  });
   // Image gradients of each basis Ill image: central differences where both neighbours
   // are foreground, one-sided at the edges of the foreground (as shadowPerception).
   {
     const int W = view.width, H = view.height;
     auto fg = [&](int x, int y) { return view.inImage(x, y) && view.surface_sample[y * W + x] >= 0; };
-    for (int k = 0; k < K; ++k) {
+    tbb::parallel_for(0, K, [&](int k) {
       grad_x_[k].assign(pixels_, 0.0f);
       grad_y_[k].assign(pixels_, 0.0f);
       const std::vector<float>& ill = pixel_ill_[k];
@@ -303,7 +340,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
           grad_x_[k][y * W + x] = derivative(x, y, 1, 0);
           grad_y_[k][y * W + x] = derivative(x, y, 0, 1);
         }
-    }
+    });
   }
   for (std::size_t b = 0; b < table.size(); ++b) {
     if (glm::length(table_normal[b]) == 0.0) continue;
@@ -344,8 +381,9 @@ void SimplifiedEvaluator::prepareShadow() {
       dilated[y * W + x] = m;
     }
   wedge_min_depth_.assign(static_cast<std::size_t>(8) * pixels_, 0.0f);
-  for (int o = 0; o < 8; ++o)
+  tbb::parallel_for(0, 8, [&](int o) {
     simplified::wedgeMinDepth(dilated.data(), W, H, o, wedge_min_depth_.data() + static_cast<std::size_t>(o) * pixels_);
+  });
   vector_march_ = haveAvx512();
 }
 

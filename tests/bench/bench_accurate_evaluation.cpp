@@ -5,6 +5,8 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/objectives.h>
+#include <keylight/planner/scene_budget.h>
+#include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/render/renderer.h>
@@ -20,6 +22,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <numbers>
 
 namespace fs = std::filesystem;
@@ -100,6 +103,18 @@ int main(int argc, char** argv) {
     const double t_shadow = timeMs(repeats, [&] { shadow = shadowPerception(view, image, l, options); });
     const double t_aerial = timeMs(repeats, [&] { aerial = aerialPerception(view, ill, l, options); });
     const double t_all = timeMs(repeats, [&] { terms = evaluateKeyLight(view, accurateIlluminance(view, model, l), l, options); });
+    // The simplified side for comparison: its basis (13 light volumes on the planner's
+    // grid, as keylight plan), the evaluator's preparation and one node.
+    const int planner_resolution = plannerLightVolumeResolution(cv, camera, view_size, resolution);
+    const ExtinctionGrid planner_grid = buildExtinctionGrid(cv, planner_resolution);
+    LightingModel planner_model{&planner_grid, std::numbers::pi / 3, 2.0};
+    BasisIlluminance basis;
+    const double t_basis = timeMs(repeats, [&] { basis = basisIlluminance(view, planner_model, kDefaultBasisLayout); });
+    std::unique_ptr<SimplifiedEvaluator> evaluator;
+    const double t_prepare =
+        timeMs(repeats, [&] { evaluator = std::make_unique<SimplifiedEvaluator>(view, basis, options); });
+    const LonLat node{lon_deg * std::numbers::pi / 180.0, lat_deg * std::numbers::pi / 180.0};
+    const double t_node = timeMs(repeats, [&] { (void)evaluator->evaluate(node); });
     nlohmann::json j = {{"volume", name},
                         {"samples", view.samples.samples.size()},
                         {"light_volume", resolution},
@@ -113,7 +128,11 @@ int main(int argc, char** argv) {
                           {"candidate_image", t_image},
                           {"shadow", t_shadow},
                           {"aerial", t_aerial},
-                          {"evaluation", t_all}}},
+                          {"evaluation", t_all},
+                          {"simplified_basis", t_basis},
+                          {"simplified_prepare", t_prepare},
+                          {"simplified_node", t_node}}},
+                        {"planner_light_volume", planner_resolution},
                         {"terms", {{"key", terms.key}, {"local", local}, {"shadow", shadow}, {"aerial", aerial}}}};
     std::cout << j.dump() << std::endl;
   }
