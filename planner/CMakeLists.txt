@@ -19,6 +19,9 @@ add_library(keylight::planner ALIAS keylight_planner)
 target_include_directories(keylight_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(keylight_planner PUBLIC keylight::render keylight::camera_paths keylight::dp glm::glm TBB::tbb)
 target_link_libraries(keylight_planner PRIVATE PkgConfig::CAIRO)  # light_path_plot.cpp
+# The detail search's inner loop takes square roots of sums of squares, never negative;
+# without errno for sqrt it vectorises. The results are the same (errno only).
+set_source_files_properties(src/accessory_lights.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 # The keylight command-line program, thin glue over the libraries.
 add_subdirectory(cli)

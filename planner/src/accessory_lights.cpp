@@ -479,16 +479,26 @@ std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewCo
     const AccessoryStep best = bestCandidate(grid, taken, [&](int d) {
       const LonLat dir = grid.node(d);
       const Candidate& c = cached(d);
-      // P_detail for every intensity in one pass (each sum in element order).
-      thread_local std::vector<double> p, y;
+      // P_detail for every intensity (each sum in element order, as the reference's): the
+      // terms first, a loop without a carried dependence that vectorises (this file is
+      // compiled without errno for sqrt), then their sum in order.
+      thread_local std::vector<double> p, y, term;
       p.assign(ni, 0.0);
       y.resize(na);
-      for (std::size_t i = 0; i < n; ++i) {
-        const double pw = dp.perceptibility_weight[i];
-        for (std::size_t k = 0; k < ni; ++k) {
-          const glm::dvec2 v = base_vec[i] + intensities[k] * c.vec[i];
-          p[k] += pw * glm::length(v) / total[k];
+      term.resize(n);
+      const double* pw = dp.perceptibility_weight.data();
+      const double* bv = &base_vec[0].x;
+      const double* cv = &c.vec[0].x;
+      double* tv = term.data();
+      for (std::size_t k = 0; k < ni; ++k) {
+        const double I = intensities[k], tk = total[k];
+        for (std::size_t i = 0; i < n; ++i) {
+          const double vx = bv[2 * i] + I * cv[2 * i], vy = bv[2 * i + 1] + I * cv[2 * i + 1];
+          tv[i] = pw[i] * std::sqrt(vx * vx + vy * vy) / tk;  // glm::length(base + I vec)
         }
+        double sum = 0.0;
+        for (std::size_t i = 0; i < n; ++i) sum += tv[i];
+        p[k] = sum;
       }
       AccessoryStep step{{dir, 0.0, LightRole::Detail}, {0.0, 0.0, -1.0}};
       for (std::size_t k = 0; k < ni; ++k) {
