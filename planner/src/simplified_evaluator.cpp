@@ -210,10 +210,40 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   // and the aerial pixel. The normal table's sums run over the samples in index order (as
   // a serial pass would), bin by bin below, so the table is the same for any thread count.
   const std::size_t sample_count = vs.samples.size();
+  // Each sample's normal-table bin (Eq. 7's sum regrouped by normal), and its place among
+  // the bin's samples in scan order (pixel by pixel, each pixel's samples front to back).
   std::vector<int> sample_bin(sample_count, -1);
+  tbb::parallel_for(std::size_t{0}, sample_count, [&](std::size_t i) {
+    const ViewSample& s = vs.samples[i];
+    if (glm::dot(s.normal, s.normal) == 0.0f) return;
+    const glm::dvec3 ne = eyeFromWorld(view.frame, glm::dvec3(s.normal));
+    const double theta = std::acos(std::clamp(ne.z, -1.0, 1.0)), phi = std::atan2(ne.y, ne.x);
+    const int it = std::min(S - 1, static_cast<int>(theta / kPi * S));
+    const int ip = std::min(S - 1, static_cast<int>((phi + kPi) / (2.0 * kPi) * S));
+    sample_bin[i] = it * S + ip;
+  });
+  std::vector<std::size_t> bin_begin(table.size() + 1, 0);
+  for (const int b : sample_bin)
+    if (b >= 0) ++bin_begin[b + 1];
+  for (std::size_t b = 0; b < table.size(); ++b) bin_begin[b + 1] += bin_begin[b];
+  std::vector<std::uint32_t> slot(sample_count, 0);
+  {
+    std::vector<std::size_t> next(bin_begin.begin(), bin_begin.end() - 1);
+    for (int p = 0; p < pixels_; ++p) {
+      const PixelComposite& px = vs.pixels[p];
+      for (std::uint32_t i = px.first_sample; i < px.first_sample + px.sample_count; ++i)
+        if (sample_bin[i] >= 0) slot[i] = static_cast<std::uint32_t>(next[sample_bin[i]]++);
+    }
+  }
+  // What each sample adds to its bin, written at its slot by the per-pixel pass below
+  // and summed bin by bin in slot order after it: the sums of a serial pass in scan
+  // order, bit for bit, for any thread count.
+  struct BinTerm {
+    glm::dvec3 normal;                           // visibility x normal
+    std::array<double, kMaxBasisCount> local;    // visibility x Ill_k / dL_k
+  };
+  std::vector<BinTerm> bin_terms(bin_begin.back());
   const bool per_pixel_jnd = options_.jnd == JndReading::PerPixel;
-  std::vector<std::array<double, kMaxBasisCount>> pixel_jnd(per_pixel_jnd ? pixels_ : 0);
-  std::vector<std::uint32_t> sample_pixel(sample_count, 0);
   std::vector<AerialPixel> aerial_of_pixel(pixels_);
   std::vector<std::uint8_t> has_aerial(pixels_, 0);
   tbb::parallel_for(0, pixels_, [&](int p) {
@@ -234,21 +264,23 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
         lum[k] += static_cast<double>(s.visibility) * basis.ill[k][i] * basisRatio(s, k);  // Eq. 1
       }
     }
+    std::array<double, kMaxBasisCount> pixel_jnd{};
     for (int k = 0; k < K; ++k) {
       pixel_ill_[k][p] = vis_sum > 0.0 ? static_cast<float>(ill_sum[k] / vis_sum) : 0.0f;
       pixel_luminance_[k][p] = static_cast<float>(lum[k]);
-      if (per_pixel_jnd) pixel_jnd[p][k] = justNoticeableDifference(perceivedLuminance8(lum[k]));
+      if (per_pixel_jnd) pixel_jnd[k] = justNoticeableDifference(perceivedLuminance8(lum[k]));
     }
-    // The normal-table bin of each sample with a normal (Eq. 7's sum regrouped by normal).
     for (std::uint32_t i = px.first_sample; i < px.first_sample + px.sample_count; ++i) {
+      if (sample_bin[i] < 0) continue;
       const ViewSample& s = vs.samples[i];
-      sample_pixel[i] = static_cast<std::uint32_t>(p);
-      if (glm::dot(s.normal, s.normal) == 0.0f) continue;
-      const glm::dvec3 ne = eyeFromWorld(view.frame, glm::dvec3(s.normal));
-      const double theta = std::acos(std::clamp(ne.z, -1.0, 1.0)), phi = std::atan2(ne.y, ne.x);
-      const int it = std::min(S - 1, static_cast<int>(theta / kPi * S));
-      const int ip = std::min(S - 1, static_cast<int>((phi + kPi) / (2.0 * kPi) * S));
-      sample_bin[i] = it * S + ip;
+      BinTerm& t = bin_terms[slot[i]];
+      t.normal = static_cast<double>(s.visibility) * glm::dvec3(s.normal);
+      for (int k = 0; k < K; ++k) {
+        const double dl = per_pixel_jnd
+                              ? pixel_jnd[k]
+                              : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * basisRatio(s, k)));
+        t.local[k] = static_cast<double>(s.visibility) * basis.ill[k][i] / dl;
+      }
     }
     // Aerial pixels (Eq. 10), as aerialPerception reads them.
     const int surface = options_.aerial_translucent_only ? view.opaque_sample[p] : view.surface_sample[p];
@@ -290,31 +322,10 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   });
   for (int p = 0; p < pixels_; ++p)
     if (has_aerial[p]) aerial_.push_back(aerial_of_pixel[p]);
-  // The samples of each bin in scan order (pixel by pixel, each pixel's samples front to
-  // back), then each bin's sums in that order.
-  std::vector<std::size_t> bin_begin(table.size() + 1, 0);
-  for (const int b : sample_bin)
-    if (b >= 0) ++bin_begin[b + 1];
-  for (std::size_t b = 0; b < table.size(); ++b) bin_begin[b + 1] += bin_begin[b];
-  std::vector<std::uint32_t> by_bin(bin_begin.back());
-  {
-    std::vector<std::size_t> next(bin_begin.begin(), bin_begin.end() - 1);
-    for (int p = 0; p < pixels_; ++p) {
-      const PixelComposite& px = vs.pixels[p];
-      for (std::uint32_t i = px.first_sample; i < px.first_sample + px.sample_count; ++i)
-        if (sample_bin[i] >= 0) by_bin[next[sample_bin[i]]++] = i;
-    }
-  }
   tbb::parallel_for(std::size_t{0}, table.size(), [&](std::size_t b) {
     for (std::size_t j = bin_begin[b]; j < bin_begin[b + 1]; ++j) {
-      const std::uint32_t i = by_bin[j];
-      const ViewSample& s = vs.samples[i];
-      table_normal[b] += static_cast<double>(s.visibility) * glm::dvec3(s.normal);
-      for (int k = 0; k < K; ++k) {
-        const double dl = per_pixel_jnd ? pixel_jnd[sample_pixel[i]][k]
-                                        : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * basisRatio(s, k)));
-        table[b][k] += static_cast<double>(s.visibility) * basis.ill[k][i] / dl;
-      }
+      table_normal[b] += bin_terms[j].normal;
+      for (int k = 0; k < K; ++k) table[b][k] += bin_terms[j].local[k];
     }
   });
   // Image gradients of each basis Ill image: central differences where both neighbours
