@@ -206,9 +206,9 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   std::vector<std::array<double, kMaxBasisCount>> table(static_cast<std::size_t>(S) * S, std::array<double, kMaxBasisCount>{});
   std::vector<glm::dvec3> table_normal(table.size(), glm::dvec3(0.0));
 
-  // Per pixel, in parallel: the surface, the composites, each sample's normal-table bin,
-  // and the aerial pixel. The normal table's sums run over the samples in index order (as
-  // a serial pass would), bin by bin below, so the table is the same for any thread count.
+  // The per-pixel quantities in parallel: the surface, the composites, and each sample's
+  // term of the normal table; the table's sums then run bin by bin in scan order (as a
+  // serial pass would), so the table is the same for any thread count.
   const std::size_t sample_count = vs.samples.size();
   // Each sample's normal-table bin (Eq. 7's sum regrouped by normal), and its place among
   // the bin's samples in scan order (pixel by pixel, each pixel's samples front to back).
@@ -244,8 +244,6 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   };
   std::vector<BinTerm> bin_terms(bin_begin.back());
   const bool per_pixel_jnd = options_.jnd == JndReading::PerPixel;
-  std::vector<AerialPixel> aerial_of_pixel(pixels_);
-  std::vector<std::uint8_t> has_aerial(pixels_, 0);
   tbb::parallel_for(0, pixels_, [&](int p) {
     const PixelComposite& px = vs.pixels[p];
     if (view.surface_sample[p] >= 0) {
@@ -282,46 +280,30 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
         t.local[k] = static_cast<double>(s.visibility) * basis.ill[k][i] / dl;
       }
     }
-    // Aerial pixels (Eq. 10), as aerialPerception reads them.
-    const int surface = options_.aerial_translucent_only ? view.opaque_sample[p] : view.surface_sample[p];
-    if (surface < 0) return;
-    AerialPixel a{};
-    double transmittance = 1.0, wsum = 0.0;
-    glm::dvec3 mean(0.0), mean_sq(0.0);
-    int layer = 0;
-    auto material = [&](const ViewSample& s) {
-      const glm::dvec3 lab = linearRgbToLab(glm::dvec3(s.color));
-      return glm::dvec3(lab.y / 128.0, lab.z / 128.0, s.alpha);
-    };
-    for (std::uint32_t i = px.first_sample; i < static_cast<std::uint32_t>(surface); ++i) {
+  });
+  // Aerial pixels (Eq. 10): the view's layers (aerialPerception's pixels, in pixel order)
+  // with each basis's veil and surface illuminance.
+  const std::vector<AerialLayer> computed_layers =
+      view.has_aerial_layers ? std::vector<AerialLayer>{} : aerialLayers(view, options_.aerial_translucent_only);
+  const std::vector<AerialLayer>& layers =
+      view.has_aerial_layers ? view.aerial_layers[options_.aerial_translucent_only] : computed_layers;
+  aerial_.resize(layers.size());
+  tbb::parallel_for(std::size_t{0}, layers.size(), [&](std::size_t j) {
+    const AerialLayer& layer = layers[j];
+    const PixelComposite& px = vs.pixels[layer.pixel];
+    AerialPixel& a = aerial_[j];
+    a = AerialPixel{};
+    for (std::uint32_t i = px.first_sample; i < static_cast<std::uint32_t>(layer.surface); ++i) {
       if (options_.aerial_translucent_only && !view.translucent[i]) continue;
       const ViewSample& s = vs.samples[i];
       for (int k = 0; k < K; ++k) a.veil[k] += s.visibility * basis.ill[k][i] * basisRatio(s, k);
-      transmittance *= 1.0 - s.alpha;
-      const glm::dvec3 m = material(s);
-      mean += static_cast<double>(s.visibility) * m;
-      mean_sq += static_cast<double>(s.visibility) * m * m;
-      wsum += s.visibility;
-      ++layer;
     }
-    if (layer == 0) return;
-    const ViewSample& s = vs.samples[surface];
-    const glm::dvec3 m = material(s);
-    mean += static_cast<double>(s.visibility) * m;
-    mean_sq += static_cast<double>(s.visibility) * m * m;
-    wsum += s.visibility;
-    mean /= wsum;
-    const glm::dvec3 var = glm::max(mean_sq / wsum - mean * mean, glm::dvec3(0.0));
-    a.dep = layer * view.step_world;
-    a.weight = 1.0 / (var.x + var.y + var.z + 1e-3);
-    a.transmittance = transmittance;
-    a.surface_normal = s.normal;
-    for (int k = 0; k < K; ++k) a.surface_ill[k] = basis.ill[k][surface];
-    aerial_of_pixel[p] = a;
-    has_aerial[p] = 1;
+    a.dep = layer.dep;
+    a.weight = layer.weight;
+    a.transmittance = layer.transmittance;
+    a.surface_normal = vs.samples[layer.surface].normal;
+    for (int k = 0; k < K; ++k) a.surface_ill[k] = basis.ill[k][layer.surface];
   });
-  for (int p = 0; p < pixels_; ++p)
-    if (has_aerial[p]) aerial_.push_back(aerial_of_pixel[p]);
   tbb::parallel_for(std::size_t{0}, table.size(), [&](std::size_t b) {
     for (std::size_t j = bin_begin[b]; j < bin_begin[b + 1]; ++j) {
       table_normal[b] += bin_terms[j].normal;

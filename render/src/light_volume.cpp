@@ -53,27 +53,6 @@ SliceKernel kernelFromPoints(const std::vector<glm::dvec2>& points) {
   return k;
 }
 
-// exp(x) for x <= 0 to a relative error below 2e-7, as plain arithmetic that the
-// compiler vectorises (std::exp does not): x = n ln 2 + r, |r| <= ln 2 / 2, a degree-6
-// polynomial for e^r, and 2^n through the exponent bits. Underflows to 0 below -87.
-inline float expNonPositive(float x) {
-  x = std::max(x, -87.0f);
-  // Round to nearest for y <= 0 with one truncating conversion (no libm call).
-  const float n = -static_cast<float>(static_cast<int>(0.5f - x * 1.44269504088896341f));
-  const float r = x - n * 0.693145751953125f - n * 1.42860682030941723212e-6f;
-  float p = 1.0f / 720.0f;
-  p = p * r + 1.0f / 120.0f;
-  p = p * r + 1.0f / 24.0f;
-  p = p * r + 1.0f / 6.0f;
-  p = p * r + 0.5f;
-  p = p * r + 1.0f;
-  p = p * r + 1.0f;
-  const std::int32_t bits = (static_cast<std::int32_t>(n) + 127) << 23;
-  float scale;
-  std::memcpy(&scale, &bits, sizeof scale);
-  return p * scale;
-}
-
 }  // namespace
 
 ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolution) {
@@ -241,7 +220,10 @@ inline RowLanes loadLanes(const float* p) {
   return v;
 }
 
-// expNonPositive, lane by lane, operation for operation.
+// exp(x) for x <= 0 to a relative error below 2e-7, as plain arithmetic (std::exp does
+// not vectorise): x = n ln 2 + r, |r| <= ln 2 / 2, a degree-6 polynomial for e^r, and 2^n
+// through the exponent bits. Underflows to 0 below -87. Rounding to nearest for x <= 0
+// takes one truncating conversion (no libm call).
 inline RowLanes expNonPositiveLanes(RowLanes x) {
   x = x < -87.0f ? RowLanes{} - 87.0f : x;
   const RowLaneInts truncated = __builtin_convertvector(0.5f - x * 1.44269504088896341f, RowLaneInts);

@@ -13,6 +13,8 @@
 #include <keylight/render/scene.h>
 #include <keylight/render/volume_io.h>
 
+#include "bench_support.h"
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -30,10 +32,8 @@ using namespace keylight;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+using bench::median;
+
 template <class F>
 double timeMs(int repeats, F&& f) {
   std::vector<double> t;
@@ -48,7 +48,7 @@ double timeMs(int repeats, F&& f) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Keylight: the parts of one accurate key-light evaluation"};
-  std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
+  std::string data_dir = bench::dataDir();
   std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain",
                                     "neghip", "mri_head_ch2"};
   int repeats = 7, threads = 2, resolution = 128, view_size = 128;
