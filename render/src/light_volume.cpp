@@ -380,16 +380,10 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
     for (std::size_t i = 0; i < samples.size(); ++i)
       if (slab[i] >= 0) order[next[slab[i]]++] = static_cast<std::uint32_t>(i);
   }
-  // sampleLightVolume's arithmetic, reading slice k from its padded sweep buffer.
+  // sampleLightVolume's lookup, reading slice k from its padded sweep buffer.
   auto readSlice = [&](const float* buffer, int k, const glm::vec3& p) {
-    const float ub = std::clamp(p[b] - w.slice_offset[k].x, 0.0f, static_cast<float>(nb - 1));
-    const float uc = std::clamp(p[c] - w.slice_offset[k].y, 0.0f, static_cast<float>(nc - 1));
-    const int ib = std::min(static_cast<int>(ub), nb - 2), ic = std::min(static_cast<int>(uc), nc - 2);
-    const float fb = ub - static_cast<float>(ib), fc = uc - static_cast<float>(ic);
-    const float* q = buffer + static_cast<std::size_t>(ic + w.pad) * w.pb + (ib + w.pad);
-    const float r0 = q[0] + (q[1] - q[0]) * fb;
-    const float r1 = q[w.pb] + (q[w.pb + 1] - q[w.pb]) * fb;
-    return r0 + (r1 - r0) * fc;
+    return sampleLightSlice(buffer + static_cast<std::size_t>(w.pad) * w.pb + w.pad, static_cast<std::size_t>(w.pb), nb,
+                            nc, p[b] - w.slice_offset[k].x, p[c] - w.slice_offset[k].y);
   };
   auto readSlab = [&](int k0, const float* lower, const float* upper) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(begin[k0], begin[k0 + 1], 512), [&](const auto& r) {

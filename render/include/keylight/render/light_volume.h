@@ -45,25 +45,31 @@ struct LightVolumeView {
   const glm::vec2* slice_offset = nullptr;  // per slice, in (b, c) grid units
 };
 
+// Bilinear illuminance in one slice of n_b x n_c nodes (rows row_stride floats apart) at
+// in-slice grid position (u_b, u_c), clamped to the slice.
+inline float sampleLightSlice(const float* slice, std::size_t row_stride, int nb, int nc, float ub, float uc) {
+  ub = std::clamp(ub, 0.0f, static_cast<float>(nb - 1));
+  uc = std::clamp(uc, 0.0f, static_cast<float>(nc - 1));
+  const int ib = std::min(static_cast<int>(ub), nb - 2), ic = std::min(static_cast<int>(uc), nc - 2);
+  const float fb = ub - static_cast<float>(ib), fc = uc - static_cast<float>(ic);
+  const float* p = slice + ib + ic * row_stride;
+  const float r0 = p[0] + (p[1] - p[0]) * fb;
+  const float r1 = p[row_stride] + (p[row_stride + 1] - p[row_stride]) * fb;
+  return r0 + (r1 - r0) * fc;
+}
+
 // Trilinear illuminance at light-grid coordinate g (inside [0, dims - 1]), honouring the
 // per-slice offsets: bilinear in the two slices around g, then linear between them.
 inline float sampleLightVolume(const LightVolumeView& v, const glm::vec3& g) {
   const int a = v.axis, b = (a + 1) % 3, c = (a + 2) % 3;
   const int na = v.dims[a], nb = v.dims[b], nc = v.dims[c];
-  const std::size_t stride_b = 1, stride_c = static_cast<std::size_t>(nb),
-                    stride_a = static_cast<std::size_t>(nb) * static_cast<std::size_t>(nc);
+  const std::size_t stride_a = static_cast<std::size_t>(nb) * static_cast<std::size_t>(nc);
   const float ga = std::clamp(g[a], 0.0f, static_cast<float>(na - 1));
   const int k0 = std::min(static_cast<int>(ga), na - 2 < 0 ? 0 : na - 2);
   const float fa = ga - static_cast<float>(k0);
   auto slice = [&](int k) {
-    const float ub = std::clamp(g[b] - v.slice_offset[k].x, 0.0f, static_cast<float>(nb - 1));
-    const float uc = std::clamp(g[c] - v.slice_offset[k].y, 0.0f, static_cast<float>(nc - 1));
-    const int ib = std::min(static_cast<int>(ub), nb - 2), ic = std::min(static_cast<int>(uc), nc - 2);
-    const float fb = ub - static_cast<float>(ib), fc = uc - static_cast<float>(ic);
-    const float* p = v.ill + k * stride_a + ib * stride_b + ic * stride_c;
-    const float r0 = p[0] + (p[stride_b] - p[0]) * fb;
-    const float r1 = p[stride_c] + (p[stride_c + stride_b] - p[stride_c]) * fb;
-    return r0 + (r1 - r0) * fc;
+    return sampleLightSlice(v.ill + k * stride_a, static_cast<std::size_t>(nb), nb, nc, g[b] - v.slice_offset[k].x,
+                            g[c] - v.slice_offset[k].y);
   };
   const float s0 = slice(k0);
   return na > 1 ? s0 + (slice(k0 + 1) - s0) * fa : s0;
