@@ -202,12 +202,9 @@ double shadowPerception(const ViewContext& view, const CandidateImage& image, co
 double aerialPerception(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,
                         const KeyObjectiveOptions& options, int* pixels) {
   const glm::vec3 l(to_light);
-  // The layers are light-independent (ViewContext::aerial_layers); a view put together by
-  // hand may lack them.
-  const std::vector<AerialLayer> computed =
-      view.has_aerial_layers ? std::vector<AerialLayer>{} : aerialLayers(view, options.aerial_translucent_only);
-  const std::vector<AerialLayer>& layers =
-      view.has_aerial_layers ? view.aerial_layers[options.aerial_translucent_only] : computed;
+  // The layers are light-independent (ViewContext::aerial_layers).
+  std::vector<AerialLayer> scratch;
+  const std::vector<AerialLayer>& layers = aerialLayersFor(view, options.aerial_translucent_only, scratch);
   std::vector<double> dep(layers.size()), logc(layers.size()), w(layers.size());
   tbb::parallel_for(std::size_t{0}, layers.size(), [&](std::size_t j) {
     const AerialLayer& a = layers[j];

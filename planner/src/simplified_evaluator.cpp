@@ -283,10 +283,8 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   });
   // Aerial pixels (Eq. 10): the view's layers (aerialPerception's pixels, in pixel order)
   // with each basis's veil and surface illuminance.
-  const std::vector<AerialLayer> computed_layers =
-      view.has_aerial_layers ? std::vector<AerialLayer>{} : aerialLayers(view, options_.aerial_translucent_only);
-  const std::vector<AerialLayer>& layers =
-      view.has_aerial_layers ? view.aerial_layers[options_.aerial_translucent_only] : computed_layers;
+  std::vector<AerialLayer> scratch;
+  const std::vector<AerialLayer>& layers = aerialLayersFor(view, options_.aerial_translucent_only, scratch);
   aerial_.resize(layers.size());
   tbb::parallel_for(std::size_t{0}, layers.size(), [&](std::size_t j) {
     const AerialLayer& layer = layers[j];

@@ -154,4 +154,11 @@ std::vector<AerialLayer> aerialLayers(const ViewContext& view, bool translucent_
   return layers;
 }
 
+const std::vector<AerialLayer>& aerialLayersFor(const ViewContext& view, bool translucent_only,
+                                                std::vector<AerialLayer>& scratch) {
+  if (view.has_aerial_layers) return view.aerial_layers[translucent_only];
+  scratch = aerialLayers(view, translucent_only);
+  return scratch;
+}
+
 }  // namespace keylight

@@ -194,6 +194,19 @@ TEST(Objectives, AerialTermIsZeroForAnOpaqueSceneAndPositiveBehindATranslucentSl
   const double aerial = aerialPerception(view, ill, l, KeyObjectiveOptions::defaults(), &pixels);
   EXPECT_GT(pixels, 100);
   EXPECT_GT(aerial, 0.3);
+  // The layers makeViewContext stores are the ones the term would compute itself, for both
+  // readings of the layer.
+  ViewContext bare = view;
+  bare.aerial_layers = {};
+  bare.has_aerial_layers = false;
+  for (const bool translucent_only : {true, false}) {
+    KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+    options.aerial_translucent_only = translucent_only;
+    int stored_pixels = 0, bare_pixels = 0;
+    EXPECT_EQ(aerialPerception(view, ill, l, options, &stored_pixels), aerialPerception(bare, ill, l, options, &bare_pixels))
+        << translucent_only;
+    EXPECT_EQ(stored_pixels, bare_pixels);
+  }
 }
 
 TEST(Objectives, KeyObjectiveCombinesTheTermsAsEq3) {

@@ -71,5 +71,9 @@ ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera
 // reading 5): the layer is the translucent samples in front of the opaque surface;
 // otherwise every sample in front of the pixel's surface sample (the literal reading).
 std::vector<AerialLayer> aerialLayers(const ViewContext& view, bool translucent_only);
+// The view's stored layers for a reading (ViewContext::aerial_layers), or, for a view that
+// makeViewContext did not make, aerialLayers computed into `scratch`.
+const std::vector<AerialLayer>& aerialLayersFor(const ViewContext& view, bool translucent_only,
+                                                std::vector<AerialLayer>& scratch);
 
 }  // namespace keylight
