@@ -17,6 +17,10 @@
 #include <stdexcept>
 #include <utility>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace keylight {
 namespace {
 
@@ -320,6 +324,22 @@ void runConeSweep(const ExtinctionGrid& extinction, const ConeSweep& w, OnSlice&
 }
 
 }  // namespace
+
+void* allocateLightVolumeBytes(std::size_t bytes) {
+  constexpr std::size_t kHugePage = std::size_t{2} << 20;
+  if (bytes < kHugePage) {
+    void* p = std::malloc(bytes > 0 ? bytes : 1);
+    if (!p) throw std::bad_alloc();
+    return p;
+  }
+  const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  void* p = std::aligned_alloc(kHugePage, rounded);
+  if (!p) throw std::bad_alloc();
+#if defined(__linux__)
+  madvise(p, rounded, MADV_HUGEPAGE);  // advice only: without huge pages nothing changes
+#endif
+  return p;
+}
 
 LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3& to_light, double aperture) {
   const ConeSweep w = planConeSweep(extinction, to_light, aperture);

@@ -11,7 +11,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdlib>
+#include <new>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace keylight {
@@ -75,6 +78,35 @@ inline float sampleLightVolume(const LightVolumeView& v, const glm::vec3& g) {
   return na > 1 ? s0 + (slice(k0 + 1) - s0) * fa : s0;
 }
 
+// Storage for a light volume's nodes: every node is written by the sweep, so the
+// allocation is not zero-filled, and large blocks are 2 MiB-aligned with transparent huge
+// pages requested (Linux), so that a fresh 8 MiB volume costs a handful of page faults
+// instead of 2048 (in a virtual machine each fault is a trap: at 128^3 that was most of a
+// render's light-volume time).
+// The allocation behind LightVolumeAllocator; free it with std::free.
+void* allocateLightVolumeBytes(std::size_t bytes);
+
+template <class T>
+struct LightVolumeAllocator {
+  using value_type = T;
+  LightVolumeAllocator() = default;
+  template <class U>
+  LightVolumeAllocator(const LightVolumeAllocator<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(allocateLightVolumeBytes(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t) { std::free(p); }
+  template <class U>
+  void construct(U* p) {
+    ::new (static_cast<void*>(p)) U;  // default-initialised: no zero fill
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+  template <class U>
+  bool operator==(const LightVolumeAllocator<U>&) const { return true; }
+};
+using LightVolumeStorage = std::vector<float, LightVolumeAllocator<float>>;
+
 // Illuminance in [0, 1] on the extinction grid's nodes for one directional light.
 struct LightVolume {
   glm::ivec3 dims{0};
@@ -82,7 +114,7 @@ struct LightVolume {
   glm::dvec3 spacing{1.0};
   glm::dvec3 to_light{0.0, 0.0, 1.0};  // world unit vector toward the light
   double aperture = 0.0;                // full cone angle, radians
-  std::vector<float> ill;  // slice-major along `axis` (LightVolumeView)
+  LightVolumeStorage ill;  // slice-major along `axis` (LightVolumeView)
   int axis = 2;                          // the propagation axis
   std::vector<glm::vec2> slice_offset;  // per slice along axis (LightVolumeView)
 
