@@ -65,9 +65,7 @@ int main(int argc, char** argv) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
   for (const auto& name : names) {
-    fs::path file;
-    for (const auto& e : fs::directory_iterator(data_dir))
-      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) file = e.path();
+    const fs::path file = bench::findSharedVolume(data_dir, name);
     if (file.empty()) {
       std::cerr << "no volume " << name << " in " << data_dir << "\n";
       return 1;

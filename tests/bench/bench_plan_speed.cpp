@@ -11,6 +11,8 @@
 #include <keylight/render/scene.h>
 #include <keylight/render/volume_io.h>
 
+#include "bench_support.h"
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -109,9 +111,7 @@ int main(int argc, char** argv) {
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
   for (const auto& name : names) {
-    fs::path file;
-    for (const auto& e : fs::directory_iterator(data_dir))
-      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) file = e.path();
+    const fs::path file = bench::findSharedVolume(data_dir, name);
     const Volume volume = readVolume(file);
     const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
     const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);

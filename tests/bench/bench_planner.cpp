@@ -392,9 +392,7 @@ int run(int argc, char** argv) {
   const std::vector<std::string> presets = {"headlight", "lightkit", "four", "butterfly"};
 
   for (const auto& name : names) {
-    fs::path volume_file;
-    for (const auto& e : fs::directory_iterator(data_dir))
-      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) volume_file = e.path();
+    const fs::path volume_file = bench::findSharedVolume(data_dir, name);
     if (volume_file.empty()) {
       std::cerr << "no volume " << name << " in " << data_dir << "\n";
       return 1;

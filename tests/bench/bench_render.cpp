@@ -11,6 +11,8 @@
 #include <keylight/render/transfer_function.h>
 #include <keylight/render/volume_io.h>
 
+#include "bench_support.h"
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -59,9 +61,7 @@ int main(int argc, char** argv) {
   fs::create_directories(out_dir);
 
   for (const auto& name : names) {
-    fs::path volume_file;
-    for (const auto& e : fs::directory_iterator(data_dir))
-      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) volume_file = e.path();
+    const fs::path volume_file = bench::findSharedVolume(data_dir, name);
     if (volume_file.empty()) {
       std::cerr << "no volume " << name << " in " << data_dir << "\n";
       return 1;

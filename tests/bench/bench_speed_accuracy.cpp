@@ -762,9 +762,9 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
 
 // The shared volume NAME_*.nrrd in data_dir (README of the shared data).
 fs::path sharedVolumeFile(const std::string& data_dir, const std::string& name) {
-  for (const auto& e : fs::directory_iterator(data_dir))
-    if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) return e.path();
-  throw std::runtime_error("no volume " + name + " in " + data_dir);
+  const fs::path file = bench::findSharedVolume(data_dir, name);
+  if (file.empty()) throw std::runtime_error("no volume " + name + " in " + data_dir);
+  return file;
 }
 
 // Calls fn(name, azimuth, cv, grid, view) for every volume and frame: the volume classified
@@ -942,9 +942,7 @@ int main(int argc, char** argv) {
   const auto start = Clock::now();
 
   for (const auto& name : names) {
-    fs::path volume_file;
-    for (const auto& e : fs::directory_iterator(data_dir))
-      if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) volume_file = e.path();
+    const fs::path volume_file = bench::findSharedVolume(data_dir, name);
     if (volume_file.empty()) {
       std::cerr << "no volume " << name << " in " << data_dir << "\n";
       return 1;

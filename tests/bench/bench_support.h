@@ -33,6 +33,13 @@ inline std::string dataDir() {
   return env && *env ? env : "../shared/data";
 }
 
+// The shared volume NAME_*.nrrd in data_dir (README of the shared data); empty if none.
+inline fs::path findSharedVolume(const std::string& data_dir, const std::string& name) {
+  for (const auto& e : fs::directory_iterator(data_dir))
+    if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) return e.path();
+  return {};
+}
+
 inline double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
