@@ -19,9 +19,11 @@ add_library(keylight::planner ALIAS keylight_planner)
 target_include_directories(keylight_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(keylight_planner PUBLIC keylight::render keylight::camera_paths keylight::dp glm::glm TBB::tbb)
 target_link_libraries(keylight_planner PRIVATE PkgConfig::CAIRO)  # light_path_plot.cpp
-# The detail search's inner loop takes square roots of sums of squares, never negative;
-# without errno for sqrt it vectorises. The results are the same (errno only).
-set_source_files_properties(src/accessory_lights.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# The accessory searches' inner loops take square roots of sums of squares, never
+# negative; without errno for sqrt they vectorise (the results are the same: errno only).
+# Their lane loops are compiled for AVX-512, AVX2 and the baseline (target_clones); with
+# no multiply-add contraction every clone rounds as the baseline does.
+set_source_files_properties(src/accessory_lights.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
 
 # The keylight command-line program, thin glue over the libraries.
 add_subdirectory(cli)

@@ -54,11 +54,85 @@ double illuminancePerceptibility(double ill) {
 }
 
 
+// The lane loops of the accessory searches (four intensities side by side, lane l one
+// intensity, see PearsonAgainst::lanes), compiled for AVX-512, AVX2 and the x86-64
+// baseline: each lane's arithmetic is the scalar code's (IEEE add, multiply, divide,
+// square root; this file is built with -ffp-contract=off, so no clone fuses a multiply-add),
+// so every clone gives the same values; the wider ones take more lanes per instruction.
+constexpr int kIntensityLanes = 4;
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define KEYLIGHT_LANE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define KEYLIGHT_LANE_CLONES
+#endif
+
+// P_detail (Eq. 16 with w_detail) of each lane: sum_i pw_i |base_i + I_l vec_i| / total_l,
+// in element order (base and vec: n interleaved (x, y) pairs).
+KEYLIGHT_LANE_CLONES void detailPerceptibilityLanes(const double* pw, const double* base, const double* vec,
+                                                    std::size_t n, const double* intensity, const double* total,
+                                                    double* p) {
+  constexpr int L = kIntensityLanes;
+  double sum[L] = {};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double bx = base[2 * i], by = base[2 * i + 1], cx = vec[2 * i], cy = vec[2 * i + 1], w = pw[i];
+    for (int l = 0; l < L; ++l) {
+      const double vx = bx + intensity[l] * cx, vy = by + intensity[l] * cy;
+      sum[l] += w * std::sqrt(vx * vx + vy * vy) / total[l];  // glm::length(base + I vec)
+    }
+  }
+  for (int l = 0; l < L; ++l) p[l] = sum[l];
+}
+
+// The three passes of PearsonAgainst::operator() for each lane (y interleaved, read at
+// index[j] for j < m, with the weights wi and wi dx): the sums of wi and wi y, the
+// largest |y|, then the spread about the mean, then the sums of squares and products.
+KEYLIGHT_LANE_CLONES void pearsonPassesLanes(const double* y, const std::uint32_t* index, const double* wi,
+                                             const double* wdx, std::size_t m, double* sw_out, double* swy,
+                                             double* max_y, double* dy_max, double* syy, double* sxy,
+                                             bool* finite) {
+  constexpr int L = kIntensityLanes;
+  double sw = 0.0, s1[L] = {}, mx[L] = {}, my[L], dm[L] = {}, s2[L] = {}, s3[L] = {};
+  bool ok[L];
+  for (int l = 0; l < L; ++l) ok[l] = true;
+  for (std::size_t j = 0; j < m; ++j) {
+    const double* yj = y + static_cast<std::size_t>(index[j]) * L;
+    sw += wi[j];
+    for (int l = 0; l < L; ++l) {
+      const double yi = yj[l], ay = std::abs(yi);
+      ok[l] = ok[l] && std::isfinite(yi);
+      s1[l] += wi[j] * yi;
+      mx[l] = mx[l] < ay ? ay : mx[l];  // std::max(max_y, |y|)
+    }
+  }
+  for (int l = 0; l < L; ++l) my[l] = s1[l] / sw;
+  for (std::size_t j = 0; j < m; ++j) {
+    const double* yj = y + static_cast<std::size_t>(index[j]) * L;
+    for (int l = 0; l < L; ++l) {
+      const double d = std::abs(yj[l] - my[l]);
+      dm[l] = dm[l] < d ? d : dm[l];  // std::max(dy_max, |y - mean|)
+    }
+  }
+  for (std::size_t j = 0; j < m; ++j) {
+    const double* yj = y + static_cast<std::size_t>(index[j]) * L;
+    for (int l = 0; l < L; ++l) {
+      const double dy = (yj[l] - my[l]) / dm[l];
+      s2[l] += wi[j] * dy * dy;
+      s3[l] += wdx[j] * dy;
+    }
+  }
+  *sw_out = sw;
+  for (int l = 0; l < L; ++l) {
+    swy[l] = s1[l], max_y[l] = mx[l], dy_max[l] = dm[l], syy[l] = s2[l], sxy[l] = s3[l];
+    finite[l] = ok[l];
+  }
+}
+
 // weightedPearson(x, y, w) (weighted_stats.h) for many y against one x and w, with the
 // arithmetic of weighted_stats.cpp bit for bit (the same sums in the same order), less
 // the parts that depend only on x and w, which are done once here: the weight scale,
 // the mean and spread of x, its centred and scaled deviations, and their sum of squares.
-// tests/planner/test_simplified_speedups.cpp holds it to weightedPearson.
+// tests/planner/test_accessory_lights.cpp holds the searches that use it to the
+// reference evaluation, which calls weightedPearson.
 class PearsonAgainst {
  public:
   PearsonAgainst(std::vector<double> x, std::vector<double> w) : x_(std::move(x)), w_(std::move(w)) {
@@ -138,6 +212,49 @@ class PearsonAgainst {
     const double r = sxy / (std::sqrt(sxx_) * std::sqrt(syy));
     if (!std::isfinite(r)) return 0.0;
     return std::clamp(r, -1.0, 1.0);
+  }
+
+  // operator() for kLanes y at once, interleaved (y[i * kLanes + l] is point i of lane l),
+  // into out[0, kLanes). Every lane takes operator()'s sums in operator()'s order and
+  // arithmetic, so out[l] is operator() of lane l bit for bit; the lanes only run side by
+  // side, as independent dependency chains (the sums are serial, and a single one waits
+  // on its adder). A lane with a non-finite value is handed to operator() alone.
+  static constexpr int kLanes = kIntensityLanes;
+  void lanes(const double* y, double* out) const {
+    constexpr int L = kLanes;
+    auto alone = [&](int l) {
+      thread_local std::vector<double> one;
+      one.resize(x_.size());
+      for (std::size_t i = 0; i < x_.size(); ++i) one[i] = y[i * L + l];
+      return (*this)(one.data());
+    };
+    if (generic_) {
+      for (int l = 0; l < L; ++l) out[l] = alone(l);
+      return;
+    }
+    if (zero_) {
+      for (int l = 0; l < L; ++l) out[l] = 0.0;
+      return;
+    }
+    constexpr double eps = std::numeric_limits<double>::epsilon();
+    constexpr double kSpreadUlps = 64.0;
+    double sw = 0.0, swy[L], max_y[L], dy_max[L], syy[L], sxy[L];
+    bool finite[L];
+    pearsonPassesLanes(y, index_.data(), wi_.data(), wdx_.data(), index_.size(), &sw, swy, max_y, dy_max, syy, sxy,
+                       finite);
+    for (int l = 0; l < L; ++l) {
+      if (!finite[l] || !std::isfinite(swy[l])) {
+        out[l] = alone(l);
+        continue;
+      }
+      if (dx_max_ <= kSpreadUlps * eps * max_x_ || dy_max[l] <= kSpreadUlps * eps * max_y[l] ||
+          !std::isfinite(dx_max_) || !std::isfinite(dy_max[l]) || !(sxx_ > 0.0) || !(syy[l] > 0.0)) {
+        out[l] = 0.0;
+        continue;
+      }
+      const double r = sxy[l] / (std::sqrt(sxx_) * std::sqrt(syy[l]));
+      out[l] = std::isfinite(r) ? std::clamp(r, -1.0, 1.0) : 0.0;
+    }
   }
 
  private:
@@ -243,6 +360,15 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
     return t;
   };
 
+  // S_fill's Pearson against what every candidate shares: Ill_key and the visibility over
+  // Eq. 12's scope (the fast path's; terms() builds the same x and w per call).
+  std::vector<double> scope_ill_key(shadowed.size()), scope_vis(shadowed.size());
+  for (std::size_t j = 0; j < shadowed.size(); ++j) {
+    scope_ill_key[j] = fp.ill_key[shadowed[j]];
+    scope_vis[j] = fp.vis[shadowed[j]];
+  }
+  const PearsonAgainst fill_strength(std::move(scope_ill_key), std::move(scope_vis));
+
   FillOutcome out;
   out.without = terms(nullptr, 0.0);
   AccessoryTerms current = out.without;
@@ -252,9 +378,47 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
       const LonLat dir = grid.node(d);
       const std::vector<float> ill = source(dir);
       AccessoryStep step{{dir, 0.0, LightRole::Fill}, {0.0, 0.0, -1.0}};
-      for (double I : options.fill_intensities) {
-        const AccessoryTerms t = terms(&ill, I);
-        if (t.value > step.terms.value) step = {{dir, I * key_intensity, LightRole::Fill}, t};
+      if (options.reference_evaluation) {
+        for (double I : options.fill_intensities) {
+          const AccessoryTerms t = terms(&ill, I);
+          if (t.value > step.terms.value) step = {{dir, I * key_intensity, LightRole::Fill}, t};
+        }
+        return step;
+      }
+      // terms(&ill, I) for every intensity, PearsonAgainst::kLanes intensities side by
+      // side (lane l is one intensity; a short last group repeats the last intensity in
+      // its spare lanes, which are not read), each lane's sums in terms()'s order.
+      constexpr int L = PearsonAgainst::kLanes;
+      const std::vector<double>& intensities = options.fill_intensities;
+      const std::size_t ni = intensities.size();
+      thread_local std::vector<double> y;
+      y.resize(shadowed.size() * L);
+      for (std::size_t g = 0; g < ni; g += L) {
+        double I[L], total[L], num[L] = {}, strength_of[L];
+        for (int l = 0; l < L; ++l) {
+          I[l] = intensities[std::min(g + l, ni - 1)];
+          total[l] = 1.0 + fill_intensity + I[l];
+        }
+        // terms()'s after(i): (Ill_key + the fills so far + I Ill_candidate) / total.
+        for (std::size_t j = 0; j < shadowed.size(); ++j) {
+          const std::size_t i = shadowed[j];
+          const double before = fp.ill_key[i] + fill_sum[i], c = ill[i];
+          for (int l = 0; l < L; ++l) y[j * L + l] = (before + I[l] * c) / total[l];
+        }
+        fill_strength.lanes(y.data(), strength_of);  // Eq. 12
+        double den = 0.0;
+        for (std::size_t i = 0; i < n; ++i) {
+          const double before = fp.ill_key[i] + fill_sum[i], c = ill[i], v = fp.vis[i];
+          for (int l = 0; l < L; ++l) num[l] += v * illuminancePerceptibility((before + I[l] * c) / total[l]);
+          den += v;
+        }
+        for (int l = 0; l < L && g + l < ni; ++l) {
+          AccessoryTerms t;
+          t.strength = strength_of[l];
+          t.perceptibility = den > 0.0 ? num[l] / den : 0.0;  // Eq. 13
+          t.value = t.strength * t.perceptibility;            // Eq. 11
+          if (t.value > step.terms.value) step = {{dir, I[l] * key_intensity, LightRole::Fill}, t};
+        }
       }
       return step;
     });
@@ -413,6 +577,11 @@ std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewCo
         continue;
       }
       ratio[i] = static_cast<float>(std::max(0.0, glm::dot(nn, l)));
+      // detailVector's attached-shadow gate first: its vector is 0 whatever the angles.
+      if (options.local.gate_attached_shadow && glm::dot(nn, l) <= 0.0) {
+        c.vec[i] = glm::dvec2(0.0);
+        continue;
+      }
       // tangentAngles(nn, l, to_eye) with the eye's part from `element`.
       const Element& e = element[i];
       TangentAngles a{};
@@ -479,36 +648,34 @@ std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewCo
     const AccessoryStep best = bestCandidate(grid, taken, [&](int d) {
       const LonLat dir = grid.node(d);
       const Candidate& c = cached(d);
-      // P_detail for every intensity (each sum in element order, as the reference's): the
-      // terms first, a loop without a carried dependence that vectorises (this file is
-      // compiled without errno for sqrt), then their sum in order.
-      thread_local std::vector<double> p, y, term;
-      p.assign(ni, 0.0);
-      y.resize(na);
-      term.resize(n);
+      // The terms of every intensity, PearsonAgainst::kLanes intensities side by side
+      // (lane l is one intensity; a short last group repeats the last intensity in its
+      // spare lanes, which are not read): P_detail and S_detail with each lane's sums in
+      // element order, as the reference takes them for that intensity alone.
+      constexpr int L = PearsonAgainst::kLanes;
+      thread_local std::vector<double> y;
+      y.resize(na * L);
       const double* pw = dp.perceptibility_weight.data();
       const double* bv = &base_vec[0].x;
       const double* cv = &c.vec[0].x;
-      double* tv = term.data();
-      for (std::size_t k = 0; k < ni; ++k) {
-        const double I = intensities[k], tk = total[k];
-        for (std::size_t i = 0; i < n; ++i) {
-          const double vx = bv[2 * i] + I * cv[2 * i], vy = bv[2 * i + 1] + I * cv[2 * i + 1];
-          tv[i] = pw[i] * std::sqrt(vx * vx + vy * vy) / tk;  // glm::length(base + I vec)
-        }
-        double sum = 0.0;
-        for (std::size_t i = 0; i < n; ++i) sum += tv[i];
-        p[k] = sum;
-      }
       AccessoryStep step{{dir, 0.0, LightRole::Detail}, {0.0, 0.0, -1.0}};
-      for (std::size_t k = 0; k < ni; ++k) {
-        const double I = intensities[k];
-        for (std::size_t j = 0; j < na; ++j) y[j] = (base[j] + I * c.ratio[j]) / total[k];  // ratio_after
-        AccessoryTerms t;
-        t.strength = strength(y.data());  // Eq. 15
-        t.perceptibility = p[k];          // Eq. 16 with w_detail
-        t.value = t.strength * t.perceptibility;  // Eq. 14
-        if (t.value > step.terms.value) step = {{dir, I * key_intensity, LightRole::Detail}, t};
+      for (std::size_t g = 0; g < ni; g += L) {
+        double I[L], tk[L], p[L], strength_of[L];
+        for (int l = 0; l < L; ++l) {
+          const std::size_t k = std::min(g + l, ni - 1);
+          I[l] = intensities[k], tk[l] = total[k];
+        }
+        detailPerceptibilityLanes(pw, bv, cv, n, I, tk, p);  // Eq. 16 with w_detail
+        for (std::size_t j = 0; j < na; ++j)
+          for (int l = 0; l < L; ++l) y[j * L + l] = (base[j] + I[l] * c.ratio[j]) / tk[l];  // ratio_after
+        strength.lanes(y.data(), strength_of);  // Eq. 15
+        for (int l = 0; l < L && g + l < ni; ++l) {
+          AccessoryTerms t;
+          t.strength = strength_of[l];
+          t.perceptibility = p[l];
+          t.value = t.strength * t.perceptibility;  // Eq. 14
+          if (t.value > step.terms.value) step = {{dir, I[l] * key_intensity, LightRole::Detail}, t};
+        }
       }
       return step;
     });
@@ -620,7 +787,8 @@ AccessoryResult planAccessoryLightsSimplified(const ViewContext& view, const Bas
   for (int b = 0; b < K; ++b) pixel_ill[b].assign(pixels, 0.0f);
   std::vector<std::uint32_t> foreground;
   FillProblem fp;
-  for (std::size_t p = 0; p < pixels; ++p) {
+  std::vector<double> pixel_vis(pixels, 0.0);
+  tbb::parallel_for(std::size_t{0}, pixels, [&](std::size_t p) {  // each pixel's sums in sample order
     const PixelComposite& px = view.samples.pixels[p];
     double vis = 0.0;
     std::array<double, kMaxBasisCount> sum{};
@@ -629,10 +797,14 @@ AccessoryResult planAccessoryLightsSimplified(const ViewContext& view, const Bas
       vis += v;
       for (int b = 0; b < K; ++b) sum[b] += static_cast<double>(v) * basis.ill[b][k];
     }
-    if (vis <= 0.0) continue;
-    foreground.push_back(static_cast<std::uint32_t>(p));
-    fp.vis.push_back(static_cast<float>(vis));
+    pixel_vis[p] = vis;
+    if (vis <= 0.0) return;
     for (int b = 0; b < K; ++b) pixel_ill[b][p] = static_cast<float>(sum[b] / vis);
+  });
+  for (std::size_t p = 0; p < pixels; ++p) {
+    if (pixel_vis[p] <= 0.0) continue;
+    foreground.push_back(static_cast<std::uint32_t>(p));
+    fp.vis.push_back(static_cast<float>(pixel_vis[p]));
   }
   const std::size_t n = foreground.size();
   auto interpolate = [&](LonLat d) {
@@ -657,14 +829,26 @@ AccessoryResult planAccessoryLightsSimplified(const ViewContext& view, const Bas
   const auto t1 = Clock::now();
   std::vector<double> pixel_after(pixels, 0.0), pixel_luminance(pixels, 0.0);
   for (std::size_t i = 0; i < n; ++i) pixel_after[foreground[i]] = fills.ill_after[i];
-  for (std::size_t p = 0; p < pixels; ++p) {
+  tbb::parallel_for(std::size_t{0}, pixels, [&](std::size_t p) {
     const PixelComposite& px = view.samples.pixels[p];
     for (std::uint32_t k = px.first_sample; k < px.first_sample + px.sample_count; ++k) {
       const ViewSample& s = view.samples.samples[k];
       pixel_luminance[p] += s.visibility * pixel_after[p] * ratioOf(glm::dvec3(s.normal), l);
     }
-  }
+  });
   const int S = normal_table_size;
+  // Each sample's bin (in parallel: a function of the sample alone); the sums below run
+  // serially in scan order.
+  std::vector<int> sample_bin(view.samples.samples.size(), -1);
+  tbb::parallel_for(std::size_t{0}, sample_bin.size(), [&](std::size_t k) {
+    const ViewSample& s = view.samples.samples[k];
+    if (glm::dot(s.normal, s.normal) == 0.0f) return;
+    const glm::dvec3 ne = eyeFromWorld(view.frame, glm::dvec3(s.normal));
+    const double theta = std::acos(std::clamp(ne.z, -1.0, 1.0)), phi = std::atan2(ne.y, ne.x);
+    const int it = std::min(S - 1, static_cast<int>(theta / std::numbers::pi * S));
+    const int ip = std::min(S - 1, static_cast<int>((phi + std::numbers::pi) / (2.0 * std::numbers::pi) * S));
+    sample_bin[k] = it * S + ip;
+  });
   std::vector<double> ws(static_cast<std::size_t>(S) * S, 0.0), wp(ws.size(), 0.0);
   std::vector<glm::dvec3> nsum(ws.size(), glm::dvec3(0.0));
   double unshaded_strength = 0.0, unshaded_percept = 0.0;  // samples without a normal
@@ -675,16 +859,12 @@ AccessoryResult planAccessoryLightsSimplified(const ViewContext& view, const Bas
     const double dl = justNoticeableDifference(perceivedLuminance8(pixel_luminance[p]));
     for (std::uint32_t k = px.first_sample; k < px.first_sample + px.sample_count; ++k) {
       const ViewSample& s = view.samples.samples[k];
-      if (glm::dot(s.normal, s.normal) == 0.0f) {
+      if (sample_bin[k] < 0) {
         unshaded_strength += s.visibility * ill / dill;
         unshaded_percept += s.visibility * ill / dl;
         continue;
       }
-      const glm::dvec3 ne = eyeFromWorld(view.frame, glm::dvec3(s.normal));
-      const double theta = std::acos(std::clamp(ne.z, -1.0, 1.0)), phi = std::atan2(ne.y, ne.x);
-      const int it = std::min(S - 1, static_cast<int>(theta / std::numbers::pi * S));
-      const int ip = std::min(S - 1, static_cast<int>((phi + std::numbers::pi) / (2.0 * std::numbers::pi) * S));
-      const std::size_t b = static_cast<std::size_t>(it) * S + ip;
+      const std::size_t b = static_cast<std::size_t>(sample_bin[k]);
       ws[b] += s.visibility * ill / dill;
       wp[b] += s.visibility * ill / dl;
       nsum[b] += static_cast<double>(s.visibility) * glm::dvec3(s.normal);

@@ -35,7 +35,7 @@ constexpr double kPi = std::numbers::pi;
 // IEEE add, multiply, divide, compare, truncate), so every ray's outcome is the same bit
 // for bit. Four such groups of lanes, each over its own quarter of the rays, run side by
 // side, so that the processor overlaps their dependency chains (division, gathers).
-// tests/planner/test_simplified_speedups.cpp compares this with the scalar march.
+// tests/planner/test_objectives.cpp compares this with the scalar march.
 struct MarchLanes {
   __m512d ex, ey, ez, dx, dy, dz, k, steps, wedge_offset, id;
   __mmask8 active = 0, left_surface = 0, done = 0xff;

@@ -145,28 +145,52 @@ namespace keylight {
 namespace {
 
 TEST(AccessoryLights, FastSearchEqualsTheReferenceEvaluation) {
-  // The accessory search's speed-ups must pick the same lights with the same terms as the
-  // straightforward evaluation of every candidate.
+  // The accessory search's speed-ups (the candidate terms of four intensities side by
+  // side, the Pearson parts shared by every candidate, the cached detail candidates) must
+  // give the same lights and the same terms, bit for bit, as the straightforward
+  // evaluation of every candidate: for both planners, with the default intensity set and
+  // one of five (a last group of one), and a gain rule loose enough that both stages
+  // place lights.
   const Scene scene;
   const BasisIlluminance basis = basisIlluminance(scene.view, scene.model);
-  AccessoryOptions fast_options, reference_options;
-  reference_options.reference_evaluation = true;
-  const AccessoryResult fast = planAccessoryLightsSimplified(scene.view, basis, scene.key, accessoryLightGrid(3), fast_options);
-  const AccessoryResult ref = planAccessoryLightsSimplified(scene.view, basis, scene.key, accessoryLightGrid(3), reference_options);
-  ASSERT_EQ(fast.fills.size(), ref.fills.size());
-  ASSERT_EQ(fast.details.size(), ref.details.size());
-  EXPECT_GT(fast.fills.size() + fast.details.size(), 0u);
-  for (std::size_t i = 0; i < fast.fills.size(); ++i) {
-    EXPECT_EQ(fast.fills[i].light.direction.lon, ref.fills[i].light.direction.lon);
-    EXPECT_EQ(fast.fills[i].light.direction.lat, ref.fills[i].light.direction.lat);
-    EXPECT_EQ(fast.fills[i].light.intensity, ref.fills[i].light.intensity);
-    EXPECT_EQ(fast.fills[i].terms.value, ref.fills[i].terms.value);
+  const std::vector<float> key_ill = scene.keyIll();
+  auto expectSameStep = [](const AccessoryStep& a, const AccessoryStep& b, const char* what) {
+    EXPECT_EQ(a.light.direction.lon, b.light.direction.lon) << what;
+    EXPECT_EQ(a.light.direction.lat, b.light.direction.lat) << what;
+    EXPECT_EQ(a.light.intensity, b.light.intensity) << what;
+    EXPECT_EQ(a.terms.strength, b.terms.strength) << what;
+    EXPECT_EQ(a.terms.perceptibility, b.terms.perceptibility) << what;
+    EXPECT_EQ(a.terms.value, b.terms.value) << what;
+  };
+  AccessoryOptions loose;
+  loose.min_gain = -1e9;
+  loose.min_strength = -1.0;
+  loose.shadow_threshold = 0.9;
+  AccessoryOptions five;
+  five.fill_intensities = five.detail_intensities = {0.1, 0.2, 0.3, 0.4, 0.5};
+  std::size_t placed = 0;
+  for (AccessoryOptions options : {AccessoryOptions{}, five, loose}) {
+    for (bool accurate : {false, true}) {
+      AccessoryOptions reference_options = options;
+      reference_options.reference_evaluation = true;
+      const SphericalGrid grid = accessoryLightGrid(3);
+      auto plan = [&](const AccessoryOptions& o) {
+        return accurate ? planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, o)
+                        : planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, o);
+      };
+      const AccessoryResult fast = plan(options), ref = plan(reference_options);
+      ASSERT_EQ(fast.fills.size(), ref.fills.size());
+      ASSERT_EQ(fast.details.size(), ref.details.size());
+      placed += fast.fills.size() + fast.details.size();
+      for (std::size_t i = 0; i < fast.fills.size(); ++i) expectSameStep(fast.fills[i], ref.fills[i], "fill");
+      for (std::size_t i = 0; i < fast.details.size(); ++i) expectSameStep(fast.details[i], ref.details[i], "detail");
+      EXPECT_EQ(fast.fill_stop, ref.fill_stop);
+      expectSameStep(fast.fill_rejected, ref.fill_rejected, "rejected fill");
+      EXPECT_EQ(fast.fill_without.value, ref.fill_without.value);
+      EXPECT_EQ(fast.detail_without.value, ref.detail_without.value);
+    }
   }
-  for (std::size_t i = 0; i < fast.details.size(); ++i) {
-    EXPECT_EQ(fast.details[i].light.direction.lon, ref.details[i].light.direction.lon);
-    EXPECT_EQ(fast.details[i].light.direction.lat, ref.details[i].light.direction.lat);
-    EXPECT_EQ(fast.details[i].terms.value, ref.details[i].terms.value);
-  }
+  EXPECT_GT(placed, 6u);
 }
 
 }  // namespace
