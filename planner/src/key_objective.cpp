@@ -222,8 +222,15 @@ double aerialPerception(const ViewContext& view, std::span<const float> ill, con
     w[j] = a.weight;
   });
   if (pixels) *pixels = static_cast<int>(dep.size());
-  const double r = weightedPearson(dep, logc, w);  // Eq. 10
-  return options.aerial_clamp ? std::max(0.0, r) : r;
+  return aerialTermOfPixels(dep, logc, w, options);
+}
+
+double aerialTermOfPixels(std::span<const double> dep, std::span<const double> logc, std::span<const double> w,
+                          const KeyObjectiveOptions& options) {
+  double r = weightedPearson(dep, logc, w);  // Eq. 10
+  if (options.aerial_clamp) r = std::max(0.0, r);
+  if (options.aerial_fisher_guard) r = std::copysign(fisherLowerBound(std::abs(r), effectiveSampleSize(w)), r);
+  return r;
 }
 
 KeyLightTerms evaluateKeyLight(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,

@@ -464,8 +464,7 @@ double SimplifiedEvaluator::aerialTerm(const BasisWeights& beta, const int* used
     wa.push_back(a.weight);
   }
   *pixels = static_cast<int>(dep.size());
-  const double ra = weightedPearson(dep, logc, wa);
-  return options_.aerial_clamp ? std::max(0.0, ra) : ra;
+  return aerialTermOfPixels(dep, logc, wa, options_);
 }
 
 KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
@@ -708,8 +707,7 @@ KeyLightTerms SimplifiedEvaluator::evaluateReference(LonLat direction) const {
     wa.push_back(a.weight);
   }
   t.aerial_pixels = static_cast<int>(dep.size());
-  const double ra = weightedPearson(dep, logc, wa);
-  t.aerial = options_.aerial_clamp ? std::max(0.0, ra) : ra;
+  t.aerial = aerialTermOfPixels(dep, logc, wa, options_);
   t.key = t.local * (options_.alpha * t.shadow + (1.0 - options_.alpha) * t.aerial);  // Eq. 3
   return t;
 }

@@ -3,6 +3,7 @@
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/objectives.h>
 #include <keylight/planner/perception.h>
+#include <keylight/planner/weighted_stats.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/ray_caster.h>
@@ -353,6 +354,68 @@ TEST(Objectives, ShadowTermOfPairsIsGradedInsteadOfAGate) {
   }
   // No pairs: 0, never NaN.
   EXPECT_EQ(shadowTermOfPairs({}, {}, {}, foreground, graded), 0.0);
+}
+
+TEST(Objectives, AerialGuardShrinksSmallSamplesAndKeepsLargeOnes) {
+  // The same noisy linear relation between dep and logc over n pixels: unguarded, C_aerial
+  // is the weighted Pearson; guarded, the Fisher lower bound for the effective number of
+  // pixels: 0 for n_eff <= 3, below the unguarded value always, and closer to it as n grows.
+  // One pixel holding almost all of the weight makes n_eff small whatever n is.
+  KeyObjectiveOptions plain, guarded;
+  plain.aerial_fisher_guard = false;
+  guarded.aerial_fisher_guard = true;
+  // logc = u + v over n pixels, u the centred dep and v a centred pattern orthogonal to
+  // it, both of unit length: corr(dep, logc) = 1 / sqrt(2) for every n (equal weights).
+  auto relation = [](int n, bool one_heavy, std::vector<double>& dep, std::vector<double>& logc,
+                     std::vector<double>& w) {
+    std::vector<double> u(n), v(n);
+    for (int i = 0; i < n; ++i) u[i] = i - 0.5 * (n - 1), v[i] = (i % 2 ? 1.0 : -1.0) + 0.3 * (i % 3);
+    auto dot = [&](const std::vector<double>& a, const std::vector<double>& b) {
+      double s = 0.0;
+      for (int i = 0; i < n; ++i) s += a[i] * b[i];
+      return s;
+    };
+    double mean_v = 0.0;
+    for (double x : v) mean_v += x / n;
+    for (double& x : v) x -= mean_v;
+    const double uv = dot(u, v) / dot(u, u);
+    for (int i = 0; i < n; ++i) v[i] -= uv * u[i];
+    const double nu = std::sqrt(dot(u, u)), nv = std::sqrt(dot(v, v));
+    dep.assign(n, 0.0), logc.assign(n, 0.0), w.assign(n, 1.0);
+    for (int i = 0; i < n; ++i) {
+      dep[i] = i;
+      logc[i] = u[i] / nu + v[i] / nv;
+    }
+    if (one_heavy) w[0] = 1e6;
+  };
+  std::vector<double> dep, logc, w;
+  double previous_gap = 1.0;
+  for (int n : {4, 8, 16, 64, 256, 1024}) {
+    relation(n, false, dep, logc, w);
+    const double r = aerialTermOfPixels(dep, logc, w, plain), g = aerialTermOfPixels(dep, logc, w, guarded);
+    EXPECT_DOUBLE_EQ(r, std::max(0.0, weightedPearson(dep, logc, w))) << n;
+    EXPECT_NEAR(r, std::sqrt(0.5), 1e-9) << n;
+    EXPECT_LT(g, r) << n;
+    EXPECT_GE(g, 0.0) << n;
+    EXPECT_LT(r - g, previous_gap) << n;  // the bound tightens as the sample grows
+    previous_gap = r - g;
+    if (n == 4) EXPECT_EQ(g, 0.0);  // n_eff = 4: atanh(0.71) - 1.645 < 0
+  }
+  EXPECT_LT(previous_gap, 0.06);  // 1024 pixels: close to the plain correlation
+  relation(256, true, dep, logc, w);
+  EXPECT_LT(effectiveSampleSize(w), 1.01);
+  EXPECT_EQ(aerialTermOfPixels(dep, logc, w, guarded), 0.0);  // n_eff ~ 1: no evidence
+  // Without the clamp the sign of the correlation is kept, and the guard shrinks |r|.
+  KeyObjectiveOptions signed_plain = plain, signed_guarded = guarded;
+  signed_plain.aerial_clamp = signed_guarded.aerial_clamp = false;
+  relation(256, false, dep, logc, w);
+  for (double& x : logc) x = -x;
+  const double rn = aerialTermOfPixels(dep, logc, w, signed_plain), gn = aerialTermOfPixels(dep, logc, w, signed_guarded);
+  EXPECT_LT(rn, 0.0);
+  EXPECT_LT(gn, 0.0);
+  EXPECT_GT(gn, rn);
+  // No pixels: 0, never NaN.
+  EXPECT_EQ(aerialTermOfPixels({}, {}, {}, guarded), 0.0);
 }
 
 TEST(Objectives, TheTwoCasterRulesAgreeWhenTheDepthBufferSeesTheCaster) {

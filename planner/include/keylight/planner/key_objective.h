@@ -65,6 +65,12 @@ struct KeyObjectiveOptions {
   // Aerial (Eq. 10), reading 5.
   bool aerial_clamp = true;                 // C_aerial >= 0
   bool aerial_translucent_only = true;      // only behind translucent layers (else every sample in front)
+  // Reading 4's small-sample guard applied to Eq. 10 as well: C_aerial = the Fisher lower
+  // bound of the correlation for Kish's effective number of pixels (w_aerial is 1 / a
+  // variance, so a few nearly uniform layers can carry almost all the weight). Without
+  // it a correlation over a handful of pixels moves the key light when only the view
+  // buffer's size changes (docs/stability.md, section 4).
+  bool aerial_fisher_guard = false;
 
   static KeyObjectiveOptions defaults() { return {}; }
   static KeyObjectiveOptions literal();
@@ -115,6 +121,11 @@ double shadowAmountFactor(double n, int foreground_pixels, const KeyObjectiveOpt
 // w_shadow); the one formula both evaluators use.
 double shadowTermOfPairs(std::span<const double> ds, std::span<const double> dv, std::span<const double> w,
                          int foreground_pixels, const KeyObjectiveOptions& options);
+
+// Eq. 10 with the options' clamp and guard, from its pixels (dep, logc, w_aerial); the one
+// formula both evaluators use.
+double aerialTermOfPixels(std::span<const double> dep, std::span<const double> logc, std::span<const double> w,
+                          const KeyObjectiveOptions& options);
 
 KeyLightTerms evaluateKeyLight(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,
                                const KeyObjectiveOptions& options);
