@@ -30,8 +30,10 @@ main = lines(sys.argv[1])
 compare = {j["volume"]: j for j in lines(sys.argv[2])} if len(sys.argv) > 2 else {}
 
 print("### Simplified against accurate")
-head = ["volume", "simplified key", "accurate key", "angle (deg)", "regret", "reverse regret", "MAD (0-255)", "SSIM",
-        "lights simp. / acc. (key+fill+detail)"]
+keys_only = all("ssim_keys_only" in j["comparison"] for j in main)  # runs since 2026-12-18 13:20
+head = ["volume", "simplified key", "accurate key", "angle (deg)", "regret", "reverse regret", "MAD (0-255)", "SSIM"]
+head += ["SSIM, key lights alone"] if keys_only else []
+head += ["lights simp. / acc. (key+fill+detail)"]
 if compare:
     head.append("other run: angle / regret / SSIM")
 print("| " + " | ".join(head) + " |")
@@ -44,8 +46,9 @@ for j in main:
     row = [j["volume"], key(s["key"]), key(a["key"]), "%.1f%s" % (c["key_angle_deg"], mark(t["angle_le_5"])),
            "%.1f %%%s" % (100 * c["regret"], mark(t["regret_le_2pct"])),
            "%.1f %%" % (100 * c["simplified_regret_of_accurate_key"]), "%.2f" % c["mean_abs_diff_srgb"],
-           "%.4f%s" % (c["ssim"], mark(t["ssim_ge_0_98"])),
-           "1+%d+%d / 1+%d+%d" % (len(s["fills"]), len(s["details"]), len(a["fills"]), len(a["details"]))]
+           "%.4f%s" % (c["ssim"], mark(t["ssim_ge_0_98"]))]
+    row += ["%.4f" % c["ssim_keys_only"]] if keys_only else []
+    row += ["1+%d+%d / 1+%d+%d" % (len(s["fills"]), len(s["details"]), len(a["fills"]), len(a["details"]))]
     if compare:
         o = compare.get(j["volume"])
         row.append("%.1f / %.1f %% / %.4f" % (o["comparison"]["key_angle_deg"], 100 * o["comparison"]["regret"],

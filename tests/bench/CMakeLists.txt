@@ -38,3 +38,8 @@ target_link_libraries(keylight_bench_speed_accuracy PRIVATE keylight::planner ke
 # The parts of one accurate key-light evaluation (docs/benchmarks.md, "Planning speed").
 add_executable(keylight_bench_accurate_evaluation bench_accurate_evaluation.cpp)
 target_link_libraries(keylight_bench_accurate_evaluation PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+
+# The key light under changes of the view buffer and light-volume resolution: the noise
+# floor under the agreement targets (docs/stability.md, section 4).
+add_executable(keylight_bench_key_stability bench_key_stability.cpp)
+target_link_libraries(keylight_bench_key_stability PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)

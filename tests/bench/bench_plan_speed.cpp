@@ -179,7 +179,9 @@ int main(int argc, char** argv) {
         {"accurate_climb", !accurate && accurate_climb}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
         {"key_s", median(key_s)}, {"key_check_s", median(check_s)}, {"accurate_checked", checked.empty() ? 0 : checked.front()},
         {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},
-        {"render_512_s", median(render_s)}, {"lights", rig.size()}};
+        {"render_512_s", median(render_s)}, {"lights", rig.size()},
+        {"key", {{"lon_deg", rig.front().direction.lon * 180.0 / std::numbers::pi},
+                 {"lat_deg", rig.front().direction.lat * 180.0 / std::numbers::pi}}}};
     nlohmann::json out = row;
     if (check) out["check"] = check_result;
     std::cout << out.dump() << std::endl;

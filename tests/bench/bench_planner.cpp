@@ -2,7 +2,9 @@
 //  1. the simplified planner (section 5) against the accurate one (a light volume per
 //     candidate): angle between the two key lights, regret of the simplified key under the
 //     accurate objective, mean absolute difference and SSIM of the two final rigs rendered
-//     at 512^2, and the time of each side (key, fill, detail, total; the paper's Table 1);
+//     at 512^2 (and the SSIM of the two key lights alone, which tells the key's share of
+//     the difference from the accessories'), and the time of each side (key, fill,
+//     detail, total; the paper's Table 1);
 //  2. baselines (headlight, lightkit, four, butterfly) against the planned rigs, with two
 //     proxies that do not use the objective (NOTES.md "Measured"): relief and detail lost
 //     in shadow, and the key objective's terms at each rig's key direction;
@@ -518,6 +520,11 @@ int run(int argc, char** argv) {
     writeImage8(out / (name + "_unshaded.png"), render_size, render_size, 3, pictureOf(full).rgb);
     const double mad = meanAbsDiff(pic_simp, pic_acc);
     const double ssim_value = ssim(luma8(pic_simp), luma8(pic_acc), render_size, render_size);
+    // The key lights alone (the rigs less their accessories): how much of the difference
+    // between the two renderings is the key's, and how much the fill and detail lights'.
+    const double ssim_keys_only =
+        ssim(luma8(pictureOf(renderFrame(cv, extinction, camera, {simp.key}, rs, lighting))),
+             luma8(pictureOf(renderFrame(cv, extinction, camera, {acc.key}, rs, lighting))), render_size, render_size);
     const Picture diff = absDiff(pic_simp, pic_acc, 4);
     writeImage8(out / (name + "_difference_x4.png"), diff.width, diff.height, 3, diff.rgb);
 
@@ -593,6 +600,7 @@ int run(int argc, char** argv) {
                         {"simplified_terms_at_accurate_node", termsJson(simp.slice.terms[acc_node])},
                         {"mean_abs_diff_srgb", mad},
                         {"ssim", ssim_value},
+                        {"ssim_keys_only", ssim_keys_only},
                         {"targets", {{"angle_le_5", key_angle <= 5.0}, {"regret_le_2pct", regret_node <= 0.02},
                                      {"ssim_ge_0_98", ssim_value >= 0.98}}}}},
         {"baselines", baselines},

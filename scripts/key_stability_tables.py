@@ -1,0 +1,64 @@
+#!/usr/bin/env python3
+"""Markdown tables of docs/stability.md section 4 from keylight_bench_key_stability's JSON lines.
+
+usage: key_stability_tables.py RUN.jsonl [OTHER.jsonl LABEL ...]
+
+RUN is the default objective's run. Prints:
+  1. per volume and setting, the accurate planner's key: its angle to the reference
+     setting's key (view 128^2, light volume 128^3), the reference objective's regret at
+     it, and the SSIM of its rendering against the reference key's;
+  2. per volume and setting, the angle between the simplified and the accurate key in
+     that setting (the agreement target's angle), with the count of settings within 5 deg;
+  3. for each OTHER run (another reading), the largest move of the accurate key over the
+     view-buffer settings per volume beside RUN's.
+"""
+import json
+import sys
+
+
+def lines(path):
+    return [json.loads(l) for l in open(path) if l.strip()]
+
+
+def by_volume(rows):
+    out = {}
+    for r in rows:
+        out.setdefault(r["volume"], []).append(r)
+    return out
+
+
+main = by_volume(lines(sys.argv[1]))
+others = [(sys.argv[i + 1], by_volume(lines(sys.argv[i]))) for i in range(2, len(sys.argv) - 1, 2)]
+settings = [r["setting"] for r in next(iter(main.values()))]
+
+print("### The accurate key in each setting: angle to the reference key (deg) / regret / SSIM")
+print("| volume | " + " | ".join(settings) + " |")
+print("|---|" + "---|" * len(settings))
+for volume, rows in main.items():
+    cells = []
+    for r in rows:
+        a = r["accurate"]
+        cells.append("%.1f / %.1f %% / %.3f" % (a["angle_to_reference_deg"], 100 * a["reference_regret"],
+                                               a["ssim_to_reference"]))
+    print("| %s | %s |" % (volume, " | ".join(cells)))
+
+print("\n### Simplified against accurate in each setting: angle (deg)")
+print("| volume | " + " | ".join(settings) + " | within 5 deg |")
+print("|---|" + "---|" * (len(settings) + 1))
+for volume, rows in main.items():
+    within = sum(r["simplified_to_accurate_deg"] <= 5.0 for r in rows)
+    print("| %s | %s | %d of %d |" % (volume, " | ".join("%.1f" % r["simplified_to_accurate_deg"] for r in rows),
+                                      within, len(rows)))
+
+if others:
+    # Over the view-buffer settings only, which every run has.
+    print("\n### Largest move of the accurate key over the view buffers (deg) / lowest SSIM, by reading")
+    print("| volume | default | " + " | ".join(label for label, _ in others) + " |")
+    print("|---|---|" + "---|" * len(others))
+    for volume, rows in main.items():
+        def worst(rs):
+            rs = [r for r in rs if r["light_volume"] == 128]
+            return "%.1f / %.3f" % (max(r["accurate"]["angle_to_reference_deg"] for r in rs),
+                                    min(r["accurate"]["ssim_to_reference"] for r in rs))
+        cells = [worst(rows)] + [worst(o[volume]) if volume in o else "" for _, o in others]
+        print("| %s | %s |" % (volume, " | ".join(cells)))

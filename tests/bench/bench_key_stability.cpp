@@ -1,0 +1,208 @@
+// How far the key light moves when a resolution that should not matter changes
+// (docs/stability.md, section 4): the noise floor under the agreement targets of
+// docs/accuracy.md (angle <= 5 deg, SSIM >= 0.98 between the simplified and the accurate
+// planner's renderings).
+//
+// For each shared volume, camera as docs/accuracy.md's (azimuth 30, elevation 20, view
+// angle 30), each setting of
+//   - the planner's view buffer (--view-sizes, default 112,120,128,136,144; the light
+//     volumes at 128^3), and
+//   - the scene's light-volume resolution (--light-volumes, default 96,112,144; the view
+//     buffer at 128^2),
+// plans the key light twice, as `keylight plan --accurate` does (a light volume per
+// candidate, coarse-to-fine from n = 4) and as `keylight plan` does (the simplified
+// planner with its accurate check of 6 maxima and the climb, the check on the scene's light
+// volumes), and reports for each key:
+//   - its angle to the accurate planner's key in the reference setting (view 128^2, light
+//     volume 128^3), and to the other planner's key in the same setting;
+//   - the reference setting's accurate objective at the key, as a regret against the
+//     reference key (1 - C_key(key) / C_key(reference key)): how much worse the reference
+//     objective finds the moved key;
+//   - SSIM (bench_support.h's, on the 512^2 rendering of the key light alone, with the
+//     reference renderer: 128^3 light volumes, 60 deg cone) against the reference key's
+//     rendering.
+// One JSON line per (volume, setting) on stdout; a summary per volume on stderr.
+//
+//   build/tests/bench/keylight_bench_key_stability --threads 2 > key-stability.jsonl
+
+#include <keylight/planner/global_effects.h>
+#include <keylight/planner/key_objective.h>
+#include <keylight/planner/key_search.h>
+#include <keylight/planner/scene_budget.h>
+#include <keylight/planner/spherical_grid.h>
+#include <keylight/render/renderer.h>
+#include <keylight/render/scene.h>
+#include <keylight/render/volume_io.h>
+
+#include "bench_support.h"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+
+#include <cstdio>
+#include <iostream>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+using namespace keylight;
+
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+nlohmann::json lonLatJson(LonLat d) { return {{"lon_deg", d.lon * kDeg}, {"lat_deg", d.lat * kDeg}}; }
+nlohmann::json termsJson(const KeyLightTerms& t) {
+  return {{"key", t.key},         {"local", t.local}, {"shadow", t.shadow}, {"aerial", t.aerial},
+          {"shadow_pairs", t.shadow_pairs}, {"aerial_pixels", t.aerial_pixels}};
+}
+
+// One planner setting: the view buffer's size and the scene's light-volume resolution.
+struct Setting {
+  std::string name;
+  int view_size = 128;
+  int light_volume = 128;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Keylight: the key light under changes of the view buffer and light-volume resolution"};
+  std::string data_dir = bench::dataDir();
+  std::vector<std::string> names = {"neghip",   "engine",        "cthead",  "boston_teapot",
+                                    "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
+  std::vector<int> view_sizes = {112, 120, 128, 136, 144}, light_volumes = {96, 112, 144};
+  int threads = 2;
+  std::string aerial_guard;
+  bool scale_lengths = false;
+  app.add_flag("--scale-shadow-length", scale_lengths,
+               "reading 4's 2 px minimum shadow length scaled with the view buffer (2 px at 128^2)");
+  app.add_option("--data", data_dir, "shared data folder (KEYLIGHT_DATA_DIR, else ../shared/data)");
+  app.add_option("--aerial-guard", aerial_guard, "KeyObjectiveOptions::aerial_fisher_guard: on | off (default: the default)")
+      ->check(CLI::IsMember({"on", "off"}));
+  app.add_option("--volumes", names)->delimiter(',');
+  app.add_option("--view-sizes", view_sizes, "view-buffer sizes (light volumes at 128^3)")->delimiter(',');
+  app.add_option("--light-volumes", light_volumes, "light-volume resolutions (view buffer 128^2)")->delimiter(',');
+  app.add_option("--threads", threads);
+  CLI11_PARSE(app, argc, argv);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+
+  std::vector<Setting> settings;
+  for (const int v : view_sizes) settings.push_back({"view " + std::to_string(v), v, 128});
+  for (const int r : light_volumes)
+    if (r != 128) settings.push_back({"light volume " + std::to_string(r), 128, r});
+  KeyObjectiveOptions base_options = KeyObjectiveOptions::defaults();
+  if (!aerial_guard.empty()) base_options.aerial_fisher_guard = aerial_guard == "on";
+  const KeyObjectiveOptions& options = base_options;
+  const SphericalGrid grid = keyLightGrid(kDefaultKeyGridN);
+
+  for (const auto& name : names) {
+    const fs::path file = bench::findSharedVolume(data_dir, name);
+    if (file.empty()) {
+      std::fprintf(stderr, "%s: no %s_*.nrrd in %s\n", name.c_str(), name.c_str(), data_dir.c_str());
+      return 1;
+    }
+    const Volume volume = readVolume(file);
+    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
+    const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
+    const ExtinctionGrid grid128 = buildExtinctionGrid(cv, 128);
+    const LightingModel model128{&grid128, std::numbers::pi / 3.0, 2.0};
+    const ViewContext view128 = makeViewContext(cv, camera, ViewContextSettings{128, 128, 0.5, 1.5});
+
+    // Both planners' keys in one setting, and that setting's accurate terms at its own
+    // accurate key and at `other` (the reference key): which term made it move.
+    KeyLightTerms at_own, at_other;
+    auto planKeys = [&](const Setting& s, LonLat* accurate_key, LonLat* simplified_key, const LonLat* other) {
+      const ExtinctionGrid own_grid = s.light_volume == 128 ? ExtinctionGrid{} : buildExtinctionGrid(cv, s.light_volume);
+      const ExtinctionGrid& scene_grid = s.light_volume == 128 ? grid128 : own_grid;
+      const LightingModel scene_model{&scene_grid, std::numbers::pi / 3.0, 2.0};
+      const ViewContext view =
+          s.view_size == 128 ? view128 : makeViewContext(cv, camera, ViewContextSettings{s.view_size, s.view_size, 0.5, 1.5});
+      KeyObjectiveOptions options = base_options;
+      if (scale_lengths) options.min_shadow_length_px *= s.view_size / 128.0;
+      const KeySlice accurate = searchKeyLight(view, scene_model, grid, options, SearchMode::Accurate,
+                                               KeySearchSettings::coarseToFine(kDefaultAccurateCoarseN));
+      *accurate_key = grid.node(accurate.best);
+      auto termsAt = [&](LonLat d) {
+        const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(d));
+        return evaluateKeyLight(view, accurateIlluminance(view, scene_model, l), l, options);
+      };
+      at_own = termsAt(*accurate_key);
+      at_other = other ? termsAt(*other) : at_own;
+      // keylight plan's simplified planner: the basis at the scene-derived resolution, the
+      // check on the scene's light volumes.
+      const int basis_resolution = plannerLightVolumeResolution(cv, camera, s.view_size, s.light_volume);
+      const ExtinctionGrid basis_grid = buildExtinctionGrid(cv, basis_resolution);
+      const LightingModel basis_model{&basis_grid, std::numbers::pi / 3.0, 2.0};
+      KeySearchSettings search = KeySearchSettings::coarseToFine(kDefaultCoarseN);
+      search.accurate_check = kDefaultAccurateCheck;
+      search.accurate_climb = kDefaultAccurateClimb;
+      search.accurate_check_model = &scene_model;
+      const BasisIlluminance basis = basisIlluminance(view, basis_model);
+      const KeySlice simplified = searchKeyLight(view, basis_model, grid, options, SearchMode::Simplified, search, {}, &basis);
+      *simplified_key = grid.node(simplified.best);
+    };
+    // The reference setting's accurate objective and the reference renderer.
+    auto referenceKey = [&](LonLat d) {
+      const glm::dvec3 l = worldFromEye(view128.frame, eyeVectorFromLonLat(d));
+      return evaluateKeyLight(view128, accurateIlluminance(view128, model128, l), l, options).key;
+    };
+    RayCastSettings rs;
+    rs.width = rs.height = 512;
+    rs.sample_step = 0.5;
+    rs.shadow_offset_cells = 2.0;
+    const LightingSettings lighting{128, std::numbers::pi / 3.0};
+    auto luma = [&](LonLat d) {
+      return bench::luma8(bench::pictureOf(renderFrame(cv, grid128, camera, {Light{d, 1.0, LightRole::Key}}, rs, lighting)));
+    };
+    auto angle = [](LonLat a, LonLat b) { return bench::angleDeg(a, b); };
+
+    LonLat ref_accurate, ref_simplified;
+    planKeys({"view 128", 128, 128}, &ref_accurate, &ref_simplified, nullptr);
+    const KeyLightTerms ref_terms = at_own;
+    const double ref_value = referenceKey(ref_accurate);
+    const std::vector<double> ref_luma = luma(ref_accurate);
+    double max_angle_accurate = 0.0, max_angle_simplified = 0.0, min_ssim_accurate = 1.0;
+    for (const Setting& s : settings) {
+      LonLat acc, simp;
+      if (s.view_size == 128 && s.light_volume == 128) acc = ref_accurate, simp = ref_simplified, at_own = at_other = ref_terms;
+      else planKeys(s, &acc, &simp, &ref_accurate);
+      auto side = [&](LonLat key) {
+        const double value = referenceKey(key);
+        return nlohmann::json{{"key", lonLatJson(key)},
+                              {"angle_to_reference_deg", angle(key, ref_accurate)},
+                              {"reference_regret", ref_value != 0.0 ? 1.0 - value / ref_value : 0.0},
+                              {"ssim_to_reference", bench::ssim(luma(key), ref_luma, 512, 512)}};
+      };
+      const nlohmann::json a = side(acc), b = side(simp);
+      max_angle_accurate = std::max(max_angle_accurate, a["angle_to_reference_deg"].get<double>());
+      max_angle_simplified = std::max(max_angle_simplified, b["angle_to_reference_deg"].get<double>());
+      min_ssim_accurate = std::min(min_ssim_accurate, a["ssim_to_reference"].get<double>());
+      const nlohmann::json row = {{"volume", name},
+                                  {"setting", s.name},
+                                  {"view_size", s.view_size},
+                                  {"light_volume", s.light_volume},
+                                  {"accurate", a},
+                                  {"simplified", b},
+                                  {"simplified_to_accurate_deg", angle(simp, acc)},
+                                  {"terms_at_own_key", termsJson(at_own)},
+                                  {"terms_at_reference_key", termsJson(at_other)},
+                                  {"reference", {{"accurate_key", lonLatJson(ref_accurate)}, {"C_key", ref_value}}},
+                                  {"aerial_fisher_guard", options.aerial_fisher_guard},
+                                  {"scaled_shadow_length", scale_lengths}};
+      std::cout << row.dump() << std::endl;
+      std::fprintf(stderr,
+                   "%s %-16s accurate (%6.1f, %5.1f) %5.1f deg, regret %5.2f %%, SSIM %.4f | simplified %5.1f deg from it"
+                   " | here: own key %.3f (%.2f, %.2f, %.2f; %d pairs), reference key %.3f (%.2f, %.2f, %.2f; %d pairs)\n",
+                   name.c_str(), s.name.c_str(), acc.lon * kDeg, acc.lat * kDeg, a["angle_to_reference_deg"].get<double>(),
+                   100.0 * a["reference_regret"].get<double>(), a["ssim_to_reference"].get<double>(), angle(simp, acc),
+                   at_own.key, at_own.local, at_own.shadow, at_own.aerial, at_own.shadow_pairs, at_other.key,
+                   at_other.local, at_other.shadow, at_other.aerial, at_other.shadow_pairs);
+    }
+    std::fprintf(stderr, "%s: accurate key moves up to %.1f deg (SSIM down to %.4f); simplified up to %.1f deg\n",
+                 name.c_str(), max_angle_accurate, min_ssim_accurate, max_angle_simplified);
+  }
+  return 0;
+}
