@@ -2,6 +2,7 @@
 """Markdown tables of docs/stability.md section 4 from keylight_bench_key_stability's JSON lines.
 
 usage: key_stability_tables.py RUN.jsonl [OTHER.jsonl LABEL ...]
+       key_stability_tables.py --supersample RUN_M2.jsonl RUN_M4.jsonl ...  (--supersample M runs)
 
 RUN is the default objective's run. Prints:
   1. per volume and setting, the accurate planner's key: its angle to the reference
@@ -26,6 +27,27 @@ def by_volume(rows):
         out.setdefault(r["volume"], []).append(r)
     return out
 
+
+if sys.argv[1] == "--supersample":
+    runs = [lines(f) for f in sys.argv[2:]]
+    head = ["volume"]
+    for r in runs:
+        k = r[0]["phases_per_set"]
+        head += ["%d single phases: largest angle (deg) / lowest SSIM" % (2 * k),
+                 "means over 2 sets of %d: keys" % k, "angle (deg) / SSIM" % ()]
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    vols = [j["volume"] for j in runs[0]]
+    for v in vols:
+        cells = [v]
+        for r in runs:
+            j = next(x for x in r if x["volume"] == v)
+            cells += ["%.1f / %.3f" % (j["single_phases_largest_angle_deg"], j["single_phases_lowest_ssim"]),
+                      "(%.1f, %.1f), (%.1f, %.1f)" % (j["mean_over_p"]["lon_deg"], j["mean_over_p"]["lat_deg"],
+                                                    j["mean_over_q"]["lon_deg"], j["mean_over_q"]["lat_deg"]),
+                      "**%.1f** / %.4f" % (j["means_angle_deg"], j["means_ssim"])]
+        print("| " + " | ".join(cells) + " |")
+    sys.exit(0)
 
 main = by_volume(lines(sys.argv[1]))
 others = [(sys.argv[i + 1], by_volume(lines(sys.argv[i]))) for i in range(2, len(sys.argv) - 1, 2)]
@@ -57,7 +79,7 @@ if others:
     print("|---|---|" + "---|" * len(others))
     for volume, rows in main.items():
         def worst(rs):
-            rs = [r for r in rs if r["light_volume"] == 128]
+            rs = [r for r in rs if r["setting"].startswith("view")]
             return "%.1f / %.3f" % (max(r["accurate"]["angle_to_reference_deg"] for r in rs),
                                     min(r["accurate"]["ssim_to_reference"] for r in rs))
         cells = [worst(rows)] + [worst(o[volume]) if volume in o else "" for _, o in others]

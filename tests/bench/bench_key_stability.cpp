@@ -8,7 +8,9 @@
 //   - the planner's view buffer (--view-sizes, default 112,120,128,136,144; the light
 //     volumes at 128^3), and
 //   - the scene's light-volume resolution (--light-volumes, default 96,112,144; the view
-//     buffer at 128^2),
+//     buffer at 128^2), and
+//   - the camera moved sideways by half a pixel of the 128^2 buffer (right, up, both;
+//     --no-pans leaves them out): the same light directions, other pixel positions,
 // plans the key light twice, as `keylight plan --accurate` does (a light volume per
 // candidate, coarse-to-fine from n = 4) and as `keylight plan` does (the simplified
 // planner with its accurate check of 6 maxima and the climb, the check on the scene's light
@@ -30,6 +32,7 @@
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/spherical_grid.h>
+#include <keylight/render/light_volume.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
 #include <keylight/render/volume_io.h>
@@ -39,6 +42,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include <cstdio>
 #include <iostream>
@@ -64,7 +68,122 @@ struct Setting {
   std::string name;
   int view_size = 128;
   int light_volume = 128;
+  glm::dvec2 pan_px{0.0};  // the camera moved sideways by this many pixels of the 128^2 buffer
 };
+
+// --supersample M: is the key light's dependence on the pixel grid aliasing, which
+// averaging the objective over sub-pixel phases removes? On the key grid n = 5 (every
+// node, accurate objective, one light volume per direction shared by all the views), for
+// the 128^2 buffer at 2 M^2 sub-pixel phases, P = {(a, b) / M : a, b < M} and Q = P +
+// (1, 1) / (2 M): each phase's own argmax, and the argmax of the mean objective over P and
+// over Q.
+// If the means agree where the single phases scatter, supersampling the objective is the
+// cure. Renders as in the main study (the key alone, reference camera).
+int supersampleStudy(const std::string& data_dir, const std::vector<std::string>& names, const KeyObjectiveOptions& options,
+                     int m) {
+  const SphericalGrid grid = keyLightGrid(5);
+  std::vector<glm::dvec2> phases;  // P, then Q
+  for (const double offset : {0.0, 0.5 / m})
+    for (int b = 0; b < m; ++b)
+      for (int a = 0; a < m; ++a) phases.push_back(glm::dvec2(a, b) / static_cast<double>(m) + offset);
+  const int per_set = m * m;
+  for (const auto& name : names) {
+    const fs::path file = bench::findSharedVolume(data_dir, name);
+    if (file.empty()) {
+      std::fprintf(stderr, "%s: no %s_*.nrrd in %s\n", name.c_str(), name.c_str(), data_dir.c_str());
+      return 1;
+    }
+    const Volume volume = readVolume(file);
+    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
+    const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
+    const ExtinctionGrid grid128 = buildExtinctionGrid(cv, 128);
+    const LightingModel model{&grid128, std::numbers::pi / 3.0, 2.0};
+    const EyeFrame frame = eyeFrame(camera);
+    const double pixel = 2.0 * glm::length(camera.focal_point - camera.position) *
+                         std::tan(0.5 * camera.view_angle_deg * std::numbers::pi / 180.0) / 128.0;
+    std::vector<ViewContext> views;
+    for (const glm::dvec2& ph : phases) {
+      Camera moved = camera;
+      const glm::dvec3 shift = pixel * (ph.x * frame.right + ph.y * frame.up);
+      moved.position += shift, moved.focal_point += shift;
+      views.push_back(makeViewContext(cv, moved, ViewContextSettings{128, 128, 0.5, 1.5}));
+    }
+    // value[v][node]; the pole row is one direction: evaluated once.
+    std::vector<std::vector<double>> value(views.size(), std::vector<double>(grid.size(), 0.0));
+    std::vector<int> distinct;
+    for (int i = 0; i < grid.size(); ++i)
+      if (grid.latIndex(i) > 0 || grid.lonIndex(i) == 0) distinct.push_back(i);
+    tbb::parallel_for(0, static_cast<int>(distinct.size()), [&](int k) {
+      const int i = distinct[k];
+      const glm::dvec3 l = grid.worldVector(i, frame);
+      const LightVolume lv = buildLightVolume(*model.extinction, l, model.aperture);
+      for (std::size_t v = 0; v < views.size(); ++v) {
+        const auto& samples = views[v].samples.samples;
+        std::vector<float> ill(samples.size());
+        for (std::size_t j = 0; j < samples.size(); ++j)
+          ill[j] = lv.shadingIlluminanceAt(glm::dvec3(samples[j].position), model.lookup_offset_cells);
+        value[v][i] = evaluateKeyLight(views[v], ill, l, options).key;
+      }
+    });
+    for (int i = 0; i < grid.size(); ++i)
+      if (grid.latIndex(i) == 0)
+        for (auto& v : value) v[i] = v[grid.index(0, 0)];
+    auto argmaxOf = [&](const std::vector<double>& v) {
+      int best = 0;
+      for (int i = 1; i < grid.size(); ++i)
+        if (v[i] > v[best]) best = i;
+      return grid.node(best);
+    };
+    auto meanOver = [&](int first) {
+      std::vector<double> mean(grid.size(), 0.0);
+      for (int v = first; v < first + per_set; ++v)
+        for (int i = 0; i < grid.size(); ++i) mean[i] += value[v][i] / per_set;
+      return mean;
+    };
+    std::vector<LonLat> single;
+    for (const auto& v : value) single.push_back(argmaxOf(v));
+    const LonLat mean_p = argmaxOf(meanOver(0)), mean_q = argmaxOf(meanOver(per_set));
+    RayCastSettings rs;
+    rs.width = rs.height = 512;
+    rs.sample_step = 0.5;
+    rs.shadow_offset_cells = 2.0;
+    const LightingSettings lighting{128, std::numbers::pi / 3.0};
+    auto luma = [&](LonLat d) {
+      return bench::luma8(bench::pictureOf(renderFrame(cv, grid128, camera, {Light{d, 1.0, LightRole::Key}}, rs, lighting)));
+    };
+    double spread = 0.0, min_ssim = 1.0;
+    std::vector<std::vector<double>> single_luma;
+    for (const LonLat& d : single) single_luma.push_back(luma(d));
+    for (std::size_t a = 0; a < single.size(); ++a)
+      for (std::size_t b = a + 1; b < single.size(); ++b) {
+        spread = std::max(spread, bench::angleDeg(single[a], single[b]));
+        min_ssim = std::min(min_ssim, bench::ssim(single_luma[a], single_luma[b], 512, 512));
+      }
+    const double means_angle = bench::angleDeg(mean_p, mean_q);
+    const double means_ssim = bench::ssim(luma(mean_p), luma(mean_q), 512, 512);
+    nlohmann::json singles = nlohmann::json::array();
+    for (std::size_t v = 0; v < single.size(); ++v)
+      singles.push_back({{"phase_px", {phases[v].x, phases[v].y}}, {"key", lonLatJson(single[v])}});
+    std::cout << nlohmann::json{{"volume", name},
+                                {"grid_n", 5},
+                                {"phases_per_set", per_set},
+                                {"single_phase_keys", singles},
+                                {"single_phases_largest_angle_deg", spread},
+                                {"single_phases_lowest_ssim", min_ssim},
+                                {"mean_over_p", lonLatJson(mean_p)},
+                                {"mean_over_q", lonLatJson(mean_q)},
+                                {"means_angle_deg", means_angle},
+                                {"means_ssim", means_ssim}}
+                     .dump()
+              << std::endl;
+    std::fprintf(stderr,
+                 "%s: single phases up to %.1f deg apart (SSIM down to %.4f); mean over P (%.1f, %.1f), over Q (%.1f, %.1f): "
+                 "%.1f deg apart, SSIM %.4f\n",
+                 name.c_str(), spread, min_ssim, mean_p.lon * kDeg, mean_p.lat * kDeg, mean_q.lon * kDeg,
+                 mean_q.lat * kDeg, means_angle, means_ssim);
+  }
+  return 0;
+}
 
 }  // namespace
 
@@ -76,7 +195,13 @@ int main(int argc, char** argv) {
   std::vector<int> view_sizes = {112, 120, 128, 136, 144}, light_volumes = {96, 112, 144};
   int threads = 2;
   std::string aerial_guard;
-  bool scale_lengths = false;
+  bool scale_lengths = false, pans = true;
+  int supersample = 0;
+  app.add_option("--supersample", supersample,
+                 "instead: the accurate objective on the n = 5 grid, exhaustive, for 2 M^2 sub-pixel phases of the "
+                 "128^2 buffer, alone and averaged over two sets of M^2 (section 4's remedy)");
+  app.add_flag("--pans,!--no-pans", pans,
+               "also the 128^2 buffer with the camera moved sideways by half a pixel (x, y, both)");
   app.add_flag("--scale-shadow-length", scale_lengths,
                "reading 4's 2 px minimum shadow length scaled with the view buffer (2 px at 128^2)");
   app.add_option("--data", data_dir, "shared data folder (KEYLIGHT_DATA_DIR, else ../shared/data)");
@@ -93,10 +218,18 @@ int main(int argc, char** argv) {
   for (const int v : view_sizes) settings.push_back({"view " + std::to_string(v), v, 128});
   for (const int r : light_volumes)
     if (r != 128) settings.push_back({"light volume " + std::to_string(r), 128, r});
+  if (pans)
+    for (const glm::dvec2 pan : {glm::dvec2(0.5, 0.0), glm::dvec2(0.0, 0.5), glm::dvec2(0.5, 0.5)}) {
+      char label[32];
+      std::snprintf(label, sizeof label, "pan %.1f, %.1f px", pan.x, pan.y);
+      settings.push_back({label, 128, 128, pan});
+    }
   KeyObjectiveOptions base_options = KeyObjectiveOptions::defaults();
   if (!aerial_guard.empty()) base_options.aerial_fisher_guard = aerial_guard == "on";
   const KeyObjectiveOptions& options = base_options;
   const SphericalGrid grid = keyLightGrid(kDefaultKeyGridN);
+
+  if (supersample > 0) return supersampleStudy(data_dir, names, options, supersample);
 
   for (const auto& name : names) {
     const fs::path file = bench::findSharedVolume(data_dir, name);
@@ -118,8 +251,17 @@ int main(int argc, char** argv) {
       const ExtinctionGrid own_grid = s.light_volume == 128 ? ExtinctionGrid{} : buildExtinctionGrid(cv, s.light_volume);
       const ExtinctionGrid& scene_grid = s.light_volume == 128 ? grid128 : own_grid;
       const LightingModel scene_model{&scene_grid, std::numbers::pi / 3.0, 2.0};
+      // Sideways by a fraction of a pixel: the eye frame (and so every light direction) is
+      // the same, the pixels sample the volume at other places.
+      Camera moved = camera;
+      const EyeFrame frame = eyeFrame(camera);
+      const double pixel = 2.0 * glm::length(camera.focal_point - camera.position) *
+                           std::tan(0.5 * camera.view_angle_deg * std::numbers::pi / 180.0) / 128.0;
+      const glm::dvec3 shift = pixel * (s.pan_px.x * frame.right + s.pan_px.y * frame.up);
+      moved.position += shift, moved.focal_point += shift;
+      const bool reference_view = s.view_size == 128 && s.pan_px == glm::dvec2(0.0);
       const ViewContext view =
-          s.view_size == 128 ? view128 : makeViewContext(cv, camera, ViewContextSettings{s.view_size, s.view_size, 0.5, 1.5});
+          reference_view ? view128 : makeViewContext(cv, moved, ViewContextSettings{s.view_size, s.view_size, 0.5, 1.5});
       KeyObjectiveOptions options = base_options;
       if (scale_lengths) options.min_shadow_length_px *= s.view_size / 128.0;
       const KeySlice accurate = searchKeyLight(view, scene_model, grid, options, SearchMode::Accurate,
@@ -133,7 +275,7 @@ int main(int argc, char** argv) {
       at_other = other ? termsAt(*other) : at_own;
       // keylight plan's simplified planner: the basis at the scene-derived resolution, the
       // check on the scene's light volumes.
-      const int basis_resolution = plannerLightVolumeResolution(cv, camera, s.view_size, s.light_volume);
+      const int basis_resolution = plannerLightVolumeResolution(cv, moved, s.view_size, s.light_volume);
       const ExtinctionGrid basis_grid = buildExtinctionGrid(cv, basis_resolution);
       const LightingModel basis_model{&basis_grid, std::numbers::pi / 3.0, 2.0};
       KeySearchSettings search = KeySearchSettings::coarseToFine(kDefaultCoarseN);
@@ -167,7 +309,8 @@ int main(int argc, char** argv) {
     double max_angle_accurate = 0.0, max_angle_simplified = 0.0, min_ssim_accurate = 1.0;
     for (const Setting& s : settings) {
       LonLat acc, simp;
-      if (s.view_size == 128 && s.light_volume == 128) acc = ref_accurate, simp = ref_simplified, at_own = at_other = ref_terms;
+      if (s.view_size == 128 && s.light_volume == 128 && s.pan_px == glm::dvec2(0.0))
+        acc = ref_accurate, simp = ref_simplified, at_own = at_other = ref_terms;
       else planKeys(s, &acc, &simp, &ref_accurate);
       auto side = [&](LonLat key) {
         const double value = referenceKey(key);
@@ -184,6 +327,7 @@ int main(int argc, char** argv) {
                                   {"setting", s.name},
                                   {"view_size", s.view_size},
                                   {"light_volume", s.light_volume},
+                                  {"pan_px", {s.pan_px.x, s.pan_px.y}},
                                   {"accurate", a},
                                   {"simplified", b},
                                   {"simplified_to_accurate_deg", angle(simp, acc)},
