@@ -47,6 +47,22 @@ if sys.argv[1] == "--supersample":
                                                     j["mean_over_q"]["lon_deg"], j["mean_over_q"]["lat_deg"]),
                       "**%.1f** / %.4f" % (j["means_angle_deg"], j["means_ssim"])]
         print("| " + " | ".join(cells) + " |")
+    # Runs with the simplified planner on the same phases (averaged_agreement).
+    for r in runs:
+        if "averaged_agreement" not in r[0]:
+            continue
+        k = r[0]["phases_per_set"]
+        print("\n### The two planners on the same phases (%d per set)" % k)
+        print("| volume | single phases within 5 deg: search / with the check | averaged over P: search, with the check (deg / SSIM) | averaged over Q: search, with the check (deg / SSIM) |")
+        print("|---|---|---|---|")
+        for j in r:
+            a = j["single_phase_agreement_within_5deg"]
+            cells = [j["volume"], "%d / %d of %d" % (a["search"], a["with_check"], a["phases"])]
+            for side in j["averaged_agreement"]:
+                cells.append("%.1f / %.3f, **%.1f** / %.3f" % (
+                    side["simplified_search"]["angle_deg"], side["simplified_search"]["ssim"],
+                    side["simplified_with_check"]["angle_deg"], side["simplified_with_check"]["ssim"]))
+            print("| " + " | ".join(cells) + " |")
     sys.exit(0)
 
 main = by_volume(lines(sys.argv[1]))

@@ -31,6 +31,7 @@
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/scene_budget.h>
+#include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/renderer.h>
@@ -44,6 +45,7 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <numbers>
@@ -134,15 +136,68 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
         if (v[i] > v[best]) best = i;
       return grid.node(best);
     };
-    auto meanOver = [&](int first) {
+    auto meanOf = [&](const std::vector<std::vector<double>>& slices, int first) {
       std::vector<double> mean(grid.size(), 0.0);
       for (int v = first; v < first + per_set; ++v)
-        for (int i = 0; i < grid.size(); ++i) mean[i] += value[v][i] / per_set;
+        for (int i = 0; i < grid.size(); ++i) mean[i] += slices[v][i] / per_set;
       return mean;
     };
+    auto meanOver = [&](int first) { return meanOf(value, first); };
     std::vector<LonLat> single;
     for (const auto& v : value) single.push_back(argmaxOf(v));
     const LonLat mean_p = argmaxOf(meanOver(0)), mean_q = argmaxOf(meanOver(per_set));
+
+    // The simplified planner on the same phases (section 5's evaluator with keylight plan's
+    // basis, every node of the n = 5 grid), alone and followed by keylight plan's accurate
+    // check (the 6 best local maxima re-ranked by the accurate objective, then its climb,
+    // here on the accurate slice already at hand): for each phase alone, and on the
+    // objectives averaged over P and over Q.
+    const ExtinctionGrid basis_grid = buildExtinctionGrid(cv, plannerLightVolumeResolution(cv, camera, 128, 128));
+    const LightingModel basis_model{&basis_grid, std::numbers::pi / 3.0, 2.0};
+    std::vector<std::vector<double>> simplified(views.size(), std::vector<double>(grid.size(), 0.0));
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      const SimplifiedEvaluator evaluator(views[v], basisIlluminance(views[v], basis_model), options);
+      tbb::parallel_for(0, static_cast<int>(distinct.size()),
+                        [&](int k) { simplified[v][distinct[k]] = evaluator.evaluate(grid.node(distinct[k])).key; });
+      for (int i = 0; i < grid.size(); ++i)
+        if (grid.latIndex(i) == 0) simplified[v][i] = simplified[v][grid.index(0, 0)];
+    }
+    auto neighbours = [&](int i) {
+      std::vector<int> out;
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di) {
+          const int a = grid.lonIndex(i) + di, b = grid.latIndex(i) + dj;
+          if ((di || dj) && a >= 0 && b >= 0 && a < grid.lon_count && b < grid.lat_count) out.push_back(grid.index(a, b));
+        }
+      return out;
+    };
+    auto checked = [&](const std::vector<double>& simp, const std::vector<double>& acc) {
+      std::vector<int> maxima;
+      for (int i = 0; i < grid.size(); ++i) {
+        bool is_max = true;
+        for (const int nb : neighbours(i)) is_max = is_max && !(simp[nb] > simp[i]);
+        if (is_max) maxima.push_back(i);
+      }
+      std::sort(maxima.begin(), maxima.end(), [&](int a, int b) { return simp[a] > simp[b] || (simp[a] == simp[b] && a < b); });
+      if (maxima.size() > 6) maxima.resize(6);
+      int best = maxima.front();
+      for (const int m : maxima)
+        if (acc[m] > acc[best]) best = m;
+      for (int step = 0; step < 16; ++step) {
+        int next = best;
+        for (const int nb : neighbours(best))
+          if (acc[nb] > acc[next]) next = nb;
+        if (next == best) break;
+        best = next;
+      }
+      return grid.node(best);
+    };
+    int single_within = 0, single_checked_within = 0;
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      single_within += bench::angleDeg(argmaxOf(simplified[v]), single[v]) <= 5.0;
+      single_checked_within += bench::angleDeg(checked(simplified[v], value[v]), single[v]) <= 5.0;
+    }
+    nlohmann::json averaged_agreement = nlohmann::json::array();
     RayCastSettings rs;
     rs.width = rs.height = 512;
     rs.sample_step = 0.5;
@@ -160,7 +215,30 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
         min_ssim = std::min(min_ssim, bench::ssim(single_luma[a], single_luma[b], 512, 512));
       }
     const double means_angle = bench::angleDeg(mean_p, mean_q);
-    const double means_ssim = bench::ssim(luma(mean_p), luma(mean_q), 512, 512);
+    const std::vector<double> luma_p = luma(mean_p);
+    const double means_ssim = bench::ssim(luma_p, luma(mean_q), 512, 512);
+    for (const int first : {0, per_set}) {
+      const std::vector<double> acc = meanOf(value, first), simp = meanOf(simplified, first);
+      const LonLat acc_key = argmaxOf(acc), alone = argmaxOf(simp), with_check = checked(simp, acc);
+      const std::vector<double> acc_luma = first == 0 ? luma_p : luma(acc_key);
+      double acc_max = acc[0];
+      for (const double x : acc) acc_max = std::max(acc_max, x);
+      auto at = [&](LonLat d) {
+        for (int i = 0; i < grid.size(); ++i)
+          if (grid.node(i).lon == d.lon && grid.node(i).lat == d.lat) return acc[i];
+        return 0.0;
+      };
+      auto sideJson = [&](LonLat d) {
+        return nlohmann::json{{"key", lonLatJson(d)},
+                              {"angle_deg", bench::angleDeg(d, acc_key)},
+                              {"regret", acc_max != 0.0 ? 1.0 - at(d) / acc_max : 0.0},
+                              {"ssim", bench::ssim(luma(d), acc_luma, 512, 512)}};
+      };
+      averaged_agreement.push_back({{"set", first == 0 ? "P" : "Q"},
+                                    {"accurate_key", lonLatJson(acc_key)},
+                                    {"simplified_search", sideJson(alone)},
+                                    {"simplified_with_check", sideJson(with_check)}});
+    }
     nlohmann::json singles = nlohmann::json::array();
     for (std::size_t v = 0; v < single.size(); ++v)
       singles.push_back({{"phase_px", {phases[v].x, phases[v].y}}, {"key", lonLatJson(single[v])}});
@@ -173,7 +251,11 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
                                 {"mean_over_p", lonLatJson(mean_p)},
                                 {"mean_over_q", lonLatJson(mean_q)},
                                 {"means_angle_deg", means_angle},
-                                {"means_ssim", means_ssim}}
+                                {"means_ssim", means_ssim},
+                                {"single_phase_agreement_within_5deg", {{"search", single_within},
+                                                                        {"with_check", single_checked_within},
+                                                                        {"phases", views.size()}}},
+                                {"averaged_agreement", averaged_agreement}}
                      .dump()
               << std::endl;
     std::fprintf(stderr,
@@ -181,6 +263,13 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
                  "%.1f deg apart, SSIM %.4f\n",
                  name.c_str(), spread, min_ssim, mean_p.lon * kDeg, mean_p.lat * kDeg, mean_q.lon * kDeg,
                  mean_q.lat * kDeg, means_angle, means_ssim);
+    for (const auto& a : averaged_agreement)
+      std::fprintf(stderr, "  averaged over %s: simplified search %.1f deg (SSIM %.4f), with the check %.1f deg (SSIM %.4f)\n",
+                   a["set"].get<std::string>().c_str(), a["simplified_search"]["angle_deg"].get<double>(),
+                   a["simplified_search"]["ssim"].get<double>(), a["simplified_with_check"]["angle_deg"].get<double>(),
+                   a["simplified_with_check"]["ssim"].get<double>());
+    std::fprintf(stderr, "  single phases within 5 deg: search %d, with the check %d, of %zu\n", single_within,
+                 single_checked_within, views.size());
   }
   return 0;
 }
