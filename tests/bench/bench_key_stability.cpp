@@ -49,6 +49,7 @@
 #include <cstdio>
 #include <iostream>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,49 @@ struct Setting {
   glm::dvec2 pan_px{0.0};  // the camera moved sideways by this many pixels of the 128^2 buffer
 };
 
+// One shared volume as docs/accuracy.md sets it up: its reference transfer function, the
+// camera (azimuth 30, elevation 20, view angle 30) and the scene's 128^3 extinction grid.
+struct SharedScene {
+  ClassifiedVolume classified;
+  Camera camera;
+  ExtinctionGrid grid128;
+};
+std::optional<SharedScene> loadSharedScene(const std::string& data_dir, const std::string& name) {
+  const fs::path file = bench::findSharedVolume(data_dir, name);
+  if (file.empty()) {
+    std::fprintf(stderr, "%s: no %s_*.nrrd in %s\n", name.c_str(), name.c_str(), data_dir.c_str());
+    return std::nullopt;
+  }
+  const Volume volume = readVolume(file);
+  SharedScene scene{classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json"))),
+                    frameVolume(volume, 30.0, 30.0, 20.0), {}};
+  scene.grid128 = buildExtinctionGrid(scene.classified, 128);
+  return scene;
+}
+
+// The camera moved sideways by pan_px pixels of a 128^2 buffer at the focal distance: the
+// eye frame (and so every light direction) is the same, the pixels sample the volume at
+// other places.
+Camera pannedCamera(const Camera& camera, glm::dvec2 pan_px) {
+  const EyeFrame frame = eyeFrame(camera);
+  const double pixel = 2.0 * glm::length(camera.focal_point - camera.position) *
+                       std::tan(0.5 * camera.view_angle_deg * std::numbers::pi / 180.0) / 128.0;
+  const glm::dvec3 shift = pixel * (pan_px.x * frame.right + pan_px.y * frame.up);
+  Camera moved = camera;
+  moved.position += shift, moved.focal_point += shift;
+  return moved;
+}
+
+// The key light alone at 512^2 with the reference renderer (128^3 light volumes, 60 deg).
+bench::Picture keyAlonePicture(const SharedScene& scene, LonLat key) {
+  RayCastSettings rs;
+  rs.width = rs.height = 512;
+  rs.sample_step = 0.5;
+  rs.shadow_offset_cells = 2.0;
+  return bench::pictureOf(renderFrame(scene.classified, scene.grid128, scene.camera, {Light{key, 1.0, LightRole::Key}},
+                                      rs, LightingSettings{128, std::numbers::pi / 3.0}));
+}
+
 // --supersample M: is the key light's dependence on the pixel grid aliasing, which
 // averaging the objective over sub-pixel phases removes? On the key grid n = 5 (every
 // node, accurate objective, one light volume per direction shared by all the views), for
@@ -82,7 +126,8 @@ struct Setting {
 // If the means agree where the single phases scatter, supersampling the objective is the
 // cure. Renders as in the main study (the key alone, reference camera).
 int supersampleStudy(const std::string& data_dir, const std::vector<std::string>& names, const KeyObjectiveOptions& options,
-                     int m) {
+                     int m, const std::string& sheet) {
+  std::vector<bench::Picture> cells;  // per volume: 4 single phases, then the means over P and Q
   const SphericalGrid grid = keyLightGrid(5);
   std::vector<glm::dvec2> phases;  // P, then Q
   for (const double offset : {0.0, 0.5 / m})
@@ -90,26 +135,16 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
       for (int a = 0; a < m; ++a) phases.push_back(glm::dvec2(a, b) / static_cast<double>(m) + offset);
   const int per_set = m * m;
   for (const auto& name : names) {
-    const fs::path file = bench::findSharedVolume(data_dir, name);
-    if (file.empty()) {
-      std::fprintf(stderr, "%s: no %s_*.nrrd in %s\n", name.c_str(), name.c_str(), data_dir.c_str());
-      return 1;
-    }
-    const Volume volume = readVolume(file);
-    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
-    const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
-    const ExtinctionGrid grid128 = buildExtinctionGrid(cv, 128);
-    const LightingModel model{&grid128, std::numbers::pi / 3.0, 2.0};
+    const std::optional<SharedScene> loaded = loadSharedScene(data_dir, name);
+    if (!loaded) return 1;
+    const SharedScene& scene = *loaded;
+    const ClassifiedVolume& cv = scene.classified;
+    const Camera& camera = scene.camera;
+    const LightingModel model{&scene.grid128, std::numbers::pi / 3.0, 2.0};
     const EyeFrame frame = eyeFrame(camera);
-    const double pixel = 2.0 * glm::length(camera.focal_point - camera.position) *
-                         std::tan(0.5 * camera.view_angle_deg * std::numbers::pi / 180.0) / 128.0;
     std::vector<ViewContext> views;
-    for (const glm::dvec2& ph : phases) {
-      Camera moved = camera;
-      const glm::dvec3 shift = pixel * (ph.x * frame.right + ph.y * frame.up);
-      moved.position += shift, moved.focal_point += shift;
-      views.push_back(makeViewContext(cv, moved, ViewContextSettings{128, 128, 0.5, 1.5}));
-    }
+    for (const glm::dvec2& ph : phases)
+      views.push_back(makeViewContext(cv, pannedCamera(camera, ph), ViewContextSettings{128, 128, 0.5, 1.5}));
     // value[v][node]; the pole row is one direction: evaluated once.
     std::vector<std::vector<double>> value(views.size(), std::vector<double>(grid.size(), 0.0));
     std::vector<int> distinct;
@@ -198,25 +233,31 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
       single_checked_within += bench::angleDeg(checked(simplified[v], value[v]), single[v]) <= 5.0;
     }
     nlohmann::json averaged_agreement = nlohmann::json::array();
-    RayCastSettings rs;
-    rs.width = rs.height = 512;
-    rs.sample_step = 0.5;
-    rs.shadow_offset_cells = 2.0;
-    const LightingSettings lighting{128, std::numbers::pi / 3.0};
-    auto luma = [&](LonLat d) {
-      return bench::luma8(bench::pictureOf(renderFrame(cv, grid128, camera, {Light{d, 1.0, LightRole::Key}}, rs, lighting)));
-    };
+    auto picture = [&](LonLat d) { return keyAlonePicture(scene, d); };
+    auto luma = [&](LonLat d) { return bench::luma8(picture(d)); };
     double spread = 0.0, min_ssim = 1.0;
     std::vector<std::vector<double>> single_luma;
-    for (const LonLat& d : single) single_luma.push_back(luma(d));
+    std::vector<bench::Picture> single_picture;
+    for (const LonLat& d : single) {
+      single_picture.push_back(picture(d));
+      single_luma.push_back(bench::luma8(single_picture.back()));
+    }
     for (std::size_t a = 0; a < single.size(); ++a)
       for (std::size_t b = a + 1; b < single.size(); ++b) {
         spread = std::max(spread, bench::angleDeg(single[a], single[b]));
         min_ssim = std::min(min_ssim, bench::ssim(single_luma[a], single_luma[b], 512, 512));
       }
     const double means_angle = bench::angleDeg(mean_p, mean_q);
-    const std::vector<double> luma_p = luma(mean_p);
-    const double means_ssim = bench::ssim(luma_p, luma(mean_q), 512, 512);
+    const bench::Picture picture_p = picture(mean_p), picture_q = picture(mean_q);
+    const std::vector<double> luma_p = bench::luma8(picture_p);
+    const double means_ssim = bench::ssim(luma_p, bench::luma8(picture_q), 512, 512);
+    if (!sheet.empty()) {
+      const bench::Box box = bench::foregroundBox(single_picture[0]);
+      for (int v = 0; v < 4 && v < static_cast<int>(single_picture.size()); ++v)
+        cells.push_back(bench::shrink(bench::crop(single_picture[v], box), 112, 4));
+      cells.push_back(bench::shrink(bench::crop(picture_p, box), 112, 4));
+      cells.push_back(bench::shrink(bench::crop(picture_q, box), 112, 4));
+    }
     for (const int first : {0, per_set}) {
       const std::vector<double> acc = meanOf(value, first), simp = meanOf(simplified, first);
       const LonLat acc_key = argmaxOf(acc), alone = argmaxOf(simp), with_check = checked(simp, acc);
@@ -271,6 +312,7 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
     std::fprintf(stderr, "  single phases within 5 deg: search %d, with the check %d, of %zu\n", single_within,
                  single_checked_within, views.size());
   }
+  if (!sheet.empty()) bench::writeSheet(sheet, cells, static_cast<int>(names.size()), 6, 4);
   return 0;
 }
 
@@ -286,6 +328,10 @@ int main(int argc, char** argv) {
   std::string aerial_guard;
   bool scale_lengths = false, pans = true;
   int supersample = 0;
+  std::string sheet;
+  app.add_option("--sheet", sheet,
+                 "--supersample: a contact sheet PNG, one row per volume: the key light alone for the first four phases "
+                 "of P, then for the means over P and over Q");
   app.add_option("--supersample", supersample,
                  "instead: the accurate objective on the n = 5 grid, exhaustive, for 2 M^2 sub-pixel phases of the "
                  "128^2 buffer, alone and averaged over two sets of M^2 (section 4's remedy)");
@@ -318,18 +364,15 @@ int main(int argc, char** argv) {
   const KeyObjectiveOptions& options = base_options;
   const SphericalGrid grid = keyLightGrid(kDefaultKeyGridN);
 
-  if (supersample > 0) return supersampleStudy(data_dir, names, options, supersample);
+  if (supersample > 0) return supersampleStudy(data_dir, names, options, supersample, sheet);
 
   for (const auto& name : names) {
-    const fs::path file = bench::findSharedVolume(data_dir, name);
-    if (file.empty()) {
-      std::fprintf(stderr, "%s: no %s_*.nrrd in %s\n", name.c_str(), name.c_str(), data_dir.c_str());
-      return 1;
-    }
-    const Volume volume = readVolume(file);
-    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
-    const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
-    const ExtinctionGrid grid128 = buildExtinctionGrid(cv, 128);
+    const std::optional<SharedScene> loaded = loadSharedScene(data_dir, name);
+    if (!loaded) return 1;
+    const SharedScene& scene = *loaded;
+    const ClassifiedVolume& cv = scene.classified;
+    const Camera& camera = scene.camera;
+    const ExtinctionGrid& grid128 = scene.grid128;
     const LightingModel model128{&grid128, std::numbers::pi / 3.0, 2.0};
     const ViewContext view128 = makeViewContext(cv, camera, ViewContextSettings{128, 128, 0.5, 1.5});
 
@@ -340,14 +383,7 @@ int main(int argc, char** argv) {
       const ExtinctionGrid own_grid = s.light_volume == 128 ? ExtinctionGrid{} : buildExtinctionGrid(cv, s.light_volume);
       const ExtinctionGrid& scene_grid = s.light_volume == 128 ? grid128 : own_grid;
       const LightingModel scene_model{&scene_grid, std::numbers::pi / 3.0, 2.0};
-      // Sideways by a fraction of a pixel: the eye frame (and so every light direction) is
-      // the same, the pixels sample the volume at other places.
-      Camera moved = camera;
-      const EyeFrame frame = eyeFrame(camera);
-      const double pixel = 2.0 * glm::length(camera.focal_point - camera.position) *
-                           std::tan(0.5 * camera.view_angle_deg * std::numbers::pi / 180.0) / 128.0;
-      const glm::dvec3 shift = pixel * (s.pan_px.x * frame.right + s.pan_px.y * frame.up);
-      moved.position += shift, moved.focal_point += shift;
+      const Camera moved = pannedCamera(camera, s.pan_px);
       const bool reference_view = s.view_size == 128 && s.pan_px == glm::dvec2(0.0);
       const ViewContext view =
           reference_view ? view128 : makeViewContext(cv, moved, ViewContextSettings{s.view_size, s.view_size, 0.5, 1.5});
@@ -380,14 +416,7 @@ int main(int argc, char** argv) {
       const glm::dvec3 l = worldFromEye(view128.frame, eyeVectorFromLonLat(d));
       return evaluateKeyLight(view128, accurateIlluminance(view128, model128, l), l, options).key;
     };
-    RayCastSettings rs;
-    rs.width = rs.height = 512;
-    rs.sample_step = 0.5;
-    rs.shadow_offset_cells = 2.0;
-    const LightingSettings lighting{128, std::numbers::pi / 3.0};
-    auto luma = [&](LonLat d) {
-      return bench::luma8(bench::pictureOf(renderFrame(cv, grid128, camera, {Light{d, 1.0, LightRole::Key}}, rs, lighting)));
-    };
+    auto luma = [&](LonLat d) { return bench::luma8(keyAlonePicture(scene, d)); };
     auto angle = [](LonLat a, LonLat b) { return bench::angleDeg(a, b); };
 
     LonLat ref_accurate, ref_simplified;
