@@ -200,6 +200,7 @@ class PearsonAgainst {
     const double my = swy / sw;
     double dy_max = 0.0;
     for (std::size_t j = 0; j < m; ++j) dy_max = std::max(dy_max, std::abs(y[index_[j]] - my));
+    // correlationOf's spread checks, before the pass that divides by the spread.
     if (dx_max_ <= kSpreadUlps * eps * max_x_ || dy_max <= kSpreadUlps * eps * max_y) return 0.0;
     if (!std::isfinite(dx_max_) || !std::isfinite(dy_max)) return 0.0;
     double syy = 0.0, sxy = 0.0;
@@ -208,10 +209,7 @@ class PearsonAgainst {
       syy += wi_[j] * dy * dy;
       sxy += wdx_[j] * dy;
     }
-    if (!(sxx_ > 0.0) || !(syy > 0.0)) return 0.0;
-    const double r = sxy / (std::sqrt(sxx_) * std::sqrt(syy));
-    if (!std::isfinite(r)) return 0.0;
-    return std::clamp(r, -1.0, 1.0);
+    return correlationOf(max_y, dy_max, syy, sxy);
   }
 
   // operator() for kLanes y at once, interleaved (y[i * kLanes + l] is point i of lane l),
@@ -236,28 +234,28 @@ class PearsonAgainst {
       for (int l = 0; l < L; ++l) out[l] = 0.0;
       return;
     }
-    constexpr double eps = std::numeric_limits<double>::epsilon();
-    constexpr double kSpreadUlps = 64.0;
     double sw = 0.0, swy[L], max_y[L], dy_max[L], syy[L], sxy[L];
     bool finite[L];
     pearsonPassesLanes(y, index_.data(), wi_.data(), wdx_.data(), index_.size(), &sw, swy, max_y, dy_max, syy, sxy,
                        finite);
-    for (int l = 0; l < L; ++l) {
-      if (!finite[l] || !std::isfinite(swy[l])) {
-        out[l] = alone(l);
-        continue;
-      }
-      if (dx_max_ <= kSpreadUlps * eps * max_x_ || dy_max[l] <= kSpreadUlps * eps * max_y[l] ||
-          !std::isfinite(dx_max_) || !std::isfinite(dy_max[l]) || !(sxx_ > 0.0) || !(syy[l] > 0.0)) {
-        out[l] = 0.0;
-        continue;
-      }
-      const double r = sxy[l] / (std::sqrt(sxx_) * std::sqrt(syy[l]));
-      out[l] = std::isfinite(r) ? std::clamp(r, -1.0, 1.0) : 0.0;
-    }
+    for (int l = 0; l < L; ++l)
+      out[l] = !finite[l] || !std::isfinite(swy[l]) ? alone(l) : correlationOf(max_y[l], dy_max[l], syy[l], sxy[l]);
   }
 
  private:
+  // The end of operator() from y's largest |y|, spread and sums: 0 where either spread is
+  // below rounding or not finite, or a sum of squares is not positive.
+  double correlationOf(double max_y, double dy_max, double syy, double sxy) const {
+    constexpr double eps = std::numeric_limits<double>::epsilon();
+    constexpr double kSpreadUlps = 64.0;
+    if (dx_max_ <= kSpreadUlps * eps * max_x_ || dy_max <= kSpreadUlps * eps * max_y) return 0.0;
+    if (!std::isfinite(dx_max_) || !std::isfinite(dy_max)) return 0.0;
+    if (!(sxx_ > 0.0) || !(syy > 0.0)) return 0.0;
+    const double r = sxy / (std::sqrt(sxx_) * std::sqrt(syy));
+    if (!std::isfinite(r)) return 0.0;
+    return std::clamp(r, -1.0, 1.0);
+  }
+
   std::vector<double> x_, w_;
   bool generic_ = false, zero_ = false;
   double scale_ = 0.0, mean_x_ = 0.0, max_x_ = 0.0, dx_max_ = 0.0, sxx_ = 0.0;
