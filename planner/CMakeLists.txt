@@ -6,6 +6,7 @@ add_library(keylight_planner
   src/landscape_image.cpp
   src/objectives.cpp
   src/view_context.cpp
+  src/view_phases.cpp
   src/key_objective.cpp
   src/global_effects.cpp
   src/key_search.cpp

@@ -151,6 +151,7 @@ int runAnimate(const AnimateOptions& opt) {
   s.basis_layout = basisLayoutFromName(opt.basis);
   s.basis_aperture = opt.basis_aperture_deg * std::numbers::pi / 180.0;
   s.view_size = opt.view_size;
+  s.phases = opt.phases;
   s.slice_spacing_deg = opt.slice_spacing_deg;
   s.fit_accessories = !opt.no_accessories;
   parseFrameRange(opt.frames, s.first_frame, s.last_frame);

@@ -19,6 +19,7 @@ struct AnimateOptions {
   bool relax = false;
   bool accurate = false, literal = false;
   int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, view_size = 128;
+  int phases = 1;  // AnimationSettings::phases
   std::string basis = basisLayoutName(kDefaultBasisLayout);
   double basis_aperture_deg = kDefaultBasisAperture * 180.0 / 3.14159265358979323846;  // docs/speed-accuracy.md
   double slice_spacing_deg = 0.0;

@@ -16,6 +16,7 @@
 #include <keylight/planner/landscape_image.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/view_context.h>
+#include <keylight/planner/view_phases.h>
 
 #include "commands.h"
 
@@ -157,6 +158,9 @@ struct PlanOptions {
   int accurate_check = kDefaultAccurateCheck;  // key_search.h; docs/speed-accuracy.md
   bool accurate_climb = kDefaultAccurateClimb;
   int view_size = 128;
+  // The key planned on the objective averaged over phases x phases sub-pixel camera
+  // offsets (view_phases.h; 1: the one view).
+  int phases = 1;
   // Basis light-volume resolution of the simplified planner (0: from the scene,
   // plannerLightVolumeResolution); the accurate planner and the check use the scene's own.
   int light_volume = 0;
@@ -223,7 +227,11 @@ int runPlan(const PlanOptions& opt) {
       check_on_scene_grid ? buildExtinctionGrid(classified, scene.lighting.light_volume_resolution) : ExtinctionGrid{};
 
   const auto t0 = Clock::now();
-  const ViewContext view = makeViewContext(classified, camera, ViewContextSettings{opt.view_size, opt.view_size, scene.render.sample_step, 1.5});
+  // The sub-pixel phases of the planner's view (view 0 the camera's own): the key is
+  // planned on their mean objective, the accessory lights on view 0.
+  const std::vector<ViewContext> views = makePhaseViews(
+      classified, camera, ViewContextSettings{opt.view_size, opt.view_size, scene.render.sample_step, 1.5}, opt.phases);
+  const ViewContext& view = views[0];
   const LightingModel model{&extinction, scene.lighting.cone_aperture, scene.render.shadow_offset_cells,
                             opt.basis_aperture_deg * std::numbers::pi / 180.0};
   const KeyObjectiveOptions options = opt.literal ? KeyObjectiveOptions::literal() : KeyObjectiveOptions::defaults();
@@ -239,8 +247,10 @@ int runPlan(const PlanOptions& opt) {
     std::fprintf(stderr, "\rkeylight: key light %d/%d candidates, ETA %.0f s   %s", done, total, eta, done == total ? "\n" : "");
   };
   const SearchMode mode = opt.accurate ? SearchMode::Accurate : SearchMode::Simplified;
-  BasisIlluminance basis;
-  if (mode == SearchMode::Simplified) basis = basisIlluminance(view, model, basisLayoutFromName(opt.basis));
+  std::vector<BasisIlluminance> bases;
+  if (mode == SearchMode::Simplified) bases = basisIlluminance(views, model, basisLayoutFromName(opt.basis));
+  const BasisIlluminance no_basis;
+  const BasisIlluminance& basis = bases.empty() ? no_basis : bases[0];
   // Coarse-to-fine by default (it found the exhaustive optimum on every shared data set,
   // docs/speed-accuracy.md); every node when the slice itself is an output, so that the
   // landscape and the slice file hold the objective's own values, not interpolation.
@@ -254,7 +264,7 @@ int runPlan(const PlanOptions& opt) {
     check_model.extinction = &scene_extinction;
     search.accurate_check_model = &check_model;
   }
-  const KeySlice slice = searchKeyLight(view, model, grid, options, mode, search, progress, &basis);
+  const KeySlice slice = searchKeyLight(views, model, grid, options, mode, search, progress, bases);
   const double key_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
   const LonLat best = grid.node(slice.best);
@@ -304,6 +314,8 @@ int runPlan(const PlanOptions& opt) {
     std::snprintf(check_note, sizeof check_note, "; accurate check %.3f s, %zu directions", slice.accurate_check_seconds,
                   slice.accurate_checked.size());
   std::printf("light volumes: %d per axis (scene %d)\n", light_volume, scene.lighting.light_volume_resolution);
+  if (opt.phases > 1)
+    std::printf("key: the mean objective over %zu sub-pixel phases of the %d^2 planner view\n", views.size(), opt.view_size);
   std::printf("time (%s): key %.3f s (%d of %d candidates evaluated%s), fill %.3f s, detail %.3f s, total %.3f s\n",
               opt.accurate ? "accurate" : "simplified", key_s, slice.evaluations, grid.size(), check_note,
               accessories.fill_seconds, accessories.detail_seconds,
@@ -366,6 +378,10 @@ int main(int argc, char** argv) {
   plan_cmd->add_flag("--accurate-climb,!--no-accurate-climb", plan.accurate_climb,
                      "after the check, climb the accurate objective on the key grid (default on)");
   plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
+  plan_cmd->add_option("--phases", plan.phases,
+                       "plan the key on the objective averaged over M x M sub-pixel camera offsets (the objective "
+                       "aliases on the planner's pixels; docs/stability.md section 4); about M^2 times the key's cost")
+      ->check(CLI::Range(1, 8));
   plan_cmd->add_option("--light-volume", plan.light_volume,
                        "basis light-volume resolution of the simplified planner (default: from the scene's footprint "
                        "in the planner image, at most 64 and the scene's; the accurate check and --accurate use the "
@@ -398,6 +414,10 @@ int main(int argc, char** argv) {
                           "cone aperture of the simplified planner's basis light volumes, deg (docs/speed-accuracy.md)")
       ->check(CLI::Range(1.0, 150.0));
   animate_cmd->add_option("--view-size", animate.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
+  animate_cmd->add_option("--phases", animate.phases,
+                          "each frame's key slice on the objective averaged over M x M sub-pixel camera offsets "
+                          "(as plan --phases); about M^2 times the slices' cost")
+      ->check(CLI::Range(1, 8));
   animate_cmd->add_option("--slice-spacing", animate.slice_spacing_deg,
                           "compute key-light slices only at keyframes this many degrees of camera turn apart and "
                           "interpolate between (default 0: every frame; docs/animation.md)")

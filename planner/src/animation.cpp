@@ -1,4 +1,5 @@
 #include <keylight/planner/animation.h>
+#include <keylight/planner/view_phases.h>
 
 #include <keylight/dp/path_solver.h>
 #include <keylight/planner/global_effects.h>
@@ -107,6 +108,7 @@ std::string sliceKey(const SceneData& data, const AnimationSettings& s) {
   Fingerprint f;
   f.add(std::string("keylight-slice-v1")).add(kKeyObjectiveRevision).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
   f.add(s.key_n).add(s.view_size).add(static_cast<int>(s.basis_layout)).add(s.basis_aperture);
+  if (s.phases > 1) f.add(std::string("phases")).add(s.phases);  // one view: the keys of before
   return hex(f.value());
 }
 
@@ -233,8 +235,15 @@ std::vector<AnimationFrame> animationFrames(const CameraPath& path, double fps, 
 }
 
 KeySlice keyLightSlice(const SceneData& data, const Camera& camera, const AnimationSettings& s) {
-  const ViewContext view = frameView(data, camera, s);
   const LightingModel model = frameModel(data, s);
+  if (s.phases > 1) {
+    const std::vector<ViewContext> views = makePhaseViews(
+        data.classified, camera, ViewContextSettings{s.view_size, s.view_size, data.scene.render.sample_step, 1.5}, s.phases);
+    std::vector<BasisIlluminance> bases;
+    if (s.mode == SearchMode::Simplified) bases = basisIlluminance(views, model, s.basis_layout);
+    return searchKeyLight(views, model, keyLightGrid(s.key_n), objectiveOptions(s), s.mode, KeySearchSettings{}, {}, bases);
+  }
+  const ViewContext view = frameView(data, camera, s);
   BasisIlluminance basis;
   if (s.mode == SearchMode::Simplified) basis = basisIlluminance(view, model, s.basis_layout);
   return searchKeyLight(view, model, keyLightGrid(s.key_n), objectiveOptions(s), s.mode, {},

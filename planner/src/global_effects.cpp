@@ -1,5 +1,6 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/objectives.h>
+#include <keylight/planner/view_phases.h>
 
 #include <tbb/parallel_for.h>
 
@@ -49,16 +50,10 @@ std::vector<std::vector<LonLat>> basisDirections(BasisLayout layout) {
   return d;
 }
 
-BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model, BasisLayout layout) {
-  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  // 13 light volumes, the same for both layouts: the two-ring layout's directions (pole,
-  // six at pi/6, six at pi/3), one each.
-  std::vector<LonLat> directions;
-  for (const auto& d : basisDirections(BasisLayout::TwoRings)) directions.push_back(d.front());
-  std::vector<std::vector<float>> ill(directions.size());
-  tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
-    ill[i] = basisVolumeIlluminance(view, model, directions[i]);
-  });
+namespace {
+
+// The basis from the 13 two-ring volumes' Ill (ill[i]: direction i of the two-ring layout).
+BasisIlluminance basisFromRings(std::vector<std::vector<float>> ill, BasisLayout layout) {
   BasisIlluminance basis;
   basis.layout = layout;
   if (layout == BasisLayout::TwoRings) {
@@ -66,10 +61,69 @@ BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& 
     return basis;
   }
   for (int i = 0; i < 7; ++i) basis.ill[i] = std::move(ill[i]);
-  basis.ill[7].assign(view.samples.samples.size(), 0.0f);
+  basis.ill[7].assign(basis.ill[0].size(), 0.0f);
   for (int i = 7; i < 13; ++i)
     for (std::size_t s = 0; s < basis.ill[7].size(); ++s) basis.ill[7][s] += ill[i][s] / 6.0f;
   return basis;
+}
+
+// The 13 light volumes, the same for both layouts: the two-ring layout's directions (pole,
+// six at pi/6, six at pi/3), one each.
+std::vector<LonLat> ringDirections() {
+  std::vector<LonLat> directions;
+  for (const auto& d : basisDirections(BasisLayout::TwoRings)) directions.push_back(d.front());
+  return directions;
+}
+
+}  // namespace
+
+BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model, BasisLayout layout) {
+  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
+  const std::vector<LonLat> directions = ringDirections();
+  std::vector<std::vector<float>> ill(directions.size());
+  tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
+    ill[i] = basisVolumeIlluminance(view, model, directions[i]);
+  });
+  return basisFromRings(std::move(ill), layout);
+}
+
+StackedSamples stackSamples(std::span<const ViewContext> views) {
+  StackedSamples stacked;
+  stacked.first.push_back(0);
+  for (const ViewContext& v : views) stacked.first.push_back(stacked.first.back() + v.samples.samples.size());
+  stacked.samples.reserve(stacked.first.back());
+  for (const ViewContext& v : views)
+    stacked.samples.insert(stacked.samples.end(), v.samples.samples.begin(), v.samples.samples.end());
+  return stacked;
+}
+
+std::vector<float> accurateIlluminance(const StackedSamples& samples, const LightingModel& model,
+                                       const glm::dvec3& to_light) {
+  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
+  return sweepShadingIlluminance(*model.extinction, to_light, model.aperture, model.lookup_offset_cells, samples.samples);
+}
+
+std::vector<BasisIlluminance> basisIlluminance(std::span<const ViewContext> views, const LightingModel& model,
+                                               BasisLayout layout) {
+  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
+  if (views.size() == 1) return {basisIlluminance(views[0], model, layout)};
+  if (!shareEyeFrame(views)) throw std::invalid_argument("basisIlluminance: the views must share an eye frame");
+  const StackedSamples stacked = stackSamples(views);
+  const std::vector<LonLat> directions = ringDirections();
+  std::vector<std::vector<float>> ill(directions.size());
+  tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
+    ill[i] = sweepShadingIlluminance(*model.extinction, worldFromEye(views[0].frame, eyeVectorFromLonLat(directions[i])),
+                                     model.basis_aperture, model.lookup_offset_cells, stacked.samples);
+  });
+  std::vector<BasisIlluminance> bases;
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    std::vector<std::vector<float>> part(directions.size());
+    for (std::size_t i = 0; i < directions.size(); ++i)
+      part[i].assign(ill[i].begin() + static_cast<std::ptrdiff_t>(stacked.first[v]),
+                     ill[i].begin() + static_cast<std::ptrdiff_t>(stacked.first[v + 1]));
+    bases.push_back(basisFromRings(std::move(part), layout));
+  }
+  return bases;
 }
 
 BasisWeights basisWeights(LonLat direction, BasisLayout layout) {

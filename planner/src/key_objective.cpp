@@ -246,4 +246,20 @@ KeyLightTerms evaluateKeyLight(const ViewContext& view, std::span<const float> i
   return t;
 }
 
+KeyLightTerms meanKeyLightTerms(std::span<const KeyLightTerms> terms) {
+  if (terms.size() == 1) return terms[0];
+  KeyLightTerms mean;
+  if (terms.empty()) return mean;
+  long long pairs = 0, pixels = 0;
+  for (const KeyLightTerms& t : terms) {  // in view order, so the mean is the same for any thread count
+    mean.local += t.local, mean.shadow += t.shadow, mean.aerial += t.aerial, mean.key += t.key;
+    pairs += t.shadow_pairs, pixels += t.aerial_pixels;
+  }
+  const double n = static_cast<double>(terms.size());
+  mean.local /= n, mean.shadow /= n, mean.aerial /= n, mean.key /= n;
+  mean.shadow_pairs = static_cast<int>(pairs / static_cast<long long>(terms.size()));
+  mean.aerial_pixels = static_cast<int>(pixels / static_cast<long long>(terms.size()));
+  return mean;
+}
+
 }  // namespace keylight

@@ -1,5 +1,6 @@
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/simplified_evaluator.h>
+#include <keylight/planner/view_phases.h>
 
 #include <tbb/parallel_for.h>
 
@@ -15,6 +16,7 @@
 #include <numbers>
 #include <optional>
 #include <set>
+#include <span>
 #include <stdexcept>
 #include <utility>
 
@@ -44,21 +46,38 @@ NodeKey nodeKey(const SphericalGrid& grid, int i, SearchMode mode, BasisLayout l
   return key;
 }
 
+// The accurate objective of the search's views (evaluateAccurateKeyLight), their samples
+// stacked once per search.
+struct AccurateOverViews {
+  std::span<const ViewContext> views;
+  const StackedSamples* stacked = nullptr;  // the views' samples, when there are several
+
+  KeyLightTerms operator()(const LightingModel& model, const glm::dvec3& to_light, const KeyObjectiveOptions& options) const {
+    return evaluateAccurateKeyLight(views, model, to_light, options, stacked);
+  }
+};
+
 // Evaluates the objective at fine-grid nodes on request, each distinct direction once
 // (nodeKey), writing the slice's own slots: what is evaluated depends only on the
 // requests, and every evaluation is independent, so the slice is the same for any
 // thread count.
 class NodeEvaluator {
  public:
-  NodeEvaluator(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
+  NodeEvaluator(const AccurateOverViews& accurate, const LightingModel& model, const SphericalGrid& grid,
                 const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
-                const BasisIlluminance* prebuilt_basis, const ProgressCallback& progress, KeySlice& slice)
-      : view_(view), model_(model), grid_(grid), options_(options), mode_(mode), progress_(progress), slice_(slice) {
+                std::span<const BasisIlluminance> prebuilt_bases, const ProgressCallback& progress, KeySlice& slice)
+      : accurate_(accurate), frame_(accurate.views[0].frame), model_(model), grid_(grid), options_(options), mode_(mode),
+        progress_(progress), slice_(slice) {
     if (mode == SearchMode::Simplified) {
-      if (!prebuilt_basis) own_basis_ = basisIlluminance(view, model);
-      const BasisIlluminance& basis = prebuilt_basis ? *prebuilt_basis : own_basis_;
-      layout_ = basis.layout;
-      simplified_.emplace(view, basis, options, settings.simplified);
+      const std::span<const ViewContext> views = accurate.views;
+      if (prebuilt_bases.empty()) own_bases_ = basisIlluminance(views, model);
+      else if (prebuilt_bases.size() != views.size())
+        throw std::invalid_argument("searchKeyLight: one basis per view");
+      const std::span<const BasisIlluminance> bases = prebuilt_bases.empty() ? std::span<const BasisIlluminance>(own_bases_)
+                                                                             : prebuilt_bases;
+      layout_ = bases[0].layout;
+      simplified_.reserve(views.size());
+      for (std::size_t v = 0; v < views.size(); ++v) simplified_.emplace_back(views[v], bases[v], options, settings.simplified);
     }
   }
 
@@ -78,10 +97,8 @@ class NodeEvaluator {
     const int planned = done_count_ + static_cast<int>(unique.size() + copies.size());
     tbb::parallel_for(0, static_cast<int>(unique.size()), [&](int u) {
       const int i = unique[u];
-      const glm::dvec3 to_light = grid_.worldVector(i, view_.frame);
-      slice_.terms[i] = simplified_ ? simplified_->evaluate(grid_.node(i))
-                                    : evaluateKeyLight(view_, accurateIlluminance(view_, model_, to_light), to_light,
-                                                       options_);
+      slice_.terms[i] = simplified_.empty() ? accurate_(model_, grid_.worldVector(i, frame_), options_)
+                                            : simplifiedTerms(grid_.node(i));
       slice_.value[i] = static_cast<float>(slice_.terms[i].key);
       const int n = progress_done_ += 1;
       if (progress_) progress_(done_count_ + n, planned);
@@ -99,16 +116,26 @@ class NodeEvaluator {
   }
 
  private:
-  const ViewContext& view_;
+  // Section 5's objective at a node: the view's, or the mean of the views'.
+  KeyLightTerms simplifiedTerms(LonLat node) const {
+    if (simplified_.size() == 1) return simplified_[0].evaluate(node);
+    std::vector<KeyLightTerms> terms;
+    terms.reserve(simplified_.size());
+    for (const SimplifiedEvaluator& e : simplified_) terms.push_back(e.evaluate(node));
+    return meanKeyLightTerms(terms);
+  }
+
+  const AccurateOverViews& accurate_;
+  EyeFrame frame_;
   const LightingModel& model_;
   const SphericalGrid& grid_;
   const KeyObjectiveOptions& options_;
   SearchMode mode_;
   const ProgressCallback& progress_;
   KeySlice& slice_;
-  BasisIlluminance own_basis_;
+  std::vector<BasisIlluminance> own_bases_;
   BasisLayout layout_ = BasisLayout::PaperMean;
-  std::optional<SimplifiedEvaluator> simplified_;
+  std::vector<SimplifiedEvaluator> simplified_;  // one per view (simplified mode)
   std::map<NodeKey, int> first_;  // direction -> the node that holds its evaluation
   std::set<int> queued_;
   int done_count_ = 0;
@@ -276,7 +303,7 @@ void coarseToFine(NodeEvaluator& eval, KeySlice& slice, const KeySearchSettings&
 // candidates is fixed (best first, index on ties), so the outcome does not depend on the
 // thread count.
 // `exact`: the slice's evaluated values, NaN elsewhere.
-void checkAccurately(const ViewContext& view, const LightingModel& model, const KeyObjectiveOptions& options,
+void checkAccurately(const AccurateOverViews& accurate, const LightingModel& model, const KeyObjectiveOptions& options,
                      const KeySearchSettings& s, const std::vector<float>& exact, KeySlice& slice) {
   const SphericalGrid& g = slice.grid;
   std::vector<int> candidates = localMaximaBestFirst(g, exact);
@@ -292,8 +319,7 @@ void checkAccurately(const ViewContext& view, const LightingModel& model, const 
     std::erase_if(nodes, [&](int i) { return done.count(i) > 0; });
     std::vector<KeyLightTerms> terms(nodes.size());
     tbb::parallel_for(0, static_cast<int>(nodes.size()), [&](int k) {
-      const glm::dvec3 l = g.worldVector(nodes[k], view.frame);
-      terms[k] = evaluateKeyLight(view, accurateIlluminance(view, model, l), l, options);
+      terms[k] = accurate(model, g.worldVector(nodes[k], accurate.views[0].frame), options);
     });
     for (std::size_t k = 0; k < nodes.size(); ++k) {
       done.emplace(nodes[k], terms[k]);
@@ -332,6 +358,19 @@ void checkAccurately(const ViewContext& view, const LightingModel& model, const 
 
 }  // namespace
 
+KeyLightTerms evaluateAccurateKeyLight(std::span<const ViewContext> views, const LightingModel& model,
+                                       const glm::dvec3& to_light, const KeyObjectiveOptions& options,
+                                       const StackedSamples* stacked) {
+  if (views.empty()) throw std::invalid_argument("evaluateAccurateKeyLight: no view");
+  if (views.size() == 1) return evaluateKeyLight(views[0], accurateIlluminance(views[0], model, to_light), to_light, options);
+  StackedSamples own;
+  if (!stacked || stacked->viewCount() != views.size()) own = stackSamples(views), stacked = &own;
+  const std::vector<float> ill = accurateIlluminance(*stacked, model, to_light);
+  std::vector<KeyLightTerms> terms(views.size());
+  for (std::size_t v = 0; v < views.size(); ++v) terms[v] = evaluateKeyLight(views[v], stacked->part(ill, v), to_light, options);
+  return meanKeyLightTerms(terms);
+}
+
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
                         const KeyObjectiveOptions& options, SearchMode mode, const ProgressCallback& progress,
                         const BasisIlluminance* prebuilt_basis) {
@@ -341,13 +380,27 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
                         const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
                         const ProgressCallback& progress, const BasisIlluminance* prebuilt_basis) {
+  return searchKeyLight(std::span<const ViewContext>(&view, 1), model, grid, options, mode, settings, progress,
+                        prebuilt_basis ? std::span<const BasisIlluminance>(prebuilt_basis, 1)
+                                       : std::span<const BasisIlluminance>());
+}
+
+KeySlice searchKeyLight(std::span<const ViewContext> views, const LightingModel& model, const SphericalGrid& grid,
+                        const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
+                        const ProgressCallback& progress, std::span<const BasisIlluminance> prebuilt_bases) {
+  if (views.empty()) throw std::invalid_argument("searchKeyLight: no view");
+  if (!shareEyeFrame(views)) throw std::invalid_argument("searchKeyLight: the views must share an eye frame");
   const auto start = std::chrono::steady_clock::now();
+  // The stacked samples serve the accurate evaluations (the accurate mode, the check).
+  StackedSamples stacked;
+  if (views.size() > 1 && (mode == SearchMode::Accurate || settings.accurate_check > 0)) stacked = stackSamples(views);
+  const AccurateOverViews accurate{views, &stacked};
   KeySlice slice;
   slice.grid = grid;
   slice.value.assign(grid.size(), 0.0f);
   slice.terms.assign(grid.size(), KeyLightTerms{});
   slice.evaluated.assign(grid.size(), 0);
-  NodeEvaluator eval(view, model, grid, options, mode, settings, prebuilt_basis, progress, slice);
+  NodeEvaluator eval(accurate, model, grid, options, mode, settings, prebuilt_bases, progress, slice);
   if (settings.coarse_n > 0) {
     coarseToFine(eval, slice, settings);
   } else {
@@ -362,7 +415,7 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
   slice.best = argmax(exact).index;
   if (mode == SearchMode::Simplified && settings.accurate_check > 0) {
     const auto check_start = std::chrono::steady_clock::now();
-    checkAccurately(view, settings.accurate_check_model ? *settings.accurate_check_model : model, options, settings,
+    checkAccurately(accurate, settings.accurate_check_model ? *settings.accurate_check_model : model, options, settings,
                     exact, slice);
     slice.accurate_check_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - check_start).count();
   }

@@ -30,6 +30,7 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
+#include <keylight/planner/view_phases.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/spherical_grid.h>
@@ -94,19 +95,6 @@ std::optional<SharedScene> loadSharedScene(const std::string& data_dir, const st
   return scene;
 }
 
-// The camera moved sideways by pan_px pixels of a 128^2 buffer at the focal distance: the
-// eye frame (and so every light direction) is the same, the pixels sample the volume at
-// other places.
-Camera pannedCamera(const Camera& camera, glm::dvec2 pan_px) {
-  const EyeFrame frame = eyeFrame(camera);
-  const double pixel = 2.0 * glm::length(camera.focal_point - camera.position) *
-                       std::tan(0.5 * camera.view_angle_deg * std::numbers::pi / 180.0) / 128.0;
-  const glm::dvec3 shift = pixel * (pan_px.x * frame.right + pan_px.y * frame.up);
-  Camera moved = camera;
-  moved.position += shift, moved.focal_point += shift;
-  return moved;
-}
-
 // The key light alone at 512^2 with the reference renderer (128^3 light volumes, 60 deg).
 bench::Picture keyAlonePicture(const SharedScene& scene, LonLat key) {
   RayCastSettings rs;
@@ -144,7 +132,7 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
     const EyeFrame frame = eyeFrame(camera);
     std::vector<ViewContext> views;
     for (const glm::dvec2& ph : phases)
-      views.push_back(makeViewContext(cv, pannedCamera(camera, ph), ViewContextSettings{128, 128, 0.5, 1.5}));
+      views.push_back(makeViewContext(cv, pannedCamera(camera, ph, 128), ViewContextSettings{128, 128, 0.5, 1.5}));
     // value[v][node]; the pole row is one direction: evaluated once.
     std::vector<std::vector<double>> value(views.size(), std::vector<double>(grid.size(), 0.0));
     std::vector<int> distinct;
@@ -383,7 +371,7 @@ int main(int argc, char** argv) {
       const ExtinctionGrid own_grid = s.light_volume == 128 ? ExtinctionGrid{} : buildExtinctionGrid(cv, s.light_volume);
       const ExtinctionGrid& scene_grid = s.light_volume == 128 ? grid128 : own_grid;
       const LightingModel scene_model{&scene_grid, std::numbers::pi / 3.0, 2.0};
-      const Camera moved = pannedCamera(camera, s.pan_px);
+      const Camera moved = pannedCamera(camera, s.pan_px, 128);
       const bool reference_view = s.view_size == 128 && s.pan_px == glm::dvec2(0.0);
       const ViewContext view =
           reference_view ? view128 : makeViewContext(cv, moved, ViewContextSettings{s.view_size, s.view_size, 0.5, 1.5});

@@ -4,6 +4,7 @@
 
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
+#include <keylight/planner/view_phases.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/simplified_evaluator.h>
@@ -106,6 +107,9 @@ int main(int argc, char** argv) {
   app.add_flag("--accurate", accurate,
                "the accurate planner as keylight plan --accurate runs it (a light volume per candidate, key and "
                "accessories; the key search coarse-to-fine unless --coarse-n 0)");
+  int phases = 1;
+  app.add_option("--phases", phases, "the key on the mean objective over M x M sub-pixel phases (keylight plan --phases)")
+      ->check(CLI::Range(1, 8));
   app.add_flag("--check", check, "compare the key slice with SimplifiedEvaluator::evaluateReference");
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
@@ -130,11 +134,15 @@ int main(int argc, char** argv) {
     nlohmann::json check_result;
     for (int r = 0; r < repeats; ++r) {
       const auto t0 = Clock::now();
-      const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
+      const std::vector<ViewContext> views =
+          makePhaseViews(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5}, phases);
+      const ViewContext& view = views[0];
       view_s.push_back(since(t0));
       auto t = Clock::now();
-      BasisIlluminance basis;
-      if (!accurate) basis = basisIlluminance(view, model, basisLayoutFromName(basis_layout));
+      std::vector<BasisIlluminance> bases;
+      if (!accurate) bases = basisIlluminance(views, model, basisLayoutFromName(basis_layout));
+      const BasisIlluminance no_basis;
+      const BasisIlluminance& basis = bases.empty() ? no_basis : bases[0];
       basis_s.push_back(since(t));
       t = Clock::now();
       KeySearchSettings search;
@@ -144,9 +152,8 @@ int main(int argc, char** argv) {
       // As keylight plan: the check on the scene's (the renderer's) light volumes.
       const LightingModel check_model{&grid, std::numbers::pi / 3, 2.0};
       if (!check_at_planner_resolution) search.accurate_check_model = &check_model;
-      const KeySlice slice = searchKeyLight(view, model, keyLightGrid(key_n), options,
-                                            accurate ? SearchMode::Accurate : SearchMode::Simplified, search, {},
-                                            accurate ? nullptr : &basis);
+      const KeySlice slice = searchKeyLight(views, model, keyLightGrid(key_n), options,
+                                            accurate ? SearchMode::Accurate : SearchMode::Simplified, search, {}, bases);
       key_s.push_back(since(t));
       check_s.push_back(slice.accurate_check_seconds);
       checked.push_back(static_cast<int>(slice.accurate_checked.size()));
@@ -174,7 +181,7 @@ int main(int argc, char** argv) {
     const nlohmann::json row = {
         {"volume", name}, {"mode", accurate ? "accurate" : "simplified"}, {"basis", accurate ? "" : basis_layout},
         {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
-        {"view_size", view_size}, {"light_volume", planner_resolution},
+        {"view_size", view_size}, {"phases", phases}, {"light_volume", planner_resolution},
         {"check_light_volume", check_at_planner_resolution ? planner_resolution : 128}, {"accurate_check", accurate ? 0 : accurate_check},
         {"accurate_climb", !accurate && accurate_climb}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
         {"key_s", median(key_s)}, {"key_check_s", median(check_s)}, {"accurate_checked", checked.empty() ? 0 : checked.front()},

@@ -30,6 +30,7 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
+#include <keylight/planner/view_phases.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
@@ -308,6 +309,8 @@ int run(int argc, char** argv) {
   int accurate_check = kDefaultAccurateCheck;  // as `keylight plan`
   bool accurate_climb = kDefaultAccurateClimb;
   std::string accurate_cache;
+  int phases = 1;             // both sides plan the key on the mean objective over phases^2 sub-pixel offsets
+  int accurate_coarse_n = 0;  // 0: the accurate side searches every node
   const std::map<std::string, CasterSearch> caster_names = {{"volume", CasterSearch::VolumeMarch},
                                                             {"depth", CasterSearch::DepthBuffer}};
   const std::map<std::string, ShadowAmount> amount_names = {{"none", ShadowAmount::None},
@@ -339,6 +342,13 @@ int run(int argc, char** argv) {
   app.add_option("--render", render_size, "render size (pixels, square)");
   app.add_option("--threads", threads, "worker threads (0: all cores)");
   app.add_option("--out", out_dir, "output folder (renders, slices, sheets)");
+  app.add_option("--phases", phases,
+                 "both planners plan the key on the objective averaged over M x M sub-pixel camera offsets "
+                 "(keylight plan --phases; view_phases.h)")
+      ->check(CLI::Range(1, 8));
+  app.add_option("--accurate-coarse-n", accurate_coarse_n,
+                 "the accurate side's key search coarse-to-fine from pi/2^n, as keylight plan --accurate (0: every node)")
+      ->check(CLI::Range(0, 8));
   app.add_option("--accurate-cache", accurate_cache,
                  "folder of cached accurate sides (one JSON per volume and setting; computed when missing)");
   app.add_option("--code-version", code_version, "free text stored in every line (e.g. the git commit)");
@@ -406,7 +416,9 @@ int run(int argc, char** argv) {
     const ExtinctionGrid extinction = buildExtinctionGrid(cv, 128);
     const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
     const auto t1 = Clock::now();
-    const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
+    const std::vector<ViewContext> views =
+        makePhaseViews(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5}, phases);
+    const ViewContext& view = views[0];  // the camera's own; the accessories and renders use it
     const LightingModel model{&extinction, std::numbers::pi / 3.0, 2.0, basis_aperture_deg * std::numbers::pi / 180.0};
     // The simplified side's own light volumes, as `keylight plan` builds them.
     const int simp_resolution = simplified_light_volume > 0 ? simplified_light_volume
@@ -431,13 +443,14 @@ int run(int argc, char** argv) {
     Plan simp;
     {
       const auto a = Clock::now();
-      const BasisIlluminance basis = basisIlluminance(view, simp_model, basisLayoutFromName(basis_layout));
+      const std::vector<BasisIlluminance> bases = basisIlluminance(views, simp_model, basisLayoutFromName(basis_layout));
+      const BasisIlluminance& basis = bases[0];
       const auto b = Clock::now();
       simp.basis_s = seconds(a, b);
       KeySearchSettings search;
       search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
       if (!check_at_planner_resolution) search.accurate_check_model = &model;  // as keylight plan
-      simp.slice = searchKeyLight(view, simp_model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, &basis);
+      simp.slice = searchKeyLight(views, simp_model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, bases);
       simp.key_s = seconds(b, Clock::now());
       simp.key = Light{simp.slice.grid.node(simp.slice.best), 1.0, LightRole::Key};
       simp.accessories = planAccessoryLightsSimplified(view, basis, simp.key, accessoryLightGrid(accessory_n), accessory_options);
@@ -452,11 +465,16 @@ int run(int argc, char** argv) {
     // Everything the accurate side depends on besides the code.
     const std::string acc_tag = name + " acc_key_n " + std::to_string(accurate_key_n) + " acc_accessory_n " +
                                 std::to_string(accurate_accessory_n) + " view " + std::to_string(view_size) +
-                                " reading " + shadow_reading.dump() + " revision " + std::to_string(kKeyObjectiveRevision);
+                                " reading " + shadow_reading.dump() + " revision " + std::to_string(kKeyObjectiveRevision) +
+                               (phases > 1 ? " phases " + std::to_string(phases) : std::string()) +
+                               (accurate_coarse_n > 0 ? " coarse_n " + std::to_string(accurate_coarse_n) : std::string());
     const fs::path acc_file = accurate_cache.empty()
                                   ? fs::path()
                                   : fs::path(accurate_cache) / (name + "_acc" + std::to_string(accurate_key_n) + "_" +
-                                                                std::to_string(accurate_accessory_n) + ".json");
+                                                                std::to_string(accurate_accessory_n) +
+                                                                (phases > 1 ? "_phases" + std::to_string(phases) : "") +
+                                                                (accurate_coarse_n > 0 ? "_c" + std::to_string(accurate_coarse_n) : "") +
+                                                                ".json");
     const bool cached = !acc_file.empty() && readAccurateCache(acc_file, acc_tag, keyLightGrid(accurate_key_n), &acc);
     if (cached) {
       finishRig(acc);
@@ -471,7 +489,9 @@ int run(int argc, char** argv) {
         if (!last.compare_exchange_strong(l, now)) return;
         std::fprintf(stderr, "%s: accurate key %d/%d, %.0f s\n", name.c_str(), done, total, now / 1000.0);
       };
-      acc.slice = searchKeyLight(view, model, keyLightGrid(accurate_key_n), options, SearchMode::Accurate, progress);
+      const KeySearchSettings acc_search =
+          accurate_coarse_n > 0 ? KeySearchSettings::coarseToFine(accurate_coarse_n) : KeySearchSettings{};
+      acc.slice = searchKeyLight(views, model, keyLightGrid(accurate_key_n), options, SearchMode::Accurate, acc_search, progress);
       acc.key_s = seconds(a, Clock::now());
       acc.key = Light{acc.slice.grid.node(acc.slice.best), 1.0, LightRole::Key};
       const IlluminanceSource source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
@@ -490,8 +510,10 @@ int run(int argc, char** argv) {
     const double acc_max = acc.slice.value[acc.slice.best];
     const int simp_node = nearestNode(agrid, simp.key.direction);  // the same node when the grids agree
     const double regret_node = acc_max != 0.0 ? 1.0 - acc.slice.value[simp_node] / acc_max : 0.0;
-    const KeyLightTerms simp_exact =
-        evaluateKeyLight(view, accurateIlluminance(view, model, toWorld(simp.key.direction)), toWorld(simp.key.direction), options);
+    // Every key scored by the accurate objective of the planners' views (all phases).
+    const StackedSamples stacked = views.size() > 1 ? stackSamples(views) : StackedSamples{};
+    auto accurateTerms = [&](LonLat d) { return evaluateAccurateKeyLight(views, model, toWorld(d), options, &stacked); };
+    const KeyLightTerms simp_exact = accurateTerms(simp.key.direction);
     const double regret_exact = acc_max != 0.0 ? 1.0 - simp_exact.key / acc_max : 0.0;
     const double key_angle = angleDeg(simp.key.direction, acc.key.direction);
     const double key_angle_node = angleDeg(agrid.node(simp_node), acc.key.direction);
@@ -530,10 +552,7 @@ int run(int argc, char** argv) {
 
     // Baselines.
     nlohmann::json baselines = nlohmann::json::object();
-    auto keyTerms = [&](LonLat d) {
-      const glm::dvec3 l = toWorld(d);
-      return evaluateKeyLight(view, accurateIlluminance(view, model, l), l, options);
-    };
+    auto keyTerms = [&](LonLat d) { return accurateTerms(d); };
     for (const auto& preset : presets) {
       const std::vector<Light> rig = lightPreset(preset);
       const RenderResult img = renderFrame(cv, extinction, camera, rig, rs, lighting);
@@ -576,7 +595,8 @@ int run(int argc, char** argv) {
                       {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
                       {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout},
                       {"basis_aperture_deg", basis_aperture_deg}, {"accurate_check", accurate_check},
-                      {"accurate_climb", accurate_climb}}},
+                      {"accurate_climb", accurate_climb}, {"phases", phases},
+                      {"accurate_coarse_n", accurate_coarse_n}}},
         {"samples", view.samples.samples.size()},
         {"foreground_pixels", std::count_if(view.surface_sample.begin(), view.surface_sample.end(),
                                             [](int s) { return s >= 0; })},

@@ -143,6 +143,23 @@ TEST_F(AnimateCli, FrameRangeAndContinuity) {
   EXPECT_FALSE(fs::exists(out / "frames"));
 }
 
+// --phases: the slices on the mean objective over sub-pixel phases, cached apart from the
+// one-view slices (a rerun without it computes its own).
+TEST_F(AnimateCli, PhaseAveragedSlicesAreCachedApart) {
+  const CliResult phased = run(animateArgs({"--frame", "0-2", "--phases", "2", "--no-render", "--no-accessories"}));
+  ASSERT_EQ(phased.status, 0) << phased.err;
+  EXPECT_NE(phased.out.find("3 computed, 0 reused"), std::string::npos) << phased.out;
+  const SearchVolume with_phases = readSearchVolume(out / "search_volume.json");
+  const CliResult plain = run(animateArgs({"--frame", "0-2", "--no-render", "--no-accessories"}));
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_NE(plain.out.find("3 computed, 0 reused"), std::string::npos) << plain.out;
+  const SearchVolume without = readSearchVolume(out / "search_volume.json");
+  ASSERT_EQ(with_phases.value.size(), without.value.size());
+  EXPECT_NE(with_phases.value, without.value);
+  fs::remove_all(out);
+  expectCleanFailure(run(animateArgs({"--phases", "0"})), "--phases");
+}
+
 TEST_F(AnimateCli, EncodesAVideoWhenFfmpegIsPresent) {
   if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg not installed";
   std::vector<std::string> args = animateArgs({"--frame", "0-2", "--no-accessories"});

@@ -320,6 +320,32 @@ TEST_F(CliTest, PlanRunsTheAccurateCheckByDefaultAndNotWithZero) {
   fs::remove(rig);
 }
 
+// --phases M plans the key on the mean objective over M x M sub-pixel phases (both
+// planners), says so, and refuses M outside [1, 8] before writing anything.
+TEST_F(CliTest, PlanAveragesTheKeyObjectiveOverSubpixelPhasesWhenAsked) {
+  const fs::path rig = out / "rig.json";
+  for (const bool accurate : {false, true}) {
+    std::vector<std::string> args = {"plan", scene().string(), "-o", rig.string(), "--key-n", "2", "--accessory-n", "2",
+                                     "--view-size", "24", "--phases", "2", "-q"};
+    if (accurate) args.push_back("--accurate");
+    const CliResult r = run(args);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.out.find("mean objective over 4 sub-pixel phases"), std::string::npos) << r.out;
+    EXPECT_TRUE(fs::exists(rig));
+    fs::remove(rig);
+  }
+  const CliResult one = run({"plan", scene().string(), "-o", rig.string(), "--key-n", "2", "--accessory-n", "2",
+                             "--view-size", "24", "-q"});
+  ASSERT_EQ(one.status, 0) << one.err;
+  EXPECT_EQ(one.out.find("sub-pixel phases"), std::string::npos) << one.out;
+  fs::remove(rig);
+  for (const char* bad : {"0", "9"}) {
+    const CliResult r = run({"plan", scene().string(), "-o", rig.string(), "--phases", bad, "-q"});
+    expectCleanFailure(r, "phases");
+    EXPECT_FALSE(fs::exists(rig)) << bad;
+  }
+}
+
 // The planner's light volumes (plannerLightVolumeResolution): the simplified planner's no
 // finer than the 16^3 volume even though the scene asks for 64; the accurate planner's the
 // scene's own; --light-volume fixes them.

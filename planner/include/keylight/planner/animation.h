@@ -57,6 +57,9 @@ struct AnimationSettings {
   BasisLayout basis_layout = kDefaultBasisLayout;  // simplified mode (global_effects.h)
   double basis_aperture = kDefaultBasisAperture;   // simplified mode, radians (LightingModel)
   int view_size = 128;
+  // Each frame's key-light slice on the mean objective over phases x phases sub-pixel
+  // offsets of its camera (view_phases.h; 1: the frame's view alone).
+  int phases = 1;
   bool fit_accessories = true;
   // Model no more than the animation needs (issue 5, docs/animation.md "Slice spacing"):
   // > 0: exact key-light slices only at keyframes no more than this far apart in camera

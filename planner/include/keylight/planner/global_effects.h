@@ -8,6 +8,7 @@
 #include <keylight/render/light_volume.h>
 
 #include <array>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,23 @@ struct LightingModel {
 
 // Accurate: Ill of one world direction at every sample (one light volume).
 std::vector<float> accurateIlluminance(const ViewContext& view, const LightingModel& model, const glm::dvec3& to_light);
+
+// The samples of several views end to end, so that one light volume serves them all (the
+// sub-pixel phases of one camera, view_phases.h): view v's samples are [first[v],
+// first[v + 1]) of the stacked arrays. Each sample's Ill depends only on its position, so
+// a stacked lookup gives every view what its own lookup gives, bit for bit.
+struct StackedSamples {
+  std::vector<ViewSample> samples;
+  std::vector<std::size_t> first;  // views + 1 offsets
+  std::size_t viewCount() const { return first.empty() ? 0 : first.size() - 1; }
+  // View v's part of a per-sample array over the stacked samples.
+  std::span<const float> part(std::span<const float> stacked, std::size_t v) const {
+    return stacked.subspan(first[v], first[v + 1] - first[v]);
+  }
+};
+StackedSamples stackSamples(std::span<const ViewContext> views);
+std::vector<float> accurateIlluminance(const StackedSamples& samples, const LightingModel& model,
+                                       const glm::dvec3& to_light);
 
 // Section 5: global effects of any direction interpolated from a few fixed ones. 13 light
 // volumes are rendered once per view: the pole (latitude 0), six at latitude pi/6 and six
@@ -73,6 +91,11 @@ struct BasisIlluminance {
 };
 BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model,
                                   BasisLayout layout = kDefaultBasisLayout);
+// The basis of every view of a set (one per view, in order) from one sweep per basis
+// direction over the stacked samples; views that share an eye frame (view_phases.h) share
+// the 13 light volumes. Throws std::invalid_argument when the eye frames differ.
+std::vector<BasisIlluminance> basisIlluminance(std::span<const ViewContext> views, const LightingModel& model,
+                                               BasisLayout layout = kDefaultBasisLayout);
 
 // Bilinear interpolation in (latitude, longitude) between the basis directions: between
 // the pole and the pi/6 ring for latitude below pi/6 (linear in longitude between the two

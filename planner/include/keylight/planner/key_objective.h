@@ -130,4 +130,9 @@ double aerialTermOfPixels(std::span<const double> dep, std::span<const double> l
 KeyLightTerms evaluateKeyLight(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light,
                                const KeyObjectiveOptions& options);
 
+// The objective of a set of views (the sub-pixel phases of one camera, view_phases.h):
+// the mean of each term and of C_key over the views (the mean of the products, not the
+// product of the means), the counts rounded down. One set of terms is returned as it is.
+KeyLightTerms meanKeyLightTerms(std::span<const KeyLightTerms> terms);
+
 }  // namespace keylight

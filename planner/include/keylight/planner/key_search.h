@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <vector>
 
 namespace keylight {
@@ -120,5 +121,26 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
                         const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
                         const ProgressCallback& progress = {}, const BasisIlluminance* basis = nullptr);
+
+// The accurate objective of a set of views at one world direction (one view: its
+// evaluateKeyLight): one light volume read at the stacked samples of all views (`stacked`:
+// stackSamples(views), stacked here when null), each view's terms, and their mean
+// (meanKeyLightTerms).
+KeyLightTerms evaluateAccurateKeyLight(std::span<const ViewContext> views, const LightingModel& model,
+                                       const glm::dvec3& to_light, const KeyObjectiveOptions& options,
+                                       const StackedSamples* stacked = nullptr);
+
+// The key light of a set of views that share one eye frame: the sub-pixel phases of one
+// camera (view_phases.h), whose mean objective does not alias on the pixel grid as one
+// view's does (docs/stability.md, section 4). Every node's terms are the mean of the views'
+// (meanKeyLightTerms); the accurate mode and the check read one light volume per direction
+// at all views' samples (StackedSamples), the simplified mode evaluates section 5's
+// objective per view (one basis per view: `bases`, built here when empty, from one set of
+// 13 light volumes). One view gives the single-view search's slice, bit for bit. Throws
+// std::invalid_argument when there is no view, the eye frames differ or `bases` has
+// another count than `views`.
+KeySlice searchKeyLight(std::span<const ViewContext> views, const LightingModel& model, const SphericalGrid& grid,
+                        const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
+                        const ProgressCallback& progress = {}, std::span<const BasisIlluminance> bases = {});
 
 }  // namespace keylight
