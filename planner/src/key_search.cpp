@@ -306,9 +306,19 @@ void coarseToFine(NodeEvaluator& eval, KeySlice& slice, const KeySearchSettings&
 void checkAccurately(const AccurateOverViews& accurate, const LightingModel& model, const KeyObjectiveOptions& options,
                      const KeySearchSettings& s, const std::vector<float>& exact, KeySlice& slice) {
   const SphericalGrid& g = slice.grid;
-  std::vector<int> candidates = localMaximaBestFirst(g, exact);
+  std::vector<int> candidates;
+  {
+    const std::vector<int> maxima = localMaximaBestFirst(g, exact);
+    const double min_cos = std::cos(s.check_separation);
+    for (const int m : maxima) {
+      if (static_cast<int>(candidates.size()) >= s.accurate_check) break;
+      bool apart = true;
+      for (const int c : candidates)
+        if (s.check_separation > 0.0 && glm::dot(g.eyeVector(m), g.eyeVector(c)) > min_cos) apart = false;
+      if (apart) candidates.push_back(m);
+    }
+  }
   if (candidates.empty()) return;
-  if (static_cast<int>(candidates.size()) > s.accurate_check) candidates.resize(s.accurate_check);
   std::map<int, KeyLightTerms> done;  // node -> accurate terms
   // One evaluation per direction: the pole row's nodes are one direction (the first one).
   auto canonical = [&](int i) { return g.latIndex(i) == 0 && g.lat_min == 0.0 ? g.index(0, 0) : i; };

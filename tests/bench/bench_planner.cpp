@@ -346,6 +346,9 @@ int run(int argc, char** argv) {
                  "both planners plan the key on the objective averaged over M x M sub-pixel camera offsets "
                  "(keylight plan --phases; view_phases.h)")
       ->check(CLI::Range(1, 8));
+  double check_separation_deg = 0.0;
+  app.add_option("--check-separation", check_separation_deg,
+                 "simplified side: the checked maxima at least this far apart, deg (KeySearchSettings::check_separation)");
   app.add_option("--accurate-coarse-n", accurate_coarse_n,
                  "the accurate side's key search coarse-to-fine from pi/2^n, as keylight plan --accurate (0: every node)")
       ->check(CLI::Range(0, 8));
@@ -449,6 +452,7 @@ int run(int argc, char** argv) {
       simp.basis_s = seconds(a, b);
       KeySearchSettings search;
       search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
+      search.check_separation = check_separation_deg * std::numbers::pi / 180.0;
       if (!check_at_planner_resolution) search.accurate_check_model = &model;  // as keylight plan
       simp.slice = searchKeyLight(views, simp_model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, bases);
       simp.key_s = seconds(b, Clock::now());
@@ -596,7 +600,8 @@ int run(int argc, char** argv) {
                       {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout},
                       {"basis_aperture_deg", basis_aperture_deg}, {"accurate_check", accurate_check},
                       {"accurate_climb", accurate_climb}, {"phases", phases},
-                      {"accurate_coarse_n", accurate_coarse_n}}},
+                      {"accurate_coarse_n", accurate_coarse_n},
+                      {"check_separation_deg", check_separation_deg}}},
         {"samples", view.samples.samples.size()},
         {"foreground_pixels", std::count_if(view.surface_sample.begin(), view.surface_sample.end(),
                                             [](int s) { return s >= 0; })},

@@ -14,7 +14,9 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "analytic_scenes.h"
@@ -141,6 +143,36 @@ TEST(KeySearch, TheAccurateCheckPicksTheAccuratelyBestOfTheSimplifiedMaxima) {
   KeySearchSettings one;
   one.accurate_check = 1;
   EXPECT_EQ(scene().search(4, one).best, plain.best);
+}
+
+// KeySearchSettings::check_separation: the checked maxima lie that far apart, the best one
+// always among them; without it the best maxima are checked wherever they lie.
+TEST(KeySearch, TheCheckedMaximaKeepTheirSeparation) {
+  const KeySlice plain = scene().search(6, KeySearchSettings{});
+  const SphericalGrid& g = plain.grid;
+  auto angleOf = [&](int a, int b) { return std::acos(std::clamp(glm::dot(g.eyeVector(a), g.eyeVector(b)), -1.0, 1.0)); };
+  auto closestPair = [&](const KeySlice& k) {
+    double closest = 10.0;
+    for (std::size_t a = 0; a < k.accurate_checked.size(); ++a)
+      for (std::size_t b = a + 1; b < k.accurate_checked.size(); ++b)
+        closest = std::min(closest, angleOf(k.accurate_checked[a].first, k.accurate_checked[b].first));
+    return closest;
+  };
+  KeySearchSettings s;
+  s.accurate_check = 4, s.accurate_climb = false;
+  const KeySlice close = scene().search(6, s);
+  const double separation = 20.0 * std::numbers::pi / 180.0;
+  ASSERT_EQ(close.accurate_checked.size(), 4u);
+  ASSERT_LT(closestPair(close), separation);  // the case the setting is for
+  s.check_separation = separation;
+  const KeySlice apart = scene().search(6, s);
+  ASSERT_GE(apart.accurate_checked.size(), 2u);
+  EXPECT_LE(apart.accurate_checked.size(), 4u);
+  EXPECT_GE(closestPair(apart), separation);
+  bool has_best = false;
+  for (const auto& [node, terms] : apart.accurate_checked) has_best = has_best || node == plain.best;
+  EXPECT_TRUE(has_best);
+  EXPECT_EQ(apart.value, plain.value);
 }
 
 // keylight plan searches on coarser light volumes than it checks on: the check's terms

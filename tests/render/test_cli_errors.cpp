@@ -344,6 +344,15 @@ TEST_F(CliTest, PlanAveragesTheKeyObjectiveOverSubpixelPhasesWhenAsked) {
     expectCleanFailure(r, "phases");
     EXPECT_FALSE(fs::exists(rig)) << bad;
   }
+  // The separation of the checked maxima (KeySearchSettings::check_separation).
+  const CliResult apart = run({"plan", scene().string(), "-o", rig.string(), "--key-n", "3", "--accessory-n", "2",
+                               "--view-size", "24", "--phases", "2", "--check-separation", "11.25", "-q"});
+  ASSERT_EQ(apart.status, 0) << apart.err;
+  EXPECT_NE(apart.out.find("accurate check"), std::string::npos) << apart.out;
+  fs::remove(rig);
+  const CliResult negative = run({"plan", scene().string(), "-o", rig.string(), "--check-separation", "-1", "-q"});
+  expectCleanFailure(negative, "check-separation");
+  EXPECT_FALSE(fs::exists(rig));
 }
 
 // The planner's light volumes (plannerLightVolumeResolution): the simplified planner's no

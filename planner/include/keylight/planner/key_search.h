@@ -81,6 +81,10 @@ struct KeySearchSettings {
   int accurate_check = 0;
   bool accurate_climb = false;
   int max_climb_steps = 16;
+  // The checked maxima lie at least this far apart (radians; greedy, best first: a
+  // maximum within it of a better one is passed over). 0: the best ones whatever their
+  // places; on the n = 7 grid the best six are then often bumps of one peak.
+  double check_separation = 0.0;
   // The lighting model of the check (null: the search's own). `keylight plan` gives the
   // basis light volumes the scene-derived resolution (plannerLightVolumeResolution) and
   // the check the scene's own, the renderer's and the accurate planner's, so that the
