@@ -107,6 +107,8 @@ int main(int argc, char** argv) {
   app.add_flag("--accurate", accurate,
                "the accurate planner as keylight plan --accurate runs it (a light volume per candidate, key and "
                "accessories; the key search coarse-to-fine unless --coarse-n 0)");
+  double check_separation_deg = 0.0;
+  app.add_option("--check-separation", check_separation_deg, "simplified: the checked maxima this far apart, deg");
   int phases = 1;
   app.add_option("--phases", phases, "the key on the mean objective over M x M sub-pixel phases (keylight plan --phases)")
       ->check(CLI::Range(1, 8));
@@ -149,6 +151,7 @@ int main(int argc, char** argv) {
       const int c = coarse_n >= 0 ? coarse_n : accurate ? kDefaultAccurateCoarseN : kDefaultCoarseN;
       if (c > 0 && c < key_n) search = KeySearchSettings::coarseToFine(c);
       search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
+      search.check_separation = check_separation_deg * std::numbers::pi / 180.0;
       // As keylight plan: the check on the scene's (the renderer's) light volumes.
       const LightingModel check_model{&grid, std::numbers::pi / 3, 2.0};
       if (!check_at_planner_resolution) search.accurate_check_model = &check_model;
@@ -181,7 +184,7 @@ int main(int argc, char** argv) {
     const nlohmann::json row = {
         {"volume", name}, {"mode", accurate ? "accurate" : "simplified"}, {"basis", accurate ? "" : basis_layout},
         {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
-        {"view_size", view_size}, {"phases", phases}, {"light_volume", planner_resolution},
+        {"view_size", view_size}, {"phases", phases}, {"check_separation_deg", check_separation_deg}, {"light_volume", planner_resolution},
         {"check_light_volume", check_at_planner_resolution ? planner_resolution : 128}, {"accurate_check", accurate ? 0 : accurate_check},
         {"accurate_climb", !accurate && accurate_climb}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
         {"key_s", median(key_s)}, {"key_check_s", median(check_s)}, {"accurate_checked", checked.empty() ? 0 : checked.front()},

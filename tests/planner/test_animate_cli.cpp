@@ -65,8 +65,9 @@ class AnimateCli : public ::testing::Test {
   }
   CliResult run(const std::vector<std::string>& args) const {
     std::string cmd = quoted(test::cliPath().string());
-    for (const auto& a : args) cmd += " " + quoted(a);
-    cmd += " >" + quoted((dir / "stdout.txt").string()) + " 2>" + quoted((dir / "stderr.txt").string());
+    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on " " + std::string&&.
+    for (const auto& a : args) cmd.append(" ").append(quoted(a));
+    cmd.append(" >").append(quoted((dir / "stdout.txt").string())).append(" 2>").append(quoted((dir / "stderr.txt").string()));
     const int raw = std::system(cmd.c_str());
     CliResult r;
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;

@@ -123,7 +123,7 @@ TEST(SliceKeyframes, SpacingBoundsTheCameraTurnBetweenKeyframes) {
     const int stride = static_cast<int>(spacing_deg / 9.0);
     for (std::size_t q = 1; q < keys.size(); ++q) {
       EXPECT_LE(eyeRotationAngle(frames[keys[q - 1]].camera, frames[keys[q]].camera), spacing_deg / kDeg + 1e-9);
-      if (q + 1 < keys.size()) EXPECT_EQ(keys[q] - keys[q - 1], stride) << spacing_deg;  // greedy: as far as allowed
+      if (q + 1 < keys.size()) { EXPECT_EQ(keys[q] - keys[q - 1], stride) << spacing_deg; }  // greedy: as far as allowed
     }
   }
   // A camera that does not turn needs only its two ends.

@@ -345,12 +345,12 @@ TEST(Objectives, ShadowTermOfPairsIsGradedInsteadOfAGate) {
     dv.push_back(0.5 * n + 0.01 * ((n * 7) % 3));
     w.push_back(1.0);
     const double g = shadowTermOfPairs(ds, dv, w, foreground, graded);
-    if (n >= 2) EXPECT_GT(g, previous) << n;
+    if (n >= 2) { EXPECT_GT(g, previous) << n; }
     EXPECT_LE(g, shadowAmountFactor(n, foreground, graded) + 1e-12);
     previous = g;
-    if (n == 3) EXPECT_EQ(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.0);
-    if (n == 8) EXPECT_GT(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.9);  // the gate is open
-    if (n == 8) EXPECT_LT(g, 0.4);                                                // graded: still small
+    if (n == 3) { EXPECT_EQ(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.0); }
+    if (n == 8) { EXPECT_GT(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.9); }  // the gate is open
+    if (n == 8) { EXPECT_LT(g, 0.4); }                                                // graded: still small
   }
   // No pairs: 0, never NaN.
   EXPECT_EQ(shadowTermOfPairs({}, {}, {}, foreground, graded), 0.0);
@@ -399,7 +399,7 @@ TEST(Objectives, AerialGuardShrinksSmallSamplesAndKeepsLargeOnes) {
     EXPECT_GE(g, 0.0) << n;
     EXPECT_LT(r - g, previous_gap) << n;  // the bound tightens as the sample grows
     previous_gap = r - g;
-    if (n == 4) EXPECT_EQ(g, 0.0);  // n_eff = 4: atanh(0.71) - 1.645 < 0
+    if (n == 4) { EXPECT_EQ(g, 0.0); }  // n_eff = 4: atanh(0.71) - 1.645 < 0
   }
   EXPECT_LT(previous_gap, 0.06);  // 1024 pixels: close to the plain correlation
   relation(256, true, dep, logc, w);
