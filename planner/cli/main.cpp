@@ -161,7 +161,9 @@ struct PlanOptions {
   // The key planned on the objective averaged over phases x phases sub-pixel camera
   // offsets (view_phases.h; 1: the one view).
   int phases = 1;
-  double check_separation_deg = 0.0;  // KeySearchSettings::check_separation
+  // KeySearchSettings::check_separation; < 0: kPhaseCheckSeparationDeg with --phases > 1,
+  // else 0 (docs/accuracy.md "Planning on the mean over sub-pixel phases").
+  double check_separation_deg = -1.0;
   // Basis light-volume resolution of the simplified planner (0: from the scene,
   // plannerLightVolumeResolution); the accurate planner and the check use the scene's own.
   int light_volume = 0;
@@ -260,7 +262,10 @@ int runPlan(const PlanOptions& opt) {
   const int coarse_n = opt.coarse_n >= 0 ? opt.coarse_n : opt.accurate ? kDefaultAccurateCoarseN : kDefaultCoarseN;
   if (!whole_slice && coarse_n > 0 && coarse_n < opt.key_n) search = KeySearchSettings::coarseToFine(coarse_n);
   search.accurate_check = opt.accurate_check, search.accurate_climb = opt.accurate_climb;
-  search.check_separation = opt.check_separation_deg * std::numbers::pi / 180.0;
+  const double separation_deg = opt.check_separation_deg >= 0.0 ? opt.check_separation_deg
+                                : opt.phases > 1                 ? kPhaseCheckSeparationDeg
+                                                                 : 0.0;
+  search.check_separation = separation_deg * std::numbers::pi / 180.0;
   LightingModel check_model = model;
   if (check_on_scene_grid) {
     check_model.extinction = &scene_extinction;
@@ -378,8 +383,8 @@ int main(int argc, char** argv) {
                        "each (0: off, section 5's search alone)")
       ->check(CLI::Range(0, 64));
   plan_cmd->add_option("--check-separation", plan.check_separation_deg,
-                       "simplified planner: the maxima it checks at least this far apart, deg (0: its best ones "
-                       "wherever they lie; docs/accuracy.md measures 11.25 with --phases)")
+                       "simplified planner: the maxima it checks at least this far apart, deg (default 11.25 with "
+                       "--phases above 1, else 0: its best ones wherever they lie; docs/accuracy.md)")
       ->check(CLI::Range(0.0, 90.0));
   plan_cmd->add_flag("--accurate-climb,!--no-accurate-climb", plan.accurate_climb,
                      "after the check, climb the accurate objective on the key grid (default on)");

@@ -111,6 +111,13 @@ inline constexpr bool kDefaultAccurateClimb = true;
 // n = 4 and no worse a median error), n = 4 for the accurate search (the exhaustive
 // accurate key on 15 of 16 views in half the time of the exhaustive search at n = 6).
 inline constexpr int kDefaultCoarseN = 5;
+// `keylight plan --phases M`'s separation of the checked maxima (M > 1): on the mean
+// objective over 16 phases the best six simplified maxima are often bumps of one peak;
+// checking maxima at least one n = 4 step apart keeps the regret within 2 % on all eight
+// shared volumes (worst 1.4 %, against 7.8 % without) against the accurate planner on the
+// same phases (docs/accuracy.md, "Planning on the mean over sub-pixel phases"). On one
+// view it does worse than the best six, so there it is 0.
+inline constexpr double kPhaseCheckSeparationDeg = 11.25;
 inline constexpr int kDefaultAccurateCoarseN = 4;
 
 // basis: the view's 13-volume basis for the simplified mode (built here when null).
