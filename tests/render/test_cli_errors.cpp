@@ -344,11 +344,20 @@ TEST_F(CliTest, PlanAveragesTheKeyObjectiveOverSubpixelPhasesWhenAsked) {
     expectCleanFailure(r, "phases");
     EXPECT_FALSE(fs::exists(rig)) << bad;
   }
-  // The separation of the checked maxima (KeySearchSettings::check_separation).
-  const CliResult apart = run({"plan", scene().string(), "-o", rig.string(), "--key-n", "3", "--accessory-n", "2",
-                               "--view-size", "24", "--phases", "2", "--check-separation", "11.25", "-q"});
+  // The separation of the checked maxima (KeySearchSettings::check_separation): with
+  // --phases its default is kPhaseCheckSeparationDeg, the same plan as given explicitly.
+  const std::vector<std::string> phased = {"plan", scene().string(), "-o", rig.string(), "--key-n", "3",
+                                           "--accessory-n", "2", "--view-size", "24", "--phases", "2", "-q"};
+  std::vector<std::string> explicit_separation = phased;
+  explicit_separation.insert(explicit_separation.end(), {"--check-separation", "11.25"});
+  const CliResult apart = run(explicit_separation);
   ASSERT_EQ(apart.status, 0) << apart.err;
   EXPECT_NE(apart.out.find("accurate check"), std::string::npos) << apart.out;
+  const std::string apart_rig = readText(rig);
+  fs::remove(rig);
+  const CliResult by_default = run(phased);
+  ASSERT_EQ(by_default.status, 0) << by_default.err;
+  EXPECT_EQ(readText(rig), apart_rig);
   fs::remove(rig);
   const CliResult negative = run({"plan", scene().string(), "-o", rig.string(), "--check-separation", "-1", "-q"});
   expectCleanFailure(negative, "check-separation");
