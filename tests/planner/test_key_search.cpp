@@ -207,12 +207,7 @@ TEST(KeySearch, TheAccurateCheckIsTheSameForAnyThreadCount) {
   KeySlice one;
   tbb::task_arena arena(1);
   arena.execute([&] { one = scene().search(5, s); });
-  EXPECT_EQ(one.best, many.best);
-  ASSERT_EQ(one.accurate_checked.size(), many.accurate_checked.size());
-  for (std::size_t k = 0; k < one.accurate_checked.size(); ++k) {
-    EXPECT_EQ(one.accurate_checked[k].first, many.accurate_checked[k].first);
-    EXPECT_EQ(one.accurate_checked[k].second.key, many.accurate_checked[k].second.key);
-  }
+  test::expectSameAccurateCheck(one, many);
 }
 
 TEST(KeySearch, CoarseToFineHandlesAWrappingGrid) {

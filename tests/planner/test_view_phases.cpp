@@ -152,12 +152,7 @@ TEST(ViewPhases, TwoCopiesOfAViewGiveTheSingleViewSlice) {
     const KeySlice two = searchKeyLight(copies, scene().model, grid, options, mode, s);
     SCOPED_TRACE(mode == SearchMode::Accurate ? "accurate" : "simplified");
     EXPECT_EQ(two.value, one.value);
-    EXPECT_EQ(two.best, one.best);
-    ASSERT_EQ(two.accurate_checked.size(), one.accurate_checked.size());
-    for (std::size_t k = 0; k < one.accurate_checked.size(); ++k) {
-      EXPECT_EQ(two.accurate_checked[k].first, one.accurate_checked[k].first);
-      EXPECT_EQ(two.accurate_checked[k].second.key, one.accurate_checked[k].second.key);
-    }
+    test::expectSameAccurateCheck(two, one);
   }
 }
 

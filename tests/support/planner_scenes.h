@@ -3,9 +3,12 @@
 // planner headers, unlike analytic_scenes.h, which the render tests share).
 
 #include <keylight/planner/global_effects.h>
+#include <keylight/planner/key_search.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
+
+#include <gtest/gtest.h>
 
 #include "analytic_scenes.h"
 
@@ -23,5 +26,16 @@ struct ObliqueShadowScene {
   explicit ObliqueShadowScene(int view_size)
       : view(makeViewContext(classified, obliqueShadowSceneCamera(), ViewContextSettings{view_size, view_size, 0.5, 1.5})) {}
 };
+
+// Two searches made the same accurate check: the same directions, in the same order, with
+// the same C_key.
+inline void expectSameAccurateCheck(const KeySlice& a, const KeySlice& b) {
+  EXPECT_EQ(a.best, b.best);
+  ASSERT_EQ(a.accurate_checked.size(), b.accurate_checked.size());
+  for (std::size_t k = 0; k < a.accurate_checked.size(); ++k) {
+    EXPECT_EQ(a.accurate_checked[k].first, b.accurate_checked[k].first) << k;
+    EXPECT_EQ(a.accurate_checked[k].second.key, b.accurate_checked[k].second.key) << k;
+  }
+}
 
 }  // namespace keylight::test
