@@ -10,6 +10,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <stdexcept>
 #include <span>
 
 namespace keylight {
@@ -37,7 +38,8 @@ struct DetailProblem {
 // Ill and saturates where the 8-bit range does.
 // x8 / dL(x8) = x8^(3/8) / 10, tabulated over x8 in [1, 256] (the hot loop of the fill
 // search evaluates it per element and candidate; linear interpolation between 2048
-// entries is exact to 1e-6 relative).
+// entries is within 4e-4 relative of x^(3/8) / 10 just above the 8-bit floor x8 = 1,
+// where the curve bends most, 1.1e-4 above x8 = 2 and 5e-6 above x8 = 10).
 double illuminancePerceptibility(double ill) {
   static const std::vector<double> table = [] {
     std::vector<double> t(2049);
@@ -297,6 +299,16 @@ AccessoryStep bestCandidate(const SphericalGrid& grid, const std::vector<glm::dv
 
 }  // namespace
 
+const char* fillPerceptibilityScopeName(FillPerceptibilityScope scope) {
+  return scope == FillPerceptibilityScope::Shadowed ? "shadowed" : "view";
+}
+
+FillPerceptibilityScope fillPerceptibilityScopeFromName(const std::string& name) {
+  if (name == "view") return FillPerceptibilityScope::View;
+  if (name == "shadowed") return FillPerceptibilityScope::Shadowed;
+  throw std::invalid_argument("unknown fill perceptibility scope '" + name + "' (view | shadowed)");
+}
+
 const char* accessoryStopName(AccessoryStop stop) {
   switch (stop) {
     case AccessoryStop::MaxLights: return "max_lights";
@@ -332,6 +344,11 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
   for (std::size_t i = 0; i < n; ++i)
     if (fp.ill_key[i] < options.shadow_threshold) shadowed.push_back(i);
 
+  // Eq. 13's elements: every one, or Eq. 12's scope (FillPerceptibilityScope).
+  const bool p_over_scope = options.fill_perceptibility_scope == FillPerceptibilityScope::Shadowed;
+  const std::size_t p_count = p_over_scope ? shadowed.size() : n;
+  auto p_element = [&](std::size_t j) { return p_over_scope ? shadowed[j] : j; };
+
   auto terms = [&](const std::vector<float>* candidate, double intensity) {
     AccessoryTerms t;
     const double total = 1.0 + fill_intensity + intensity;
@@ -349,7 +366,8 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
     // divides by the total intensity), so a fill that repeats the key changes nothing and
     // a fill never lowers P where its Ill is at least the key's.
     double num = 0.0, den = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < p_count; ++j) {
+      const std::size_t i = p_element(j);
       num += fp.vis[i] * illuminancePerceptibility(after(i));
       den += fp.vis[i];
     }
@@ -405,7 +423,8 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
         }
         fill_strength.lanes(y.data(), strength_of);  // Eq. 12
         double den = 0.0;
-        for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t j = 0; j < p_count; ++j) {
+          const std::size_t i = p_element(j);
           const double before = fp.ill_key[i] + fill_sum[i], c = ill[i], v = fp.vis[i];
           for (int l = 0; l < L; ++l) num[l] += v * illuminancePerceptibility((before + I[l] * c) / total[l]);
           den += v;

@@ -269,8 +269,13 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void coneSweepRow(
 // Runs the sweep. After each slice s but the face slice, on_slice(s, cur, prev) gets the
 // padded buffers of slice s and of the slice before it in travel (s - step); node (ib, ic)
 // of a slice is at (ic + pad) * pb + ib + pad. The face slice receives Ill = 1.
+// `steps`: how many slices after the face slice to sweep (at most na - 1, the default);
+// light travels one way, so a slice never depends on those after it and a shorter sweep
+// gives the same values up to where it stops.
 template <class OnSlice>
-void runConeSweep(const ExtinctionGrid& extinction, const ConeSweep& w, OnSlice&& on_slice) {
+void runConeSweep(const ExtinctionGrid& extinction, const ConeSweep& w, OnSlice&& on_slice, int steps = -1) {
+  if (steps < 0 || steps > w.na - 1) steps = w.na - 1;
+  if (steps == 0) return;
   const int nb = w.nb, nc = w.nc, pb = w.pb, pad = w.pad;
   // Padded slice buffers: outside the grid Ill = 1 and tau = 0 (empty space), so the
   // inner loop needs no bounds checks; kRowBlock more at the end for the row kernel's
@@ -297,7 +302,7 @@ void runConeSweep(const ExtinctionGrid& extinction, const ConeSweep& w, OnSlice&
   const SliceKernel& spread = w.spread;
   std::vector<std::ptrdiff_t> offsets(spread.offsets.size());
   int k = 1;
-  for (int s = w.first + w.step; s >= 0 && s < w.na; s += w.step, ++k) {
+  for (int s = w.first + w.step; k <= steps; s += w.step, ++k) {
     // The upstream point is followed Bresenham-style: slice k reads the node at the
     // rounded accumulated shift, so illuminance is never resampled between slices and a
     // hard shadow (aperture 0) is not blurred by repeated bilinear interpolation
@@ -417,11 +422,21 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
       }
     });
   };
-  runConeSweep(extinction, w, [&](int s, const float* cur, const float* prev) {
-    // cur is slice s, prev slice s - step: the slab between them is k0 = min(s, s - step).
-    if (w.step < 0) readSlab(s, cur, prev);
-    else readSlab(s - 1, prev, cur);
-  });
+  // The sweep stops at the last slab that holds a sample (in travel order): on the
+  // planner's views, whose samples are the surfaces facing a light from the viewer's
+  // side, that is often well before the far face. Slab k0 is read at slice k0 + 1
+  // (travelling up) or k0 (travelling down).
+  int steps = 0;
+  for (int k0 = 0; k0 < na - 1; ++k0)
+    if (begin[k0 + 1] > begin[k0]) steps = std::max(steps, w.step > 0 ? k0 + 1 : w.first - k0);
+  runConeSweep(
+      extinction, w,
+      [&](int s, const float* cur, const float* prev) {
+        // cur is slice s, prev slice s - step: the slab between them is k0 = min(s, s - step).
+        if (w.step < 0) readSlab(s, cur, prev);
+        else readSlab(s - 1, prev, cur);
+      },
+      steps);
   return ill;
 }
 

@@ -89,7 +89,10 @@ double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 //  relief_relative = the same gradient sum over the sum of those pixels' luminance (a
 //    Weber-like contrast that does not fall only because an image is darker);
 //  dark_share = share of foreground pixels whose linear luminance is below 10 % of the
-//    unshadowed, unshaded rendering's at that pixel (detail lost in shadow).
+//    unshadowed, unshaded rendering's at that pixel (detail lost in shadow);
+//  dark_low_ratio, dark_low_ill = of those dark pixels, the shares whose composited
+//    diffuse ratio (attached shadow: the surface faces away from the key and the detail
+//    lights) or Ill (cast shadow and occlusion: what fill lights change) is below 0.1.
 nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Camera& camera) {
   const int W = r.width, H = r.height;
   const glm::dvec3 v = eyeFrame(camera).back;
@@ -97,7 +100,7 @@ nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Ca
   auto fg = [&](int x, int y) { return x >= 0 && y >= 0 && x < W && y < H && r.opacity[y * W + x] > 0.5f; };
   auto linY = [](const glm::vec4& c) { return 0.2126 * c.r + 0.7152 * c.g + 0.0722 * c.b; };
   double grad_sum = 0.0, luma_sum = 0.0, relief_luma = 0.0;
-  long relief_n = 0, fg_n = 0, dark_n = 0, black_reference = 0;
+  long relief_n = 0, fg_n = 0, dark_n = 0, black_reference = 0, dark_low_ratio = 0, dark_low_ill = 0;
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
       if (!fg(x, y)) continue;
@@ -106,7 +109,11 @@ nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Ca
       luma_sum += y8[p];
       const double ref = linY(full.rgba[p]);
       if (ref <= 0.0) ++black_reference;
-      else if (linY(r.rgba[p]) < 0.1 * ref) ++dark_n;
+      else if (linY(r.rgba[p]) < 0.1 * ref) {
+        ++dark_n;
+        dark_low_ratio += r.ratio[p] < 0.1f;
+        dark_low_ill += r.illuminance[p] < 0.1f;
+      }
       const glm::dvec3 n(r.normal[p]);
       if (glm::dot(n, n) <= 0.0) continue;
       if (std::abs(glm::dot(glm::normalize(n), v)) < 0.3) continue;
@@ -119,6 +126,8 @@ nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Ca
   return {{"relief", relief_n ? grad_sum / relief_n : 0.0},
           {"relief_relative", relief_luma > 0.0 ? grad_sum / relief_luma : 0.0},
           {"dark_share", fg_n ? double(dark_n) / fg_n : 0.0},
+          {"dark_low_ratio", dark_n ? double(dark_low_ratio) / dark_n : 0.0},
+          {"dark_low_ill", dark_n ? double(dark_low_ill) / dark_n : 0.0},
           {"mean_luma8", fg_n ? luma_sum / fg_n : 0.0},
           {"foreground_pixels", fg_n},
           {"relief_pixels", relief_n},
@@ -311,6 +320,7 @@ int run(int argc, char** argv) {
   std::string accurate_cache;
   int phases = 1;             // both sides plan the key on the mean objective over phases^2 sub-pixel offsets
   int accurate_coarse_n = 0;  // 0: the accurate side searches every node
+  std::string fill_scope = "view";  // Eq. 13's sum (accessory_lights.h), both sides
   const std::map<std::string, CasterSearch> caster_names = {{"volume", CasterSearch::VolumeMarch},
                                                             {"depth", CasterSearch::DepthBuffer}};
   const std::map<std::string, ShadowAmount> amount_names = {{"none", ShadowAmount::None},
@@ -349,6 +359,9 @@ int run(int argc, char** argv) {
   double check_separation_deg = 0.0;
   app.add_option("--check-separation", check_separation_deg,
                  "simplified side: the checked maxima at least this far apart, deg (KeySearchSettings::check_separation)");
+  app.add_option("--fill-scope", fill_scope,
+                 "both sides: P_fill (Eq. 13) over every visible sample (view) or over Eq. 12's scope (shadowed)")
+      ->check(CLI::IsMember({"view", "shadowed"}));
   app.add_option("--accurate-coarse-n", accurate_coarse_n,
                  "the accurate side's key search coarse-to-fine from pi/2^n, as keylight plan --accurate (0: every node)")
       ->check(CLI::Range(0, 8));
@@ -431,6 +444,7 @@ int run(int argc, char** argv) {
     simp_model.extinction = &simp_extinction;
     AccessoryOptions accessory_options;
     accessory_options.local = options.local;
+    accessory_options.fill_perceptibility_scope = fillPerceptibilityScopeFromName(fill_scope);
     const auto t2 = Clock::now();
     std::fprintf(stderr, "%s: prepared in %.1f s, view context %.1f s, %zu samples\n", name.c_str(), seconds(t0, t1),
                  seconds(t1, t2), view.samples.samples.size());
@@ -479,7 +493,22 @@ int run(int argc, char** argv) {
                                                                 (phases > 1 ? "_phases" + std::to_string(phases) : "") +
                                                                 (accurate_coarse_n > 0 ? "_c" + std::to_string(accurate_coarse_n) : "") +
                                                                 ".json");
-    const bool cached = !acc_file.empty() && readAccurateCache(acc_file, acc_tag, keyLightGrid(accurate_key_n), &acc);
+    // Another fill reading changes only the accessories: the key comes from the default
+    // reading's cache when it is there, and the accessories are planned again.
+    const bool fill_default = fill_scope == "view";
+    const std::string fill_suffix = fill_default ? "" : "_fill" + fill_scope;
+    const fs::path acc_fill_file =
+        acc_file.empty() || fill_default ? acc_file : fs::path(acc_file.string().substr(0, acc_file.string().size() - 5) + fill_suffix + ".json");
+    const std::string acc_fill_tag = acc_tag + (fill_default ? "" : " fill " + fill_scope);
+    bool cached = !acc_fill_file.empty() && readAccurateCache(acc_fill_file, acc_fill_tag, keyLightGrid(accurate_key_n), &acc);
+    if (!cached && !fill_default && !acc_file.empty() &&
+        readAccurateCache(acc_file, acc_tag, keyLightGrid(accurate_key_n), &acc)) {
+      const IlluminanceSource source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
+      acc.accessories = planAccessoryLights(view, acc.key, source(acc.key.direction), source,
+                                            accessoryLightGrid(accurate_accessory_n), accessory_options);
+      writeAccurateCache(acc_fill_file, acc_fill_tag, acc);
+      cached = true;
+    }
     if (cached) {
       finishRig(acc);
       std::fprintf(stderr, "%s: accurate side from %s\n", name.c_str(), acc_file.string().c_str());
@@ -503,7 +532,7 @@ int run(int argc, char** argv) {
       acc.accessories = planAccessoryLights(view, acc.key, key_ill, source, accessoryLightGrid(accurate_accessory_n),
                                             accessory_options);
       finishRig(acc);
-      if (!acc_file.empty()) writeAccurateCache(acc_file, acc_tag, acc);
+      if (!acc_fill_file.empty()) writeAccurateCache(acc_fill_file, acc_fill_tag, acc);
     }
     std::fprintf(stderr, "%s: accurate plan %.1f s (key %.1f s at %.1f, %.1f; fill %.1f s, detail %.1f s)\n", name.c_str(),
                  acc.total(), acc.key_s, acc.key.direction.lon * kDeg, acc.key.direction.lat * kDeg,
@@ -600,7 +629,7 @@ int run(int argc, char** argv) {
                       {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout},
                       {"basis_aperture_deg", basis_aperture_deg}, {"accurate_check", accurate_check},
                       {"accurate_climb", accurate_climb}, {"phases", phases},
-                      {"accurate_coarse_n", accurate_coarse_n},
+                      {"accurate_coarse_n", accurate_coarse_n}, {"fill_scope", fill_scope},
                       {"check_separation_deg", check_separation_deg}}},
         {"samples", view.samples.samples.size()},
         {"foreground_pixels", std::count_if(view.surface_sample.begin(), view.surface_sample.end(),

@@ -3,6 +3,7 @@
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/objectives.h>
+#include <keylight/planner/perception.h>
 #include <keylight/render/classified_volume.h>
 
 #include <gtest/gtest.h>
@@ -93,6 +94,45 @@ TEST(AccessoryLights, AddedLightsImproveTheirObjectiveAndKeepTheirRoles) {
   }
 }
 
+TEST(AccessoryLights, FillPerceptibilityAveragesOverTheChosenScope) {
+  // Eq. 13 with the key alone: the visibility-weighted mean of Ill8 / dIll(Ill8) (Eq. 2
+  // with Ill for L) over every visible sample (View, the paper's sum) or over Eq. 12's
+  // scope, Ill_key < shadow_threshold (Shadowed). Computed here from perception.h; the
+  // planner tabulates x / dL(x), to 4e-4 relative at worst (just above the 8-bit floor).
+  const Scene scene;
+  const std::vector<float> key_ill = scene.keyIll();
+  double num_view = 0.0, den_view = 0.0, num_scope = 0.0, den_scope = 0.0;
+  int in_scope = 0, outside = 0;
+  for (std::size_t k = 0; k < scene.view.samples.samples.size(); ++k) {
+    const double vis = scene.view.samples.samples[k].visibility;
+    if (vis < 1e-4) continue;
+    const double x8 = perceivedLuminance8(key_ill[k]);
+    const double p = vis * x8 / justNoticeableDifference(x8);
+    num_view += p, den_view += vis;
+    if (key_ill[k] < 0.2f) num_scope += p, den_scope += vis, ++in_scope;
+    else ++outside;
+  }
+  ASSERT_GT(in_scope, 20) << "the sphere must cast a shadow on the plane";
+  ASSERT_GT(outside, 20);
+  for (FillPerceptibilityScope scope : {FillPerceptibilityScope::View, FillPerceptibilityScope::Shadowed}) {
+    AccessoryOptions options;
+    options.fill_perceptibility_scope = scope;
+    options.max_fill_lights = 0;
+    options.max_detail_lights = 0;
+    const AccessoryResult r =
+        planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), accessoryLightGrid(2), options);
+    const double expected =
+        scope == FillPerceptibilityScope::View ? num_view / den_view : num_scope / den_scope;
+    EXPECT_NEAR(r.fill_without.perceptibility, expected, 4e-4 * expected) << fillPerceptibilityScopeName(scope);
+    EXPECT_EQ(r.fill_without.strength, 1.0);  // Ill_after = Ill_key: a perfect correlation
+  }
+  // The scope holds the darkest samples, so its mean perceptibility is the lower one.
+  EXPECT_LT(num_scope / den_scope, 0.5 * num_view / den_view);
+  EXPECT_EQ(fillPerceptibilityScopeFromName(fillPerceptibilityScopeName(FillPerceptibilityScope::Shadowed)),
+            FillPerceptibilityScope::Shadowed);
+  EXPECT_THROW(fillPerceptibilityScopeFromName("pixels"), std::invalid_argument);
+}
+
 TEST(AccessoryLights, AFillNoDarkerThanTheKeyNeverLowersPerceptibility) {
   // P_fill is measured on the normalised Ill_after = (Ill_key + I Ill_f) / (1 + I); a fill
   // whose Ill is at least the key's at every sample raises Ill_after everywhere, so P_fill
@@ -168,8 +208,11 @@ TEST(AccessoryLights, FastSearchEqualsTheReferenceEvaluation) {
   loose.shadow_threshold = 0.9;
   AccessoryOptions five;
   five.fill_intensities = five.detail_intensities = {0.1, 0.2, 0.3, 0.4, 0.5};
+  AccessoryOptions shadowed = loose;  // P_fill over Eq. 12's scope: the lane loop's other index set
+  shadowed.shadow_threshold = 0.5;
+  shadowed.fill_perceptibility_scope = FillPerceptibilityScope::Shadowed;
   std::size_t placed = 0;
-  for (AccessoryOptions options : {AccessoryOptions{}, five, loose}) {
+  for (AccessoryOptions options : {AccessoryOptions{}, five, loose, shadowed}) {
     for (bool accurate : {false, true}) {
       AccessoryOptions reference_options = options;
       reference_options.reference_evaluation = true;

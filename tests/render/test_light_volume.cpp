@@ -205,6 +205,41 @@ TEST(LightVolume, TheSweptLookupEqualsTheStoredVolumesBitForBit) {
     }
 }
 
+// The swept lookup stops at the last slab holding a sample: samples only in the half of
+// the box that faces the light (as a planner view's surfaces do) read the same values as
+// the stored volume, down to the stopping slab's upper slice.
+TEST(LightVolume, TheSweptLookupThatStopsEarlyEqualsTheStoredVolume) {
+  const Volume v = test::makeVolume({33, 29, 37}, glm::dvec3(1.0), [](const glm::dvec3& p) {
+    return glm::length(p - glm::dvec3(16.0, 14.0, 18.0)) < 8.0 ? 1.0f : 0.05f;
+  });
+  const ClassifiedVolume cv = classifyVolume(v, test::stepTransferFunction(0.3));
+  const ExtinctionGrid grid = buildExtinctionGrid(cv, 64);
+  for (const glm::dvec3& l : {glm::dvec3(0.2, -0.1, 1.0), glm::dvec3(-0.3, 0.2, -1.0), glm::dvec3(1.0, 0.4, 0.3)}) {
+    const LightVolume lv = buildLightVolume(grid, l, kPi / 3);
+    const glm::dvec3 centre = 0.5 * (v.boundsMin() + v.boundsMax());
+    // Samples on planes facing the light, from well inside the lit half to the centre;
+    // the last plane lies on the centre so that the stopping slab is mid-grid.
+    std::vector<ViewSample> samples;
+    const glm::dvec3 n = glm::normalize(l);
+    const glm::dvec3 u = glm::normalize(glm::cross(n, std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0)));
+    const glm::dvec3 w = glm::cross(n, u);
+    for (double depth : {9.0, 5.5, 2.25, 0.0})
+      for (int i = -12; i <= 12; ++i)
+        for (int j = -12; j <= 12; ++j) {
+          ViewSample s{};
+          s.position = glm::vec3(centre + depth * n + 0.9 * i * u + 0.9 * j * w);
+          samples.push_back(s);
+        }
+    const std::vector<float> swept = sweepShadingIlluminance(grid, l, kPi / 3, 2.0, samples);
+    int shadowed = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      ASSERT_EQ(swept[i], lv.shadingIlluminanceAt(glm::dvec3(samples[i].position), 2.0)) << "sample " << i;
+      shadowed += swept[i] < 0.5f;
+    }
+    EXPECT_GT(shadowed, 50) << "the samples nearest the centre lie in the sphere's shadow";
+  }
+}
+
 TEST(LightVolume, RejectsBadArguments) {
   const Volume v = test::makeVolume({8, 8, 8}, glm::dvec3(1.0), [](const glm::dvec3&) { return 1.0f; });
   const ClassifiedVolume cv = classifyVolume(v, test::stepTransferFunction(0.1));

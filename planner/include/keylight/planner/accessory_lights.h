@@ -9,9 +9,21 @@
 #include <keylight/render/lights.h>
 
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace keylight {
+
+// Which samples Eq. 13's perceptibility P_fill averages over. The paper's sum runs over
+// every visible sample (View). Since the renderer normalises by the total intensity, a
+// fill lifts the shadowed samples and lowers the lit ones where its Ill is below the
+// key's, and over the whole view the two nearly cancel, so the literal reading seldom
+// adds a fill (docs/accuracy.md, "The fill stage"). Shadowed averages over Eq. 12's scope
+// (Ill_key below shadow_threshold): the samples whose perceptibility a fill is there to
+// restore (section 4.2: "the fill light softens and fills the shadows").
+enum class FillPerceptibilityScope { View, Shadowed };
+const char* fillPerceptibilityScopeName(FillPerceptibilityScope scope);  // "view", "shadowed"
+FillPerceptibilityScope fillPerceptibilityScopeFromName(const std::string& name);  // throws std::invalid_argument
 
 struct AccessoryOptions {
   // Intensities tried for each accessory light, relative to the key light (intensity 1).
@@ -26,6 +38,7 @@ struct AccessoryOptions {
   int max_detail_lights = 3;
   double shadow_threshold = 0.2;  // S_fill over samples with Ill_key below this (Eq. 12)
   double ratio_threshold = 0.2;   // S_detail over samples with ratio_key below this (Eq. 15)
+  FillPerceptibilityScope fill_perceptibility_scope = FillPerceptibilityScope::View;  // Eq. 13's sum
   LocalShapeReading local;        // readings for w_detail (as Eq. 6)
   // Search with the straightforward evaluation of each candidate that the planner used
   // before the speed-ups of issue 3, kept as the reference that tests and
