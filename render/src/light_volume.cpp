@@ -422,10 +422,11 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
       }
     });
   };
-  // The sweep stops at the last slab that holds a sample (in travel order): on the
-  // planner's views, whose samples are the surfaces facing a light from the viewer's
-  // side, that is often well before the far face. Slab k0 is read at slice k0 + 1
-  // (travelling up) or k0 (travelling down).
+  // The sweep stops at the last slab that holds a sample (in travel order). A planner
+  // view's samples are the surfaces facing the viewer: for a light near the view axis
+  // the far part of the box holds none; for oblique lights they span most of the sweep
+  // axis, and the stop saves little (docs/benchmarks.md). Slab k0 is read at slice
+  // k0 + 1 (travelling up) or k0 (travelling down).
   int steps = 0;
   for (int k0 = 0; k0 < na - 1; ++k0)
     if (begin[k0 + 1] > begin[k0]) steps = std::max(steps, w.step > 0 ? k0 + 1 : w.first - k0);
