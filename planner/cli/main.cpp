@@ -164,6 +164,9 @@ struct PlanOptions {
   // KeySearchSettings::check_separation; < 0: kPhaseCheckSeparationDeg with --phases > 1,
   // else 0 (docs/accuracy.md "Planning on the mean over sub-pixel phases").
   double check_separation_deg = -1.0;
+  // KeySearchSettings::check_correction_rounds; < 0: checkCorrectionRoundsFor the search
+  // (4 when it evaluates every node, 0 coarse-to-fine), 0 with --phases > 1 (not measured).
+  int check_rounds = -1;
   // Basis light-volume resolution of the simplified planner (0: from the scene,
   // plannerLightVolumeResolution); the accurate planner and the check use the scene's own.
   int light_volume = 0;
@@ -266,6 +269,9 @@ int runPlan(const PlanOptions& opt) {
                                 : opt.phases > 1                 ? kPhaseCheckSeparationDeg
                                                                  : 0.0;
   search.check_separation = separation_deg * std::numbers::pi / 180.0;
+  search.check_correction_rounds = opt.check_rounds >= 0 ? opt.check_rounds
+                                   : opt.phases > 1      ? 0
+                                                         : checkCorrectionRoundsFor(search.coarse_n);
   LightingModel check_model = model;
   if (check_on_scene_grid) {
     check_model.extinction = &scene_extinction;
@@ -386,6 +392,11 @@ int main(int argc, char** argv) {
                        "simplified planner: the maxima it checks at least this far apart, deg (default 11.25 with "
                        "--phases above 1, else 0: its best ones wherever they lie; docs/accuracy.md)")
       ->check(CLI::Range(0.0, 90.0));
+  plan_cmd->add_option("--check-rounds", plan.check_rounds,
+                       "simplified planner: corrected rounds after the check, 3 more maxima each, ranked with the "
+                       "simplified landscape's lean fitted on the checked ones (default 4 when every key node is "
+                       "evaluated: --coarse-n 0, --landscape, --slice; else 0; docs/accuracy.md)")
+      ->check(CLI::Range(0, 16));
   plan_cmd->add_flag("--accurate-climb,!--no-accurate-climb", plan.accurate_climb,
                      "after the check, climb the accurate objective on the key grid (default on)");
   plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));

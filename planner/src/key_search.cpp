@@ -297,11 +297,61 @@ void coarseToFine(NodeEvaluator& eval, KeySlice& slice, const KeySearchSettings&
   fillFromCoarse(slice, coarse, fine_of_coarse);
 }
 
+}  // namespace
+
+std::optional<std::array<double, 4>> fitCheckCorrection(const SphericalGrid& g, const std::vector<float>& simplified,
+                                                        std::span<const std::pair<int, double>> accurate) {
+  double ata[4][4] = {}, atb[4] = {};
+  int count = 0;
+  for (const auto& [node, value] : accurate) {
+    if (node < 0 || node >= g.size() || static_cast<std::size_t>(node) >= simplified.size()) continue;
+    const double s = simplified[node];
+    if (std::isnan(s) || !(s > 0.0) || !(value > 0.0)) continue;
+    const glm::dvec3 e = g.eyeVector(node);
+    const double row[4] = {1.0, e.x, e.y, e.z};
+    const double y = std::log(value / s);
+    for (int a = 0; a < 4; ++a) {
+      atb[a] += row[a] * y;
+      for (int b = 0; b < 4; ++b) ata[a][b] += row[a] * row[b];
+    }
+    ++count;
+  }
+  if (count < 4) return std::nullopt;
+  constexpr double kRidge = 1e-3;
+  for (int a = 1; a < 4; ++a) ata[a][a] += kRidge;
+  // Gaussian elimination with partial pivoting (the system is 4 x 4 and, with the
+  // ridge, positive definite).
+  for (int col = 0; col < 4; ++col) {
+    int pivot = col;
+    for (int r = col + 1; r < 4; ++r)
+      if (std::abs(ata[r][col]) > std::abs(ata[pivot][col])) pivot = r;
+    if (!(std::abs(ata[pivot][col]) > 1e-12)) return std::nullopt;
+    std::swap(ata[col], ata[pivot]);
+    std::swap(atb[col], atb[pivot]);
+    for (int r = col + 1; r < 4; ++r) {
+      const double f = ata[r][col] / ata[col][col];
+      for (int c = col; c < 4; ++c) ata[r][c] -= f * ata[col][c];
+      atb[r] -= f * atb[col];
+    }
+  }
+  std::array<double, 4> x{};
+  for (int r = 3; r >= 0; --r) {
+    double v = atb[r];
+    for (int c = r + 1; c < 4; ++c) v -= ata[r][c] * x[c];
+    x[r] = v / ata[r][r];
+  }
+  for (const double v : x)
+    if (!std::isfinite(v)) return std::nullopt;
+  return x;
+}
+
+namespace {
+
 // The accurate check of the simplified optimum (KeySearchSettings::accurate_check): the
 // best simplified local maxima re-ranked by the accurate objective, then optionally an
-// accurate steepest ascent. Each accurate evaluation is independent and the order of the
-// candidates is fixed (best first, index on ties), so the outcome does not depend on the
-// thread count.
+// accurate steepest ascent, then the corrected rounds. Each accurate evaluation is
+// independent and the order of the candidates is fixed (best first, index on ties), so
+// the outcome does not depend on the thread count.
 // `exact`: the slice's evaluated values, NaN elsewhere.
 void checkAccurately(const AccurateOverViews& accurate, const LightingModel& model, const KeyObjectiveOptions& options,
                      const KeySearchSettings& s, const std::vector<float>& exact, KeySlice& slice) {
@@ -340,28 +390,66 @@ void checkAccurately(const AccurateOverViews& accurate, const LightingModel& mod
     const double va = done.at(a).key, vb = done.at(b).key;
     return va > vb || (va == vb && a < b);
   };
+  // Steepest ascent of the accurate objective on the grid from `from` (accurate_climb).
+  auto climb = [&](int best) {
+    for (int step = 0; s.accurate_climb && step < s.max_climb_steps; ++step) {
+      const int j = g.latIndex(best);
+      std::vector<int> neighbours = gridNeighbours(g, g.lonIndex(best), j);
+      // At the pole every node of the first ring is a neighbour, one grid step away; eight
+      // of them at most, evenly spread in longitude (and the ring's last node on a grid that
+      // does not wrap), since adjacent ones lie only step x sin(step) apart and all of them
+      // would cost a light volume each (129 at n = 7).
+      if (j == 0 && g.lat_min == 0.0 && g.lat_count > 1) {
+        const int stride = std::max(1, g.lon_count / 8);
+        for (int u = 0; u < g.lon_count; u += stride) neighbours.push_back(g.index(u, 1));
+        if (!g.lon_wraps) neighbours.push_back(g.index(g.lon_count - 1, 1));
+      }
+      evaluate(neighbours);
+      int next = best;
+      for (const int nb : neighbours)
+        if (better(canonical(nb), next)) next = canonical(nb);
+      if (next == best) break;
+      best = next;
+    }
+    return best;
+  };
   evaluate(candidates);
   int best = canonical(candidates.front());
   for (const int c : candidates)
     if (better(canonical(c), best)) best = canonical(c);
-  for (int step = 0; s.accurate_climb && step < s.max_climb_steps; ++step) {
-    const int j = g.latIndex(best);
-    std::vector<int> neighbours = gridNeighbours(g, g.lonIndex(best), j);
-    // At the pole every node of the first ring is a neighbour, one grid step away; eight
-    // of them at most, evenly spread in longitude (and the ring's last node on a grid that
-    // does not wrap), since adjacent ones lie only step x sin(step) apart and all of them
-    // would cost a light volume each (129 at n = 7).
-    if (j == 0 && g.lat_min == 0.0 && g.lat_count > 1) {
-      const int stride = std::max(1, g.lon_count / 8);
-      for (int u = 0; u < g.lon_count; u += stride) neighbours.push_back(g.index(u, 1));
-      if (!g.lon_wraps) neighbours.push_back(g.index(g.lon_count - 1, 1));
+  best = climb(best);
+  // The corrected rounds (KeySearchSettings::check_correction_rounds). The simplified
+  // landscape's error is smooth over the sphere (it comes from interpolating the basis),
+  // so the accurate values already known say how it leans: fit log(accurate /
+  // simplified) as c0 + c . l (fitCheckCorrection), rank the simplified maxima by the
+  // corrected values, and evaluate the best ones not yet checked. `best` stays the best
+  // of all nodes checked, so a round can only raise its accurate value.
+  for (int round = 0; round < s.check_correction_rounds; ++round) {
+    std::vector<std::pair<int, double>> known;  // node order: the same sums for any thread count
+    for (const auto& [node, terms] : done) known.emplace_back(node, terms.key);
+    const std::optional<std::array<double, 4>> fit = fitCheckCorrection(g, exact, known);
+    if (!fit) break;
+    // Over the evaluated nodes only: after the coarse-to-fine search that leaves the
+    // basins it did not refine at their coarse nodes, which is why keylight plan runs the
+    // rounds only on the whole slice (kDefaultCheckCorrectionRounds).
+    std::vector<float> corrected(exact.size(), std::numeric_limits<float>::quiet_NaN());
+    for (int i = 0; i < g.size(); ++i) {
+      if (std::isnan(exact[i])) continue;
+      const glm::dvec3 e = g.eyeVector(i);
+      corrected[i] = static_cast<float>(exact[i] * std::exp((*fit)[0] + (*fit)[1] * e.x + (*fit)[2] * e.y + (*fit)[3] * e.z));
     }
-    evaluate(neighbours);
-    int next = best;
-    for (const int nb : neighbours)
-      if (better(canonical(nb), next)) next = canonical(nb);
-    if (next == best) break;
-    best = next;
+    std::vector<int> fresh;
+    for (const int m : localMaximaBestFirst(g, corrected)) {
+      if (static_cast<int>(fresh.size()) >= s.check_correction_candidates) break;
+      const int c = canonical(m);
+      if (done.count(c) == 0 && std::find(fresh.begin(), fresh.end(), c) == fresh.end()) fresh.push_back(c);
+    }
+    if (fresh.empty()) break;
+    evaluate(fresh);
+    int round_best = fresh.front();
+    for (const int c : fresh)
+      if (better(c, round_best)) round_best = c;
+    if (better(round_best, best)) best = climb(round_best);
   }
   slice.best = best;
 }

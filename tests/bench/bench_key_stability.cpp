@@ -394,6 +394,7 @@ int main(int argc, char** argv) {
       KeySearchSettings search = KeySearchSettings::coarseToFine(kDefaultCoarseN);
       search.accurate_check = kDefaultAccurateCheck;
       search.accurate_climb = kDefaultAccurateClimb;
+      search.check_correction_rounds = checkCorrectionRoundsFor(search.coarse_n);
       search.accurate_check_model = &scene_model;
       const BasisIlluminance basis = basisIlluminance(view, basis_model);
       const KeySlice simplified = searchKeyLight(view, basis_model, grid, options, SearchMode::Simplified, search, {}, &basis);

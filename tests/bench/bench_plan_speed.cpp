@@ -98,6 +98,8 @@ int main(int argc, char** argv) {
   bool check = false, accurate = false;
   int accurate_check = kDefaultAccurateCheck;  // as keylight plan
   bool accurate_climb = kDefaultAccurateClimb;
+  int check_rounds = -1;  // -1: as keylight plan, checkCorrectionRoundsFor the search
+  app.add_option("--check-rounds", check_rounds, "simplified: corrected rounds after the check (keylight plan --check-rounds)");
   app.add_option("--accurate-check", accurate_check,
                  "simplified: re-rank the best K key maxima by the accurate objective (0: off), as keylight plan")
       ->check(CLI::Range(0, 64));
@@ -132,6 +134,7 @@ int main(int argc, char** argv) {
     const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
     std::vector<double> view_s, basis_s, key_s, check_s, fill_s, detail_s, render_s, total_s;
     std::vector<int> checked;
+    int rounds_used = 0;
     std::vector<Light> rig;
     nlohmann::json check_result;
     for (int r = 0; r < repeats; ++r) {
@@ -151,6 +154,8 @@ int main(int argc, char** argv) {
       const int c = coarse_n >= 0 ? coarse_n : accurate ? kDefaultAccurateCoarseN : kDefaultCoarseN;
       if (c > 0 && c < key_n) search = KeySearchSettings::coarseToFine(c);
       search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
+      search.check_correction_rounds = check_rounds >= 0 ? check_rounds : checkCorrectionRoundsFor(search.coarse_n);
+      rounds_used = search.check_correction_rounds;
       search.check_separation = check_separation_deg * std::numbers::pi / 180.0;
       // As keylight plan: the check on the scene's (the renderer's) light volumes.
       const LightingModel check_model{&grid, std::numbers::pi / 3, 2.0};
@@ -186,7 +191,7 @@ int main(int argc, char** argv) {
         {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
         {"view_size", view_size}, {"phases", phases}, {"check_separation_deg", check_separation_deg}, {"light_volume", planner_resolution},
         {"check_light_volume", check_at_planner_resolution ? planner_resolution : 128}, {"accurate_check", accurate ? 0 : accurate_check},
-        {"accurate_climb", !accurate && accurate_climb}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
+        {"accurate_climb", !accurate && accurate_climb}, {"check_rounds", accurate ? 0 : rounds_used}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
         {"key_s", median(key_s)}, {"key_check_s", median(check_s)}, {"accurate_checked", checked.empty() ? 0 : checked.front()},
         {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},
         {"render_512_s", median(render_s)}, {"lights", rig.size()},

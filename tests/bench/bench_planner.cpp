@@ -317,6 +317,7 @@ int run(int argc, char** argv) {
   bool check_at_planner_resolution = false;  // the accurate check on the simplified side's light volumes
   int accurate_check = kDefaultAccurateCheck;  // as `keylight plan`
   bool accurate_climb = kDefaultAccurateClimb;
+  int check_rounds = kDefaultCheckCorrectionRounds;  // as keylight plan on the whole slice (this side searches every node)
   std::string accurate_cache;
   int phases = 1;             // both sides plan the key on the mean objective over phases^2 sub-pixel offsets
   int accurate_coarse_n = 0;  // 0: the accurate side searches every node
@@ -340,6 +341,9 @@ int run(int argc, char** argv) {
   app.add_option("--accurate-check", accurate_check,
                  "simplified side: re-rank its best K maxima by the accurate objective (key_search.h; 0: off)")
       ->check(CLI::Range(0, 64));
+  app.add_option("--check-rounds", check_rounds,
+                 "simplified side: corrected rounds after the check (key_search.h; keylight plan --check-rounds)")
+      ->check(CLI::Range(0, 16));
   app.add_flag("--accurate-climb,!--no-accurate-climb", accurate_climb,
                "simplified side: then climb the accurate objective (key_search.h; default on)");
   app.add_option("--view", view_size, "planner view size (pixels, square)");
@@ -466,6 +470,7 @@ int run(int argc, char** argv) {
       simp.basis_s = seconds(a, b);
       KeySearchSettings search;
       search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
+      search.check_correction_rounds = check_rounds;
       search.check_separation = check_separation_deg * std::numbers::pi / 180.0;
       if (!check_at_planner_resolution) search.accurate_check_model = &model;  // as keylight plan
       simp.slice = searchKeyLight(views, simp_model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, bases);
@@ -628,7 +633,7 @@ int run(int argc, char** argv) {
                       {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
                       {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout},
                       {"basis_aperture_deg", basis_aperture_deg}, {"accurate_check", accurate_check},
-                      {"accurate_climb", accurate_climb}, {"phases", phases},
+                      {"accurate_climb", accurate_climb}, {"check_rounds", check_rounds}, {"phases", phases},
                       {"accurate_coarse_n", accurate_coarse_n}, {"fill_scope", fill_scope},
                       {"check_separation_deg", check_separation_deg}}},
         {"samples", view.samples.samples.size()},

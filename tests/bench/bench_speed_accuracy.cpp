@@ -98,6 +98,7 @@ struct Setting {
   // accurate_climb), as `keylight plan` runs it.
   int accurate_check = kDefaultAccurateCheck;
   bool accurate_climb = kDefaultAccurateClimb;
+  int check_rounds = checkCorrectionRoundsFor(kDefaultCoarseN);  // corrected rounds after the check, as keylight plan
   // The check on the planner's own light volumes (round 5's default) instead of the
   // renderer's 128 (`keylight plan`'s since round 6).
   bool check_at_planner_resolution = false;
@@ -145,6 +146,11 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
   for (int k : {0, 3, 12})
     if (k != base.accurate_check) add("accurate_check", k, [&](Setting& s) { s.accurate_check = k; });
   for (int k : {3, 6}) add("accurate_check_no_climb", k, [&](Setting& s) { s.accurate_check = k, s.accurate_climb = false; });
+  // The corrected rounds after the check (KeySearchSettings::check_correction_rounds).
+  for (int k : {0, 4})
+    if (k != base.check_rounds) add("check_rounds", k, [&](Setting& s) { s.check_rounds = k; });
+  add("exhaustive_check_rounds", kDefaultCheckCorrectionRounds,
+      [&](Setting& s) { s.coarse_n = 0, s.check_rounds = kDefaultCheckCorrectionRounds; });
   // 0: the check on the planner's light volumes (the value is a label).
   add("check_light_volume", 0, [&](Setting& s) { s.check_at_planner_resolution = true; });
   return out;
@@ -211,6 +217,7 @@ Plan planOnce(BenchScene& scene, const Setting& s) {
   ks.simplified.normal_table_size = s.normal_table;
   ks.coarse_n = s.coarse_n;
   ks.accurate_check = s.accurate_check, ks.accurate_climb = s.accurate_climb;
+  ks.check_correction_rounds = s.check_rounds;
   const LightingModel check_model{&scene.grid(kRenderLightVolume), std::numbers::pi / 3.0, 2.0};
   if (!s.check_at_planner_resolution) ks.accurate_check_model = &check_model;
   t = Clock::now();

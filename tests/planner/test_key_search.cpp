@@ -15,8 +15,13 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <optional>
+#include <utility>
+#include <vector>
 #include <stdexcept>
 
 #include "analytic_scenes.h"
@@ -173,6 +178,56 @@ TEST(KeySearch, TheCheckedMaximaKeepTheirSeparation) {
   for (const auto& [node, terms] : apart.accurate_checked) has_best = has_best || node == plain.best;
   EXPECT_TRUE(has_best);
   EXPECT_EQ(apart.value, plain.value);
+}
+
+// fitCheckCorrection recovers a lean it is given exactly: accurate = simplified x
+// exp(c0 + c . l) at scattered nodes gives back c0 and c, up to the ridge's pull on c.
+TEST(KeySearch, TheCheckCorrectionRecoversAnExactLean) {
+  const SphericalGrid g = keyLightGrid(5);
+  std::vector<float> simplified(g.size(), std::numeric_limits<float>::quiet_NaN());
+  const std::array<double, 4> lean = {0.05, -0.2, 0.15, 0.1};
+  std::vector<std::pair<int, double>> accurate;
+  for (int i = 3; i < g.size(); i += 17) {
+    simplified[i] = static_cast<float>(2.0 + std::sin(0.37 * i));
+    const glm::dvec3 e = g.eyeVector(i);
+    accurate.emplace_back(i, simplified[i] * std::exp(lean[0] + lean[1] * e.x + lean[2] * e.y + lean[3] * e.z));
+  }
+  ASSERT_GE(accurate.size(), 10u);
+  const std::optional<std::array<double, 4>> fit = fitCheckCorrection(g, simplified, accurate);
+  ASSERT_TRUE(fit.has_value());
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR((*fit)[k], lean[k], 0.02) << k;
+  // Too few nodes with values both ways: nothing (a NaN, a zero and a negative one do not count).
+  std::vector<std::pair<int, double>> few(accurate.begin(), accurate.begin() + 3);
+  few.emplace_back(1, 1.0);                  // simplified NaN there
+  few.emplace_back(accurate[3].first, 0.0);  // accurate 0
+  EXPECT_FALSE(fitCheckCorrection(g, simplified, few).has_value());
+}
+
+// The corrected rounds only add candidates: the checked nodes of the plain check are all
+// checked again, the choice is never below it by the accurate objective, rounds = 0 is
+// the plain check, and the outcome does not depend on the thread count.
+TEST(KeySearch, TheCorrectedRoundsNeverLowerTheCheckedChoice) {
+  const KeySlice accurate = scene().search(4, KeySearchSettings{}, SearchMode::Accurate);
+  KeySearchSettings s;
+  s.accurate_check = 3, s.accurate_climb = true;
+  const KeySlice plain = scene().search(4, s);
+  s.check_correction_rounds = 0;
+  test::expectSameAccurateCheck(scene().search(4, s), plain);
+  s.check_correction_rounds = 4;
+  const KeySlice rounds = scene().search(4, s);
+  EXPECT_EQ(rounds.value, plain.value);
+  ASSERT_GT(rounds.accurate_checked.size(), plain.accurate_checked.size()) << "the rounds must evaluate new maxima";
+  for (std::size_t k = 0; k < plain.accurate_checked.size(); ++k)
+    EXPECT_EQ(rounds.accurate_checked[k].first, plain.accurate_checked[k].first);  // the plain check comes first
+  EXPECT_GE(accurate.value[rounds.best], accurate.value[plain.best]);
+  for (const auto& [node, terms] : rounds.accurate_checked) EXPECT_LE(terms.key, accurate.value[rounds.best] + 1e-6);
+  KeySlice one;
+  tbb::task_arena arena(1);
+  arena.execute([&] { one = scene().search(4, s); });
+  test::expectSameAccurateCheck(one, rounds);
+  // keylight plan runs them on the whole slice only (key_search.h).
+  EXPECT_EQ(checkCorrectionRoundsFor(0), kDefaultCheckCorrectionRounds);
+  EXPECT_EQ(checkCorrectionRoundsFor(kDefaultCoarseN), 0);
 }
 
 // keylight plan searches on coarser light volumes than it checks on: the check's terms

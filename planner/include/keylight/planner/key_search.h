@@ -8,9 +8,12 @@
 #include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/spherical_grid.h>
 
+#include <array>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace keylight {
@@ -81,6 +84,17 @@ struct KeySearchSettings {
   int accurate_check = 0;
   bool accurate_climb = false;
   int max_climb_steps = 16;
+  // Then `check_correction_rounds` corrected rounds: fit log(accurate / simplified) over
+  // the nodes checked so far as c0 + c . l (l the eye vector; the sphere's harmonics of
+  // degree 0 and 1), rank the simplified maxima by the corrected values, evaluate the
+  // `check_correction_candidates` best not yet checked, and climb from the best of them
+  // when it beats `best`. Why: on a plateau of near-ties the simplified landscape's lean
+  // (it lies 1.7-6.6 % below the accurate one over chest_ct_lidc's, more toward one side)
+  // can hide the accurate peak in a basin none of the best simplified maxima is in; the
+  // lean is smooth, and the checked nodes measure it. Every round only adds candidates,
+  // so `best` never gets worse by the accurate objective. 0: off.
+  int check_correction_rounds = 0;
+  int check_correction_candidates = 3;
   // The checked maxima lie at least this far apart (radians; greedy, best first: a
   // maximum within it of a better one is passed over). 0: the best ones whatever their
   // places; on the n = 7 grid the best six are then often bumps of one peak.
@@ -105,6 +119,14 @@ struct KeySearchSettings {
 // (section 5's search alone), as it leaves the coarse-to-fine search off.
 inline constexpr int kDefaultAccurateCheck = 6;
 inline constexpr bool kDefaultAccurateClimb = true;
+// `keylight plan`'s corrected rounds after the check (3 candidates each; docs/accuracy.md,
+// "The corrected rounds"), when the key search evaluates every node: on the eight shared
+// volumes they bring the last one, chest_ct_lidc, to the accurate planner's key. After the
+// coarse-to-fine search they found nothing new on any of the eight (the basins it did not
+// refine have only coarse nodes to rank) at 1.3-1.5x the plan time, so there the default
+// is 0 (checkCorrectionRoundsFor).
+inline constexpr int kDefaultCheckCorrectionRounds = 4;
+inline constexpr int checkCorrectionRoundsFor(int coarse_n) { return coarse_n > 0 ? 0 : kDefaultCheckCorrectionRounds; }
 
 // `keylight plan`'s coarse grids (docs/speed-accuracy.md "The shortcuts"): n = 5 for the
 // simplified search with the accurate check (the speed-accuracy front: 0.96x the time of
@@ -132,6 +154,15 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
                         const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
                         const ProgressCallback& progress = {}, const BasisIlluminance* basis = nullptr);
+
+// The lean of the simplified landscape that the check's corrected rounds use: the
+// least-squares fit of log(accurate / simplified) = c0 + c . l over the given nodes
+// (`accurate`: node, accurate C_key; `simplified`: C_key per node, NaN where not
+// evaluated; l the node's eye vector), with a ridge of 1e-3 on c, since the checked nodes
+// often lie in one region where c alone is poorly fixed. Returns {c0, c.x, c.y, c.z};
+// nothing when fewer than four nodes have positive values both ways.
+std::optional<std::array<double, 4>> fitCheckCorrection(const SphericalGrid& grid, const std::vector<float>& simplified,
+                                                        std::span<const std::pair<int, double>> accurate);
 
 // The accurate objective of a set of views at one world direction (one view: its
 // evaluateKeyLight): one light volume read at the stacked samples of all views (`stacked`:
