@@ -390,7 +390,8 @@ void checkAccurately(const AccurateOverViews& accurate, const LightingModel& mod
     const double va = done.at(a).key, vb = done.at(b).key;
     return va > vb || (va == vb && a < b);
   };
-  // Steepest ascent of the accurate objective on the grid from `from` (accurate_climb).
+  // Steepest ascent of the accurate objective on the grid from the node given, to where it
+  // ends (accurate_climb; with it off, the node itself).
   auto climb = [&](int best) {
     for (int step = 0; s.accurate_climb && step < s.max_climb_steps; ++step) {
       const int j = g.latIndex(best);
