@@ -503,20 +503,21 @@ int run(int argc, char** argv) {
     const bool fill_default = fill_scope == "view";
     const std::string fill_suffix = fill_default ? "" : "_fill" + fill_scope;
     const fs::path acc_fill_file =
-        acc_file.empty() || fill_default ? acc_file : fs::path(acc_file.string().substr(0, acc_file.string().size() - 5) + fill_suffix + ".json");
+        acc_file.empty() || fill_default ? acc_file : acc_file.parent_path() / (acc_file.stem().string() + fill_suffix + ".json");
+    // The accurate planner's Ill of a direction: a light volume, read at the view's samples.
+    const IlluminanceSource accurate_source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
     const std::string acc_fill_tag = acc_tag + (fill_default ? "" : " fill " + fill_scope);
     bool cached = !acc_fill_file.empty() && readAccurateCache(acc_fill_file, acc_fill_tag, keyLightGrid(accurate_key_n), &acc);
     if (!cached && !fill_default && !acc_file.empty() &&
         readAccurateCache(acc_file, acc_tag, keyLightGrid(accurate_key_n), &acc)) {
-      const IlluminanceSource source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
-      acc.accessories = planAccessoryLights(view, acc.key, source(acc.key.direction), source,
+      acc.accessories = planAccessoryLights(view, acc.key, accurate_source(acc.key.direction), accurate_source,
                                             accessoryLightGrid(accurate_accessory_n), accessory_options);
       writeAccurateCache(acc_fill_file, acc_fill_tag, acc);
       cached = true;
     }
     if (cached) {
       finishRig(acc);
-      std::fprintf(stderr, "%s: accurate side from %s\n", name.c_str(), acc_file.string().c_str());
+      std::fprintf(stderr, "%s: accurate side from %s\n", name.c_str(), acc_fill_file.string().c_str());
     } else {
       const auto a = Clock::now();
       std::atomic<long long> last{0};
@@ -532,10 +533,8 @@ int run(int argc, char** argv) {
       acc.slice = searchKeyLight(views, model, keyLightGrid(accurate_key_n), options, SearchMode::Accurate, acc_search, progress);
       acc.key_s = seconds(a, Clock::now());
       acc.key = Light{acc.slice.grid.node(acc.slice.best), 1.0, LightRole::Key};
-      const IlluminanceSource source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
-      const std::vector<float> key_ill = source(acc.key.direction);
-      acc.accessories = planAccessoryLights(view, acc.key, key_ill, source, accessoryLightGrid(accurate_accessory_n),
-                                            accessory_options);
+      acc.accessories = planAccessoryLights(view, acc.key, accurate_source(acc.key.direction), accurate_source,
+                                            accessoryLightGrid(accurate_accessory_n), accessory_options);
       finishRig(acc);
       if (!acc_fill_file.empty()) writeAccurateCache(acc_fill_file, acc_fill_tag, acc);
     }
