@@ -38,3 +38,7 @@ endforeach()
 # arrows and the intensities as text, which OpenImageIO cannot (no FreeType in Debian's build).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# libdeflate (Debian's libdeflate-dev) decompresses gzip NRRD and zlib MetaImage data
+# whole-buffer, several times faster than zlib's stream (docs/benchmarks.md); zlib stays
+# for writing and for diagnosing a broken stream.
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate)

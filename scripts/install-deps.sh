@@ -6,7 +6,7 @@
 set -euo pipefail
 pkgs=(cmake g++ make pkg-config
       libglm-dev libeigen3-dev libopenexr-dev libopenimageio-dev libtbb-dev
-      nlohmann-json3-dev libcli11-dev zlib1g-dev libgtest-dev
+      nlohmann-json3-dev libcli11-dev zlib1g-dev libdeflate-dev libgtest-dev
       # Debian's CMake configs of OpenImageIO and Imath name files from these two;
       # without them find_package fails ("references the file ... but this file does not exist").
       openimageio-tools python3-imath

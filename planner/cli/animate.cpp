@@ -164,7 +164,7 @@ int runAnimate(const AnimateOptions& opt) {
   if (!fs::is_directory(fs::absolute(out_dir).parent_path(), ec))
     throw std::runtime_error(out_dir.string() + ": cannot write: folder " + parent.string() + " does not exist");
 
-  const SceneData data = loadSceneData(opt.scene);
+  const SceneData data = loadSceneData(opt.scene, s.view_size, !opt.no_render);
   CameraPath camera_path = [&] {
     if (!opt.path.empty()) return loadCameraPath(opt.path);
     if (data.scene.camera_path) return *data.scene.camera_path;

@@ -9,6 +9,7 @@
 #include <keylight/render/overlay.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
+#include <keylight/render/memory_budget.h>
 #include <keylight/render/volume_io.h>
 
 #include <keylight/planner/accessory_lights.h>
@@ -99,6 +100,8 @@ int runRender(const RenderOptions& opt) {
   if (scene.lights.empty()) scene.lights = lightPreset("headlight");
 
   const Volume volume = readVolume(scene.volume_path);
+  checkMemory(opt.scene, frameMemoryEstimate(volume, scene, distinctLightDirections(scene.lights)),
+              "lower the scene's light_volume.resolution or image size");
   const auto t_read = Clock::now();
   ClassifiedVolume classified;
   try {
@@ -106,6 +109,7 @@ int runRender(const RenderOptions& opt) {
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(scene.volume_path.string() + ": " + e.what());
   }
+  const auto t_classified = Clock::now();
   const ExtinctionGrid extinction = buildExtinctionGrid(classified, scene.lighting.light_volume_resolution);
   const auto t_prep = Clock::now();
 
@@ -135,10 +139,11 @@ int runRender(const RenderOptions& opt) {
   if (!opt.quiet) {
     auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
     std::fprintf(stderr,
-                 "keylight: %s (%dx%d, %zu lights): read %.0f ms, classify %.0f ms, light volumes %.0f ms, "
-                 "ray cast %.0f ms\n",
+                 "keylight: %s (%dx%d, %zu lights): read %.0f ms, classify %.0f ms, extinction grid %.0f ms, "
+                 "light volumes %.0f ms, ray cast %.0f ms\n",
                  opt.output.c_str(), image.width, image.height, scene.lights.size(), ms(t_start, t_read),
-                 ms(t_read, t_prep), timings.light_volumes_s * 1e3, timings.ray_cast_s * 1e3);
+                 ms(t_read, t_classified), ms(t_classified, t_prep), timings.light_volumes_s * 1e3,
+                 timings.ray_cast_s * 1e3);
   }
   return 0;
 }
@@ -170,6 +175,8 @@ struct PlanOptions {
   // Basis light-volume resolution of the simplified planner (0: from the scene,
   // plannerLightVolumeResolution); the accurate planner and the check use the scene's own.
   int light_volume = 0;
+  // The planner's volume level: at most this many voxels per axis (0: twice the view).
+  int plan_voxels = 0;
   bool quiet = false;
 };
 
@@ -210,9 +217,21 @@ int runPlan(const PlanOptions& opt) {
   if (!opt.slice.empty()) checkOutputPath(opt.slice + ".raw", {".raw"});
   const Scene scene = loadScene(opt.scene);
   const Volume volume = readVolume(scene.volume_path);
+  // The planner's level of the volume (scene_budget.h): the plan reads nothing finer.
+  const Volume level = plannerVolumeLevel(volume, opt.view_size, opt.plan_voxels);
+  {
+    const int resolution = scene.lighting.light_volume_resolution;
+    MemoryEstimate need;
+    need.add("volume samples", volume.sampleBytes())
+        .add("planner level", level.dims != volume.dims ? level.sampleBytes() : 0)
+        .add("extinction grids", 2 * extinctionGridBytes(level.dims, resolution))
+        .add("planner view", static_cast<std::size_t>(opt.phases) * opt.phases * opt.view_size * opt.view_size * 64 *
+                                 sizeof(ViewSample));
+    checkMemory(opt.scene, need, "lower the scene's light_volume.resolution or --view-size");
+  }
   ClassifiedVolume classified;
   try {
-    classified = classifyVolume(volume, scene.transfer_function);
+    classified = classifyVolume(level, scene.transfer_function);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(scene.volume_path.string() + ": " + e.what());
   }
@@ -327,6 +346,9 @@ int runPlan(const PlanOptions& opt) {
     std::snprintf(check_note, sizeof check_note, "; accurate check %.3f s, %zu directions", slice.accurate_check_seconds,
                   slice.accurate_checked.size());
   std::printf("light volumes: %d per axis (scene %d)\n", light_volume, scene.lighting.light_volume_resolution);
+  if (level.dims != volume.dims)
+    std::printf("planner volume: level of %d x %d x %d voxels (the volume: %d x %d x %d)\n", level.dims.x, level.dims.y,
+                level.dims.z, volume.dims.x, volume.dims.y, volume.dims.z);
   if (opt.phases > 1)
     std::printf("key: the mean objective over %zu sub-pixel phases of the %d^2 planner view\n", views.size(), opt.view_size);
   std::printf("time (%s): key %.3f s (%d of %d candidates evaluated%s), fill %.3f s, detail %.3f s, total %.3f s\n",
@@ -404,6 +426,10 @@ int main(int argc, char** argv) {
                        "plan the key on the objective averaged over M x M sub-pixel camera offsets (the objective "
                        "aliases on the planner's pixels; docs/stability.md section 4); about M^2 times the key's cost")
       ->check(CLI::Range(1, 8));
+  plan_cmd->add_option("--plan-voxels", plan.plan_voxels,
+                       "the planner reads a level of the volume with at most this many voxels per axis (default: "
+                       "twice --view-size; the final render always uses the volume itself)")
+      ->check(CLI::Range(0, 1 << 20));
   plan_cmd->add_option("--light-volume", plan.light_volume,
                        "basis light-volume resolution of the simplified planner (default: from the scene's footprint "
                        "in the planner image, at most 64 and the scene's; the accurate check and --accurate use the "

@@ -3,6 +3,7 @@
 
 #include <keylight/dp/path_solver.h>
 #include <keylight/planner/global_effects.h>
+#include <keylight/planner/scene_budget.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/render/atomic_file.h>
 #include <keylight/render/image_io.h>
@@ -11,6 +12,7 @@
 
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
@@ -51,6 +53,29 @@ class Fingerprint {
   Fingerprint& add(const std::string& s) {
     add(s.size());
     return bytes(s.data(), s.size());
+  }
+  // A large buffer (a volume's samples): FNV-1a over 8-byte words in blocks of 1 MiB,
+  // in parallel, the blocks' hashes then added in order (the same value for any thread
+  // count; 8 bytes a step instead of one).
+  Fingerprint& largeBytes(const void* data, std::size_t size) {
+    constexpr std::size_t kBlock = std::size_t{1} << 20;
+    const auto* p = static_cast<const unsigned char*>(data);
+    const std::size_t blocks = (size + kBlock - 1) / kBlock;
+    std::vector<std::uint64_t> hashes(blocks);
+    tbb::parallel_for(std::size_t{0}, blocks, [&](std::size_t b) {
+      const std::size_t begin = b * kBlock, end = std::min(size, begin + kBlock);
+      std::uint64_t h = 1469598103934665603ull;
+      std::size_t i = begin;
+      for (; i + 8 <= end; i += 8) {
+        std::uint64_t word;
+        std::memcpy(&word, p + i, 8);
+        h = (h ^ word) * 1099511628211ull;
+      }
+      for (; i < end; ++i) h = (h ^ p[i]) * 1099511628211ull;
+      hashes[b] = h;
+    });
+    add(size);
+    return bytes(hashes.data(), hashes.size() * sizeof(std::uint64_t));
   }
   std::uint64_t value() const { return h_; }
 
@@ -94,12 +119,12 @@ KeyObjectiveOptions objectiveOptions(const AnimationSettings& s) {
 }
 
 ViewContext frameView(const SceneData& data, const Camera& camera, const AnimationSettings& s) {
-  return makeViewContext(data.classified, camera,
+  return makeViewContext(data.plannerVolume(), camera,
                          ViewContextSettings{s.view_size, s.view_size, data.scene.render.sample_step, 1.5});
 }
 
 LightingModel frameModel(const SceneData& data, const AnimationSettings& s) {
-  return LightingModel{&data.extinction, data.scene.lighting.cone_aperture, data.scene.render.shadow_offset_cells,
+  return LightingModel{&data.plannerExtinction(), data.scene.lighting.cone_aperture, data.scene.render.shadow_offset_cells,
                        s.basis_aperture};
 }
 
@@ -193,21 +218,39 @@ std::string continuityName(Continuity c) { return c == Continuity::C1 ? "c1" : "
 
 }  // namespace
 
-SceneData loadSceneData(const fs::path& scene_file) {
+SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_frames) {
   SceneData data;
   data.scene_file = scene_file;
   data.scene = loadScene(scene_file);
   data.volume = readVolume(data.scene.volume_path);
+  const int resolution = data.scene.lighting.light_volume_resolution;
+  const Volume level = plannerVolumeLevel(data.volume, view_size);
+  const bool own_level = level.dims != data.volume.dims;
+  MemoryEstimate need;
+  need.add("volume samples", data.volume.sampleBytes()).add("planner level", own_level ? level.sampleBytes() : 0);
+  need.add("extinction grids", (render_frames || !own_level ? extinctionGridBytes(data.volume.dims, resolution) : 0) +
+                                   (own_level ? extinctionGridBytes(level.dims, resolution) : 0));
+  if (render_frames)
+    need.add("frame light volumes", 3 * lightVolumeBytes(data.volume.dims, resolution))
+        .add("frame buffers", frameBufferBytes(data.scene.render.width, data.scene.render.height));
+  checkMemory(scene_file.string(), need, "lower the scene's light_volume.resolution or image size");
   try {
-    data.classified = classifyVolume(data.volume, data.scene.transfer_function);
+    if (render_frames || !own_level) {
+      data.classified = classifyVolume(data.volume, data.scene.transfer_function);
+      data.extinction = buildExtinctionGrid(data.classified, resolution);
+    }
+    if (own_level) {
+      data.planner_level = classifyVolume(level, data.scene.transfer_function);
+      data.planner_extinction = buildExtinctionGrid(*data.planner_level, resolution);
+    }
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(data.scene.volume_path.string() + ": " + e.what());
   }
-  data.extinction = buildExtinctionGrid(data.classified, data.scene.lighting.light_volume_resolution);
 
   Fingerprint f;
   const Volume& v = data.volume;
-  f.add(v.dims).add(v.spacing).add(v.origin).bytes(v.values.data(), v.values.size() * sizeof(float));
+  f.add(level.dims);
+  f.add(v.dims).add(v.spacing).add(v.origin).add(static_cast<int>(v.source_type)).largeBytes(v.samples.data(), v.samples.size());
   const TransferFunction& tf = data.scene.transfer_function;
   f.add(static_cast<int>(tf.color_space)).add(tf.opacity_unit_distance).add(tf.color.size()).add(tf.opacity.size());
   for (const auto& c : tf.color) f.add(c.x).add(c.rgb);
@@ -238,7 +281,7 @@ KeySlice keyLightSlice(const SceneData& data, const Camera& camera, const Animat
   const LightingModel model = frameModel(data, s);
   if (s.phases > 1) {
     const std::vector<ViewContext> views = makePhaseViews(
-        data.classified, camera, ViewContextSettings{s.view_size, s.view_size, data.scene.render.sample_step, 1.5}, s.phases);
+        data.plannerVolume(), camera, ViewContextSettings{s.view_size, s.view_size, data.scene.render.sample_step, 1.5}, s.phases);
     std::vector<BasisIlluminance> bases;
     if (s.mode == SearchMode::Simplified) bases = basisIlluminance(views, model, s.basis_layout);
     return searchKeyLight(views, model, keyLightGrid(s.key_n), objectiveOptions(s), s.mode, KeySearchSettings{}, {}, bases);

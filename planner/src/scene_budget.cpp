@@ -1,4 +1,5 @@
 #include <keylight/planner/scene_budget.h>
+#include <keylight/render/volume_level.h>
 
 #include <algorithm>
 #include <cmath>
@@ -45,6 +46,14 @@ int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camer
 int plannerLightVolumeResolution(const ClassifiedVolume& volume, const Camera& camera, int view_size,
                                  int scene_resolution) {
   return lightVolumeResolutionFor(volume, camera, view_size, view_size, std::min(scene_resolution, kMaxBasisLightVolume));
+}
+
+int plannerVolumeMaxVoxels(int view_size, int max_voxels_per_axis) {
+  return max_voxels_per_axis > 0 ? std::max(2, max_voxels_per_axis) : std::max(2, 2 * view_size);
+}
+
+Volume plannerVolumeLevel(const Volume& volume, int view_size, int max_voxels_per_axis) {
+  return volumeLevel(volume, plannerVolumeMaxVoxels(view_size, max_voxels_per_axis));
 }
 
 int plannerImageSizeFor(int output_image_size, int max_size) { return std::max(1, std::min(output_image_size, max_size)); }

@@ -1,5 +1,7 @@
 #include <keylight/render/light_volume.h>
 
+#include "tent_filter.h"
+
 // The row kernel's helpers take and return 64-byte vectors (RowLanes); they are inlined
 // into each clone of coneSweepRow, so no call crosses an ABI boundary, which is what
 // -Wpsabi warns about (at the end of the file, hence for the whole file).
@@ -65,55 +67,38 @@ ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolutio
   grid.dims = glm::min(volume.dims, glm::ivec3(resolution));
   grid.origin = volume.boundsMin();
   grid.spacing = (volume.boundsMax() - volume.boundsMin()) / glm::dvec3(grid.dims - 1);
-  grid.tau.resize(static_cast<std::size_t>(grid.dims.x) * grid.dims.y * grid.dims.z);
+  std::vector<float>& tau = grid.tau_by_axis[2];  // x fastest: slice-major along z
+  tau.resize(grid.nodeCount());
 
-  // Node n sits at voxel coordinate n * ratio; it averages the voxels within one node
-  // spacing with tent weights (separable), which for ratio 1 is the voxel itself.
-  const glm::dvec3 ratio = glm::dvec3(volume.dims - 1) / glm::dvec3(grid.dims - 1);
-  auto tentTaps = [](int n, double r, int voxels) {
-    std::vector<std::vector<std::pair<int, float>>> taps(n);
-    for (int i = 0; i < n; ++i) {
-      const double c = i * r;
-      const double half = std::max(r, 1.0);
-      const int lo = std::max(0, static_cast<int>(std::ceil(c - half + 1e-9)));
-      const int hi = std::min(voxels - 1, static_cast<int>(std::floor(c + half - 1e-9)));
-      double total = 0.0;
-      for (int v = lo; v <= hi; ++v) total += 1.0 - std::abs(v - c) / half;
-      for (int v = lo; v <= hi; ++v)
-        taps[i].push_back({v, static_cast<float>((1.0 - std::abs(v - c) / half) / total)});
-      if (taps[i].empty()) taps[i].push_back({std::clamp(static_cast<int>(std::lround(c)), 0, voxels - 1), 1.0f});
-    }
-    return taps;
-  };
-  const auto tx = tentTaps(grid.dims.x, ratio.x, volume.dims.x);
-  const auto ty = tentTaps(grid.dims.y, ratio.y, volume.dims.y);
-  const auto tz = tentTaps(grid.dims.z, ratio.z, volume.dims.z);
-  const auto voxel = [&](int x, int y, int z) {
-    return volume.voxel_extinction[(static_cast<std::size_t>(z) * volume.dims.y + y) * volume.dims.x + x];
-  };
-  tbb::parallel_for(0, grid.dims.z, [&](int k) {
-    for (int j = 0; j < grid.dims.y; ++j) {
-      for (int i = 0; i < grid.dims.x; ++i) {
-        double sum = 0.0;
-        for (const auto& [z, wz] : tz[k])
-          for (const auto& [y, wy] : ty[j])
-            for (const auto& [x, wx] : tx[i]) sum += static_cast<double>(wx * wy * wz) * voxel(x, y, z);
-        grid.tau[(static_cast<std::size_t>(k) * grid.dims.y + j) * grid.dims.x + i] = static_cast<float>(sum);
-      }
-    }
+  // Node n sits at voxel coordinate n * ratio and averages the voxel extinctions within
+  // one node spacing with tent weights (tent_filter.h).
+  const std::size_t slab_nodes = static_cast<std::size_t>(grid.dims.x) * grid.dims.y;
+  dispatchScalarType(volume.volume.source_type, [&](auto tag) {
+    using T = decltype(tag);
+    const GridView<T> samples = volume.grid<T>();
+    detail::tentResample(
+        volume.dims, grid.dims,
+        [&](int z, int y, double* row) {
+          const T* voxels = samples.data + samples.index(0, y, z);
+          for (int x = 0; x < volume.dims.x; ++x) row[x] = static_cast<double>(volume.extinctionOf(voxels[x]));
+        },
+        [&](int k, const double* slab) {
+          float* out = tau.data() + static_cast<std::size_t>(k) * slab_nodes;
+          for (std::size_t i = 0; i < slab_nodes; ++i) out[i] = static_cast<float>(slab[i]);
+        });
   });
-  // The same values slice-major along each axis, so that a sweep reads whole rows.
-  for (int a = 0; a < 3; ++a) {
+  // The same values slice-major along the other two axes, so that a sweep reads whole rows.
+  for (int a = 0; a < 2; ++a) {
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     const std::size_t stride[3] = {1, static_cast<std::size_t>(grid.dims.x),
                                    static_cast<std::size_t>(grid.dims.x) * grid.dims.y};
     auto& out = grid.tau_by_axis[a];
-    out.resize(grid.tau.size());
+    out.resize(tau.size());
     tbb::parallel_for(0, grid.dims[a], [&](int s) {
       for (int ic = 0; ic < grid.dims[c]; ++ic)
         for (int ib = 0; ib < grid.dims[b]; ++ib)
           out[(static_cast<std::size_t>(s) * grid.dims[c] + ic) * grid.dims[b] + ib] =
-              grid.tau[s * stride[a] + ib * stride[b] + ic * stride[c]];
+              tau[s * stride[a] + ib * stride[b] + ic * stride[c]];
     });
   }
   return grid;
@@ -356,7 +341,7 @@ LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3&
   lv.aperture = aperture;
   lv.axis = w.a;
   lv.slice_offset = w.slice_offset;
-  lv.ill.resize(extinction.tau.size());
+  lv.ill.resize(extinction.nodeCount());
   const std::size_t slice_size = static_cast<std::size_t>(w.nb) * w.nc;
   std::fill_n(lv.ill.begin() + static_cast<std::ptrdiff_t>(w.first * slice_size), slice_size, 1.0f);
   runConeSweep(extinction, w, [&](int s, const float* cur, const float*) {

@@ -26,15 +26,15 @@ struct PreparedLight {
   bool has_volume;
 };
 
-// Colour and opacity of one full step, indexed by the 16-bit quantised value.
+// Colour and opacity of one full step, indexed by the sample value.
 struct StepTable {
   std::vector<glm::vec4> entries;  // rgb, alpha for the step length
-  float bins_per_quantum;
+  float bins_per_value;
   float bin_offset;
 };
 
-inline glm::vec4 lookupQuantized(const StepTable& table, float q) {
-  return interpolateTable(table.entries, q * table.bins_per_quantum + table.bin_offset);
+inline glm::vec4 lookupStep(const StepTable& table, float value) {
+  return interpolateTable(table.entries, value * table.bins_per_value + table.bin_offset);
 }
 
 struct Accumulator {
@@ -109,8 +109,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   const double step_world = settings.sample_step * volume.minSpacing();
   const float ambient = static_cast<float>(settings.ambient);
   const float t_stop = static_cast<float>(settings.early_termination);
-  const GridView<glm::vec4> grid{volume.value_gradient.data(), volume.dims};
-  const GridView<std::uint16_t> quantized{volume.quantized_values.data(), volume.dims};
+  const glm::vec3 inv_spacing(1.0 / volume.spacing);
   const glm::dvec3 view_dir = -frame.back;
   // Gradient magnitudes below this are "no surface" (ratio 1): a millionth of the value
   // range per voxel.
@@ -122,9 +121,8 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   std::vector<glm::vec4> step_table(tf.entries.size());
   for (std::size_t i = 0; i < step_table.size(); ++i)
     step_table[i] = glm::vec4(glm::vec3(tf.entries[i]), 1.0f - std::exp(-tf.entries[i].w * static_cast<float>(step_world)));
-  const StepTable step_lookup{std::move(step_table),
-                              static_cast<float>(volume.quantum * tf.inv_bin),
-                              static_cast<float>((volume.min_value - tf.x_min) * tf.inv_bin)};
+  const StepTable step_lookup{std::move(step_table), static_cast<float>(tf.inv_bin),
+                              static_cast<float>(-tf.x_min * tf.inv_bin)};
 
   RenderResult result;
   result.width = W;
@@ -179,6 +177,10 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
     }
   }
 
+  // The ray loop is compiled once per sample type; the samples are read in their own type.
+  dispatchScalarType(volume.volume.source_type, [&](auto sample_type) {
+  using T = decltype(sample_type);
+  const GridView<T> samples = volume.grid<T>();
   tbb::parallel_for(0, n_tiles, [&](int tile) {
     const int tx0 = (tile % tiles_x) * kTileSize, ty0 = (tile / tiles_x) * kTileSize;
     for (int py = ty0; py < std::min(ty0 + kTileSize, H); ++py) {
@@ -243,14 +245,14 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
             continue;
           }
           const double t = t0 + static_cast<double>(u) * step_world;
-          glm::vec4 sample = lookupQuantized(step_lookup, sampleTrilinear(quantized, g));
+          glm::vec4 sample = lookupStep(step_lookup, sampleValue(samples, g));
           if (sample.w <= 0.0f) continue;
-          const glm::vec4 vg = sampleTrilinear(grid, g);
+          const glm::vec4 vg = sampleValueGradient(samples, g);
           if (last_step && last_fraction < 1.0f) {  // the ray's last, shorter step
             sample.w = 1.0f - std::pow(1.0f - sample.w, last_fraction);
           }
           const float alpha = sample.w;
-          const glm::vec3 grad(vg.y, vg.z, vg.w);
+          const glm::vec3 grad = glm::vec3(vg.y, vg.z, vg.w) * inv_spacing;
           const float gmag = std::sqrt(glm::dot(grad, grad));
           const bool has_normal = gmag > min_gradient;
           const glm::vec3 n = has_normal ? grad * (-1.0f / gmag) : glm::vec3(0.0f);
@@ -319,6 +321,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
         }
       }
     }
+  });
   });
 
   if (settings.collect_samples) {

@@ -1,5 +1,6 @@
 #include <keylight/render/renderer.h>
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 
@@ -33,6 +34,27 @@ RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& e
     timings->ray_cast_s = std::chrono::duration<double>(t2 - t1).count();
   }
   return result;
+}
+
+MemoryEstimate frameMemoryEstimate(const Volume& volume, const Scene& scene, int light_volumes) {
+  const int resolution = scene.lighting.light_volume_resolution;
+  MemoryEstimate estimate;
+  estimate.add("volume samples", volume.sampleBytes())
+      .add("macrocells and tables", volume.voxelCount() / 64 + (std::size_t{1} << 20))
+      .add("extinction grid", extinctionGridBytes(volume.dims, resolution))
+      .add("light volumes", static_cast<std::size_t>(std::max(light_volumes, 1)) * lightVolumeBytes(volume.dims, resolution))
+      .add("image buffers", frameBufferBytes(scene.render.width, scene.render.height));
+  return estimate;
+}
+
+int distinctLightDirections(const std::vector<Light>& lights) {
+  std::vector<LonLat> seen;
+  for (const Light& light : lights) {
+    bool known = false;
+    for (const LonLat& d : seen) known = known || (d.lon == light.direction.lon && d.lat == light.direction.lat);
+    if (!known) seen.push_back(light.direction);
+  }
+  return static_cast<int>(seen.size());
 }
 
 }  // namespace keylight

@@ -1,8 +1,15 @@
 #include <keylight/render/volume_io.h>
 
 #include <keylight/render/atomic_file.h>
+#include <keylight/render/memory_budget.h>
 
+#include <libdeflate.h>
 #include <zlib.h>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <bit>
@@ -130,18 +137,52 @@ double checkSpacing(const fs::path& file, double spacing) {
   return spacing;
 }
 
-std::string readBytes(const fs::path& path, const fs::path& file, const std::string& label) {
+// A file's bytes, memory-mapped read-only: the samples of a raw volume are then used in
+// place (no copy), and the page cache holds them once whatever the number of readers.
+struct FileBytes {
+  std::shared_ptr<const void> owner;  // keeps the mapping alive
+  string_view bytes;
+};
+
+FileBytes readBytes(const fs::path& path, const fs::path& file, const std::string& label) {
   const std::string what = label.empty() ? std::string("cannot read file") : label;
   std::error_code ec;
   if (!fs::exists(path, ec)) fail(file, what + ": no such file");
   if (fs::is_directory(path, ec)) fail(file, what + ": it is a folder");
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) fail(file, what + ": " + std::strerror(errno));
-  const auto size = static_cast<std::size_t>(in.tellg());
-  std::string bytes(size, '\0');
-  in.seekg(0);
-  if (!in.read(bytes.data(), static_cast<std::streamsize>(size))) fail(file, what + ": read error");
-  return bytes;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) fail(file, what + ": " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const int error = errno;
+    ::close(fd);
+    fail(file, what + ": " + std::strerror(error));
+  }
+  if (!S_ISREG(st.st_mode) || st.st_size == 0) {
+    // A pipe or an empty file: read it the ordinary way.
+    std::string contents;
+    char chunk[1 << 16];
+    for (;;) {
+      const ssize_t got = ::read(fd, chunk, sizeof chunk);
+      if (got < 0) {
+        ::close(fd);
+        fail(file, what + ": read error");
+      }
+      if (got == 0) break;
+      contents.append(chunk, std::size_t(got));
+    }
+    ::close(fd);
+    auto held = std::make_shared<const std::string>(std::move(contents));
+    return {held, string_view(*held)};
+  }
+  const std::size_t size = std::size_t(st.st_size);
+  void* map = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  const int error = errno;
+  ::close(fd);
+  if (map == MAP_FAILED) fail(file, what + ": cannot map: " + std::strerror(error));
+  // Read front to back once: let the kernel read ahead in large blocks.
+  ::madvise(map, size, MADV_SEQUENTIAL);
+  std::shared_ptr<const void> owner(map, [size](const void* p) { ::munmap(const_cast<void*>(p), size); });
+  return {owner, string_view(static_cast<const char*>(map), size)};
 }
 
 // What a header says about the samples, common to NRRD and MetaImage.
@@ -193,24 +234,21 @@ U swapBytes(U value) {
   return value;
 }
 
-// T is the sample type, U the unsigned integer of the same width the swap works on.
-template <typename T, typename U>
-void convertSamples(const char* src, std::size_t count, bool swap, float* dst) {
-  static_assert(sizeof(T) == sizeof(U));
-  for (std::size_t i = 0; i < count; ++i) {
-    U bits;
-    std::memcpy(&bits, src + i * sizeof(U), sizeof(U));
-    if (swap) bits = swapBytes(bits);
-    T value;
-    std::memcpy(&value, &bits, sizeof(T));
-    dst[i] = static_cast<float>(value);
-  }
+// Refuses, before the allocation, samples that the memory limit cannot hold.
+void checkSampleMemory(const fs::path& file, std::size_t bytes, const char* hint) {
+  checkMemory(file.string(), MemoryEstimate().add("decoded samples", bytes), hint);
+}
+
+// Byte-swaps `count` samples of `size` bytes in place.
+void swapInPlace(std::byte* data, std::size_t count, std::size_t size) {
+  for (std::size_t i = 0; i < count; ++i) std::reverse(data + i * size, data + (i + 1) * size);
 }
 
 void finish(const fs::path& file, Volume& volume) {
-  if (volume.source_type == ScalarType::Float32 &&
-      !std::all_of(volume.values.begin(), volume.values.end(), [](float v) { return std::isfinite(v); })) {
-    fail(file, "non-finite values (NaN or infinity) in the data");
+  if (volume.source_type == ScalarType::Float32) {
+    const float* v = volume.samplesAs<float>();
+    if (!std::all_of(v, v + volume.voxelCount(), [](float x) { return std::isfinite(x); }))
+      fail(file, "non-finite values (NaN or infinity) in the data");
   }
   updateValueRange(volume);
 }
@@ -224,26 +262,23 @@ Volume makeVolume(const Layout& layout) {
   return volume;
 }
 
-// `bytes` holds exactly layout.bytes() bytes of samples in the file's byte order.
-Volume volumeFromBytes(const fs::path& file, const Layout& layout, const char* bytes) {
+// `bytes` holds exactly layout.bytes() bytes of samples in the file's byte order, kept
+// alive by `owner`. Samples in the host's order and aligned for their type are used in
+// place; others are copied (and swapped) into an allocation of their own.
+Volume volumeFromBytes(const fs::path& file, const Layout& layout, const char* bytes,
+                       const std::shared_ptr<const void>& owner) {
   Volume volume = makeVolume(layout);
-  const bool swap = layout.big_endian != kHostBigEndian;
-  const std::size_t n = layout.voxels(), size = scalarTypeSize(layout.type);
-  // Converted through a small cached buffer and appended, so the large values array is
-  // written once instead of being zero-filled first.
-  volume.values.reserve(n);
-  float chunk[4096];
-  for (std::size_t i = 0; i < n; i += std::size(chunk)) {
-    const std::size_t m = std::min(std::size(chunk), n - i);
-    const char* src = bytes + i * size;
-    switch (layout.type) {
-      case ScalarType::UInt8: convertSamples<std::uint8_t, std::uint8_t>(src, m, false, chunk); break;
-      case ScalarType::Int8: convertSamples<std::int8_t, std::uint8_t>(src, m, false, chunk); break;
-      case ScalarType::UInt16: convertSamples<std::uint16_t, std::uint16_t>(src, m, swap, chunk); break;
-      case ScalarType::Int16: convertSamples<std::int16_t, std::uint16_t>(src, m, swap, chunk); break;
-      case ScalarType::Float32: convertSamples<float, std::uint32_t>(src, m, swap, chunk); break;
-    }
-    volume.values.insert(volume.values.end(), chunk, chunk + m);
+  const std::size_t size = scalarTypeSize(layout.type), n = layout.bytes();
+  const bool swap = size > 1 && layout.big_endian != kHostBigEndian;
+  const bool aligned = reinterpret_cast<std::uintptr_t>(bytes) % size == 0;
+  if (!swap && aligned) {
+    volume.samples = SampleBuffer::view(owner, reinterpret_cast<const std::byte*>(bytes), n);
+  } else {
+    checkSampleMemory(file, n, "");
+    volume.samples = SampleBuffer::allocate(n);
+    std::byte* out = volume.samples.writableData();
+    std::memcpy(out, bytes, n);
+    if (swap) swapInPlace(out, layout.voxels(), size);
   }
   finish(file, volume);
   return volume;
@@ -252,7 +287,9 @@ Volume volumeFromBytes(const fs::path& file, const Layout& layout, const char* b
 Volume volumeFromText(const fs::path& file, const Layout& layout, string_view text) {
   Volume volume = makeVolume(layout);
   const std::size_t n = layout.voxels();
-  volume.values.reserve(n);
+  // Parsed into doubles first and converted once the count is known to match, so that
+  // the sizes of a short or broken file are never allocated.
+  std::vector<double> values;
   const auto lo = typeMin(layout.type), hi = typeMax(layout.type);
   for (std::size_t i = 0; i < text.size();) {
     while (i < text.size() && (std::isspace(static_cast<unsigned char>(text[i])) || text[i] == ',')) ++i;
@@ -265,13 +302,18 @@ Volume volumeFromText(const fs::path& file, const Layout& layout, string_view te
     if (lo && (*value != std::nearbyint(*value) || *value < *lo || *value > *hi)) {
       fail(file, "text value " + std::string(token) + " is not a valid " + scalarTypeName(layout.type));
     }
-    if (volume.values.size() == n) fail(file, fmt("sizes do not match the data: more than %zu values", n));
-    volume.values.push_back(static_cast<float>(*value));
+    if (values.size() == n) fail(file, fmt("sizes do not match the data: more than %zu values", n));
+    values.push_back(*value);
   }
-  if (volume.values.size() < n) {
-    fail(file, fmt("truncated data or sizes do not match: %zu values expected, found %zu", n,
-                   volume.values.size()));
+  if (values.size() < n) {
+    fail(file, fmt("truncated data or sizes do not match: %zu values expected, found %zu", n, values.size()));
   }
+  volume.samples = SampleBuffer::allocate(layout.bytes());
+  dispatchScalarType(layout.type, [&](auto tag) {
+    using T = decltype(tag);
+    const std::span<T> out = volume.writableSamples<T>();
+    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<T>(values[i]);
+  });
   finish(file, volume);
   return volume;
 }
@@ -286,19 +328,14 @@ void checkRawSize(const fs::path& file, std::size_t present, std::size_t expecte
   }
 }
 
-// Inflates a zlib or gzip stream (inflateInit2's +32 detects which) that must decode to
-// exactly `expected` bytes. One spare output byte tells "more data than sizes" from "exact".
-std::unique_ptr<char[]> inflateExactly(const fs::path& file, string_view in, std::size_t expected) {
-  // Deflate cannot compress better than about 1032:1, so larger sizes are a lie.
-  if (expected / 1100 > in.size() + 64) {
-    fail(file,
-         fmt("sizes do not match the data: %zu compressed bytes cannot hold %zu bytes", in.size(), expected));
-  }
-  auto out = std::make_unique_for_overwrite<char[]>(expected + 1);
+// zlib's streaming inflate of a zlib or gzip stream (inflateInit2's +32 detects which)
+// into `out` (expected + 1 bytes), which tells every way a stream can fail to hold exactly
+// `expected` bytes apart: the diagnosis behind inflateExactly.
+void zlibInflateExactly(const fs::path& file, string_view in, std::size_t expected, char* out_bytes) {
   z_stream s{};
   if (inflateInit2(&s, 15 + 32) != Z_OK) fail(file, "cannot start zlib");
   s.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(in.data()));
-  s.next_out = reinterpret_cast<Bytef*>(out.get());
+  s.next_out = reinterpret_cast<Bytef*>(out_bytes);
   std::size_t in_left = in.size(), out_left = expected + 1;
   int rc = Z_OK;
   while (rc == Z_OK) {
@@ -329,6 +366,34 @@ std::unique_ptr<char[]> inflateExactly(const fs::path& file, string_view in, std
     fail(file, fmt("sizes do not match the data: the compressed stream holds %zu bytes, %zu expected",
                    produced, expected));
   }
+}
+
+// Inflates a gzip member or a zlib stream that must decode to exactly `expected` bytes.
+// libdeflate decodes a whole buffer several times faster than zlib's stream (measured in
+// docs/benchmarks.md); when it reports anything but exactly `expected` bytes, zlib decodes
+// again to say what is wrong. One spare output byte tells "more data than sizes" from
+// "exact".
+std::shared_ptr<std::byte[]> inflateExactly(const fs::path& file, string_view in, std::size_t expected) {
+  // Deflate cannot compress better than about 1032:1, so larger sizes are a lie.
+  if (expected / 1100 > in.size() + 64) {
+    fail(file,
+         fmt("sizes do not match the data: %zu compressed bytes cannot hold %zu bytes", in.size(), expected));
+  }
+  checkSampleMemory(file, expected, "a raw (uncompressed) volume file is mapped instead of decoded");
+  std::shared_ptr<std::byte[]> out(new std::byte[expected + 1]);
+  const bool gzip = in.size() >= 2 && static_cast<unsigned char>(in[0]) == 0x1f &&
+                    static_cast<unsigned char>(in[1]) == 0x8b;
+  libdeflate_decompressor* decompressor = libdeflate_alloc_decompressor();
+  if (!decompressor) throw std::bad_alloc();
+  std::size_t used_in = 0, produced = 0;
+  const libdeflate_result result =
+      gzip ? libdeflate_gzip_decompress_ex(decompressor, in.data(), in.size(), out.get(), expected + 1, &used_in,
+                                           &produced)
+           : libdeflate_zlib_decompress_ex(decompressor, in.data(), in.size(), out.get(), expected + 1, &used_in,
+                                           &produced);
+  libdeflate_free_decompressor(decompressor);
+  if (result == LIBDEFLATE_SUCCESS && produced == expected) return out;
+  zlibInflateExactly(file, in, expected, reinterpret_cast<char*>(out.get()));
   return out;
 }
 
@@ -368,9 +433,9 @@ std::string encodeSamples(const Volume& volume, ScalarType type) {
   if (volume.dims.x <= 0 || volume.dims.y <= 0 || volume.dims.z <= 0) {
     throw std::invalid_argument("cannot write an empty volume");
   }
-  if (volume.values.size() != volume.voxelCount()) {
+  if (!samplesMatchDims(volume)) {
     throw std::invalid_argument(
-        fmt("volume has %zu values for %zu voxels", volume.values.size(), volume.voxelCount()));
+        fmt("volume has %zu bytes of samples for %zu voxels", volume.samples.size(), volume.voxelCount()));
   }
   for (int axis = 0; axis < 3; ++axis) {
     if (!std::isfinite(volume.spacing[axis]) || volume.spacing[axis] <= 0.0 ||
@@ -378,33 +443,36 @@ std::string encodeSamples(const Volume& volume, ScalarType type) {
       throw std::invalid_argument("volume spacing must be positive and the origin finite");
     }
   }
-  const std::size_t size = scalarTypeSize(type);
-  std::string out(volume.values.size() * size, '\0');
+  const std::size_t size = scalarTypeSize(type), n = volume.voxelCount();
+  std::string out(n * size, '\0');
   const auto lo = typeMin(type), hi = typeMax(type);
-  for (std::size_t i = 0; i < volume.values.size(); ++i) {
-    double value = volume.values[i];
-    if (lo) value = std::nearbyint(value);
-    if (!std::isfinite(value) || (lo && (value < *lo || value > *hi))) {
-      const std::size_t x = i % std::size_t(volume.dims.x);
-      const std::size_t y = i / std::size_t(volume.dims.x) % std::size_t(volume.dims.y);
-      const std::size_t z = i / (std::size_t(volume.dims.x) * std::size_t(volume.dims.y));
-      throw std::invalid_argument(fmt("value %g at voxel (%zu, %zu, %zu) cannot be stored as %s",
-                                      double(volume.values[i]), x, y, z, scalarTypeName(type).c_str()));
+  dispatchScalarType(volume.source_type, [&](auto tag) {
+    const auto* samples = volume.samplesAs<decltype(tag)>();
+    for (std::size_t i = 0; i < n; ++i) {
+      double value = static_cast<double>(samples[i]);
+      if (lo) value = std::nearbyint(value);
+      if (!std::isfinite(value) || (lo && (value < *lo || value > *hi))) {
+        const std::size_t x = i % std::size_t(volume.dims.x);
+        const std::size_t y = i / std::size_t(volume.dims.x) % std::size_t(volume.dims.y);
+        const std::size_t z = i / (std::size_t(volume.dims.x) * std::size_t(volume.dims.y));
+        throw std::invalid_argument(fmt("value %g at voxel (%zu, %zu, %zu) cannot be stored as %s",
+                                        double(samples[i]), x, y, z, scalarTypeName(type).c_str()));
+      }
+      char* dst = out.data() + i * size;
+      auto store = [&](auto sample, auto bits) {
+        std::memcpy(&bits, &sample, sizeof(bits));
+        if constexpr (kHostBigEndian) bits = swapBytes(bits);
+        std::memcpy(dst, &bits, sizeof(bits));
+      };
+      switch (type) {
+        case ScalarType::UInt8: store(std::uint8_t(value), std::uint8_t{}); break;
+        case ScalarType::Int8: store(std::int8_t(value), std::uint8_t{}); break;
+        case ScalarType::UInt16: store(std::uint16_t(value), std::uint16_t{}); break;
+        case ScalarType::Int16: store(std::int16_t(value), std::uint16_t{}); break;
+        case ScalarType::Float32: store(float(value), std::uint32_t{}); break;
+      }
     }
-    char* dst = out.data() + i * size;
-    auto store = [&](auto sample, auto bits) {
-      std::memcpy(&bits, &sample, sizeof(bits));
-      if constexpr (kHostBigEndian) bits = swapBytes(bits);
-      std::memcpy(dst, &bits, sizeof(bits));
-    };
-    switch (type) {
-      case ScalarType::UInt8: store(std::uint8_t(value), std::uint8_t{}); break;
-      case ScalarType::Int8: store(std::int8_t(value), std::uint8_t{}); break;
-      case ScalarType::UInt16: store(std::uint16_t(value), std::uint16_t{}); break;
-      case ScalarType::Int16: store(std::int16_t(value), std::uint16_t{}); break;
-      case ScalarType::Float32: store(float(value), std::uint32_t{}); break;
-    }
-  }
+  });
   return out;
 }
 
@@ -478,7 +546,8 @@ std::optional<std::vector<std::vector<double>>> parseVectors(string_view s) {
 }  // namespace
 
 Volume readNrrd(const fs::path& file) {
-  const std::string text = readBytes(file, file, "");
+  const FileBytes file_bytes = readBytes(file, file, "");
+  const string_view text = file_bytes.bytes;
   if (text.size() < 8 || text.compare(0, 7, "NRRD000") != 0 ||
       !std::isdigit(static_cast<unsigned char>(text[7]))) {
     fail(file, "not a NRRD file (it does not start with NRRD000x)");
@@ -603,7 +672,7 @@ Volume readNrrd(const fs::path& file) {
   const long long line_skip = skip("lineskip", "line skip");
   const std::size_t byte_skip = std::size_t(skip("byteskip", "byte skip"));
 
-  std::string detached;
+  FileBytes data_bytes = file_bytes;
   string_view data;
   if (const auto name = field("datafile")) {
     const auto parts = words(*name);
@@ -614,11 +683,11 @@ Volume readNrrd(const fs::path& file) {
     }
     fs::path path = fs::path(std::string(*name));
     if (path.is_relative()) path = file.parent_path() / path;
-    detached = readBytes(path, file, "data file " + path.string());
-    data = detached;
+    data_bytes = readBytes(path, file, "data file " + path.string());
+    data = data_bytes.bytes;
   } else {
     if (data_offset == npos) fail(file, "no data: the header has no blank line and no 'data file' field");
-    data = string_view(text).substr(std::min(data_offset, text.size()));
+    data = text.substr(std::min(data_offset, text.size()));
   }
   data = skipLines(file, data, line_skip);
 
@@ -626,12 +695,12 @@ Volume readNrrd(const fs::path& file) {
   if (gzip) {
     // Teem applies the byte skip of compressed data after decompression.
     const auto decoded = inflateExactly(file, data, byte_skip + layout.bytes());
-    return volumeFromBytes(file, layout, decoded.get() + byte_skip);
+    return volumeFromBytes(file, layout, reinterpret_cast<const char*>(decoded.get()) + byte_skip, decoded);
   }
   if (data.size() < byte_skip) checkRawSize(file, 0, layout.bytes());
   data.remove_prefix(byte_skip);
   checkRawSize(file, data.size(), layout.bytes());
-  return volumeFromBytes(file, layout, data.data());
+  return volumeFromBytes(file, layout, data.data(), data_bytes.owner);
 }
 
 void writeNrrd(const fs::path& file, const Volume& volume, ScalarType type, NrrdEncoding encoding) {
@@ -657,7 +726,8 @@ void writeNrrd(const fs::path& file, const Volume& volume, ScalarType type, Nrrd
 // ---- MetaImage -----------------------------------------------------------------------
 
 Volume readMetaImage(const fs::path& file) {
-  const std::string text = readBytes(file, file, "");
+  const FileBytes file_bytes = readBytes(file, file, "");
+  const string_view text = file_bytes.bytes;
   std::map<std::string, std::string, std::less<>> keys;
   std::string data_name;
   std::size_t data_offset = npos;
@@ -759,11 +829,11 @@ Volume readMetaImage(const fs::path& file) {
     header_size = *parsed;
   }
 
-  std::string detached;
+  FileBytes data_bytes = file_bytes;
   string_view data;
   if (lower(data_name) == "local") {
     if (header_size != 0) fail(file, "HeaderSize with ElementDataFile = LOCAL is not supported");
-    data = string_view(text).substr(data_offset);
+    data = text.substr(data_offset);
   } else {
     const auto parts = words(data_name);
     if (data_name.empty()) fail(file, "ElementDataFile is empty");
@@ -773,8 +843,8 @@ Volume readMetaImage(const fs::path& file) {
     }
     fs::path path = fs::path(data_name);
     if (path.is_relative()) path = file.parent_path() / path;
-    detached = readBytes(path, file, "data file " + path.string());
-    data = detached;
+    data_bytes = readBytes(path, file, "data file " + path.string());
+    data = data_bytes.bytes;
     // HeaderSize -1 means "the data is at the end of the file" (raw data only).
     if (header_size == -1 && (compressed || !binary))
       fail(file, "HeaderSize -1 needs uncompressed binary data");
@@ -797,10 +867,10 @@ Volume readMetaImage(const fs::path& file) {
       data = data.substr(0, std::size_t(*size));
     }
     const auto decoded = inflateExactly(file, data, layout.bytes());
-    return volumeFromBytes(file, layout, decoded.get());
+    return volumeFromBytes(file, layout, reinterpret_cast<const char*>(decoded.get()), decoded);
   }
   checkRawSize(file, data.size(), layout.bytes());
-  return volumeFromBytes(file, layout, data.data());
+  return volumeFromBytes(file, layout, data.data(), data_bytes.owner);
 }
 
 void writeMetaImage(const fs::path& file, const Volume& volume, ScalarType type, bool compressed) {
@@ -862,20 +932,23 @@ std::string describeVolume(const Volume& volume, const std::string& source_name,
                     fmt("extent:   %g x %g x %g (bounds %g %g %g to %g %g %g)\n", extent.x, extent.y,
                         extent.z, volume.origin.x, volume.origin.y, volume.origin.z, volume.boundsMax().x,
                         volume.boundsMax().y, volume.boundsMax().z);
-  const std::size_t n = volume.values.size();
+  const std::size_t n = samplesMatchDims(volume) ? volume.voxelCount() : 0;
   if (n == 0) return out + "values:   none\n";
   // Computed here rather than trusted from min_value/max_value, which callers may not update.
-  const auto [lo_it, hi_it] = std::minmax_element(volume.values.begin(), volume.values.end());
-  const double lo = *lo_it, hi = *hi_it;
-  double sum = 0.0;
+  double lo = 0.0, hi = 0.0, sum = 0.0;
   std::size_t at_min = 0;
   std::vector<std::size_t> counts(std::size_t(bins), 0);
-  const double scale = hi > lo ? bins / (hi - lo) : 0.0;
-  for (const float v : volume.values) {
-    sum += v;
-    at_min += v == *lo_it;
-    counts[std::min(std::size_t(bins) - 1, std::size_t((v - lo) * scale))]++;
-  }
+  dispatchScalarType(volume.source_type, [&](auto tag) {
+    const auto* v = volume.samplesAs<decltype(tag)>();
+    const auto [lo_it, hi_it] = std::minmax_element(v, v + n);
+    lo = double(*lo_it), hi = double(*hi_it);
+    const double scale = hi > lo ? bins / (hi - lo) : 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      sum += double(v[i]);
+      at_min += v[i] == *lo_it;
+      counts[std::min(std::size_t(bins) - 1, std::size_t((double(v[i]) - lo) * scale))]++;
+    }
+  });
   out += fmt("range:    %g to %g\n", lo, hi) + fmt("mean:     %g\n", sum / double(n)) +
          fmt("minimum:  %.1f %% of voxels equal the minimum %g (the air, in most scans)\n",
              100.0 * at_min / n, lo) +

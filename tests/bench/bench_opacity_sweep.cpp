@@ -82,7 +82,7 @@ float valueAt(const ClassifiedVolume& cv, const glm::vec3& p) {
   const glm::ivec3 i0 = glm::min(glm::ivec3(glm::floor(u)), cv.dims - 2);
   const glm::dvec3 f = u - glm::dvec3(i0);
   auto at = [&](int x, int y, int z) {
-    return static_cast<double>(cv.value_gradient[(static_cast<std::size_t>(z) * cv.dims.y + y) * cv.dims.x + x].x);
+    return static_cast<double>(cv.volume.at(x, y, z));
   };
   double v = 0.0;
   for (int dz = 0; dz < 2; ++dz)

@@ -62,28 +62,39 @@ def _parse_space_directions(text, path):
     return spacing
 
 
+def _read_header(f, path):
+    """Read the text header up to the first blank line; return (header text, data offset)."""
+    head = b""
+    while True:
+        chunk = f.read(65536)
+        head += chunk
+        end = None
+        for sep in (b"\n\n", b"\r\n\r\n"):
+            pos = head.find(sep)
+            if pos >= 0 and (end is None or pos < end[0]):
+                end = (pos, len(sep))
+        if end is not None:
+            break
+        if not chunk or len(head) > (1 << 24):
+            raise PeerError("bad NRRD header in %s: no blank line ends the header" % path)
+    try:
+        header = head[:end[0]].decode("ascii")
+    except UnicodeDecodeError:
+        raise PeerError("bad NRRD header in %s: not ASCII text" % path)
+    return header, end[0] + end[1]
+
+
 def read_nrrd(path):
-    """Return (array[z][y][x], spacing (sx, sy, sz)) for a single-file 3-D NRRD."""
+    """Return (array[z][y][x], spacing (sx, sy, sz)) for a single-file 3-D NRRD.
+
+    Large files are streamed: raw data is read straight into the array, gzip data is
+    decompressed chunk by chunk into it, so the peak is about one copy of the voxels."""
     import numpy as np
 
     if not os.path.isfile(path):
         raise PeerError("volume file not found: %s" % path)
     with open(path, "rb") as f:
-        blob = f.read()
-
-    # Header: text lines up to the first blank line.
-    end = None
-    for sep in (b"\n\n", b"\r\n\r\n"):
-        pos = blob.find(sep)
-        if pos >= 0 and (end is None or pos < end[0]):
-            end = (pos, len(sep))
-    if end is None:
-        raise PeerError("bad NRRD header in %s: no blank line ends the header" % path)
-    try:
-        header = blob[:end[0]].decode("ascii")
-    except UnicodeDecodeError:
-        raise PeerError("bad NRRD header in %s: not ASCII text" % path)
-    data = blob[end[0] + end[1]:]
+        header, data_offset = _read_header(f, path)
 
     lines = header.replace("\r\n", "\n").split("\n")
     if not lines[0].startswith("NRRD000"):
@@ -140,34 +151,61 @@ def read_nrrd(path):
         item = item.newbyteorder("<" if endian == "little" else ">")
 
     encoding = need("encoding").lower()
-    try:
-        if encoding == "raw":
-            payload = data
-        elif encoding in ("gzip", "gz"):
-            # wbits 32+15: accept gzip or zlib framing.
-            payload = zlib.decompressobj(32 + zlib.MAX_WBITS).decompress(data)
-        elif encoding in ("bzip2", "bz2"):
-            payload = bz2.decompress(data)
-        else:
-            raise PeerError("bad NRRD header in %s: unsupported encoding '%s' (raw, gzip, bzip2)"
-                            % (path, encoding))
-    except (zlib.error, OSError, EOFError, ValueError) as exc:
-        raise PeerError("cannot decompress data of %s: %s" % (path, exc))
-
+    if encoding not in ("raw", "gzip", "gz", "bzip2", "bz2"):
+        raise PeerError("bad NRRD header in %s: unsupported encoding '%s' (raw, gzip, bzip2)"
+                        % (path, encoding))
     count = sizes[0] * sizes[1] * sizes[2]
     nbytes = count * item.itemsize
-    if encoding == "raw":
-        skip = fields.get("byte skip", "0")
-        try:
-            skip = int(skip)
-        except ValueError:
-            raise PeerError("bad NRRD header in %s: bad byte skip %r" % (path, skip))
-        payload = payload[len(payload) - nbytes:] if skip == -1 else payload[skip:]
-    if len(payload) < nbytes:
-        raise PeerError("data of %s too short: %d bytes, need %d" % (path, len(payload), nbytes))
+    try:
+        skip = int(fields.get("byte skip", "0"))
+    except ValueError:
+        raise PeerError("bad NRRD header in %s: bad byte skip %r" % (path, fields.get("byte skip")))
 
-    arr = np.frombuffer(payload, dtype=item, count=count)
-    arr = arr.astype(item.newbyteorder("="), copy=True)   # native order, writable
+    arr = np.empty(count, dtype=item)
+    buf = memoryview(arr.view(np.uint8))
+    with open(path, "rb") as f:
+        if encoding == "raw":
+            available = os.path.getsize(path) - data_offset
+            start = data_offset + (available - nbytes if skip == -1 else skip)
+            if start < data_offset or os.path.getsize(path) - start < nbytes:
+                raise PeerError("data of %s too short: %d bytes, need %d"
+                                % (path, max(0, os.path.getsize(path) - max(start, data_offset)), nbytes))
+            f.seek(start)
+            got = f.readinto(buf)
+            if got != nbytes:
+                raise PeerError("data of %s too short: %d bytes, need %d" % (path, got, nbytes))
+        else:
+            f.seek(data_offset)
+            # Decompress in bounded pieces straight into the array (byte skip is not applied
+            # to compressed data, as before).
+            limit = 1 << 24
+            pos = 0
+            try:
+                if encoding in ("gzip", "gz"):
+                    dec = zlib.decompressobj(32 + zlib.MAX_WBITS)   # gzip or zlib framing
+                    while pos < nbytes and not dec.eof:
+                        data = dec.unconsumed_tail or f.read(1 << 20)
+                        if not data:
+                            break
+                        piece = dec.decompress(data, min(limit, nbytes - pos))
+                        buf[pos:pos + len(piece)] = piece
+                        pos += len(piece)
+                else:
+                    dec = bz2.BZ2Decompressor()
+                    while pos < nbytes and not dec.eof:
+                        data = f.read(1 << 20) if dec.needs_input else b""
+                        if dec.needs_input and not data:
+                            break
+                        piece = dec.decompress(data, min(limit, nbytes - pos))
+                        buf[pos:pos + len(piece)] = piece
+                        pos += len(piece)
+            except (zlib.error, OSError, EOFError, ValueError) as exc:
+                raise PeerError("cannot decompress data of %s: %s" % (path, exc))
+            if pos < nbytes:
+                raise PeerError("data of %s too short: %d bytes, need %d" % (path, pos, nbytes))
+    del buf
+    if not item.isnative:
+        arr = arr.astype(item.newbyteorder("="))   # native order
     # x fastest, then y, then z  ->  C array [z][y][x]
     return arr.reshape(sizes[2], sizes[1], sizes[0]), tuple(spacing)
 
@@ -177,7 +215,9 @@ def make_image_data(arr, spacing):
     from vtk.util import numpy_support
 
     nz, ny, nx = arr.shape
-    scalars = numpy_support.numpy_to_vtk(arr.ravel(order="C"), deep=True)
+    # deep=False: VTK uses the numpy buffer (numpy_to_vtk keeps a reference to it), so a
+    # large volume is not held twice.
+    scalars = numpy_support.numpy_to_vtk(arr.ravel(order="C"), deep=False)
     scalars.SetName("scalars")
     image = vtk.vtkImageData()
     image.SetDimensions(nx, ny, nz)
@@ -307,6 +347,8 @@ def parse_args(argv):
     ap.add_argument("--size", type=positive_int, default=512, help="image width = height")
     ap.add_argument("--repeats", type=positive_int, default=7, help="timed renders")
     ap.add_argument("--threads", type=positive_int, default=2, help="ray-caster threads")
+    ap.add_argument("--sample-step", type=float, default=1.0,
+                    help="sample distance in units of the smallest spacing (default 1.0)")
     ap.add_argument("--camera-json", help='{"Position":[..],"FocalPoint":[..],"ViewUp":[..],'
                                           '"ViewAngle":30}')
     ap.add_argument("--png", help="write the last rendered image here")
@@ -322,9 +364,12 @@ def run(args):
             raise PeerError("%s file not found: %s" % (label, path))
     tf_doc, rgb, pts = read_tf(args.tf)
     cam_doc = read_camera(args.camera_json) if args.camera_json else None
-    arr, spacing = read_nrrd(args.volume)
-
+    if not (args.sample_step > 0 and math.isfinite(args.sample_step)):
+        raise PeerError("--sample-step must be a positive number")
     import vtk
+
+    t_read = time.perf_counter()
+    arr, spacing = read_nrrd(args.volume)
 
     # Keep stdout for the single JSON line: VTK messages go to stderr.
     out_win = vtk.vtkOutputWindow.GetInstance()
@@ -332,12 +377,13 @@ def run(args):
         out_win.SetDisplayModeToAlwaysStdErr()
 
     image = make_image_data(arr, spacing)
+    read_s = time.perf_counter() - t_read   # file to vtkImageData
     prop = make_volume_property(tf_doc, rgb, pts)
 
     mapper = vtk.vtkFixedPointVolumeRayCastMapper()
     mapper.SetInputData(image)
     mapper.AutoAdjustSampleDistancesOff()
-    mapper.SetSampleDistance(1.0 * min(spacing))
+    mapper.SetSampleDistance(args.sample_step * min(spacing))
     mapper.SetImageSampleDistance(1.0)
     if hasattr(mapper, "SetNumberOfThreads"):
         mapper.SetNumberOfThreads(args.threads)
@@ -401,6 +447,7 @@ def run(args):
         "tf": os.path.basename(args.tf),
         "size": args.size,
         "threads": threads,
+        "read_s": round(read_s, 6),
         "first_render_s": round(first, 6),
         "render_median_s": round(statistics.median(times), 6),
         "render_min_s": round(min(times), 6),

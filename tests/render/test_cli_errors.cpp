@@ -407,5 +407,49 @@ TEST_F(CliTest, PlanIntoMissingFolderFailsCleanly) {
   expectCleanFailure(r, "nope");
 }
 
+// A command that cannot fit in memory says so before it allocates: one line naming the
+// need, the limit that binds and what lowers it; exit 1, no output. The limit here is the
+// KEYLIGHT_MEMORY_LIMIT variable (the test sets it for the child only).
+TEST_F(CliTest, ACommandThatCannotFitInMemoryIsRefusedBeforeItStarts) {
+  const fs::path rig = out / "rig.json";
+  ::setenv("KEYLIGHT_MEMORY_LIMIT", "64K", 1);
+  const CliResult rendered = render(scene());
+  const CliResult planned = run({"plan", scene().string(), "-o", rig.string(), "--key-n", "2", "-q"});
+  ::unsetenv("KEYLIGHT_MEMORY_LIMIT");
+  for (const CliResult* r : {&rendered, &planned}) {
+    expectCleanFailure(*r, "scene.json");
+    EXPECT_EQ(r->status, 1);
+    EXPECT_NE(r->err.find("needs"), std::string::npos) << r->err;
+    EXPECT_NE(r->err.find("KEYLIGHT_MEMORY_LIMIT allows 64 KiB"), std::string::npos) << r->err;
+    EXPECT_NE(r->err.find("light_volume.resolution"), std::string::npos) << r->err;
+  }
+  EXPECT_FALSE(fs::exists(rig));
+  // The same commands within a limit that holds them.
+  ::setenv("KEYLIGHT_MEMORY_LIMIT", "1G", 1);
+  const CliResult fits = render(scene());
+  ::unsetenv("KEYLIGHT_MEMORY_LIMIT");
+  EXPECT_EQ(fits.status, 0) << fits.err;
+  EXPECT_TRUE(fs::exists(png));
+}
+
+// The planner reads a level of the volume no finer than twice its view: a 16^3 volume
+// planned at a 16-pixel view is planned from itself, at an 8-pixel cap from a level of 8^3,
+// and says so; the rig is written either way.
+TEST_F(CliTest, PlanReadsALevelOfTheVolumeNoFinerThanItsView) {
+  const fs::path rig = out / "rig.json";
+  const std::vector<std::string> base = {"plan", scene().string(), "-o", rig.string(), "--key-n", "2",
+                                         "--accessory-n", "2", "--view-size", "16"};
+  const CliResult own = run(base);
+  ASSERT_EQ(own.status, 0) << own.err;
+  EXPECT_EQ(own.out.find("planner volume"), std::string::npos) << own.out;
+  std::vector<std::string> capped = base;
+  capped.insert(capped.end(), {"--plan-voxels", "8"});
+  const CliResult level = run(capped);
+  ASSERT_EQ(level.status, 0) << level.err;
+  EXPECT_NE(level.out.find("planner volume: level of 8 x 8 x 8 voxels (the volume: 16 x 16 x 16)"), std::string::npos)
+      << level.out;
+  EXPECT_TRUE(fs::exists(rig));
+}
+
 }  // namespace
 }  // namespace keylight

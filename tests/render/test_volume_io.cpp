@@ -58,18 +58,35 @@ void expectReadError(const fs::path& file, const std::string& word) {
   }
 }
 
+// Every sample as float.
+std::vector<float> valuesOf(const Volume& volume) {
+  std::vector<float> out(volume.voxelCount());
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = volume.valueAt(i);
+  return out;
+}
+
+// A volume of `type` holding `values` (each exactly representable in the type).
+Volume volumeOf(glm::ivec3 dims, ScalarType type, const std::vector<float>& values, glm::dvec3 spacing = glm::dvec3(1.0),
+                glm::dvec3 origin = glm::dvec3(0.0)) {
+  Volume volume = allocateVolume(dims, type, spacing, origin);
+  dispatchScalarType(type, [&](auto tag) {
+    using T = decltype(tag);
+    const std::span<T> out = volume.writableSamples<T>();
+    for (std::size_t i = 0; i < values.size(); ++i) out[i] = static_cast<T>(values[i]);
+  });
+  updateValueRange(volume);
+  return volume;
+}
+
+std::size_t countValue(const Volume& volume, float value) {
+  const std::vector<float> all = valuesOf(volume);
+  return static_cast<std::size_t>(std::count(all.begin(), all.end(), value));
+}
+
 Volume makeVolume(ScalarType type, glm::dvec3 origin) {
-  Volume volume;
-  volume.dims = {5, 4, 3};
-  volume.spacing = {1.0, 1.5, 2.5};
-  volume.origin = origin;
-  volume.source_type = type;
-  volume.values.resize(volume.voxelCount());
-  for (std::size_t i = 0; i < volume.values.size(); ++i) {
-    volume.values[i] = type == ScalarType::Float32 ? float(i) * 0.1f - 2.0f : float(i % 100);
-  }
+  std::vector<float> v(5 * 4 * 3);
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = type == ScalarType::Float32 ? float(i) * 0.1f - 2.0f : float(i % 100);
   // Extremes of each type, where the conversions would overflow or lose the sign.
-  auto& v = volume.values;
   switch (type) {
     case ScalarType::UInt8:
       v[0] = 0;
@@ -98,8 +115,7 @@ Volume makeVolume(ScalarType type, glm::dvec3 origin) {
       v[3] = -0.0f;
       break;
   }
-  updateValueRange(volume);
-  return volume;
+  return volumeOf({5, 4, 3}, type, v, {1.0, 1.5, 2.5}, origin);
 }
 
 const ScalarType kTypes[] = {ScalarType::UInt8, ScalarType::Int8, ScalarType::UInt16, ScalarType::Int16,
@@ -121,8 +137,8 @@ void roundTrip(const std::string& name,
     EXPECT_EQ(out.spacing, in.spacing);
     EXPECT_EQ(out.origin, in.origin);
     EXPECT_EQ(out.source_type, type);
-    ASSERT_EQ(out.values.size(), in.values.size());
-    EXPECT_EQ(0, std::memcmp(out.values.data(), in.values.data(), in.values.size() * sizeof(float)));
+    ASSERT_EQ(out.samples.size(), in.samples.size());
+    EXPECT_EQ(0, std::memcmp(out.samples.data(), in.samples.data(), in.samples.size()));
     EXPECT_EQ(out.min_value, in.min_value);
     EXPECT_EQ(out.max_value, in.max_value);
   }
@@ -156,15 +172,15 @@ TEST(VolumeIoRoundTrip, MhdZraw) {
 
 TEST(VolumeIoRoundTrip, IntegerTypesRound) {
   const fs::path dir = test::scratchDir("volume-io-round");
-  Volume volume = makeVolume(ScalarType::UInt8, glm::dvec3(0.0));
-  volume.values[0] = 2.4f;
-  volume.values[1] = 2.6f;
-  volume.values[2] = 254.9f;
-  writeNrrd(dir / "r.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Raw);
+  std::vector<float> values(60, 7.0f);
+  values[0] = 2.4f;
+  values[1] = 2.6f;
+  values[2] = 254.9f;
+  writeNrrd(dir / "r.nrrd", volumeOf({5, 4, 3}, ScalarType::Float32, values), ScalarType::UInt8, NrrdEncoding::Raw);
   const Volume out = readVolume(dir / "r.nrrd");
-  EXPECT_EQ(out.values[0], 2.0f);
-  EXPECT_EQ(out.values[1], 3.0f);
-  EXPECT_EQ(out.values[2], 255.0f);
+  EXPECT_EQ(out.valueAt(0), 2.0f);
+  EXPECT_EQ(out.valueAt(1), 3.0f);
+  EXPECT_EQ(out.valueAt(2), 255.0f);
   fs::remove_all(dir);
 }
 
@@ -185,7 +201,7 @@ TEST(VolumeIoNrrd, BigEndian) {
             "encoding: raw\n\n" +
                 shorts);
   const Volume s = readVolume(dir / "s.nrrd");
-  EXPECT_EQ(s.values, (std::vector<float>{-2, 1000, -32768, 258}));
+  EXPECT_EQ(valuesOf(s), (std::vector<float>{-2, 1000, -32768, 258}));
   EXPECT_EQ(s.min_value, -32768.0f);
   EXPECT_EQ(s.max_value, 1000.0f);
   const std::string floats("\x3f\xc0\x00\x00\xbe\x80\x00\x00", 8);
@@ -193,7 +209,7 @@ TEST(VolumeIoNrrd, BigEndian) {
             "NRRD0005\ntype: float\ndimension: 3\nsizes: 1 2 1\nendian: big\n"
             "encoding: raw\n\n" +
                 floats);
-  EXPECT_EQ(readVolume(dir / "f.nrrd").values, (std::vector<float>{1.5f, -0.25f}));
+  EXPECT_EQ(valuesOf(readVolume(dir / "f.nrrd")), (std::vector<float>{1.5f, -0.25f}));
   fs::remove_all(dir);
 }
 
@@ -209,7 +225,7 @@ TEST(VolumeIoNrrd, SpaceDirectionsAndOrigin) {
   EXPECT_DOUBLE_EQ(v.spacing.y, 1.0);
   EXPECT_EQ(v.spacing.z, 3.0);
   EXPECT_EQ(v.origin, glm::dvec3(1, -2, 3.25));
-  EXPECT_EQ(v.values, (std::vector<float>{7, 9}));
+  EXPECT_EQ(valuesOf(v), (std::vector<float>{7, 9}));
   fs::remove_all(dir);
 }
 
@@ -222,7 +238,7 @@ TEST(VolumeIoNrrd, DetachedHeaders) {
             "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 1 1 2\nspacings: 1 1 2\n"
             "endian: little\nencoding: raw\nbyte skip: 5\ndata file: sub/v.raw\n");
   Volume v = readVolume(dir / "raw.nhdr");
-  EXPECT_EQ(v.values, (std::vector<float>{1, 2}));
+  EXPECT_EQ(valuesOf(v), (std::vector<float>{1, 2}));
   EXPECT_EQ(v.spacing, glm::dvec3(1, 1, 2));
 
   // gzip data, Teem's "datafile" spelling, two lines skipped before the stream.
@@ -231,7 +247,7 @@ TEST(VolumeIoNrrd, DetachedHeaders) {
   writeText(dir / "gz.nhdr",
             "NRRD0004\ntype: int16\ndimension: 3\nsizes: 5 4 3\nendian: little\n"
             "encoding: gz\nline skip: 2\ndatafile: v.gz\n");
-  EXPECT_EQ(readVolume(dir / "gz.nhdr").values, in.values);
+  EXPECT_EQ(valuesOf(readVolume(dir / "gz.nhdr")), valuesOf(in));
 
   writeText(dir / "list.nhdr",
             "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 1 1 1\nencoding: raw\n"
@@ -258,13 +274,13 @@ TEST(VolumeIoNrrd, SpellingsChannelAxisAndText) {
   EXPECT_EQ(v.dims, glm::ivec3(2, 1, 2));
   EXPECT_EQ(v.spacing, glm::dvec3(0.5, 1, 2));
   EXPECT_EQ(v.source_type, ScalarType::UInt16);
-  EXPECT_EQ(v.values, (std::vector<float>{1, 2, 65535, 0}));
+  EXPECT_EQ(valuesOf(v), (std::vector<float>{1, 2, 65535, 0}));
 
   for (const char* type : {"uchar", "unsigned char", "uint8_t", "signed char", "int8_t", "ushort", "uint16_t",
                            "short int", "signed short", "int16_t", "float"}) {
     writeText(dir / "t.nrrd", std::string("NRRD0004\ntype: ") + type +
                                   "\ndimension: 3\nsizes: 1 1 1\nendian: little\nencoding: text\n\n1\n");
-    EXPECT_EQ(readVolume(dir / "t.nrrd").values, std::vector<float>{1}) << type;
+    EXPECT_EQ(valuesOf(readVolume(dir / "t.nrrd")), std::vector<float>{1}) << type;
   }
   writeText(dir / "c.nrrd", "NRRD0004\ntype: uint8\ndimension: 4\nsizes: 3 1 1 1\nencoding: raw\n\nabc");
   expectReadError(dir / "c.nrrd", "scalar");
@@ -280,7 +296,7 @@ TEST(VolumeIoMetaImage, HandWrittenHeaders) {
             "ElementNumberOfChannels = 1\nElementDataFile = LOCAL\n" +
                 std::string("\x80\x00\x01\x00", 4));
   const Volume b = readVolume(dir / "b.mha");
-  EXPECT_EQ(b.values, (std::vector<float>{-32768, 256}));
+  EXPECT_EQ(valuesOf(b), (std::vector<float>{-32768, 256}));
   EXPECT_EQ(b.spacing, glm::dvec3(0.5, 0.5, 4));
   EXPECT_EQ(b.origin, glm::dvec3(1, 2, 3));
 
@@ -290,20 +306,20 @@ TEST(VolumeIoMetaImage, HandWrittenHeaders) {
   writeText(dir / "g.mhd",
             "ObjectType = Image\nNDims = 3\nDimSize = 5 4 3\nElementType = MET_UCHAR\n"
             "CompressedData = True\nElementDataFile = my data.zraw\n");
-  EXPECT_EQ(readVolume(dir / "g.mhd").values, in.values);
+  EXPECT_EQ(valuesOf(readVolume(dir / "g.mhd")), valuesOf(in));
 
   // HeaderSize -1: the samples are the last bytes of the data file.
   writeText(dir / "tail.raw", "some header\x05\x06");
   writeText(dir / "t.mhd",
             "NDims = 3\nDimSize = 1 2 1\nElementType = MET_CHAR\nHeaderSize = -1\n"
             "ElementDataFile = tail.raw\n");
-  EXPECT_EQ(readVolume(dir / "t.mhd").values, (std::vector<float>{5, 6}));
+  EXPECT_EQ(valuesOf(readVolume(dir / "t.mhd")), (std::vector<float>{5, 6}));
 
   // Text samples, CRLF line ends.
   writeText(dir / "text.mha",
             "NDims = 3\r\nDimSize = 3 1 1\r\nElementType = MET_FLOAT\r\nBinaryData = False\r\n"
             "ElementDataFile = LOCAL\r\n0.5 -2\r\n1e3\r\n");
-  EXPECT_EQ(readVolume(dir / "text.mha").values, (std::vector<float>{0.5f, -2.0f, 1000.0f}));
+  EXPECT_EQ(valuesOf(readVolume(dir / "text.mha")), (std::vector<float>{0.5f, -2.0f, 1000.0f}));
 
   const std::string base = "ObjectType = Image\nNDims = 3\nDimSize = 1 1 1\n";
   writeText(dir / "ch.mha",
@@ -416,23 +432,23 @@ TEST(VolumeIoErrors, BadGzipStreamsAreRefused) {
 TEST(VolumeIoWriters, LeaveNoFileWhenTheyFail) {
   const fs::path dir = test::scratchDir("volume-io-fail");
   Volume volume = makeVolume(ScalarType::Float32, glm::dvec3(0.0));
-  volume.values[7] = 255.6f;  // rounds to 256: out of range for uint8
+  volume.writableSamples<float>()[7] = 255.6f;  // rounds to 256: out of range for uint8
   EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Gzip),
                std::invalid_argument);
   EXPECT_THROW(writeMetaImage(dir / "a.mha", volume, ScalarType::UInt8, false), std::invalid_argument);
   EXPECT_THROW(writeMetaImage(dir / "a.mhd", volume, ScalarType::UInt8, true), std::invalid_argument);
-  volume.values[7] = -129.0f;
+  volume.writableSamples<float>()[7] = -129.0f;
   EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::Int8, NrrdEncoding::Raw), std::invalid_argument);
-  volume.values[7] = std::nanf("");
+  volume.writableSamples<float>()[7] = std::nanf("");
   EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::Float32, NrrdEncoding::Raw),
                std::invalid_argument);
   EXPECT_EQ(fileCount(dir), 0u);
 
   // A failed write leaves an existing file as it was.
-  volume.values[7] = 3.0f;
+  volume.writableSamples<float>()[7] = 3.0f;
   writeNrrd(dir / "keep.nrrd", volume, ScalarType::Float32, NrrdEncoding::Raw);
   const std::string before = readText(dir / "keep.nrrd");
-  volume.values[7] = 70000.0f;
+  volume.writableSamples<float>()[7] = 70000.0f;
   EXPECT_THROW(writeNrrd(dir / "keep.nrrd", volume, ScalarType::UInt16, NrrdEncoding::Raw),
                std::invalid_argument);
   EXPECT_EQ(readText(dir / "keep.nrrd"), before);
@@ -460,16 +476,10 @@ TEST(VolumeIoWriters, LeaveNoFileWhenTheyFail) {
 }
 
 TEST(VolumeIoDescribe, ReportsRangeHistogramAndAir) {
-  Volume volume;
-  volume.dims = {4, 2, 2};
-  volume.spacing = {1, 1, 2};
-  volume.source_type = ScalarType::UInt8;
-  volume.values.assign(16, 0.0f);
-  volume.values[12] = 100;
-  volume.values[13] = 100;
-  volume.values[14] = 200;
-  volume.values[15] = 200;
-  updateValueRange(volume);
+  std::vector<float> values(16, 0.0f);
+  values[12] = values[13] = 100;
+  values[14] = values[15] = 200;
+  const Volume volume = volumeOf({4, 2, 2}, ScalarType::UInt8, values, {1, 1, 2});
   const std::string text = describeVolume(volume, "toy.nrrd", 4);
   EXPECT_NE(text.find("toy.nrrd"), std::string::npos);
   EXPECT_NE(text.find("4 x 2 x 2"), std::string::npos);
@@ -517,7 +527,7 @@ TEST(VolumeIoRealData, ReadsEverySharedNrrd) {
     std::cout << name << ": read in " << seconds << " s\n";
     EXPECT_EQ(v.dims, glm::ivec3(std::stoi(match[2]), std::stoi(match[3]), std::stoi(match[4])));
     EXPECT_EQ(scalarTypeName(v.source_type), match[5].str());
-    EXPECT_EQ(v.values.size(), v.voxelCount());
+    EXPECT_EQ(v.samples.size(), v.sampleBytes());
     const std::string key = match[1];
     if (maxima.count(key)) {
       EXPECT_EQ(v.max_value, maxima.at(key));
@@ -528,14 +538,14 @@ TEST(VolumeIoRealData, ReadsEverySharedNrrd) {
     if (key == "cthead") {
       EXPECT_EQ(v.min_value, 0.0f);
       // The README says 2,493 voxels at 3272; Python's gzip + array module count 2,484.
-      EXPECT_EQ(std::count(v.values.begin(), v.values.end(), 3272.0f), 2484);
+      EXPECT_EQ(countValue(v, 3272.0f), 2484);
     }
     if (key == "mri_head_ch2") {
       EXPECT_LE(v.max_value, 254.0f);
     }
     if (zero_share.count(key)) {
       const double zeros =
-          double(std::count(v.values.begin(), v.values.end(), 0.0f)) / double(v.voxelCount());
+          double(countValue(v, 0.0f)) / double(v.voxelCount());
       EXPECT_NEAR(zeros, zero_share.at(key), 0.0006);
     }
   }

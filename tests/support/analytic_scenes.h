@@ -14,14 +14,11 @@ namespace keylight::test {
 // A volume whose voxel (i, j, k) holds f(world position of its centre).
 inline Volume makeVolume(glm::ivec3 dims, glm::dvec3 spacing,
                          const std::function<float(const glm::dvec3&)>& f) {
-  Volume v;
-  v.dims = dims;
-  v.spacing = spacing;
-  v.source_type = ScalarType::Float32;
-  v.values.resize(v.voxelCount());
+  Volume v = allocateVolume(dims, ScalarType::Float32, spacing);
+  const std::span<float> values = v.writableSamples<float>();
   for (int z = 0; z < dims.z; ++z)
     for (int y = 0; y < dims.y; ++y)
-      for (int x = 0; x < dims.x; ++x) v.values[v.index(x, y, z)] = f(glm::dvec3(x, y, z) * spacing);
+      for (int x = 0; x < dims.x; ++x) values[v.index(x, y, z)] = f(glm::dvec3(x, y, z) * spacing);
   updateValueRange(v);
   return v;
 }

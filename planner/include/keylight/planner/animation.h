@@ -20,6 +20,7 @@
 #include <keylight/planner/light_path.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/render/classified_volume.h>
+#include <keylight/render/memory_budget.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/scene.h>
 #include <keylight/render/volume.h>
@@ -68,17 +69,30 @@ struct AnimationSettings {
 };
 
 // What every frame shares: the scene, its volume classified and the extinction grid the
-// light volumes are swept through, and a fingerprint of everything that changes an
-// objective slice apart from the camera (voxels, transfer function, sampling, lighting).
+// light volumes are swept through (what the frames are rendered from), the planner's level
+// of the volume with its own extinction grid (plannerVolumeLevel; built once, used by every
+// frame's slice and accessory fit), and a fingerprint of everything that changes an
+// objective slice apart from the camera (voxels, level, transfer function, sampling,
+// lighting).
 struct SceneData {
   Scene scene;
   std::filesystem::path scene_file;
   Volume volume;
   ClassifiedVolume classified;
   ExtinctionGrid extinction;
+  // Absent when the level is the volume itself.
+  std::optional<ClassifiedVolume> planner_level;
+  std::optional<ExtinctionGrid> planner_extinction;
   std::uint64_t fingerprint = 0;
+
+  const ClassifiedVolume& plannerVolume() const { return planner_level ? *planner_level : classified; }
+  const ExtinctionGrid& plannerExtinction() const { return planner_extinction ? *planner_extinction : extinction; }
 };
-SceneData loadSceneData(const std::filesystem::path& scene_file);
+// view_size: the planner's view (AnimationSettings::view_size), which sets its level.
+// render_frames: false when no frame will be rendered, so that the volume itself is
+// classified only if the planner uses it. Checks the memory it will need first
+// (animationMemoryEstimate).
+SceneData loadSceneData(const std::filesystem::path& scene_file, int view_size = 128, bool render_frames = true);
 
 struct AnimationFrame {
   int frame = 0;  // frame number in the whole path

@@ -7,6 +7,7 @@
 
 #include <keylight/camera_paths/camera.h>
 #include <keylight/render/classified_volume.h>
+#include <keylight/render/volume.h>
 
 #include <glm/glm.hpp>
 
@@ -42,6 +43,15 @@ inline constexpr int kMaxBasisLightVolume = 64;
 // scene's own light volumes (KeySearchSettings::accurate_check_model).
 int plannerLightVolumeResolution(const ClassifiedVolume& volume, const Camera& camera, int view_size,
                                  int scene_resolution);
+
+// The planner's level of a volume (volume_level.h): no axis longer than twice the
+// planner's view (view_size pixels), so that a volume larger than 2 * view_size voxels
+// across costs the planner what a volume of that size does, while those no larger are
+// planned from themselves. Two voxels a pixel is what the 256-class volumes give the
+// default 128^2 view, where the planner's accuracy is measured (docs/speed-accuracy.md,
+// "Volume level"). max_voxels_per_axis > 0 overrides the rule.
+int plannerVolumeMaxVoxels(int view_size, int max_voxels_per_axis = 0);
+Volume plannerVolumeLevel(const Volume& volume, int view_size, int max_voxels_per_axis = 0);
 
 // The planner's image (the shadow term's depth buffer, section 5) no larger than the
 // image it plans for: a shadow contour finer than the output's pixels is not seen.

@@ -26,9 +26,11 @@ struct ExtinctionGrid {
   glm::ivec3 dims{0};
   glm::dvec3 origin{0.0};   // world position of node (0, 0, 0) = volume bounds min
   glm::dvec3 spacing{1.0};  // world distance between nodes
-  std::vector<float> tau;  // x fastest
-  // tau slice-major along each axis a (LightVolumeView's layout), for the sweeps.
+  // tau slice-major along each axis a (LightVolumeView's layout), for the sweeps; along z
+  // that is the plain x-fastest order.
   std::array<std::vector<float>, 3> tau_by_axis;
+  std::size_t nodeCount() const { return static_cast<std::size_t>(dims.x) * dims.y * dims.z; }
+  const std::vector<float>& tau() const { return tau_by_axis[2]; }  // x fastest
 };
 
 // Each node averages the voxel extinctions within its cell (a tent filter one node

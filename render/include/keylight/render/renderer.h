@@ -3,6 +3,7 @@
 
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
+#include <keylight/render/memory_budget.h>
 #include <keylight/render/ray_caster.h>
 #include <keylight/render/scene.h>
 
@@ -20,5 +21,13 @@ RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& e
                          const Camera& camera, const std::vector<Light>& lights,
                          const RayCastSettings& settings, const LightingSettings& lighting,
                          FrameTimings* timings = nullptr);
+
+// What rendering frames of `scene` holds at its peak: the samples, the classification's
+// tables and macrocells, the extinction grid, one light volume per distinct light
+// direction (light_volumes), the frame's buffers.
+MemoryEstimate frameMemoryEstimate(const Volume& volume, const Scene& scene, int light_volumes);
+
+// The number of light volumes renderFrame builds for these lights (one per direction).
+int distinctLightDirections(const std::vector<Light>& lights);
 
 }  // namespace keylight

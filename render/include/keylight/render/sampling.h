@@ -49,8 +49,10 @@ inline T sampleTrilinear(const GridView<T>& grid, const glm::vec3& p) {
   return c0 + (c1 - c0) * fz;
 }
 
-// Trilinear interpolation of a 16-bit grid, in float (same clipping contract).
-inline float sampleTrilinear(const GridView<std::uint16_t>& grid, const glm::vec3& p) {
+// Trilinear interpolation of a grid of samples of any type, in float (same clipping
+// contract; dims >= 2 on every axis).
+template <class T>
+inline float sampleValue(const GridView<T>& grid, const glm::vec3& p) {
   const int x0 = std::min(static_cast<int>(p.x), grid.dims.x - 2);
   const int y0 = std::min(static_cast<int>(p.y), grid.dims.y - 2);
   const int z0 = std::min(static_cast<int>(p.z), grid.dims.z - 2);
@@ -59,11 +61,58 @@ inline float sampleTrilinear(const GridView<std::uint16_t>& grid, const glm::vec
   const float fz = p.z - static_cast<float>(z0);
   const std::size_t sy = static_cast<std::size_t>(grid.dims.x);
   const std::size_t sz = sy * static_cast<std::size_t>(grid.dims.y);
-  const std::uint16_t* c = grid.data + grid.index(x0, y0, z0);
+  const T* c = grid.data + grid.index(x0, y0, z0);
   auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
-  const float c00 = lerp(c[0], c[1], fx), c10 = lerp(c[sy], c[sy + 1], fx);
-  const float c01 = lerp(c[sz], c[sz + 1], fx), c11 = lerp(c[sz + sy], c[sz + sy + 1], fx);
+  auto f = [](T v) { return static_cast<float>(v); };
+  const float c00 = lerp(f(c[0]), f(c[1]), fx), c10 = lerp(f(c[sy]), f(c[sy + 1]), fx);
+  const float c01 = lerp(f(c[sz]), f(c[sz + 1]), fx), c11 = lerp(f(c[sz + sy]), f(c[sz + sy + 1]), fx);
   return lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
+}
+
+// Value and gradient (d/dx, d/dy, d/dz in grid units: divide by the spacing for world
+// units) at grid coordinate p: the trilinear interpolation of the per-voxel central
+// differences, one-sided at the border, exactly what interpolating a stored gradient
+// grid gives, computed from the 32 voxels around p's cell instead of stored (a gradient
+// grid costs 12 bytes a voxel; docs/rendering.md "Volume representation"). Same clipping
+// contract as sampleValue.
+template <class T>
+inline glm::vec4 sampleValueGradient(const GridView<T>& grid, const glm::vec3& p) {
+  const glm::ivec3 d = grid.dims;
+  const int x0 = std::min(static_cast<int>(p.x), d.x - 2);
+  const int y0 = std::min(static_cast<int>(p.y), d.y - 2);
+  const int z0 = std::min(static_cast<int>(p.z), d.z - 2);
+  const float fx = p.x - static_cast<float>(x0);
+  const float fy = p.y - static_cast<float>(y0);
+  const float fz = p.z - static_cast<float>(z0);
+  const std::ptrdiff_t sx = 1, sy = d.x, sz = static_cast<std::ptrdiff_t>(d.x) * d.y;
+  const T* c = grid.data + grid.index(x0, y0, z0);
+  auto at = [&](std::ptrdiff_t offset) { return static_cast<float>(c[offset]); };
+  // Along each axis the cell's two corners are 0 and 1; their central differences read
+  // -1 and 2, clamped to the grid (then the difference is one-sided: divided by 1).
+  const std::ptrdiff_t xm = x0 > 0 ? -sx : 0, xp = x0 + 2 < d.x ? 2 * sx : sx;
+  const std::ptrdiff_t ym = y0 > 0 ? -sy : 0, yp = y0 + 2 < d.y ? 2 * sy : sy;
+  const std::ptrdiff_t zm = z0 > 0 ? -sz : 0, zp = z0 + 2 < d.z ? 2 * sz : sz;
+  const float wx0 = x0 > 0 ? 2.0f : 1.0f, wx1 = x0 + 2 < d.x ? 2.0f : 1.0f;
+  const float wy0 = y0 > 0 ? 2.0f : 1.0f, wy1 = y0 + 2 < d.y ? 2.0f : 1.0f;
+  const float wz0 = z0 > 0 ? 2.0f : 1.0f, wz1 = z0 + 2 < d.z ? 2.0f : 1.0f;
+  glm::vec4 corner[8];  // (value, gradient) at corner i + 2 j + 4 k
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i) {
+        const std::ptrdiff_t o = i * sx + j * sy + k * sz;
+        const float gx = i == 0 ? (at(o + sx) - at(o + xm)) / wx0 : (at(o - sx + xp) - at(o - sx)) / wx1;
+        const float gy = j == 0 ? (at(o + sy) - at(o + ym)) / wy0 : (at(o - sy + yp) - at(o - sy)) / wy1;
+        const float gz = k == 0 ? (at(o + sz) - at(o + zm)) / wz0 : (at(o - sz + zp) - at(o - sz)) / wz1;
+        corner[i + 2 * j + 4 * k] = glm::vec4(at(o), gx, gy, gz);
+      }
+  // The same order of operations as sampleTrilinear.
+  const glm::vec4 c00 = corner[0] + (corner[1] - corner[0]) * fx;
+  const glm::vec4 c10 = corner[2] + (corner[3] - corner[2]) * fx;
+  const glm::vec4 c01 = corner[4] + (corner[5] - corner[4]) * fx;
+  const glm::vec4 c11 = corner[6] + (corner[7] - corner[6]) * fx;
+  const glm::vec4 c0 = c00 + (c10 - c00) * fy;
+  const glm::vec4 c1 = c01 + (c11 - c01) * fy;
+  return c0 + (c1 - c0) * fz;
 }
 
 }  // namespace keylight
