@@ -100,7 +100,12 @@ int runRender(const RenderOptions& opt) {
   if (scene.lights.empty()) scene.lights = lightPreset("headlight");
 
   const Volume volume = readVolume(scene.volume_path);
-  checkMemory(opt.scene, frameMemoryEstimate(volume, scene, distinctLightDirections(scene.lights)),
+  const Camera camera = sceneCamera(scene, volume);
+  // Only the slice-major copies of tau that this rig's light volumes sweep along.
+  std::vector<glm::dvec3> to_lights;
+  for (const Light& light : scene.lights) to_lights.push_back(worldLightDirection(camera, light.direction));
+  const SweepAxes axes = sweepAxesOf(to_lights);
+  checkMemory(opt.scene, frameMemoryEstimate(volume, scene, distinctLightDirections(scene.lights), axes),
               "lower the scene's light_volume.resolution or image size");
   const auto t_read = Clock::now();
   ClassifiedVolume classified;
@@ -110,10 +115,9 @@ int runRender(const RenderOptions& opt) {
     throw std::runtime_error(scene.volume_path.string() + ": " + e.what());
   }
   const auto t_classified = Clock::now();
-  const ExtinctionGrid extinction = buildExtinctionGrid(classified, scene.lighting.light_volume_resolution);
+  const ExtinctionGrid extinction = buildExtinctionGrid(classified, scene.lighting.light_volume_resolution, axes);
   const auto t_prep = Clock::now();
 
-  const Camera camera = sceneCamera(scene, volume);
   FrameTimings timings;
   RenderResult image;
   try {

@@ -61,7 +61,18 @@ SliceKernel kernelFromPoints(const std::vector<glm::dvec2>& points) {
 
 }  // namespace
 
-ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolution) {
+int lightSweepAxis(const glm::dvec3& to_light) {
+  const glm::dvec3 al = glm::abs(to_light);
+  return (al.x >= al.y && al.x >= al.z) ? 0 : (al.y >= al.z ? 1 : 2);
+}
+
+SweepAxes sweepAxesOf(const std::vector<glm::dvec3>& to_lights) {
+  SweepAxes axes{false, false, false};
+  for (const glm::dvec3& l : to_lights) axes[static_cast<std::size_t>(lightSweepAxis(l))] = true;
+  return axes;
+}
+
+ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolution, SweepAxes axes) {
   if (resolution < 2) throw std::invalid_argument("light-volume resolution must be at least 2");
   ExtinctionGrid grid;
   grid.dims = glm::min(volume.dims, glm::ivec3(resolution));
@@ -89,6 +100,7 @@ ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolutio
   });
   // The same values slice-major along the other two axes, so that a sweep reads whole rows.
   for (int a = 0; a < 2; ++a) {
+    if (!axes[static_cast<std::size_t>(a)]) continue;
     const int b = (a + 1) % 3, c = (a + 2) % 3;
     const std::size_t stride[3] = {1, static_cast<std::size_t>(grid.dims.x),
                                    static_cast<std::size_t>(grid.dims.x) * grid.dims.y};
@@ -101,6 +113,8 @@ ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolutio
               tau[s * stride[a] + ib * stride[b] + ic * stride[c]];
     });
   }
+  // Along z the copy is tau itself, which the other copies were made from.
+  if (!axes[2]) std::vector<float>().swap(tau);
   return grid;
 }
 
@@ -138,7 +152,9 @@ ConeSweep planConeSweep(const ExtinctionGrid& extinction, const glm::dvec3& to_l
 
   // Sweep along the axis most aligned with the light, from the face that sees it.
   const glm::dvec3 al = glm::abs(l);
-  w.a = (al.x >= al.y && al.x >= al.z) ? 0 : (al.y >= al.z ? 1 : 2);
+  w.a = lightSweepAxis(l);
+  if (extinction.tau_by_axis[static_cast<std::size_t>(w.a)].size() != extinction.nodeCount())
+    throw std::invalid_argument("the extinction grid was built without the light's sweep axis");
   w.b = (w.a + 1) % 3, w.c = (w.a + 2) % 3;
   const int a = w.a, b = w.b, c = w.c;
   w.na = extinction.dims[a], w.nb = extinction.dims[b], w.nc = extinction.dims[c];

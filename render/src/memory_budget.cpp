@@ -69,9 +69,8 @@ std::size_t lightVolumeBytes(const glm::ivec3& volume_dims, int resolution) {
   return static_cast<std::size_t>(d.x) * d.y * d.z * sizeof(float);
 }
 
-std::size_t extinctionGridBytes(const glm::ivec3& volume_dims, int resolution) {
-  // tau slice-major along each axis (ExtinctionGrid::tau_by_axis).
-  return 3 * lightVolumeBytes(volume_dims, resolution);
+std::size_t extinctionGridBytes(const glm::ivec3& volume_dims, int resolution, int copies) {
+  return static_cast<std::size_t>(copies) * lightVolumeBytes(volume_dims, resolution);
 }
 
 std::size_t frameBufferBytes(int width, int height) {

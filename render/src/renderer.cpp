@@ -36,12 +36,14 @@ RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& e
   return result;
 }
 
-MemoryEstimate frameMemoryEstimate(const Volume& volume, const Scene& scene, int light_volumes) {
+MemoryEstimate frameMemoryEstimate(const Volume& volume, const Scene& scene, int light_volumes, SweepAxes axes) {
   const int resolution = scene.lighting.light_volume_resolution;
+  // The z copy is built first, whatever the axes, and the others from it.
+  const int copies = 1 + int(axes[0]) + int(axes[1]);
   MemoryEstimate estimate;
   estimate.add("volume samples", volume.sampleBytes())
       .add("macrocells and tables", volume.voxelCount() / 64 + (std::size_t{1} << 20))
-      .add("extinction grid", extinctionGridBytes(volume.dims, resolution))
+      .add("extinction grid", extinctionGridBytes(volume.dims, resolution, copies))
       .add("light volumes", static_cast<std::size_t>(std::max(light_volumes, 1)) * lightVolumeBytes(volume.dims, resolution))
       .add("image buffers", frameBufferBytes(scene.render.width, scene.render.height));
   return estimate;

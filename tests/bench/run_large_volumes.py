@@ -36,7 +36,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 PEER = os.path.join(HERE, "vtk_peer.py")
 PY = "/usr/bin/python3"
 
-RENDER_RE = re.compile(r"read (\d+(?:\.\d+)?) ms, classify (\d+(?:\.\d+)?) ms, light volumes (\d+(?:\.\d+)?) ms, "
+# "extinction grid N ms" is printed by builds that time it apart from classification; it
+# counts as set-up (read + classify + extinction grid) beside the older builds' "classify".
+RENDER_RE = re.compile(r"read (\d+(?:\.\d+)?) ms, classify (\d+(?:\.\d+)?) ms, (?:extinction grid (\d+(?:\.\d+)?) ms, )?"
+                       r"light volumes (\d+(?:\.\d+)?) ms, "
                        r"ray cast (\d+(?:\.\d+)?) ms")
 PLAN_RE = re.compile(r"^time \((\w+)\): key ([\d.]+) s .*fill ([\d.]+) s, detail ([\d.]+) s, total ([\d.]+) s", re.M)
 PLAN_LV_RE = re.compile(r"^light volumes: (\d+) per axis \(scene (\d+)\)", re.M)
@@ -141,8 +144,10 @@ def keylight_render(args, vol, r, logs):
         with open(rec["stderr_log"], errors="replace") as f:
             m = RENDER_RE.search(f.read())
         if m:
-            rec.update({"read_ms": float(m.group(1)), "classify_ms": float(m.group(2)),
-                        "light_volumes_ms": float(m.group(3)), "ray_cast_ms": float(m.group(4))})
+            grid_ms = float(m.group(3)) if m.group(3) else 0.0
+            rec.update({"read_ms": float(m.group(1)), "classify_ms": float(m.group(2)) + grid_ms,
+                        "extinction_grid_ms": grid_ms if m.group(3) else None,
+                        "light_volumes_ms": float(m.group(4)), "ray_cast_ms": float(m.group(5))})
             rec["frame_ms"] = rec["light_volumes_ms"] + rec["ray_cast_ms"]
             rec["first_image_ms"] = rec["read_ms"] + rec["classify_ms"] + rec["frame_ms"]
         else:

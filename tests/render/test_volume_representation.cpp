@@ -226,6 +226,14 @@ TEST(MemoryBudget, EstimatesMatchTheAllocations) {
     const LightVolume lv = buildLightVolume(grid, glm::normalize(glm::dvec3(1.0, 2.0, 3.0)), 1.0);
     EXPECT_EQ(lightVolumeBytes(v.dims, resolution), lv.ill.size() * sizeof(float));
   }
+  // A grid for lights that sweep along y keeps that copy of tau only, and refuses others.
+  const ExtinctionGrid along_y = buildExtinctionGrid(cv, 16, {false, true, false});
+  EXPECT_TRUE(along_y.tau_by_axis[0].empty());
+  EXPECT_TRUE(along_y.tau_by_axis[2].empty());
+  EXPECT_EQ(along_y.tau_by_axis[1], buildExtinctionGrid(cv, 16).tau_by_axis[1]);
+  EXPECT_EQ(lightSweepAxis({0.1, -0.9, 0.3}), 1);
+  EXPECT_NO_THROW(buildLightVolume(along_y, {0.1, -0.9, 0.3}, 1.0));
+  EXPECT_THROW(buildLightVolume(along_y, {0.9, 0.1, 0.3}, 1.0), std::invalid_argument);
   RayCastSettings rs;
   rs.width = 30;
   rs.height = 20;

@@ -30,12 +30,23 @@ struct ExtinctionGrid {
   // that is the plain x-fastest order.
   std::array<std::vector<float>, 3> tau_by_axis;
   std::size_t nodeCount() const { return static_cast<std::size_t>(dims.x) * dims.y * dims.z; }
-  const std::vector<float>& tau() const { return tau_by_axis[2]; }  // x fastest
 };
+
+// The axis a light's sweep propagates along: the one most aligned with the light.
+int lightSweepAxis(const glm::dvec3& to_light);
+
+// Which of the three slice-major copies of tau to keep (ExtinctionGrid::tau_by_axis): a
+// frame whose lights all sweep along one axis needs one copy, a third of the memory.
+using SweepAxes = std::array<bool, 3>;
+inline constexpr SweepAxes kAllSweepAxes{true, true, true};
+// The axes the lights of a frame sweep along (world directions toward each light).
+SweepAxes sweepAxesOf(const std::vector<glm::dvec3>& to_lights);
 
 // Each node averages the voxel extinctions within its cell (a tent filter one node
 // spacing wide), so thin structures keep their optical depth when the grid is coarser.
-ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolution);
+// Only the copies of tau for `axes` are kept; a light volume along another axis is then
+// std::invalid_argument.
+ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolution, SweepAxes axes = kAllSweepAxes);
 
 // Read-only view of a light volume for the per-sample lookup (plain data, so a CUDA
 // kernel can take it by value). Storage is slice-major along the propagation axis a:

@@ -24,8 +24,10 @@ RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& e
 
 // What rendering frames of `scene` holds at its peak: the samples, the classification's
 // tables and macrocells, the extinction grid, one light volume per distinct light
-// direction (light_volumes), the frame's buffers.
-MemoryEstimate frameMemoryEstimate(const Volume& volume, const Scene& scene, int light_volumes);
+// direction (light_volumes), the frame's buffers. `axes`: the extinction grid's copies kept
+// (buildExtinctionGrid).
+MemoryEstimate frameMemoryEstimate(const Volume& volume, const Scene& scene, int light_volumes,
+                                   SweepAxes axes = kAllSweepAxes);
 
 // The number of light volumes renderFrame builds for these lights (one per direction).
 int distinctLightDirections(const std::vector<Light>& lights);
