@@ -228,8 +228,11 @@ SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_f
   const bool own_level = level.dims != data.volume.dims;
   MemoryEstimate need;
   need.add("volume samples", data.volume.sampleBytes()).add("planner level", own_level ? level.sampleBytes() : 0);
-  need.add("extinction grids", (render_frames || !own_level ? extinctionGridBytes(data.volume.dims, resolution) : 0) +
-                                   (own_level ? extinctionGridBytes(level.dims, resolution) : 0));
+  // The planner sweeps the frames' extinction grid when there is one (its nodes are no
+  // finer than the scene's resolution, which the level's are not either), else the level's.
+  const bool own_grid = own_level && !render_frames;
+  need.add("extinction grid", own_grid ? extinctionGridBytes(level.dims, resolution)
+                                       : extinctionGridBytes(data.volume.dims, resolution));
   if (render_frames)
     need.add("frame light volumes", 3 * lightVolumeBytes(data.volume.dims, resolution))
         .add("frame buffers", frameBufferBytes(data.scene.render.width, data.scene.render.height));
@@ -239,17 +242,15 @@ SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_f
       data.classified = classifyVolume(data.volume, data.scene.transfer_function);
       data.extinction = buildExtinctionGrid(data.classified, resolution);
     }
-    if (own_level) {
-      data.planner_level = classifyVolume(level, data.scene.transfer_function);
-      data.planner_extinction = buildExtinctionGrid(*data.planner_level, resolution);
-    }
+    if (own_level) data.planner_level = classifyVolume(level, data.scene.transfer_function);
+    if (own_grid) data.planner_extinction = buildExtinctionGrid(*data.planner_level, resolution);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(data.scene.volume_path.string() + ": " + e.what());
   }
 
   Fingerprint f;
   const Volume& v = data.volume;
-  f.add(level.dims);
+  f.add(level.dims).add(own_grid);
   f.add(v.dims).add(v.spacing).add(v.origin).add(static_cast<int>(v.source_type)).largeBytes(v.samples.data(), v.samples.size());
   const TransferFunction& tf = data.scene.transfer_function;
   f.add(static_cast<int>(tf.color_space)).add(tf.opacity_unit_distance).add(tf.color.size()).add(tf.opacity.size());

@@ -28,6 +28,7 @@
 #include <keylight/planner/view_context.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
+#include <keylight/render/volume_level.h>
 #include <keylight/render/lights.h>
 #include <keylight/render/ray_caster.h>
 #include <keylight/render/renderer.h>
@@ -102,6 +103,10 @@ struct Setting {
   // The check on the planner's own light volumes (round 5's default) instead of the
   // renderer's 128 (`keylight plan`'s since round 6).
   bool check_at_planner_resolution = false;
+  // > 0: the planner reads the level of the volume with at most this many voxels per axis
+  // (volumeLevel, scene_budget.h's plannerVolumeLevel); 0: the volume itself, as `keylight
+  // plan` plans the shared volumes. The reference and the renders keep the volume itself.
+  int volume_level = 0;
   bool isDefault() const { return series == "default"; }
 };
 
@@ -153,6 +158,9 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
       [&](Setting& s) { s.coarse_n = 0, s.check_rounds = kDefaultCheckCorrectionRounds; });
   // 0: the check on the planner's light volumes (the value is a label).
   add("check_light_volume", 0, [&](Setting& s) { s.check_at_planner_resolution = true; });
+  // The planner on a coarser level of the volume: what a 512-class volume's plan reads is
+  // what the 256-class level gives, measured here as the 256-class volumes' 128 and 64.
+  for (int n : {128, 64}) add("volume_level", n, [&](Setting& s) { s.volume_level = n; });
   return out;
 }
 
@@ -169,6 +177,25 @@ struct BenchScene {
   const ExtinctionGrid& grid(int resolution) {
     auto it = grids.find(resolution);
     if (it == grids.end()) it = grids.emplace(resolution, buildExtinctionGrid(cv, resolution)).first;
+    return it->second;
+  }
+  // The planner's levels of the volume (series volume_level) and their grids, by voxels per
+  // axis; 0 is the volume itself. Built on first use, outside the plan time (as `keylight
+  // animate` builds its level once for every frame).
+  std::map<int, ClassifiedVolume> levels;
+  std::map<std::pair<int, int>, ExtinctionGrid> level_grids;
+  TransferFunction tf;
+  const ClassifiedVolume& planVolume(int level) {
+    if (level <= 0) return cv;
+    auto it = levels.find(level);
+    if (it == levels.end()) it = levels.emplace(level, classifyVolume(volumeLevel(volume, level), tf)).first;
+    return it->second;
+  }
+  const ExtinctionGrid& planGrid(int level, int resolution) {
+    if (level <= 0) return grid(resolution);
+    auto it = level_grids.find({level, resolution});
+    if (it == level_grids.end())
+      it = level_grids.emplace(std::make_pair(level, resolution), buildExtinctionGrid(planVolume(level), resolution)).first;
     return it->second;
   }
 };
@@ -202,11 +229,14 @@ Plan planOnce(BenchScene& scene, const Setting& s) {
   // planner's the scene's (the renderer's) own.
   const int lv = s.light_volume > 0 ? s.light_volume
                  : s.accurate       ? kRenderLightVolume
-                                    : plannerLightVolumeResolution(scene.cv, scene.camera, s.view, kRenderLightVolume);
+                                    : plannerLightVolumeResolution(scene.planVolume(s.volume_level), scene.camera, s.view,
+                                                                   kRenderLightVolume);
   p.light_volume = lv;
-  const ExtinctionGrid& grid = scene.grid(lv);  // per volume, outside the plan time (as the renderer's)
+  // Per volume, outside the plan time (as the renderer's).
+  const ExtinctionGrid& grid = scene.planGrid(s.volume_level, lv);
   t = Clock::now();
-  const ViewContext view = makeViewContext(scene.cv, scene.camera, ViewContextSettings{s.view, s.view, 0.5, 1.5});
+  const ViewContext view =
+      makeViewContext(scene.planVolume(s.volume_level), scene.camera, ViewContextSettings{s.view, s.view, 0.5, 1.5});
   p.view_s = since(t);
   const LightingModel model{&grid, std::numbers::pi / 3.0, 2.0, s.aperture_deg / kDeg};
   const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
@@ -218,7 +248,7 @@ Plan planOnce(BenchScene& scene, const Setting& s) {
   ks.coarse_n = s.coarse_n;
   ks.accurate_check = s.accurate_check, ks.accurate_climb = s.accurate_climb;
   ks.check_correction_rounds = s.check_rounds;
-  const LightingModel check_model{&scene.grid(kRenderLightVolume), std::numbers::pi / 3.0, 2.0};
+  const LightingModel check_model{&scene.planGrid(s.volume_level, kRenderLightVolume), std::numbers::pi / 3.0, 2.0};
   if (!s.check_at_planner_resolution) ks.accurate_check_model = &check_model;
   t = Clock::now();
   const KeySlice slice = searchKeyLight(view, model, keyLightGrid(s.key_n), options,
@@ -674,7 +704,8 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
     const bool parameter = series[k] != "coarse_to_fine" && series[k] != "light_volume_from_scene" &&
                            series[k] != "light_volume" &&
                            series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n" &&
-                           series[k] != "accurate_check_no_climb" && series[k] != "check_light_volume";
+                           series[k] != "accurate_check_no_climb" && series[k] != "check_light_volume" &&
+                           series[k] != "volume_level";
     if (def && parameter) {
       Point d = *def;
       const Setting base;
@@ -904,7 +935,7 @@ int main(int argc, char** argv) {
   app.add_option("--series", series_only,
                  "only these series (comma-separated; the defaults always run): key_n, accessory_n, light_volume, "
                  "normal_table, view, aperture, accurate_key_n, coarse_to_fine, accurate_coarse_to_fine, "
-                 "accurate_check, accurate_check_no_climb, check_light_volume")
+                 "accurate_check, accurate_check_no_climb, check_light_volume, volume_level")
       ->delimiter(',');
   app.add_option("--repeats", repeats, "plans per setting; plan_s is their median")->check(CLI::Range(1, 50));
   app.add_option("--threads", threads, "worker threads (0: all cores)");
@@ -957,7 +988,8 @@ int main(int argc, char** argv) {
     BenchScene scene;
     scene.name = name;
     scene.volume = readVolume(volume_file);
-    scene.cv = classifyVolume(scene.volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
+    scene.tf = loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json"));
+    scene.cv = classifyVolume(scene.volume, scene.tf);
     for (const double azimuth : frames) {
       scene.azimuth = azimuth;
       scene.camera = frameVolume(scene.volume, 30.0, azimuth, 20.0);

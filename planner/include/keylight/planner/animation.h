@@ -70,8 +70,9 @@ struct AnimationSettings {
 
 // What every frame shares: the scene, its volume classified and the extinction grid the
 // light volumes are swept through (what the frames are rendered from), the planner's level
-// of the volume with its own extinction grid (plannerVolumeLevel; built once, used by every
-// frame's slice and accessory fit), and a fingerprint of everything that changes an
+// of the volume (plannerVolumeLevel; built once, used by every frame's view), the
+// extinction grid the planner sweeps (the frames' own, or the level's when no frame is
+// rendered), and a fingerprint of everything that changes an
 // objective slice apart from the camera (voxels, level, transfer function, sampling,
 // lighting).
 struct SceneData {
@@ -80,7 +81,8 @@ struct SceneData {
   Volume volume;
   ClassifiedVolume classified;
   ExtinctionGrid extinction;
-  // Absent when the level is the volume itself.
+  // Absent when the level is the volume itself (planner_level) or the planner sweeps the
+  // frames' grid (planner_extinction).
   std::optional<ClassifiedVolume> planner_level;
   std::optional<ExtinctionGrid> planner_extinction;
   std::uint64_t fingerprint = 0;

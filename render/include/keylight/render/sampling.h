@@ -84,26 +84,48 @@ inline glm::vec4 sampleValueGradient(const GridView<T>& grid, const glm::vec3& p
   const float fx = p.x - static_cast<float>(x0);
   const float fy = p.y - static_cast<float>(y0);
   const float fz = p.z - static_cast<float>(z0);
-  const std::ptrdiff_t sx = 1, sy = d.x, sz = static_cast<std::ptrdiff_t>(d.x) * d.y;
+  const std::ptrdiff_t sy = d.x, sz = static_cast<std::ptrdiff_t>(d.x) * d.y;
   const T* c = grid.data + grid.index(x0, y0, z0);
-  auto at = [&](std::ptrdiff_t offset) { return static_cast<float>(c[offset]); };
   // Along each axis the cell's two corners are 0 and 1; their central differences read
   // -1 and 2, clamped to the grid (then the difference is one-sided: divided by 1).
-  const std::ptrdiff_t xm = x0 > 0 ? -sx : 0, xp = x0 + 2 < d.x ? 2 * sx : sx;
+  const std::ptrdiff_t xm = x0 > 0 ? -1 : 0, xp = x0 + 2 < d.x ? 2 : 1;
   const std::ptrdiff_t ym = y0 > 0 ? -sy : 0, yp = y0 + 2 < d.y ? 2 * sy : sy;
   const std::ptrdiff_t zm = z0 > 0 ? -sz : 0, zp = z0 + 2 < d.z ? 2 * sz : sz;
-  const float wx0 = x0 > 0 ? 2.0f : 1.0f, wx1 = x0 + 2 < d.x ? 2.0f : 1.0f;
-  const float wy0 = y0 > 0 ? 2.0f : 1.0f, wy1 = y0 + 2 < d.y ? 2.0f : 1.0f;
-  const float wz0 = z0 > 0 ? 2.0f : 1.0f, wz1 = z0 + 2 < d.z ? 2.0f : 1.0f;
+  // 1 / the differences' lengths (2 voxels, or 1 at the border): powers of two, so the
+  // products are the quotients exactly.
+  const float wx0 = x0 > 0 ? 0.5f : 1.0f, wx1 = x0 + 2 < d.x ? 0.5f : 1.0f;
+  const float wy0 = y0 > 0 ? 0.5f : 1.0f, wy1 = y0 + 2 < d.y ? 0.5f : 1.0f;
+  const float wz0 = z0 > 0 ? 0.5f : 1.0f, wz1 = z0 + 2 < d.z ? 0.5f : 1.0f;
+  // The 32 voxels, all loaded before anything is computed (for 8-bit samples a store
+  // could alias them, so loads interleaved with arithmetic would be repeated):
+  // ax[k][j][0..3]: the x row through corner (j, k) from x0 - 1 to x0 + 2; ay[k][i]: the
+  // y neighbours y0 - 1 and y0 + 2 of column (i, k); az[j][i]: the z neighbours of (i, j).
+  float ax[2][2][4], ay[2][2][2], az[2][2][2];
+  for (int k = 0; k < 2; ++k)
+    for (int j = 0; j < 2; ++j) {
+      const T* r = c + j * sy + k * sz;
+      ax[k][j][0] = static_cast<float>(r[xm]), ax[k][j][1] = static_cast<float>(r[0]);
+      ax[k][j][2] = static_cast<float>(r[1]), ax[k][j][3] = static_cast<float>(r[xp]);
+    }
+  for (int k = 0; k < 2; ++k)
+    for (int i = 0; i < 2; ++i) {
+      const T* r = c + i + k * sz;
+      ay[k][i][0] = static_cast<float>(r[ym]), ay[k][i][1] = static_cast<float>(r[yp]);
+    }
+  for (int j = 0; j < 2; ++j)
+    for (int i = 0; i < 2; ++i) {
+      const T* r = c + i + j * sy;
+      az[j][i][0] = static_cast<float>(r[zm]), az[j][i][1] = static_cast<float>(r[zp]);
+    }
   glm::vec4 corner[8];  // (value, gradient) at corner i + 2 j + 4 k
   for (int k = 0; k < 2; ++k)
     for (int j = 0; j < 2; ++j)
       for (int i = 0; i < 2; ++i) {
-        const std::ptrdiff_t o = i * sx + j * sy + k * sz;
-        const float gx = i == 0 ? (at(o + sx) - at(o + xm)) / wx0 : (at(o - sx + xp) - at(o - sx)) / wx1;
-        const float gy = j == 0 ? (at(o + sy) - at(o + ym)) / wy0 : (at(o - sy + yp) - at(o - sy)) / wy1;
-        const float gz = k == 0 ? (at(o + sz) - at(o + zm)) / wz0 : (at(o - sz + zp) - at(o - sz)) / wz1;
-        corner[i + 2 * j + 4 * k] = glm::vec4(at(o), gx, gy, gz);
+        const float v = ax[k][j][1 + i];
+        const float gx = i == 0 ? (ax[k][j][2] - ax[k][j][0]) * wx0 : (ax[k][j][3] - ax[k][j][1]) * wx1;
+        const float gy = j == 0 ? (ax[k][1][1 + i] - ay[k][i][0]) * wy0 : (ay[k][i][1] - ax[k][0][1 + i]) * wy1;
+        const float gz = k == 0 ? (ax[1][j][1 + i] - az[j][i][0]) * wz0 : (az[j][i][1] - ax[0][j][1 + i]) * wz1;
+        corner[i + 2 * j + 4 * k] = glm::vec4(v, gx, gy, gz);
       }
   // The same order of operations as sampleTrilinear.
   const glm::vec4 c00 = corner[0] + (corner[1] - corner[0]) * fx;
