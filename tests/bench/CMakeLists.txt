@@ -43,3 +43,7 @@ target_link_libraries(keylight_bench_accurate_evaluation PRIVATE keylight::plann
 # floor under the agreement targets (docs/stability.md, section 4).
 add_executable(keylight_bench_key_stability bench_key_stability.cpp)
 target_link_libraries(keylight_bench_key_stability PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+
+# Gradients at the sample against stored quantised normals: time and shading error (docs/rendering.md).
+add_executable(keylight_bench_gradient_encoding bench_gradient_encoding.cpp)
+target_link_libraries(keylight_bench_gradient_encoding PRIVATE keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
