@@ -107,6 +107,10 @@ struct Setting {
   // (volumeLevel, scene_budget.h's plannerVolumeLevel); 0: the volume itself, as `keylight
   // plan` plans the shared volumes. The reference and the renders keep the volume itself.
   int volume_level = 0;
+  // With a level: march the planner's view at the volume's own world step (0.5 of its
+  // smallest spacing) instead of 0.5 of the level's, to tell the level's values from its
+  // coarser sampling (series volume_level_volume_step).
+  bool level_at_volume_step = false;
   bool isDefault() const { return series == "default"; }
 };
 
@@ -161,6 +165,7 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
   // The planner on a coarser level of the volume: what a 512-class volume's plan reads is
   // what the 256-class level gives, measured here as the 256-class volumes' 128 and 64.
   for (int n : {128, 64}) add("volume_level", n, [&](Setting& s) { s.volume_level = n; });
+  for (int n : {128}) add("volume_level_volume_step", n, [&](Setting& s) { s.volume_level = n, s.level_at_volume_step = true; });
   return out;
 }
 
@@ -236,7 +241,12 @@ Plan planOnce(BenchScene& scene, const Setting& s) {
   const ExtinctionGrid& grid = scene.planGrid(s.volume_level, lv);
   t = Clock::now();
   const ViewContext view =
-      makeViewContext(scene.planVolume(s.volume_level), scene.camera, ViewContextSettings{s.view, s.view, 0.5, 1.5});
+      makeViewContext(scene.planVolume(s.volume_level), scene.camera,
+                      ViewContextSettings{s.view, s.view,
+                                          s.level_at_volume_step ? 0.5 * scene.cv.minSpacing() /
+                                                                       scene.planVolume(s.volume_level).minSpacing()
+                                                                 : 0.5,
+                                          1.5});
   p.view_s = since(t);
   const LightingModel model{&grid, std::numbers::pi / 3.0, 2.0, s.aperture_deg / kDeg};
   const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
@@ -705,7 +715,7 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
                            series[k] != "light_volume" &&
                            series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n" &&
                            series[k] != "accurate_check_no_climb" && series[k] != "check_light_volume" &&
-                           series[k] != "volume_level";
+                           series[k] != "volume_level" && series[k] != "volume_level_volume_step";
     if (def && parameter) {
       Point d = *def;
       const Setting base;
@@ -935,7 +945,7 @@ int main(int argc, char** argv) {
   app.add_option("--series", series_only,
                  "only these series (comma-separated; the defaults always run): key_n, accessory_n, light_volume, "
                  "normal_table, view, aperture, accurate_key_n, coarse_to_fine, accurate_coarse_to_fine, "
-                 "accurate_check, accurate_check_no_climb, check_light_volume, volume_level")
+                 "accurate_check, accurate_check_no_climb, check_light_volume, volume_level, volume_level_volume_step")
       ->delimiter(',');
   app.add_option("--repeats", repeats, "plans per setting; plan_s is their median")->check(CLI::Range(1, 50));
   app.add_option("--threads", threads, "worker threads (0: all cores)");
