@@ -249,7 +249,7 @@ int runPlan(const PlanOptions& opt) {
                                                                                scene.lighting.light_volume_resolution);
   const ExtinctionGrid extinction = buildExtinctionGrid(classified, light_volume);
   // The accurate check evaluates the objective the accurate planner maximizes: on the
-  // scene's own light volumes (round 6 of docs/speed-accuracy.md).
+  // scene's own light volumes (docs/speed-accuracy.md).
   const bool check_on_scene_grid =
       !opt.accurate && opt.accurate_check > 0 && light_volume != scene.lighting.light_volume_resolution;
   const ExtinctionGrid scene_extinction =

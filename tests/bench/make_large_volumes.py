@@ -11,7 +11,7 @@ It works slab by slab along z: each input slice is upsampled in x and y once (bi
 the two around an output slice are blended in z, and the output slice is appended to the file,
 so memory stays at a few output slices (well under 100 MB for 1024^3).
 
-Writes into --out (default /work/large), for each volume NAME_XxYxZ_uint8:
+Writes into --out (default bench-out/large), for each volume NAME_XxYxZ_uint8:
   NAME_XxYxZ_uint8.nrrd          single-file NRRD, encoding raw (header + raw bytes)
   NAME_XxYxZ_uint8-gzip.nrrd     the same voxels gzip-encoded (only with --gzip)
   NAME_XxYxZ_uint8.json          scene for `keylight render` / `keylight plan` (absolute paths)
@@ -19,7 +19,7 @@ Writes into --out (default /work/large), for each volume NAME_XxYxZ_uint8:
   (and -gzip.json / -gzip-orbit.json for the gzip variant)
   volumes.json                   manifest: dims, spacing, files, byte counts
 
-    /usr/bin/python3 tests/bench/make_large_volumes.py [--data ../shared/data] [--out /work/large]
+    /usr/bin/python3 tests/bench/make_large_volumes.py [--data ../shared/data] [--out bench-out/large]
         [--sizes 512,1024] [--volumes engine,chest_ct_lidc] [--gzip] [--gzip-level 6] [--force]
 """
 import argparse
@@ -218,7 +218,7 @@ def upsample(name, src, size, out_dir, want_gzip, gzip_level, force, max_bytes, 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", default=os.environ.get("KEYLIGHT_DATA_DIR", os.path.join(REPO, "..", "shared", "data")))
-    ap.add_argument("--out", default="/work/large")
+    ap.add_argument("--out", default="bench-out/large")
     ap.add_argument("--sizes", default="512,1024", help="comma-separated size classes (x/y size)")
     ap.add_argument("--volumes", default="engine,chest_ct_lidc")
     ap.add_argument("--gzip", action="store_true", help="also write NAME-gzip.nrrd (gzip encoding)")

@@ -9,7 +9,7 @@ Python process's. Per volume, --repeats rounds of: keylight render, VTK, keyligh
 keylight animate (8 frames), so that both renderers see the same machine state; the report
 gives medians and the medians of the per-round ratios ours / VTK.
 
-    /usr/bin/python3 tests/bench/run_large_volumes.py [--volumes /work/large]
+    /usr/bin/python3 tests/bench/run_large_volumes.py [--volumes bench-out/large]
         [--keylight build/planner/cli/keylight] [--sizes 512,1024] [--names engine,chest_ct_lidc]
         [--repeats 3] [--out bench-out/large] [--threads 2] [--vtk-repeats 3] [--frames 0-7]
         [--encoding raw|gzip] [--skip-vtk] [--skip-plan] [--skip-animate] [--timeout 3600]
@@ -352,7 +352,7 @@ def report(results):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--volumes", default="/work/large", help="folder written by make_large_volumes.py")
+    ap.add_argument("--volumes", default="bench-out/large", help="folder written by make_large_volumes.py")
     ap.add_argument("--keylight", default="build/planner/cli/keylight")
     ap.add_argument("--sizes", default="512,1024")
     ap.add_argument("--names", default="engine,chest_ct_lidc")

@@ -9,7 +9,7 @@ three plans; per plan the wall time, the plan's own total and the peak RSS (`/us
 -v`), then the key light of each and the SSIM of the frames each rig renders on the large
 volume against the full-resolution plan's frame.
 
-    /usr/bin/python3 tests/bench/run_plan_level_bench.py [--large /work/large] [--data ../shared/data]
+    /usr/bin/python3 tests/bench/run_plan_level_bench.py [--large bench-out/large] [--data ../shared/data]
         [--keylight build/planner/cli/keylight] [--names engine,chest_ct_lidc] [--size 512]
         [--repeats 5] [--out bench-out/plan-level]
 """
@@ -98,7 +98,7 @@ def ssim(a, b):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--large", default="/work/large")
+    ap.add_argument("--large", default="bench-out/large")
     ap.add_argument("--data", default=os.environ.get("KEYLIGHT_DATA_DIR", "../shared/data"))
     ap.add_argument("--keylight", default="build/planner/cli/keylight")
     ap.add_argument("--names", default="engine,chest_ct_lidc")

@@ -62,7 +62,7 @@ struct AnimationSettings {
   // offsets of its camera (view_phases.h; 1: the frame's view alone).
   int phases = 1;
   bool fit_accessories = true;
-  // Model no more than the animation needs (issue 5, docs/animation.md "Slice spacing"):
+  // Model no more than the animation needs (docs/animation.md "Slice spacing"):
   // > 0: exact key-light slices only at keyframes no more than this far apart in camera
   // rotation (degrees), the slices between interpolated linearly by frame; 0: every frame.
   double slice_spacing_deg = 0.0;

@@ -44,7 +44,7 @@ struct KeySlice {
 };
 
 // How the key grid is searched (section 5.3 evaluates every node; the coarse-to-fine rule
-// is issue 5's "model no more than a scene needs", measured in docs/speed-accuracy.md).
+// models no more of the slice than its maxima need, measured in docs/speed-accuracy.md).
 //
 // coarse_n > 0: coarse-to-fine. The coarse grid has step pi / 2^coarse_n over the same
 // bounds; its nodes are fine-grid nodes (every 2^(n - coarse_n)-th one, spherical_grid.h),
@@ -102,8 +102,8 @@ struct KeySearchSettings {
   // The lighting model of the check (null: the search's own). `keylight plan` gives the
   // basis light volumes the scene-derived resolution (plannerLightVolumeResolution) and
   // the check the scene's own, the renderer's and the accurate planner's, so that the
-  // check climbs the objective the accurate planner maximizes (docs/speed-accuracy.md,
-  // round 6). Must outlive the search.
+  // check climbs the objective the accurate planner maximizes (docs/speed-accuracy.md).
+  // Must outlive the search.
   const LightingModel* accurate_check_model = nullptr;
 
   // Coarse-to-fine from coarse_n (kDefaultCoarseN below is `keylight plan`'s choice).

@@ -1,6 +1,6 @@
 #pragma once
-// Resolutions chosen from the scene instead of fixed maxima (issue 5, "model no more than
-// a scene needs"; measured in docs/speed-accuracy.md). The planner of section 5 scores a
+// Resolutions chosen from the scene instead of fixed maxima (model no more than a scene
+// needs; measured in docs/speed-accuracy.md). The planner of section 5 scores a
 // light on its own image (the depth buffer, 128^2 in the paper) through light volumes
 // sampled at that image's samples: detail finer than either the volume's voxels or one
 // pixel of that image cannot reach the objective.
@@ -31,7 +31,7 @@ int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camer
                              int max_resolution);
 
 // The simplified planner's basis light volumes are never finer than this (measured on the
-// chart, docs/speed-accuracy.md, round 6: with the accurate check on the scene's own light
+// chart, docs/speed-accuracy.md: with the accurate check on the scene's own light
 // volumes, a 64^3 basis is 0.93x the time of the footprint rule's 93-106 with no error
 // worse on the views; 32^3 moves the key on 7 of 16 views).
 inline constexpr int kMaxBasisLightVolume = 64;

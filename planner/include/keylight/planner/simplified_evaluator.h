@@ -191,8 +191,8 @@ class SimplifiedEvaluator {
 
   KeyLightTerms evaluate(LonLat direction) const;
 
-  // The same terms by the straightforward evaluation this class used before the speed-ups
-  // of issue 3 (the shadow march over the whole image, without the early stop): kept as
+  // The same terms by the straightforward evaluation (the shadow march over the whole
+  // image, without the early stop): kept as
   // the reference that tests and `keylight_bench_plan_speed --check` compare evaluate()
   // against. evaluate() gives the same values bit for bit (docs/benchmarks.md).
   KeyLightTerms evaluateReference(LonLat direction) const;
