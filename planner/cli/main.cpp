@@ -223,16 +223,8 @@ int runPlan(const PlanOptions& opt) {
   const Volume volume = readVolume(scene.volume_path);
   // The planner's level of the volume (scene_budget.h): the plan reads nothing finer.
   const Volume level = plannerVolumeLevel(volume, opt.view_size, opt.plan_voxels);
-  {
-    const int resolution = scene.lighting.light_volume_resolution;
-    MemoryEstimate need;
-    need.add("volume samples", volume.sampleBytes())
-        .add("planner level", level.dims != volume.dims ? level.sampleBytes() : 0)
-        .add("extinction grids", 2 * extinctionGridBytes(level.dims, resolution))
-        .add("planner view", static_cast<std::size_t>(opt.phases) * opt.phases * opt.view_size * opt.view_size * 64 *
-                                 sizeof(ViewSample));
-    checkMemory(opt.scene, need, "lower the scene's light_volume.resolution or --view-size");
-  }
+  checkMemory(opt.scene, planMemoryEstimate(volume, level, scene.lighting.light_volume_resolution, opt.view_size, opt.phases),
+              "lower the scene's light_volume.resolution or --view-size");
   ClassifiedVolume classified;
   try {
     classified = classifyVolume(level, scene.transfer_function);

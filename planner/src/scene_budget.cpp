@@ -1,4 +1,5 @@
 #include <keylight/planner/scene_budget.h>
+#include <keylight/render/view_samples.h>
 #include <keylight/render/volume_level.h>
 
 #include <algorithm>
@@ -54,6 +55,20 @@ int plannerVolumeMaxVoxels(int view_size, int max_voxels_per_axis) {
 
 Volume plannerVolumeLevel(const Volume& volume, int view_size, int max_voxels_per_axis) {
   return volumeLevel(volume, plannerVolumeMaxVoxels(view_size, max_voxels_per_axis));
+}
+
+MemoryEstimate planMemoryEstimate(const Volume& volume, const Volume& level, int light_volume_resolution,
+                                  int view_size, int phases) {
+  // Visible samples the ray caster keeps per pixel of the planner's view: a generous
+  // bound for translucent scenes (opaque ones keep a few).
+  constexpr std::size_t kSamplesPerPixel = 64;
+  const std::size_t view_pixels = static_cast<std::size_t>(phases) * phases * view_size * view_size;
+  MemoryEstimate need;
+  need.add("volume samples", volume.sampleBytes())
+      .add("planner level", level.dims != volume.dims ? level.sampleBytes() : 0)
+      .add("extinction grids", 2 * extinctionGridBytes(level.dims, light_volume_resolution))
+      .add("planner view", view_pixels * kSamplesPerPixel * sizeof(ViewSample));
+  return need;
 }
 
 int plannerImageSizeFor(int output_image_size, int max_size) { return std::max(1, std::min(output_image_size, max_size)); }

@@ -76,9 +76,8 @@ void updateValueRange(Volume& volume) {
     using T = decltype(tag);
     const T* v = volume.samplesAs<T>();
     using Range = std::pair<T, T>;
-    // Blocks of a fixed size, so the reduction's result does not depend on the threads
-    // (min and max are exact in any order, but the fixed grain also keeps the loop simple
-    // enough to vectorise).
+    // Min and max are exact in any order, so the result does not depend on the threads;
+    // the plain loop over a block vectorises.
     const Range r = tbb::parallel_reduce(
         tbb::blocked_range<std::size_t>(0, n, std::size_t{1} << 20), Range{v[0], v[0]},
         [&](const tbb::blocked_range<std::size_t>& block, Range acc) {

@@ -7,6 +7,7 @@
 
 #include <keylight/camera_paths/camera.h>
 #include <keylight/render/classified_volume.h>
+#include <keylight/render/memory_budget.h>
 #include <keylight/render/volume.h>
 
 #include <glm/glm.hpp>
@@ -52,6 +53,12 @@ int plannerLightVolumeResolution(const ClassifiedVolume& volume, const Camera& c
 // "Volume level"). max_voxels_per_axis > 0 overrides the rule.
 int plannerVolumeMaxVoxels(int view_size, int max_voxels_per_axis = 0);
 Volume plannerVolumeLevel(const Volume& volume, int view_size, int max_voxels_per_axis = 0);
+
+// What planning one view holds at its peak: the volume's samples, its level (when it is
+// not the volume itself), the basis and the check's extinction grids at no more than the
+// scene's light-volume resolution, and the planner's view samples of every sub-pixel phase.
+MemoryEstimate planMemoryEstimate(const Volume& volume, const Volume& level, int light_volume_resolution,
+                                  int view_size, int phases);
 
 // The planner's image (the shadow term's depth buffer, section 5) no larger than the
 // image it plans for: a shadow contour finer than the output's pixels is not seen.
