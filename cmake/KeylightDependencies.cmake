@@ -1,14 +1,16 @@
 # All third-party packages come from Debian (scripts/install-deps.sh).
 find_package(glm CONFIG REQUIRED)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Imath CONFIG REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
-find_package(Threads REQUIRED)
+# libpng writes and reads the PNG frames (render/src/image_io.cpp).
+find_package(PNG REQUIRED)
 
+# OpenImageIO is the tests' second reader of the PNG and EXR files Keylight writes
+# (tests/render/test_image_io.cpp); the commands themselves do not load it.
 # Debian's OpenImageIO config names /usr/include/opencv4 in the interface include
 # directories of OpenImageIO::OpenImageIO (it was built with OpenCV support), and CMake
 # refuses an imported target whose include directory does not exist. Keylight uses no
@@ -35,7 +37,7 @@ foreach(_oiio_target OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util)
 endforeach()
 
 # Cairo (Debian's libcairo2-dev, through pkg-config) draws the render overlay: anti-aliased
-# arrows and the intensities as text, which OpenImageIO cannot (no FreeType in Debian's build).
+# arrows and the intensities as text.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 # libdeflate (Debian's libdeflate-dev) decompresses gzip NRRD and zlib MetaImage data

@@ -5,7 +5,7 @@
 #   (when present) to encode animation.mp4 from the frames.
 set -euo pipefail
 pkgs=(cmake g++ make pkg-config
-      libglm-dev libeigen3-dev libopenexr-dev libopenimageio-dev libtbb-dev
+      libglm-dev libopenexr-dev libpng-dev libopenimageio-dev libtbb-dev
       nlohmann-json3-dev libcli11-dev zlib1g-dev libdeflate-dev libgtest-dev
       # Debian's CMake configs of OpenImageIO and Imath name files from these two;
       # without them find_package fails ("references the file ... but this file does not exist").

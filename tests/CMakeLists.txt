@@ -26,7 +26,7 @@ function(keylight_module_tests module)
 endfunction()
 
 keylight_module_tests(camera_paths keylight::camera_paths nlohmann_json::nlohmann_json)
-keylight_module_tests(render keylight::render keylight::camera_paths)
+keylight_module_tests(render keylight::render keylight::camera_paths OpenImageIO::OpenImageIO)
 keylight_module_tests(planner keylight::planner keylight::render keylight::camera_paths)
 keylight_module_tests(dp keylight::dp)
 

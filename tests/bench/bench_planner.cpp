@@ -13,7 +13,7 @@
 // Full-size renders in --out: NAME_{headlight,lightkit,four,butterfly,planned_simplified,
 // planned_accurate,unshaded,difference_x4}.png, NAME_slice_{simplified,accurate}.json (C_key
 // and every term per grid node; the rigs are in the JSON line). Contact sheets (no
-// text; OpenImageIO here has no FreeType), every picture of a volume cropped to the same
+// text), every picture of a volume cropped to the same
 // square around the foreground, grey gaps (6 px; 4 px in the overall sheet):
 //  baselines_NAME.png  headlight | lightkit | four | butterfly | planned (simplified)
 //  accuracy_NAME.png   simplified rig | accurate rig | |difference| x 4 (sRGB)

@@ -16,7 +16,7 @@
 // Contact sheet landscapes_NAME.png: 2 rows x 4 columns of writeLandscapePng pictures,
 // row 0 = literal, row 1 = default; columns C_local, C_shadow, C_aerial, C_key; 6 px grey
 // gaps. renders_NAME.png: headlight | key at the literal optimum | key at the default
-// optimum, 256x256 each, 6 px grey gaps. (No text: OpenImageIO here has no FreeType.)
+// optimum, 256x256 each, 6 px grey gaps (no text).
 //
 // JSON line per volume, under readings.{literal,default}: optimum (argmax of C_key, lon
 // and lat in degrees), at_optimum / at_headlight / at_other_optimum (every term of that

@@ -28,9 +28,8 @@ std::array<std::uint8_t, 3> viridis8(double t);
 // Values are normalised between the slice's finite minimum and maximum (a flat slice
 // maps to the middle colour); NaN cells are grey (128, 128, 128). The node
 // optimum_index gets a white cross with a 1-pixel black outline, centred on pixel
-// (x + c/2, y + c/2) of its cell and clipped to the map; -1 draws no cross. No text:
-// Debian's OpenImageIO is built without FreeType. Written through writeImage8 (RGB,
-// atomically). Throws std::invalid_argument for a slice of the wrong size, an
+// (x + c/2, y + c/2) of its cell and clipped to the map; -1 draws no cross. No text.
+// Written through writeImage8 (RGB, atomically). Throws std::invalid_argument for a slice of the wrong size, an
 // optimum_index outside [-1, size), or cell_pixels outside [1, 64].
 void writeLandscapePng(const std::filesystem::path& file, const SphericalGrid& grid,
                        const std::vector<float>& slice, int optimum_index, int cell_pixels = 4);

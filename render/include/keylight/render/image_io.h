@@ -1,6 +1,7 @@
 #pragma once
-// Image output through OpenImageIO: PNG (sRGB, 8-bit) and EXR (linear float with the
-// renderer's extra channels). Every writer goes through writeFileAtomically.
+// Image files: PNG (sRGB, 8-bit, through libpng) and EXR (linear float with the
+// renderer's extra channels, through OpenEXR). Every writer goes through
+// writeFileAtomically.
 
 #include <keylight/render/ray_caster.h>
 
@@ -18,8 +19,8 @@ float srgbToLinear(float encoded);
 // 8-bit sRGB RGB pixels of the rendering composited over the background.
 std::vector<std::uint8_t> toSrgb8(const RenderResult& image, const glm::dvec3& background);
 
-// Writes 8-bit RGB (channels = 3) or RGBA (4) pixels, row 0 at the top; format from the
-// extension (.png, .jpg, .tif, ...).
+// Writes 8-bit sRGB RGB (channels = 3) or RGBA (4) pixels, row 0 at the top, as PNG; any
+// other extension is an error.
 void writeImage8(const std::filesystem::path& file, int width, int height, int channels,
                  const std::vector<std::uint8_t>& pixels);
 
@@ -30,12 +31,14 @@ void writePng(const std::filesystem::path& file, const RenderResult& image, cons
 // ratio_after), N.X N.Y N.Z (normal of the dominant sample, world), opacity.
 void writeExr(const std::filesystem::path& file, const RenderResult& image);
 
-// A decoded image for tests and tools: float pixels, channel names.
+// A decoded image for tests and tools: float pixels (8-bit values / 255), channel names
+// (PNG: R G B [A] or Y [A]; EXR: the file's channels in its stored, alphabetical order).
 struct ImageData {
   int width = 0, height = 0;
   std::vector<std::string> channels;
   std::vector<float> pixels;  // interleaved
 };
+// Reads a .png or .exr file; anything else is an error.
 ImageData readImage(const std::filesystem::path& file);
 
 }  // namespace keylight
