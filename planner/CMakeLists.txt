@@ -10,6 +10,7 @@ add_library(keylight_planner
   src/key_objective.cpp
   src/global_effects.cpp
   src/key_search.cpp
+  src/view_plan.cpp
   src/scene_budget.cpp
   src/accessory_lights.cpp
   src/simplified_evaluator.cpp

@@ -144,16 +144,10 @@ int runAnimate(const AnimateOptions& opt) {
   if (opt.max_accel && s.continuity != Continuity::C2)
     throw std::runtime_error("--max-accel bounds the acceleration of a C2 path: add --continuity c2");
   s.relax_infeasible = opt.relax;
-  s.mode = opt.accurate ? SearchMode::Accurate : SearchMode::Simplified;
-  s.literal = opt.literal;
-  s.key_n = opt.key_n;
-  s.accessory_n = opt.accessory_n;
-  s.basis_layout = basisLayoutFromName(opt.basis);
-  s.basis_aperture = opt.basis_aperture_deg * std::numbers::pi / 180.0;
-  s.view_size = opt.view_size;
-  s.phases = opt.phases;
+  s.plan = opt.plan.toSettings();
+  validatePlanSettings(s.plan);
   s.slice_spacing_deg = opt.slice_spacing_deg;
-  s.fit_accessories = !opt.no_accessories;
+  s.plan.accessories = !opt.no_accessories;
   parseFrameRange(opt.frames, s.first_frame, s.last_frame);
 
   const fs::path out_dir = opt.output;
@@ -164,7 +158,7 @@ int runAnimate(const AnimateOptions& opt) {
   if (!fs::is_directory(fs::absolute(out_dir).parent_path(), ec))
     throw std::runtime_error(out_dir.string() + ": cannot write: folder " + parent.string() + " does not exist");
 
-  const SceneData data = loadSceneData(opt.scene, s.view_size, !opt.no_render);
+  const SceneData data = loadSceneData(opt.scene, s.plan.view_size, !opt.no_render);
   CameraPath camera_path = [&] {
     if (!opt.path.empty()) return loadCameraPath(opt.path);
     if (data.scene.camera_path) return *data.scene.camera_path;

@@ -1,13 +1,30 @@
 #pragma once
 // The subcommands main.cpp dispatches to that live in their own files.
 
-#include <keylight/planner/global_effects.h>
-#include <keylight/planner/spherical_grid.h>
+#include <keylight/planner/view_plan.h>
+
+#include <CLI/CLI.hpp>
 
 #include <optional>
 #include <string>
 
 namespace keylight::cli {
+
+// The view planner's flags, shared by `plan` and `animate` (each frame of an animation is
+// planned as `plan` plans its camera). Defaults are the library's (PlanSettings::defaults());
+// angles are in degrees here and radians in PlanSettings.
+struct PlanFlags {
+  PlanSettings settings = PlanSettings::defaults();
+  bool accurate = false;
+  std::string basis = basisLayoutName(PlanSettings::defaults().basis_layout);
+  double basis_aperture_deg = PlanSettings::defaults().basis_aperture * 180.0 / 3.14159265358979323846;
+  double check_separation_deg = -1.0;  // < 0: the library's default
+
+  // The settings with the flags applied.
+  PlanSettings toSettings() const;
+};
+// Registers the planner's flags on a subcommand.
+void addPlanFlags(CLI::App& command, PlanFlags& flags);
 
 struct AnimateOptions {
   std::string scene, path, output;
@@ -17,11 +34,7 @@ struct AnimateOptions {
   std::optional<double> max_speed, max_accel;
   std::string frames;  // "A", "A-B", "A-"
   bool relax = false;
-  bool accurate = false, literal = false;
-  int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, view_size = 128;
-  int phases = 1;  // AnimationSettings::phases
-  std::string basis = basisLayoutName(kDefaultBasisLayout);
-  double basis_aperture_deg = kDefaultBasisAperture * 180.0 / 3.14159265358979323846;  // docs/speed-accuracy.md
+  PlanFlags plan;
   double slice_spacing_deg = 0.0;
   bool no_accessories = false, no_render = false, no_video = false, exr = false;
   bool quiet = false;

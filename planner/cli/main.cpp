@@ -18,6 +18,7 @@
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/planner/view_phases.h>
+#include <keylight/planner/view_plan.h>
 
 #include "commands.h"
 
@@ -39,6 +40,7 @@
 
 namespace fs = std::filesystem;
 using namespace keylight;
+using keylight::cli::PlanFlags;
 
 namespace {
 
@@ -157,28 +159,7 @@ struct PlanOptions {
   std::string output;
   std::string landscape;
   std::string slice;
-  bool accurate = false;
-  bool literal = false;
-  int key_n = kDefaultKeyGridN;
-  int coarse_n = -1;  // coarse-to-fine key search (0: every node; -1: the mode's default); docs/speed-accuracy.md
-  int accessory_n = kDefaultAccessoryGridN;  // docs/speed-accuracy.md
-  std::string basis = basisLayoutName(kDefaultBasisLayout);  // docs/accuracy.md "Basis layout"
-  double basis_aperture_deg = kDefaultBasisAperture * 180.0 / std::numbers::pi;  // docs/speed-accuracy.md
-  int accurate_check = kDefaultAccurateCheck;  // key_search.h; docs/speed-accuracy.md
-  bool accurate_climb = kDefaultAccurateClimb;
-  int view_size = 128;
-  // The key planned on the objective averaged over phases x phases sub-pixel camera
-  // offsets (view_phases.h; 1: the one view).
-  int phases = 1;
-  // KeySearchSettings::check_separation; < 0: kPhaseCheckSeparationDeg with --phases > 1,
-  // else 0 (docs/accuracy.md "Planning on the mean over sub-pixel phases").
-  double check_separation_deg = -1.0;
-  // KeySearchSettings::check_correction_rounds; < 0: checkCorrectionRoundsFor the search
-  // (4 when it evaluates every node, 0 coarse-to-fine), 0 with --phases > 1 (not measured).
-  int check_rounds = -1;
-  // Basis light-volume resolution of the simplified planner (0: from the scene,
-  // plannerLightVolumeResolution); the accurate planner and the check use the scene's own.
-  int light_volume = 0;
+  PlanFlags plan;
   // The planner's volume level: at most this many voxels per axis (0: twice the view).
   int plan_voxels = 0;
   bool quiet = false;
@@ -219,11 +200,14 @@ int runPlan(const PlanOptions& opt) {
   checkOutputPath(opt.output, {".json"});
   if (!opt.landscape.empty()) checkOutputPath(opt.landscape, {".png"});
   if (!opt.slice.empty()) checkOutputPath(opt.slice + ".raw", {".raw"});
+  PlanSettings settings = opt.plan.toSettings();
+  settings.whole_slice = !opt.landscape.empty() || !opt.slice.empty();
+  validatePlanSettings(settings);
   const Scene scene = loadScene(opt.scene);
   const Volume volume = readVolume(scene.volume_path);
   // The planner's level of the volume (scene_budget.h): the plan reads nothing finer.
-  const Volume level = plannerVolumeLevel(volume, opt.view_size, opt.plan_voxels);
-  checkMemory(opt.scene, planMemoryEstimate(volume, level, scene.lighting.light_volume_resolution, opt.view_size, opt.phases),
+  const Volume level = plannerVolumeLevel(volume, settings.view_size, opt.plan_voxels);
+  checkMemory(opt.scene, planMemoryEstimate(volume, level, scene.lighting.light_volume_resolution, settings.view_size, settings.phases),
               "lower the scene's light_volume.resolution or --view-size");
   ClassifiedVolume classified;
   try {
@@ -232,31 +216,14 @@ int runPlan(const PlanOptions& opt) {
     throw std::runtime_error(scene.volume_path.string() + ": " + e.what());
   }
   const Camera camera = sceneCamera(scene, volume);
-  // The simplified planner's basis light volumes no finer than the scene needs and at most
-  // 64^3 (rounds 5 and 7 of docs/speed-accuracy.md: the same accuracy at about 0.8x the
-  // plan time of the scene's 128^3); the accurate planner, the reference, keeps the scene's.
-  const int light_volume = opt.light_volume > 0 ? opt.light_volume
-                           : opt.accurate       ? scene.lighting.light_volume_resolution
-                                                : plannerLightVolumeResolution(classified, camera, opt.view_size,
-                                                                               scene.lighting.light_volume_resolution);
-  const ExtinctionGrid extinction = buildExtinctionGrid(classified, light_volume);
-  // The accurate check evaluates the objective the accurate planner maximizes: on the
-  // scene's own light volumes (docs/speed-accuracy.md).
-  const bool check_on_scene_grid =
-      !opt.accurate && opt.accurate_check > 0 && light_volume != scene.lighting.light_volume_resolution;
-  const ExtinctionGrid scene_extinction =
-      check_on_scene_grid ? buildExtinctionGrid(classified, scene.lighting.light_volume_resolution) : ExtinctionGrid{};
+  const PlannerScene planner_scene(scene, classified);
+  // The extinction grids are the renderer's set-up too; they are built before the clock starts.
+  const int light_volume = planLightVolumeResolution(planner_scene, camera, settings);
+  planner_scene.extinction(light_volume);
+  if (settings.mode == SearchMode::Simplified && settings.accurate_check > 0)
+    planner_scene.extinction(scene.lighting.light_volume_resolution);
 
   const auto t0 = Clock::now();
-  // The sub-pixel phases of the planner's view (view 0 the camera's own): the key is
-  // planned on their mean objective, the accessory lights on view 0.
-  const std::vector<ViewContext> views = makePhaseViews(
-      classified, camera, ViewContextSettings{opt.view_size, opt.view_size, scene.render.sample_step, 1.5}, opt.phases);
-  const ViewContext& view = views[0];
-  const LightingModel model{&extinction, scene.lighting.cone_aperture, scene.render.shadow_offset_cells,
-                            opt.basis_aperture_deg * std::numbers::pi / 180.0};
-  const KeyObjectiveOptions options = opt.literal ? KeyObjectiveOptions::literal() : KeyObjectiveOptions::defaults();
-  const SphericalGrid grid = keyLightGrid(opt.key_n);
   auto last_report = std::make_shared<std::atomic<long long>>(0);
   const ProgressCallback progress = [&, last_report](int done, int total) {
     if (opt.quiet) return;
@@ -267,90 +234,46 @@ int runPlan(const PlanOptions& opt) {
     const double eta = done > 0 ? (now / 1000.0) * (total - done) / done : 0.0;
     std::fprintf(stderr, "\rkeylight: key light %d/%d candidates, ETA %.0f s   %s", done, total, eta, done == total ? "\n" : "");
   };
-  const SearchMode mode = opt.accurate ? SearchMode::Accurate : SearchMode::Simplified;
-  std::vector<BasisIlluminance> bases;
-  if (mode == SearchMode::Simplified) bases = basisIlluminance(views, model, basisLayoutFromName(opt.basis));
-  const BasisIlluminance no_basis;
-  const BasisIlluminance& basis = bases.empty() ? no_basis : bases[0];
-  // Coarse-to-fine by default (it found the exhaustive optimum on every shared data set,
-  // docs/speed-accuracy.md); every node when the slice itself is an output, so that the
-  // landscape and the slice file hold the objective's own values, not interpolation.
-  KeySearchSettings search;
-  const bool whole_slice = !opt.landscape.empty() || !opt.slice.empty();
-  const int coarse_n = opt.coarse_n >= 0 ? opt.coarse_n : opt.accurate ? kDefaultAccurateCoarseN : kDefaultCoarseN;
-  if (!whole_slice && coarse_n > 0 && coarse_n < opt.key_n) search = KeySearchSettings::coarseToFine(coarse_n);
-  search.accurate_check = opt.accurate_check, search.accurate_climb = opt.accurate_climb;
-  const double separation_deg = opt.check_separation_deg >= 0.0 ? opt.check_separation_deg
-                                : opt.phases > 1                 ? kPhaseCheckSeparationDeg
-                                                                 : 0.0;
-  search.check_separation = separation_deg * std::numbers::pi / 180.0;
-  search.check_correction_rounds = opt.check_rounds >= 0 ? opt.check_rounds
-                                   : opt.phases > 1      ? 0
-                                                         : checkCorrectionRoundsFor(search.coarse_n);
-  LightingModel check_model = model;
-  if (check_on_scene_grid) {
-    check_model.extinction = &scene_extinction;
-    search.accurate_check_model = &check_model;
-  }
-  const KeySlice slice = searchKeyLight(views, model, grid, options, mode, search, progress, bases);
-  const double key_s = std::chrono::duration<double>(Clock::now() - t0).count();
-
-  const LonLat best = grid.node(slice.best);
-  const Light key{best, 1.0, LightRole::Key};
-  const IlluminanceSource illuminance = [&](LonLat direction) {
-    return mode == SearchMode::Accurate
-               ? accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(direction)))
-               : interpolatedIlluminance(basis, direction);
-  };
-  AccessoryOptions accessory_options;
-  accessory_options.local = options.local;
-  const std::vector<float> key_ill = illuminance(best);
-  const AccessoryResult accessories =
-      mode == SearchMode::Accurate
-          ? planAccessoryLights(view, key, key_ill, illuminance, accessoryLightGrid(opt.accessory_n), accessory_options)
-          : planAccessoryLightsSimplified(view, basis, key, accessoryLightGrid(opt.accessory_n), accessory_options);
-  std::vector<Light> rig = {key};
-  for (const auto& f : accessories.fills) rig.push_back(f.light);
-  for (const auto& d : accessories.details) rig.push_back(d.light);
+  const ViewPlan plan = planView(planner_scene, camera, settings, progress);
+  const KeySlice& slice = plan.slice;
+  const AccessoryResult& accessories = plan.accessories;
   writeFileAtomically(opt.output, [&](const fs::path& tmp) {
     std::ofstream out(tmp);
-    out << rigToJson(rig).dump(1) << "\n";
+    out << rigToJson(plan.rig()).dump(1) << "\n";
     if (!out) throw std::runtime_error(opt.output + ": cannot write");
   });
-  if (!opt.landscape.empty()) writeLandscapePng(opt.landscape, grid, slice.value, slice.best);
+  if (!opt.landscape.empty()) writeLandscapePng(opt.landscape, slice.grid, slice.value, slice.best);
   if (!opt.slice.empty()) writeSlice(opt.slice, slice);
 
-  // The key's terms by the accurate objective where the accurate check evaluated it.
-  const KeyLightTerms* key_terms = &slice.terms[slice.best];
-  for (const auto& [node, terms] : slice.accurate_checked)
-    if (node == slice.best) key_terms = &terms;
-  const KeyLightTerms& t = *key_terms;
+  const KeyLightTerms& t = plan.key_terms;
+  const KeyObjectiveOptions options = settings.objectiveOptions();
+  constexpr double deg = 180.0 / std::numbers::pi;
   std::printf("key light: longitude %.1f, latitude %.1f (C_key %.4g = C_local %.4g x (%.2f C_shadow %.3f + %.2f C_aerial %.3f)%s)\n",
-              best.lon * 180.0 / 3.14159265358979323846, best.lat * 180.0 / 3.14159265358979323846, t.key, t.local,
-              options.alpha, t.shadow, 1.0 - options.alpha, t.aerial,
-              key_terms != &slice.terms[slice.best] ? ", accurate objective" : "");
+              plan.key.direction.lon * deg, plan.key.direction.lat * deg, t.key, t.local, options.alpha, t.shadow,
+              1.0 - options.alpha, t.aerial, plan.key_terms_accurate ? ", accurate objective" : "");
   for (const auto& f : accessories.fills)
     std::printf("fill light: longitude %.1f, latitude %.1f, intensity %.3f (S_fill %.3f, P_fill %.4g)\n",
-                f.light.direction.lon * 180.0 / 3.14159265358979323846, f.light.direction.lat * 180.0 / 3.14159265358979323846,
-                f.light.intensity, f.terms.strength, f.terms.perceptibility);
+                f.light.direction.lon * deg, f.light.direction.lat * deg, f.light.intensity, f.terms.strength,
+                f.terms.perceptibility);
   for (const auto& d : accessories.details)
     std::printf("detail light: longitude %.1f, latitude %.1f, intensity %.3f (S_detail %.3f, P_detail %.4g)\n",
-                d.light.direction.lon * 180.0 / 3.14159265358979323846, d.light.direction.lat * 180.0 / 3.14159265358979323846,
-                d.light.intensity, d.terms.strength, d.terms.perceptibility);
+                d.light.direction.lon * deg, d.light.direction.lat * deg, d.light.intensity, d.terms.strength,
+                d.terms.perceptibility);
   char check_note[96] = "";
   if (!slice.accurate_checked.empty())
     std::snprintf(check_note, sizeof check_note, "; accurate check %.3f s, %zu directions", slice.accurate_check_seconds,
                   slice.accurate_checked.size());
-  std::printf("light volumes: %d per axis (scene %d)\n", light_volume, scene.lighting.light_volume_resolution);
+  std::printf("light volumes: %d per axis (scene %d)\n", plan.light_volume, scene.lighting.light_volume_resolution);
   if (level.dims != volume.dims)
     std::printf("planner volume: level of %d x %d x %d voxels (the volume: %d x %d x %d)\n", level.dims.x, level.dims.y,
                 level.dims.z, volume.dims.x, volume.dims.y, volume.dims.z);
-  if (opt.phases > 1)
-    std::printf("key: the mean objective over %zu sub-pixel phases of the %d^2 planner view\n", views.size(), opt.view_size);
+  if (settings.phases > 1)
+    std::printf("key: the mean objective over %d sub-pixel phases of the %d^2 planner view\n",
+                settings.phases * settings.phases, settings.view_size);
   std::printf("time (%s): key %.3f s (%d of %d candidates evaluated%s), fill %.3f s, detail %.3f s, total %.3f s\n",
-              opt.accurate ? "accurate" : "simplified", key_s, slice.evaluations, grid.size(), check_note,
+              opt.plan.accurate ? "accurate" : "simplified", plan.key_seconds, slice.evaluations, slice.grid.size(), check_note,
               accessories.fill_seconds, accessories.detail_seconds,
-              key_s + accessories.fill_seconds + accessories.detail_seconds);
+              plan.key_seconds + accessories.fill_seconds + accessories.detail_seconds);
   return 0;
 }
 
@@ -385,52 +308,13 @@ int main(int argc, char** argv) {
   auto* plan_cmd = app.add_subcommand("plan", "design the lights for the scene's camera (key light: section 4.1)");
   plan_cmd->add_option("scene", plan.scene, "scene JSON file")->required();
   plan_cmd->add_option("-o,--output", plan.output, "rig JSON to write")->required();
-  plan_cmd->add_flag("--accurate", plan.accurate, "render a light volume per candidate instead of interpolating the basis directions");
-  plan_cmd->add_flag("--literal", plan.literal, "the paper's objective read literally (NOTES.md), for comparison");
+  addPlanFlags(*plan_cmd, plan.plan);
   plan_cmd->add_option("--landscape", plan.landscape, "PNG of the key-light objective over (longitude, latitude)");
   plan_cmd->add_option("--slice", plan.slice, "write the key-light slice as PREFIX.raw + PREFIX.json");
-  plan_cmd->add_option("--key-n", plan.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
-  plan_cmd->add_option("--coarse-n", plan.coarse_n,
-                       "coarse-to-fine key search from the grid pi/2^n, refined around its best maxima (default 5, "
-                       "with --accurate 4; 0: every node; --landscape and --slice always search every node)")
-      ->check(CLI::Range(0, 8));
-  plan_cmd->add_option("--accessory-n", plan.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
-  plan_cmd->add_option("--basis", plan.basis,
-                       "simplified planner's basis: paper-mean (the paper's 8 directions) or two-rings (13)")
-      ->check(CLI::IsMember({"paper-mean", "two-rings"}));
-  plan_cmd->add_option("--basis-aperture", plan.basis_aperture_deg,
-                       "cone aperture of the simplified planner's basis light volumes, deg (the renderer keeps the "
-                       "scene's; docs/speed-accuracy.md)")
-      ->check(CLI::Range(1.0, 150.0));
-  plan_cmd->add_option("--accurate-check", plan.accurate_check,
-                       "simplified planner: re-rank its best K key maxima by the accurate objective, a light volume "
-                       "each (0: off, section 5's search alone)")
-      ->check(CLI::Range(0, 64));
-  plan_cmd->add_option("--check-separation", plan.check_separation_deg,
-                       "simplified planner: the maxima it checks at least this far apart, deg (default 11.25 with "
-                       "--phases above 1, else 0: its best ones wherever they lie; docs/accuracy.md)")
-      ->check(CLI::Range(0.0, 90.0));
-  plan_cmd->add_option("--check-rounds", plan.check_rounds,
-                       "simplified planner: corrected rounds after the check, 3 more maxima each, ranked with the "
-                       "simplified landscape's lean fitted on the checked ones (default 4 when every key node is "
-                       "evaluated: --coarse-n 0, --landscape, --slice; else 0; docs/accuracy.md)")
-      ->check(CLI::Range(0, 16));
-  plan_cmd->add_flag("--accurate-climb,!--no-accurate-climb", plan.accurate_climb,
-                     "after the check, climb the accurate objective on the key grid (default on)");
-  plan_cmd->add_option("--view-size", plan.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
-  plan_cmd->add_option("--phases", plan.phases,
-                       "plan the key on the objective averaged over M x M sub-pixel camera offsets (the objective "
-                       "aliases on the planner's pixels; docs/stability.md section 4); about M^2 times the key's cost")
-      ->check(CLI::Range(1, 8));
   plan_cmd->add_option("--plan-voxels", plan.plan_voxels,
                        "the planner reads a level of the volume with at most this many voxels per axis (default: "
                        "twice --view-size; the final render always uses the volume itself)")
       ->check(CLI::Range(0, 1 << 20));
-  plan_cmd->add_option("--light-volume", plan.light_volume,
-                       "basis light-volume resolution of the simplified planner (default: from the scene's footprint "
-                       "in the planner image, at most 64 and the scene's; the accurate check and --accurate use the "
-                       "scene's)")
-      ->check(CLI::Range(0, 1024));
   plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");
 
@@ -447,21 +331,7 @@ int main(int argc, char** argv) {
   animate_cmd->add_option("--max-accel", animate.max_accel, "C2 angular acceleration bound, deg/s^2");
   animate_cmd->add_flag("--relax", animate.relax, "raise an infeasible --max-speed to the slowest feasible one");
   animate_cmd->add_option("--frame", animate.frames, "frame range A, A-B or A- (from 0)");
-  animate_cmd->add_flag("--accurate", animate.accurate, "accurate key search per frame (a light volume per candidate)");
-  animate_cmd->add_flag("--literal", animate.literal, "the paper's objective read literally (NOTES.md)");
-  animate_cmd->add_option("--key-n", animate.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
-  animate_cmd->add_option("--accessory-n", animate.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
-  animate_cmd->add_option("--basis", animate.basis,
-                          "simplified planner's basis: paper-mean (the paper's 8 directions) or two-rings (13)")
-      ->check(CLI::IsMember({"paper-mean", "two-rings"}));
-  animate_cmd->add_option("--basis-aperture", animate.basis_aperture_deg,
-                          "cone aperture of the simplified planner's basis light volumes, deg (docs/speed-accuracy.md)")
-      ->check(CLI::Range(1.0, 150.0));
-  animate_cmd->add_option("--view-size", animate.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
-  animate_cmd->add_option("--phases", animate.phases,
-                          "each frame's key slice on the objective averaged over M x M sub-pixel camera offsets "
-                          "(as plan --phases); about M^2 times the slices' cost")
-      ->check(CLI::Range(1, 8));
+  addPlanFlags(*animate_cmd, animate.plan);
   animate_cmd->add_option("--slice-spacing", animate.slice_spacing_deg,
                           "compute key-light slices only at keyframes this many degrees of camera turn apart and "
                           "interpolate between (default 0: every frame; docs/animation.md)")

@@ -114,33 +114,23 @@ std::optional<nlohmann::json> readJsonQuietly(const fs::path& file) {
   }
 }
 
-KeyObjectiveOptions objectiveOptions(const AnimationSettings& s) {
-  return s.literal ? KeyObjectiveOptions::literal() : KeyObjectiveOptions::defaults();
+// Every plan setting that changes a view's key landscape or its accessory lights.
+void addPlanSettings(Fingerprint& f, const PlanSettings& p) {
+  f.add(static_cast<int>(p.mode)).add(p.literal).add(p.key_n).add(p.accessory_n).add(p.coarse_n).add(p.whole_slice);
+  f.add(static_cast<int>(p.basis_layout)).add(p.basis_aperture).add(p.accurate_check).add(p.accurate_climb);
+  f.add(p.check_separation).add(p.check_rounds).add(p.view_size).add(p.phases).add(p.light_volume);
 }
-
-ViewContext frameView(const SceneData& data, const Camera& camera, const AnimationSettings& s) {
-  return makeViewContext(data.plannerVolume(), camera,
-                         ViewContextSettings{s.view_size, s.view_size, data.scene.render.sample_step, 1.5});
-}
-
-LightingModel frameModel(const SceneData& data, const AnimationSettings& s) {
-  return LightingModel{&data.plannerExtinction(), data.scene.lighting.cone_aperture, data.scene.render.shadow_offset_cells,
-                       s.basis_aperture};
-}
-
-// Everything besides the camera that a key-light slice depends on.
 std::string sliceKey(const SceneData& data, const AnimationSettings& s) {
   Fingerprint f;
-  f.add(std::string("keylight-slice-v1")).add(kKeyObjectiveRevision).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
-  f.add(s.key_n).add(s.view_size).add(static_cast<int>(s.basis_layout)).add(s.basis_aperture);
-  if (s.phases > 1) f.add(std::string("phases")).add(s.phases);  // one view: the keys of before
+  f.add(std::string("keylight-slice-v2")).add(kKeyObjectiveRevision).add(data.fingerprint);
+  addPlanSettings(f, s.plan);
   return hex(f.value());
 }
-
 std::string accessoryKey(const SceneData& data, const AnimationSettings& s, const Light& key) {
   Fingerprint f;
-  f.add(std::string("keylight-accessory-v2")).add(kKeyObjectiveRevision).add(data.fingerprint).add(static_cast<int>(s.mode)).add(s.literal);
-  f.add(s.accessory_n).add(s.view_size).add(static_cast<int>(s.basis_layout)).add(s.basis_aperture).add(key.direction.lon).add(key.direction.lat).add(key.intensity);
+  f.add(std::string("keylight-accessory-v3")).add(kKeyObjectiveRevision).add(data.fingerprint);
+  addPlanSettings(f, s.plan);
+  f.add(key.direction.lon).add(key.direction.lat).add(key.intensity);
   return hex(f.value());
 }
 
@@ -218,6 +208,13 @@ std::string continuityName(Continuity c) { return c == Continuity::C1 ? "c1" : "
 
 }  // namespace
 
+PlannerScene SceneData::planner() const {
+  PlannerScene p(scene, plannerVolume(), planner_grids);
+  if (!planner_level && !extinction.tau_by_axis[0].empty())
+    p.shareExtinction(scene.lighting.light_volume_resolution, extinction);
+  return p;
+}
+
 SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_frames) {
   SceneData data;
   data.scene_file = scene_file;
@@ -228,11 +225,11 @@ SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_f
   const bool own_level = level.dims != data.volume.dims;
   MemoryEstimate need;
   need.add("volume samples", data.volume.sampleBytes()).add("planner level", own_level ? level.sampleBytes() : 0);
-  // The planner sweeps the frames' extinction grid when there is one (its nodes are no
-  // finer than the scene's resolution, which the level's are not either), else the level's.
-  const bool own_grid = own_level && !render_frames;
-  need.add("extinction grid", own_grid ? extinctionGridBytes(level.dims, resolution)
-                                       : extinctionGridBytes(data.volume.dims, resolution));
+  if (render_frames || !own_level) need.add("extinction grid", extinctionGridBytes(data.volume.dims, resolution));
+  // The planner's own grids: the basis (at most kMaxBasisLightVolume) and, for a level,
+  // the check's at the scene's resolution.
+  need.add("planner extinction grids", extinctionGridBytes(level.dims, std::min(resolution, kMaxBasisLightVolume)) +
+                                           (own_level ? extinctionGridBytes(level.dims, resolution) : 0));
   if (render_frames)
     need.add("frame light volumes", 3 * lightVolumeBytes(data.volume.dims, resolution))
         .add("frame buffers", frameBufferBytes(data.scene.render.width, data.scene.render.height));
@@ -243,14 +240,13 @@ SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_f
       data.extinction = buildExtinctionGrid(data.classified, resolution);
     }
     if (own_level) data.planner_level = classifyVolume(level, data.scene.transfer_function);
-    if (own_grid) data.planner_extinction = buildExtinctionGrid(*data.planner_level, resolution);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(data.scene.volume_path.string() + ": " + e.what());
   }
 
   Fingerprint f;
   const Volume& v = data.volume;
-  f.add(level.dims).add(own_grid);
+  f.add(level.dims);
   f.add(v.dims).add(v.spacing).add(v.origin).add(static_cast<int>(v.source_type)).largeBytes(v.samples.data(), v.samples.size());
   const TransferFunction& tf = data.scene.transfer_function;
   f.add(static_cast<int>(tf.color_space)).add(tf.opacity_unit_distance).add(tf.color.size()).add(tf.opacity.size());
@@ -278,20 +274,10 @@ std::vector<AnimationFrame> animationFrames(const CameraPath& path, double fps, 
   return frames;
 }
 
-KeySlice keyLightSlice(const SceneData& data, const Camera& camera, const AnimationSettings& s) {
-  const LightingModel model = frameModel(data, s);
-  if (s.phases > 1) {
-    const std::vector<ViewContext> views = makePhaseViews(
-        data.plannerVolume(), camera, ViewContextSettings{s.view_size, s.view_size, data.scene.render.sample_step, 1.5}, s.phases);
-    std::vector<BasisIlluminance> bases;
-    if (s.mode == SearchMode::Simplified) bases = basisIlluminance(views, model, s.basis_layout);
-    return searchKeyLight(views, model, keyLightGrid(s.key_n), objectiveOptions(s), s.mode, KeySearchSettings{}, {}, bases);
-  }
-  const ViewContext view = frameView(data, camera, s);
-  BasisIlluminance basis;
-  if (s.mode == SearchMode::Simplified) basis = basisIlluminance(view, model, s.basis_layout);
-  return searchKeyLight(view, model, keyLightGrid(s.key_n), objectiveOptions(s), s.mode, {},
-                        s.mode == SearchMode::Simplified ? &basis : nullptr);
+std::vector<float> keyLightLandscape(const SceneData& data, const Camera& camera, const AnimationSettings& s) {
+  PlanSettings settings = s.plan;
+  settings.accessories = false;
+  return checkedLandscape(planView(data.planner(), camera, settings).slice);
 }
 
 PathProblem keyPathProblem(const SearchVolume& volume, const std::vector<AnimationFrame>& frames, BoundFrame bound) {
@@ -408,20 +394,7 @@ std::vector<glm::dvec3> smoothKeyPath(const std::vector<glm::dvec3>& p, Continui
 
 AccessoryResult fitAccessoryLights(const SceneData& data, const Camera& camera, const Light& key,
                                    const AnimationSettings& s) {
-  const ViewContext view = frameView(data, camera, s);
-  const LightingModel model = frameModel(data, s);
-  AccessoryOptions options;
-  options.local = objectiveOptions(s).local;
-  const SphericalGrid grid = accessoryLightGrid(s.accessory_n);
-  if (s.mode == SearchMode::Simplified) {
-    const BasisIlluminance basis = basisIlluminance(view, model, s.basis_layout);
-    return planAccessoryLightsSimplified(view, basis, key, grid, options);
-  }
-  const IlluminanceSource illuminance = [&](LonLat direction) {
-    return accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(direction)));
-  };
-  const std::vector<float> key_ill = illuminance(key.direction);
-  return planAccessoryLights(view, key, key_ill, illuminance, grid, options);
+  return planAccessoriesForKey(data.planner(), camera, key, s.plan);
 }
 
 std::vector<Light> frameRig(const LightPathFrame& frame) {
@@ -443,7 +416,7 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
   const int count = static_cast<int>(frames.size());
 
   // Stage 1: the search volume, one key-light slice per frame.
-  const SphericalGrid grid = keyLightGrid(s.key_n);
+  const SphericalGrid grid = keyLightGrid(s.plan.key_n);
   SearchVolume volume;
   volume.grid = grid;
   volume.first_frame = frames.front().frame;
@@ -466,7 +439,7 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
     if (values) {
       ++st.slices_reused;
     } else {
-      values = keyLightSlice(data, frames[k].camera, s).value;
+      values = keyLightLandscape(data, frames[k].camera, s);
       if (!slice_dir.empty()) storeCachedSlice(slice_dir, frames[k].frame, slice_key, frames[k].camera, *values);
       ++st.slices_computed;
     }
@@ -509,7 +482,7 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
   path.max_accel_deg_s2 = bounds.max_turn_rad ? *bounds.max_turn_rad * kDeg * s.fps * s.fps : 0.0;
   path.bound_source = bounds.source;
   path.slowest_feasible_speed_deg_s = bounds.slowest_feasible_step_rad * kDeg * s.fps;
-  path.search_mode = s.mode == SearchMode::Simplified ? "simplified" : "accurate";
+  path.search_mode = s.plan.mode == SearchMode::Simplified ? "simplified" : "accurate";
   path.slice_spacing_deg = s.slice_spacing_deg;
   path.grid = grid;
   path.total_value = solution.total_value;
@@ -542,7 +515,7 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
   // Stage 4: fill and detail lights per frame, given the key light (section 4.4: only the
   // key light is constrained).
   t0 = Clock::now();
-  if (s.fit_accessories) {
+  if (s.plan.accessories) {
     const fs::path acc_dir = cache_dir.empty() ? fs::path() : cache_dir / "accessories";
     if (!acc_dir.empty()) fs::create_directories(acc_dir);
     report("accessories", 0, count, 0);

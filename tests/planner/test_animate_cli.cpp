@@ -7,6 +7,7 @@
 #include <keylight/render/volume_io.h>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -132,6 +133,41 @@ TEST_F(AnimateCli, WritesPathFramesPlotAndReproducesAfterAKill) {
   ASSERT_EQ(plot.status, 0) << plot.err;
   EXPECT_TRUE(fs::exists(dir / "replot.png"));
   EXPECT_TRUE(fs::exists(dir / "replot.svg"));
+}
+
+// Each frame of an animation is planned as `keylight plan` plans its camera: with the
+// path left free (a speed bound no frame reaches), every frame's key node is the key
+// `plan` picks for that frame's camera, accurate check and coarse-to-fine search included.
+TEST_F(AnimateCli, FreePathKeysAreThePlanCommandsKeys) {
+  const std::vector<std::string> planner_flags = {"--key-n", "6", "--coarse-n", "3", "--view-size", "24"};
+  std::vector<std::string> args = {"animate", (dir / "scene.json").string(), "--path", (dir / "orbit.json").string(),
+                                   "-o", out.string(), "--fps", "3", "--max-speed", "100000", "--no-accessories",
+                                   "--no-render", "-q"};
+  args.insert(args.end(), planner_flags.begin(), planner_flags.end());
+  const CliResult a = run(args);
+  ASSERT_EQ(a.status, 0) << a.err;
+  const nlohmann::json path = nlohmann::json::parse(readText(out / "lightpath.json"));
+  ASSERT_EQ(path.at("frames").size(), 4u);
+  int keys_off_the_headlight = 0;
+  for (const auto& frame : path.at("frames")) {
+    const int k = frame.at("frame").get<int>();
+    nlohmann::json scene = nlohmann::json::parse(readText(dir / "scene.json"));
+    scene["camera"] = frame.at("camera");
+    const fs::path scene_k = dir / ("scene-" + std::to_string(k) + ".json");
+    std::ofstream(scene_k) << scene.dump();
+    std::vector<std::string> plan = {"plan", scene_k.string(), "-o", (dir / "rig.json").string(), "-q"};
+    plan.insert(plan.end(), planner_flags.begin(), planner_flags.end());
+    const CliResult p = run(plan);
+    ASSERT_EQ(p.status, 0) << p.err;
+    const nlohmann::json key = nlohmann::json::parse(readText(dir / "rig.json")).at("lights").at(0);
+    const nlohmann::json& node = frame.at("key").at("node_direction");
+    EXPECT_NEAR(key.at("longitude").get<double>(), node.at("longitude").get<double>(), 1e-9) << "frame " << k;
+    EXPECT_NEAR(key.at("latitude").get<double>(), node.at("latitude").get<double>(), 1e-9) << "frame " << k;
+    EXPECT_EQ(frame.at("key").at("node"), frame.at("optimum").at("node")) << "a free path takes each frame's optimum";
+    if (key.at("latitude").get<double>() > 1.0) ++keys_off_the_headlight;
+  }
+  // The property is only worth testing where the keys are not all at the grid's pole.
+  EXPECT_GT(keys_off_the_headlight, 0);
 }
 
 TEST_F(AnimateCli, FrameRangeAndContinuity) {

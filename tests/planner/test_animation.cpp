@@ -222,9 +222,9 @@ TEST_F(AnimationScene, PlanHoldsTheBoundAndTheCacheReproducesIt) {
   ASSERT_TRUE(data.scene.camera_path.has_value());
   AnimationSettings s;
   s.fps = 8.0;  // 9 frames, 7.5 deg of orbit per frame
-  s.key_n = 4;
-  s.accessory_n = 3;
-  s.view_size = 32;
+  s.plan.key_n = 4;
+  s.plan.accessory_n = 3;
+  s.plan.view_size = 32;
   const auto frames = animationFrames(*data.scene.camera_path, s.fps, 0, -1);
   ASSERT_EQ(frames.size(), 9u);
 
@@ -275,7 +275,7 @@ TEST_F(AnimationScene, PlanHoldsTheBoundAndTheCacheReproducesIt) {
   EXPECT_EQ(third.slices_computed, 0);
   EXPECT_EQ(c2.continuity, "c2");
   EXPECT_GT(c2.max_accel_deg_s2, 0.0);
-  s.key_n = 3;
+  s.plan.key_n = 3;
   AnimationRunStats fourth;
   planAnimation(data, frames, s, dir / "cache", {}, nullptr, &fourth);
   EXPECT_EQ(fourth.slices_computed, 9);
@@ -285,9 +285,9 @@ TEST_F(AnimationScene, SliceSpacingComputesKeyframesAndInterpolatesBetween) {
   const SceneData data = loadSceneData(dir / "scene.json");
   AnimationSettings s;
   s.fps = 8.0;  // 9 frames, 7.5 deg of orbit per frame
-  s.key_n = 3;
-  s.view_size = 24;
-  s.fit_accessories = false;
+  s.plan.key_n = 3;
+  s.plan.view_size = 24;
+  s.plan.accessories = false;
   const auto frames = animationFrames(*data.scene.camera_path, s.fps, 0, -1);
   SearchVolume full;
   planAnimation(data, frames, s, {}, {}, &full);
@@ -316,9 +316,9 @@ TEST_F(AnimationScene, FramesAreRenderedOnceAndKeptWhenUnchanged) {
   const SceneData data = loadSceneData(dir / "scene.json");
   AnimationSettings s;
   s.fps = 4.0;
-  s.key_n = 3;
-  s.view_size = 24;
-  s.fit_accessories = false;
+  s.plan.key_n = 3;
+  s.plan.view_size = 24;
+  s.plan.accessories = false;
   const auto frames = animationFrames(*data.scene.camera_path, s.fps, 1, 3);
   LightPath path = planAnimation(data, frames, s, {}, {});
   AnimationRunStats a, b;

@@ -19,6 +19,7 @@
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/light_path.h>
 #include <keylight/planner/spherical_grid.h>
+#include <keylight/planner/view_plan.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/memory_budget.h>
 #include <keylight/render/light_volume.h>
@@ -28,6 +29,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -51,17 +53,10 @@ struct AnimationSettings {
   // An infeasible user speed bound fails with the slowest feasible one named, unless
   // this asks to raise it to that value.
   bool relax_infeasible = false;
-  SearchMode mode = SearchMode::Simplified;
-  bool literal = false;  // the paper's objective read literally (KeyObjectiveOptions::literal)
-  int key_n = kDefaultKeyGridN;
-  int accessory_n = kDefaultAccessoryGridN;
-  BasisLayout basis_layout = kDefaultBasisLayout;  // simplified mode (global_effects.h)
-  double basis_aperture = kDefaultBasisAperture;   // simplified mode, radians (LightingModel)
-  int view_size = 128;
-  // Each frame's key-light slice on the mean objective over phases x phases sub-pixel
-  // offsets of its camera (view_phases.h; 1: the frame's view alone).
-  int phases = 1;
-  bool fit_accessories = true;
+  // Each frame's view is planned as `keylight plan` plans it (view_plan.h): the same
+  // settings give the same key slice and, where the path is free, the same key. The
+  // accessory lights (plan.accessories) are fitted to the path's key.
+  PlanSettings plan = PlanSettings::defaults();
   // Model no more than the animation needs (docs/animation.md "Slice spacing"):
   // > 0: exact key-light slices only at keyframes no more than this far apart in camera
   // rotation (degrees), the slices between interpolated linearly by frame; 0: every frame.
@@ -70,27 +65,26 @@ struct AnimationSettings {
 
 // What every frame shares: the scene, its volume classified and the extinction grid the
 // light volumes are swept through (what the frames are rendered from), the planner's level
-// of the volume (plannerVolumeLevel; built once, used by every frame's view), the
-// extinction grid the planner sweeps (the frames' own, or the level's when no frame is
-// rendered), and a fingerprint of everything that changes an
-// objective slice apart from the camera (voxels, level, transfer function, sampling,
-// lighting).
+// of the volume (plannerVolumeLevel; built once, used by every frame's view) with the
+// planner's extinction grids (built from the level once per resolution), and a
+// fingerprint of everything that changes an objective slice apart from the camera and the
+// plan settings (voxels, level, transfer function, sampling, lighting).
 struct SceneData {
   Scene scene;
   std::filesystem::path scene_file;
   Volume volume;
-  ClassifiedVolume classified;
+  ClassifiedVolume classified;  // empty when no frame is rendered and the planner reads a level
   ExtinctionGrid extinction;
-  // Absent when the level is the volume itself (planner_level) or the planner sweeps the
-  // frames' grid (planner_extinction).
+  // Absent when the level is the volume itself.
   std::optional<ClassifiedVolume> planner_level;
-  std::optional<ExtinctionGrid> planner_extinction;
+  std::shared_ptr<PlannerScene::GridCache> planner_grids = PlannerScene::makeGridCache();
   std::uint64_t fingerprint = 0;
 
   const ClassifiedVolume& plannerVolume() const { return planner_level ? *planner_level : classified; }
-  const ExtinctionGrid& plannerExtinction() const { return planner_extinction ? *planner_extinction : extinction; }
+  // The planner's inputs; valid while this SceneData lives where it is.
+  PlannerScene planner() const;
 };
-// view_size: the planner's view (AnimationSettings::view_size), which sets its level.
+// view_size: the planner's view (PlanSettings::view_size), which sets its level.
 // render_frames: false when no frame will be rendered, so that the volume itself is
 // classified only if the planner uses it. Checks the memory it will need first
 // (animationMemoryEstimate).
@@ -105,9 +99,10 @@ struct AnimationFrame {
 // std::invalid_argument for a bad fps or a range outside the path.
 std::vector<AnimationFrame> animationFrames(const CameraPath& path, double fps, int first_frame, int last_frame);
 
-// C_key over the key-light grid for one camera (the one-view key search of section 4.1,
-// simplified or accurate).
-KeySlice keyLightSlice(const SceneData& data, const Camera& camera, const AnimationSettings& settings);
+// The key-light landscape of one camera, as the search volume stacks it: planView's key
+// slice with its accurate check folded in (checkedLandscape), so that its maximum is the
+// key `keylight plan` gives the same camera.
+std::vector<float> keyLightLandscape(const SceneData& data, const Camera& camera, const AnimationSettings& settings);
 
 // The DP input: per frame the slice's values and the nodes' directions, in the world
 // (each frame's eye-frame grid turned by its camera) or in the eye frame.

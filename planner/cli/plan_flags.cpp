@@ -1,0 +1,59 @@
+#include "commands.h"
+
+#include <numbers>
+
+namespace keylight::cli {
+
+PlanSettings PlanFlags::toSettings() const {
+  PlanSettings s = settings;
+  s.mode = accurate ? SearchMode::Accurate : SearchMode::Simplified;
+  s.basis_layout = basisLayoutFromName(basis);
+  s.basis_aperture = basis_aperture_deg * std::numbers::pi / 180.0;
+  s.check_separation = check_separation_deg < 0.0 ? -1.0 : check_separation_deg * std::numbers::pi / 180.0;
+  return s;
+}
+
+void addPlanFlags(CLI::App& cmd, PlanFlags& f) {
+  PlanSettings& s = f.settings;
+  cmd.add_flag("--accurate", f.accurate, "render a light volume per candidate instead of interpolating the basis directions");
+  cmd.add_flag("--literal", s.literal, "the paper's objective read literally (docs/objectives.md), for comparison");
+  cmd.add_option("--key-n", s.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
+  cmd.add_option("--coarse-n", s.coarse_n,
+                 "coarse-to-fine key search from the grid pi/2^n, refined around its best maxima (default 5, "
+                 "with --accurate 4; 0: every node; plan --landscape and --slice always search every node)")
+      ->check(CLI::Range(0, 8));
+  cmd.add_option("--accessory-n", s.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
+  cmd.add_option("--basis", f.basis, "simplified planner's basis: paper-mean (the paper's 8 directions) or two-rings (13)")
+      ->check(CLI::IsMember({"paper-mean", "two-rings"}));
+  cmd.add_option("--basis-aperture", f.basis_aperture_deg,
+                 "cone aperture of the simplified planner's basis light volumes, deg (the renderer keeps the "
+                 "scene's; docs/speed-accuracy.md)")
+      ->check(CLI::Range(1.0, 150.0));
+  cmd.add_option("--accurate-check", s.accurate_check,
+                 "simplified planner: re-rank its best K key maxima by the accurate objective, a light volume "
+                 "each (0: off, section 5's search alone)")
+      ->check(CLI::Range(0, 64));
+  cmd.add_option("--check-separation", f.check_separation_deg,
+                 "simplified planner: the maxima it checks at least this far apart, deg (default 11.25 with "
+                 "--phases above 1, else 0: its best ones wherever they lie; docs/accuracy.md)")
+      ->check(CLI::Range(0.0, 90.0));
+  cmd.add_option("--check-rounds", s.check_rounds,
+                 "simplified planner: corrected rounds after the check, 3 more maxima each, ranked with the "
+                 "simplified landscape's lean fitted on the checked ones (default 4 when every key node is "
+                 "evaluated, else 0; docs/accuracy.md)")
+      ->check(CLI::Range(0, 16));
+  cmd.add_flag("--accurate-climb,!--no-accurate-climb", s.accurate_climb,
+               "after the check, climb the accurate objective on the key grid (default on)");
+  cmd.add_option("--view-size", s.view_size, "planner image size (pixels per side)")->check(CLI::Range(16, 1024));
+  cmd.add_option("--phases", s.phases,
+                 "plan the key on the objective averaged over M x M sub-pixel camera offsets (the objective "
+                 "aliases on the planner's pixels; docs/stability.md section 4); about M^2 times the key's cost")
+      ->check(CLI::Range(1, 8));
+  cmd.add_option("--light-volume", s.light_volume,
+                 "basis light-volume resolution of the simplified planner (default: from the scene's footprint "
+                 "in the planner image, at most 64 and the scene's; the accurate check and --accurate use the "
+                 "scene's)")
+      ->check(CLI::Range(0, 1024));
+}
+
+}  // namespace keylight::cli
