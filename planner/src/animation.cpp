@@ -114,11 +114,27 @@ std::optional<nlohmann::json> readJsonQuietly(const fs::path& file) {
   }
 }
 
-// Every plan setting that changes a view's key landscape or its accessory lights.
+// Every plan setting that changes a view's key landscape or its accessory lights, the
+// objective's readings and the accessory searches' options resolved.
 void addPlanSettings(Fingerprint& f, const PlanSettings& p) {
-  f.add(static_cast<int>(p.mode)).add(p.literal).add(p.key_n).add(p.accessory_n).add(p.coarse_n).add(p.whole_slice);
+  f.add(static_cast<int>(p.mode)).add(p.key_n).add(p.accessory_n).add(p.coarse_n).add(p.whole_slice);
   f.add(static_cast<int>(p.basis_layout)).add(p.basis_aperture).add(p.accurate_check).add(p.accurate_climb);
   f.add(p.check_separation).add(p.check_rounds).add(p.view_size).add(p.phases).add(p.light_volume);
+  f.add(p.check_on_basis_grid).add(p.normal_table_size).add(p.view_sample_step);
+  f.add(static_cast<int>(p.accessory_mode.value_or(p.mode)));
+  const KeyObjectiveOptions o = p.objectiveOptions();
+  f.add(o.alpha).add(static_cast<int>(o.jnd)).add(o.local.gate_attached_shadow).add(o.local.tangent_plane);
+  f.add(o.local.silhouette_min_cos).add(o.contour_min_contrast).add(o.min_shadow_length_px).add(o.require_visible_caster);
+  f.add(o.caster_depth_tolerance_voxels).add(o.caster_thickness_voxels).add(static_cast<int>(o.caster_search));
+  f.add(o.fisher_guard).add(static_cast<int>(o.shadow_amount)).add(o.shadow_amount_n0_per_sqrt_px);
+  f.add(o.aerial_clamp).add(o.aerial_translucent_only).add(o.aerial_fisher_guard);
+  const AccessoryOptions& a = p.accessory_options;
+  f.add(a.fill_intensities.size());
+  for (double v : a.fill_intensities) f.add(v);
+  f.add(a.detail_intensities.size());
+  for (double v : a.detail_intensities) f.add(v);
+  f.add(a.min_gain).add(a.min_strength).add(a.max_fill_lights).add(a.max_detail_lights).add(a.shadow_threshold);
+  f.add(a.ratio_threshold).add(static_cast<int>(a.fill_perceptibility_scope));
 }
 std::string sliceKey(const SceneData& data, const AnimationSettings& s) {
   Fingerprint f;
@@ -404,18 +420,18 @@ std::vector<Light> frameRig(const LightPathFrame& frame) {
   return rig;
 }
 
-LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>& frames,
-                        const AnimationSettings& s, const fs::path& cache_dir, const AnimationProgress& progress,
-                        SearchVolume* volume_out, AnimationRunStats* stats) {
-  if (frames.empty()) throw std::invalid_argument("planAnimation: no frames");
-  AnimationRunStats local_stats;
-  AnimationRunStats& st = stats ? *stats : local_stats;
-  auto report = [&](const char* stage, int done, int total, int reused) {
-    if (progress.report) progress.report(stage, done, total, reused);
-  };
-  const int count = static_cast<int>(frames.size());
+namespace {
 
-  // Stage 1: the search volume, one key-light slice per frame.
+using ReportFn = std::function<void(const char* stage, int done, int total, int reused)>;
+
+// Stage 1: the search volume, one key-light landscape per frame. Exact landscapes at the
+// keyframes (all frames unless slice_spacing_deg > 0), the others interpolated linearly by
+// frame between the two keyframes around them: the eye-frame landscape changes with the
+// camera's rotation, so a slowly turning camera needs few. Sets slice_exact per frame.
+SearchVolume searchVolumeOf(const SceneData& data, const std::vector<AnimationFrame>& frames, const AnimationSettings& s,
+                            const fs::path& cache_dir, const ReportFn& report, AnimationRunStats& st,
+                            std::vector<bool>& slice_exact) {
+  const int count = static_cast<int>(frames.size());
   const SphericalGrid grid = keyLightGrid(s.plan.key_n);
   SearchVolume volume;
   volume.grid = grid;
@@ -425,10 +441,6 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
   const fs::path slice_dir = cache_dir.empty() ? fs::path() : cache_dir / "slices";
   if (!slice_dir.empty()) fs::create_directories(slice_dir);
   const std::string slice_key = sliceKey(data, s);
-  auto t0 = Clock::now();
-  // Exact slices at the keyframes (all frames unless slice_spacing_deg > 0), the others
-  // interpolated linearly by frame between the two keyframes around them: the eye-frame
-  // landscape changes with the camera's rotation, so a slowly turning camera needs few.
   const std::vector<int> keyframes = sliceKeyframes(frames, s.slice_spacing_deg / kDeg);
   const int key_count = static_cast<int>(keyframes.size());
   report("slices", 0, key_count, 0);
@@ -446,7 +458,7 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
     std::copy(values->begin(), values->end(), volume.value.begin() + static_cast<std::ptrdiff_t>(k) * grid.size());
     report("slices", q + 1, key_count, st.slices_reused);
   }
-  std::vector<bool> slice_exact(count, false);
+  slice_exact.assign(count, false);
   for (int k : keyframes) slice_exact[k] = true;
   for (int q = 0; q + 1 < key_count; ++q) {
     const int a = keyframes[q], b = keyframes[q + 1];
@@ -459,16 +471,21 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
       ++st.slices_interpolated;
     }
   }
-  st.slices_s = secondsSince(t0);
+  return volume;
+}
 
-  // Stage 2: the key-light path by dynamic programming (dp/, docs/dp.md).
-  t0 = Clock::now();
+// Stages 2 and 3: the key-light path by dynamic programming (dp/, docs/dp.md), smoothed in
+// the frame the bounds apply in, as a LightPath with every frame's key and optimum.
+LightPath keyPathOf(const SceneData& data, const std::vector<AnimationFrame>& frames, const AnimationSettings& s,
+                    const SearchVolume& volume, const std::vector<bool>& slice_exact, AnimationRunStats& st) {
+  const int count = static_cast<int>(frames.size());
+  const SphericalGrid& grid = volume.grid;
+  const auto t0 = Clock::now();
   const PathProblem problem = keyPathProblem(volume, frames, s.bound_frame);
   const ChosenBounds bounds = chooseBounds(problem, frames, grid, s);
   const PathSolution solution = solvePath(problem, PathBounds{bounds.max_step_rad, bounds.max_turn_rad});
   st.dp_s = secondsSince(t0);
 
-  // Stage 3: the grid path smoothed, in the frame the bounds apply in.
   std::vector<glm::dvec3> nodes(count);
   for (int k = 0; k < count; ++k) nodes[k] = problem.slices[k].direction[solution.node[k]];
   const std::vector<glm::dvec3> smooth = smoothKeyPath(nodes, s.continuity);
@@ -511,48 +528,73 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
     path.independent_total_value += best.value;
     path.frames.push_back(std::move(f));
   }
+  return path;
+}
 
-  // Stage 4: fill and detail lights per frame, given the key light (section 4.4: only the
-  // key light is constrained).
-  t0 = Clock::now();
-  if (s.plan.accessories) {
-    const fs::path acc_dir = cache_dir.empty() ? fs::path() : cache_dir / "accessories";
-    if (!acc_dir.empty()) fs::create_directories(acc_dir);
-    report("accessories", 0, count, 0);
-    for (int k = 0; k < count; ++k) {
-      LightPathFrame& f = path.frames[k];
-      const Light key{f.key, 1.0, LightRole::Key};
-      const std::string key_text = accessoryKey(data, s, key);
-      const fs::path file = acc_dir.empty() ? fs::path() : acc_dir / (frameName(f.frame) + ".json");
-      std::optional<AccessoryResult> result;
-      if (!file.empty()) {
-        const auto cached = readJsonQuietly(file);
-        if (cached && cached->value("key", std::string()) == key_text && cached->contains("camera") &&
-            (*cached)["camera"] == cameraToJson(f.camera)) {
-          try {
-            result = accessoryFromJson(*cached);
-          } catch (const std::exception&) {
-            result.reset();
-          }
-        }
-      }
-      if (result) {
-        ++st.accessories_reused;
-      } else {
-        result = fitAccessoryLights(data, f.camera, key, s);
-        ++st.accessories_computed;
-        if (!file.empty()) {
-          nlohmann::json j = accessoryToJson(*result);
-          j["key"] = key_text;
-          j["camera"] = cameraToJson(f.camera);
-          writeText(file, j.dump() + "\n");
-        }
-      }
-      for (const auto& step : result->fills) f.fills.push_back(planned(step));
-      for (const auto& step : result->details) f.details.push_back(planned(step));
-      report("accessories", k + 1, count, st.accessories_reused);
-    }
+// One frame's accessory fit from the cache when its key and camera match.
+std::optional<AccessoryResult> cachedAccessories(const fs::path& file, const std::string& key_text, const Camera& camera) {
+  if (file.empty()) return std::nullopt;
+  const auto cached = readJsonQuietly(file);
+  if (!cached || cached->value("key", std::string()) != key_text || !cached->contains("camera") ||
+      (*cached)["camera"] != cameraToJson(camera))
+    return std::nullopt;
+  try {
+    return accessoryFromJson(*cached);
+  } catch (const std::exception&) {
+    return std::nullopt;
   }
+}
+
+// Stage 4: fill and detail lights per frame, given the key light (section 4.4: only the
+// key light is constrained).
+void fitPathAccessories(const SceneData& data, const AnimationSettings& s, const fs::path& cache_dir,
+                        const ReportFn& report, AnimationRunStats& st, LightPath& path) {
+  const fs::path acc_dir = cache_dir.empty() ? fs::path() : cache_dir / "accessories";
+  if (!acc_dir.empty()) fs::create_directories(acc_dir);
+  const int count = static_cast<int>(path.frames.size());
+  report("accessories", 0, count, 0);
+  for (int k = 0; k < count; ++k) {
+    LightPathFrame& f = path.frames[k];
+    const Light key{f.key, 1.0, LightRole::Key};
+    const std::string key_text = accessoryKey(data, s, key);
+    const fs::path file = acc_dir.empty() ? fs::path() : acc_dir / (frameName(f.frame) + ".json");
+    std::optional<AccessoryResult> result = cachedAccessories(file, key_text, f.camera);
+    if (result) {
+      ++st.accessories_reused;
+    } else {
+      result = fitAccessoryLights(data, f.camera, key, s);
+      ++st.accessories_computed;
+      if (!file.empty()) {
+        nlohmann::json j = accessoryToJson(*result);
+        j["key"] = key_text;
+        j["camera"] = cameraToJson(f.camera);
+        writeText(file, j.dump() + "\n");
+      }
+    }
+    for (const auto& step : result->fills) f.fills.push_back(planned(step));
+    for (const auto& step : result->details) f.details.push_back(planned(step));
+    report("accessories", k + 1, count, st.accessories_reused);
+  }
+}
+
+}  // namespace
+
+LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>& frames,
+                        const AnimationSettings& s, const fs::path& cache_dir, const AnimationProgress& progress,
+                        SearchVolume* volume_out, AnimationRunStats* stats) {
+  if (frames.empty()) throw std::invalid_argument("planAnimation: no frames");
+  AnimationRunStats local_stats;
+  AnimationRunStats& st = stats ? *stats : local_stats;
+  const ReportFn report = [&](const char* stage, int done, int total, int reused) {
+    if (progress.report) progress.report(stage, done, total, reused);
+  };
+  auto t0 = Clock::now();
+  std::vector<bool> slice_exact;
+  SearchVolume volume = searchVolumeOf(data, frames, s, cache_dir, report, st, slice_exact);
+  st.slices_s = secondsSince(t0);
+  LightPath path = keyPathOf(data, frames, s, volume, slice_exact, st);
+  t0 = Clock::now();
+  if (s.plan.accessories) fitPathAccessories(data, s, cache_dir, report, st, path);
   st.accessories_s = secondsSince(t0);
   if (volume_out) *volume_out = std::move(volume);
   return path;

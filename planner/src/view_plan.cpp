@@ -24,8 +24,11 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 constexpr double kTranslucentMarginVoxels = 1.5;
 
 ViewContextSettings viewSettings(const PlannerScene& scene, const PlanSettings& s) {
-  return ViewContextSettings{s.view_size, s.view_size, scene.scene().render.sample_step, kTranslucentMarginVoxels};
+  const double step = s.view_sample_step > 0.0 ? s.view_sample_step : scene.scene().render.sample_step;
+  return ViewContextSettings{s.view_size, s.view_size, step, kTranslucentMarginVoxels};
 }
+
+SearchMode accessoryModeOf(const PlanSettings& s) { return s.accessory_mode.value_or(s.mode); }
 
 LightingModel lightingModel(const PlannerScene& scene, const PlanSettings& s, int resolution) {
   const Scene& sc = scene.scene();
@@ -34,7 +37,7 @@ LightingModel lightingModel(const PlannerScene& scene, const PlanSettings& s, in
 }
 
 AccessoryOptions accessoryOptions(const PlanSettings& s) {
-  AccessoryOptions options;
+  AccessoryOptions options = s.accessory_options;
   options.local = s.objectiveOptions().local;
   return options;
 }
@@ -44,7 +47,8 @@ AccessoryOptions accessoryOptions(const PlanSettings& s) {
 AccessoryResult planAccessories(const ViewContext& view, const LightingModel& model, const BasisIlluminance* basis,
                                 const Light& key, const PlanSettings& s) {
   const SphericalGrid grid = accessoryLightGrid(s.accessory_n);
-  if (s.mode == SearchMode::Simplified) return planAccessoryLightsSimplified(view, *basis, key, grid, accessoryOptions(s));
+  if (accessoryModeOf(s) == SearchMode::Simplified)
+    return planAccessoryLightsSimplified(view, *basis, key, grid, accessoryOptions(s), s.normal_table_size);
   const IlluminanceSource illuminance = [&](LonLat direction) {
     return accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(direction)));
   };
@@ -62,6 +66,7 @@ int PlanSettings::resolvedCoarseN() const {
 KeySearchSettings PlanSettings::keySearchSettings() const {
   const int coarse = resolvedCoarseN();
   KeySearchSettings search = coarse > 0 ? KeySearchSettings::coarseToFine(coarse) : KeySearchSettings{};
+  search.simplified.normal_table_size = normal_table_size;
   search.accurate_check = accurate_check;
   search.accurate_climb = accurate_climb;
   const double separation_deg = check_separation >= 0.0 ? check_separation / kRad
@@ -73,6 +78,7 @@ KeySearchSettings PlanSettings::keySearchSettings() const {
 }
 
 KeyObjectiveOptions PlanSettings::objectiveOptions() const {
+  if (objective) return *objective;
   return literal ? KeyObjectiveOptions::literal() : KeyObjectiveOptions::defaults();
 }
 
@@ -88,7 +94,10 @@ void validatePlanSettings(const PlanSettings& s) {
     fail("check_separation must be in [0, 180] degrees (or negative for the default)");
   if (s.view_size < 16 || s.view_size > 1024) fail("view_size must be in [16, 1024], got " + std::to_string(s.view_size));
   if (s.phases < 1 || s.phases > 16) fail("phases must be in [1, 16], got " + std::to_string(s.phases));
-  if (s.light_volume < 0 || s.light_volume > 1024) fail("light_volume must be 0 (from the scene) or in [2, 1024]");
+  if (s.light_volume < 0 || s.light_volume == 1 || s.light_volume > 1024)
+    fail("light_volume must be 0 (from the scene) or in [2, 1024]");
+  if (s.normal_table_size < 2 || s.normal_table_size > 1024) fail("normal_table_size must be in [2, 1024]");
+  if (!(s.view_sample_step >= 0.0 && s.view_sample_step <= 64.0)) fail("view_sample_step must be in [0, 64] voxels");
 }
 
 struct PlannerScene::GridCache {
@@ -130,31 +139,40 @@ int planLightVolumeResolution(const PlannerScene& scene, const Camera& camera, c
 
 ViewPlan planView(const PlannerScene& scene, const Camera& camera, const PlanSettings& s, const ProgressCallback& progress) {
   validatePlanSettings(s);
-  const auto t0 = std::chrono::steady_clock::now();
   ViewPlan plan;
   plan.light_volume = planLightVolumeResolution(scene, camera, s);
   const LightingModel model = lightingModel(scene, s, plan.light_volume);
+  auto t = std::chrono::steady_clock::now();
   const std::vector<ViewContext> views = makePhaseViews(scene.volume(), camera, viewSettings(scene, s), s.phases);
+  plan.view_seconds = secondsSince(t);
+  t = std::chrono::steady_clock::now();
   std::vector<BasisIlluminance> bases;
-  if (s.mode == SearchMode::Simplified) bases = basisIlluminance(views, model, s.basis_layout);
+  if (s.mode == SearchMode::Simplified || accessoryModeOf(s) == SearchMode::Simplified)
+    bases = basisIlluminance(views, model, s.basis_layout);
+  plan.basis_seconds = secondsSince(t);
 
   KeySearchSettings search = s.keySearchSettings();
   // The check evaluates the objective the accurate planner maximizes: on the scene's own
   // light volumes, which the basis may be coarser than (docs/speed-accuracy.md).
   const int scene_resolution = scene.scene().lighting.light_volume_resolution;
   LightingModel check_model = model;
-  if (s.mode == SearchMode::Simplified && s.accurate_check > 0 && plan.light_volume != scene_resolution) {
+  if (s.mode == SearchMode::Simplified && s.accurate_check > 0 && !s.check_on_basis_grid &&
+      plan.light_volume != scene_resolution) {
     check_model = lightingModel(scene, s, scene_resolution);
     search.accurate_check_model = &check_model;
   }
   const SphericalGrid grid = keyLightGrid(s.key_n);
   const KeyObjectiveOptions options = s.objectiveOptions();
-  plan.slice = searchKeyLight(views, model, grid, options, s.mode, search, progress, bases);
+  t = std::chrono::steady_clock::now();
+  plan.slice = searchKeyLight(views, model, grid, options, s.mode, search, progress,
+                              s.mode == SearchMode::Simplified ? std::span<const BasisIlluminance>(bases)
+                                                               : std::span<const BasisIlluminance>());
+  plan.search_seconds = secondsSince(t);
+  plan.key_seconds = plan.view_seconds + plan.basis_seconds + plan.search_seconds;
   plan.key = Light{grid.node(plan.slice.best), 1.0, LightRole::Key};
   plan.key_terms = plan.slice.terms[plan.slice.best];
   for (const auto& [node, terms] : plan.slice.accurate_checked)
     if (node == plan.slice.best) plan.key_terms = terms, plan.key_terms_accurate = true;
-  plan.key_seconds = secondsSince(t0);
 
   if (s.accessories)
     plan.accessories = planAccessories(views[0], model, bases.empty() ? nullptr : &bases[0], plan.key, s);
@@ -167,7 +185,7 @@ AccessoryResult planAccessoriesForKey(const PlannerScene& scene, const Camera& c
   const LightingModel model = lightingModel(scene, s, planLightVolumeResolution(scene, camera, s));
   const ViewContext view = makeViewContext(scene.volume(), camera, viewSettings(scene, s));
   BasisIlluminance basis;
-  if (s.mode == SearchMode::Simplified) basis = basisIlluminance(view, model, s.basis_layout);
+  if (accessoryModeOf(s) == SearchMode::Simplified) basis = basisIlluminance(view, model, s.basis_layout);
   return planAccessories(view, model, &basis, key, s);
 }
 

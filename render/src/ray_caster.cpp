@@ -47,63 +47,10 @@ struct Accumulator {
   float half_depth = std::numeric_limits<float>::infinity();
 };
 
-}  // namespace
 
-glm::vec3 RenderResult::over(std::size_t pixel, const glm::dvec3& background) const {
-  const glm::vec4 c = rgba[pixel];
-  return glm::vec3(c) + (1.0f - c.a) * glm::vec3(background);
-}
-
-glm::dvec3 worldLightDirection(const Camera& camera, const LonLat& direction) {
-  return worldFromEye(eyeFrame(camera), eyeVectorFromLonLat(direction));
-}
-
-Ray pixelRay(const Camera& camera, int width, int height, double x, double y) {
-  const Camera cam = normalizedCamera(camera);
-  const EyeFrame frame = eyeFrame(cam);
-  const double tan_half = std::tan(0.5 * cam.view_angle_deg * 3.14159265358979323846 / 180.0);
-  const double aspect = static_cast<double>(width) / static_cast<double>(height);
-  const double sx = (2.0 * (x + 0.5) / width - 1.0) * tan_half * aspect;
-  const double sy = (1.0 - 2.0 * (y + 0.5) / height) * tan_half;
-  return {cam.position, glm::normalize(-frame.back + sx * frame.right + sy * frame.up)};
-}
-
-RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_in,
-                          const std::vector<LitLight>& lights, const RayCastSettings& settings) {
-  if (settings.width <= 0 || settings.height <= 0) throw std::invalid_argument("image size must be positive");
-  if (!(settings.sample_step > 0.0)) throw std::invalid_argument("sample step must be positive");
-  const Camera camera = normalizedCamera(camera_in);
-  const EyeFrame frame = eyeFrame(camera);
-
-  std::vector<PreparedLight> keys, fills, details;
-  float key_intensity_total = 0.0f;
-  for (const auto& lit : lights) {
-    if (!(lit.light.intensity >= 0.0)) throw std::invalid_argument("light intensity must be non-negative");
-    PreparedLight p;
-    p.to_light = glm::vec3(worldFromEye(frame, eyeVectorFromLonLat(lit.light.direction)));
-    p.intensity = static_cast<float>(lit.light.intensity);
-    p.role = lit.light.role;
-    p.has_volume = lit.light_volume != nullptr;
-    if (p.has_volume) {
-      p.ill = lit.light_volume->view();
-      p.grid_scale = glm::vec3(glm::dvec3(lit.light_volume->dims - 1) / glm::dvec3(volume.dims - 1));
-      // Illuminance is read one light-grid cell toward the light, so that a surface is
-      // not shadowed by its own voxels (self-shadowing "acne", which shows the data's
-      // slice terraces as stripes); shadows move by at most one cell.
-      const glm::dvec3 to_light = lit.light_volume->to_light;
-      const double cell = std::max({lit.light_volume->spacing.x, lit.light_volume->spacing.y, lit.light_volume->spacing.z});
-      p.lookup_offset = glm::vec3(settings.shadow_offset_cells * cell * to_light / lit.light_volume->spacing);
-    }
-    switch (p.role) {
-      case LightRole::Key:
-        key_intensity_total += p.intensity;
-        keys.push_back(p);
-        break;
-      case LightRole::Fill: fills.push_back(p); break;
-      case LightRole::Detail: details.push_back(p); break;
-    }
-  }
-  if (!(key_intensity_total > 0.0f)) throw std::invalid_argument("a light rig needs a key light with positive intensity");
+// The rig's lights by role, prepared for the inner loop.
+struct PreparedRig {
+  const PreparedRig rig = prepareRig(volume, frame, lights, settings);
 
   const int W = settings.width, H = settings.height;
   const double step_world = settings.sample_step * volume.minSpacing();
@@ -116,13 +63,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   const float min_gradient =
       1e-6f * std::max(1e-12f, volume.max_value - volume.min_value) / static_cast<float>(volume.minSpacing());
 
-  // Opacity of a full step, tabulated beside the colour so the inner loop needs no exp.
-  const TransferTable& tf = volume.transfer;
-  std::vector<glm::vec4> step_table(tf.entries.size());
-  for (std::size_t i = 0; i < step_table.size(); ++i)
-    step_table[i] = glm::vec4(glm::vec3(tf.entries[i]), 1.0f - std::exp(-tf.entries[i].w * static_cast<float>(step_world)));
-  const StepTable step_lookup{std::move(step_table), static_cast<float>(tf.inv_bin),
-                              static_cast<float>(-tf.x_min * tf.inv_bin)};
+  const StepTable step_lookup = stepTableFor(volume.transfer, step_world);
 
   RenderResult result;
   result.width = W;
@@ -146,36 +87,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   const int cell_shift = ClassifiedVolume::kMacrocellShift;
   const glm::vec3 grid_max(volume.dims - 1);
 
-  // Pixels outside the image rectangle of the volume's projected box see only the
-  // background (a cheap cull before any per-ray work; disabled when the eye is close
-  // enough that a corner lies behind it).
-  int cull_x0 = 0, cull_x1 = W - 1, cull_y0 = 0, cull_y1 = H - 1;
-  {
-    bool all_in_front = true;
-    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-    for (int corner = 0; corner < 8; ++corner) {
-      const glm::dvec3 w = volume.origin + glm::dvec3(corner & 1 ? box_max.x : 0.0, corner & 2 ? box_max.y : 0.0,
-                                                      corner & 4 ? box_max.z : 0.0) * volume.spacing;
-      const glm::dvec3 e = w - camera.position;
-      const double depth = glm::dot(e, view_dir);
-      if (depth <= 1e-9) {
-        all_in_front = false;
-        break;
-      }
-      const double sx = glm::dot(e, frame.right) / depth / (tan_half * aspect);
-      const double sy = glm::dot(e, frame.up) / depth / tan_half;
-      x0 = std::min(x0, (sx + 1.0) * 0.5 * W);
-      x1 = std::max(x1, (sx + 1.0) * 0.5 * W);
-      y0 = std::min(y0, (1.0 - sy) * 0.5 * H);
-      y1 = std::max(y1, (1.0 - sy) * 0.5 * H);
-    }
-    if (all_in_front) {
-      cull_x0 = static_cast<int>(std::max(0.0, std::floor(x0) - 1.0));
-      cull_x1 = static_cast<int>(std::min(W - 1.0, std::ceil(x1) + 1.0));
-      cull_y0 = static_cast<int>(std::max(0.0, std::floor(y0) - 1.0));
-      cull_y1 = static_cast<int>(std::min(H - 1.0, std::ceil(y1) + 1.0));
-    }
-  }
+  const PixelRect cull = projectedBoxRect(volume, camera, frame, W, H);
 
   // The ray loop is compiled once per sample type; the samples are read in their own type.
   dispatchScalarType(volume.volume.source_type, [&](auto sample_type) {
@@ -186,7 +98,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
     for (int py = ty0; py < std::min(ty0 + kTileSize, H); ++py) {
       for (int px = tx0; px < std::min(tx0 + kTileSize, W); ++px) {
         const std::size_t pixel = static_cast<std::size_t>(py) * W + px;
-        if (px < cull_x0 || px > cull_x1 || py < cull_y0 || py > cull_y1) continue;
+        if (px < cull.x0 || px > cull.x1 || py < cull.y0 || py > cull.y1) continue;
         const double sx = (2.0 * (px + 0.5) / W - 1.0) * tan_half * aspect;
         const double sy = (1.0 - 2.0 * (py + 0.5) / H) * tan_half;
         const glm::dvec3 dir = glm::normalize(view_dir + sx * frame.right + sy * frame.up);
@@ -257,33 +169,11 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
           const bool has_normal = gmag > min_gradient;
           const glm::vec3 n = has_normal ? grad * (-1.0f / gmag) : glm::vec3(0.0f);
 
-          // Section 3 shading with light roles: accessories first (fill lights add Ill,
-          // detail lights add ratio), then each key light mixes them in.
-          auto illAt = [&](const PreparedLight& L) {
-            return L.has_volume ? sampleLightVolume(L.ill, g * L.grid_scale + L.lookup_offset) : 1.0f;
-          };
-          AccessoryTerms accessories;
-          for (const auto& L : fills) {
-            accessories.fill_weighted_ill += L.intensity * illAt(L);
-            accessories.fill_intensity += L.intensity;
-          }
-          for (const auto& L : details) {
-            accessories.detail_weighted_ratio += L.intensity * diffuseRatio(glm::dot(n, L.to_light), has_normal);
-            accessories.detail_intensity += L.intensity;
-          }
-          float diffuse = 0.0f, ill_after = 0.0f, ratio_after = 0.0f;
-          for (const auto& L : keys) {
-            const float w = L.intensity / key_intensity_total;
-            const float ia = illuminanceAfter(L.intensity, illAt(L), accessories);
-            const float ra = ratioAfter(L.intensity, diffuseRatio(glm::dot(n, L.to_light), has_normal), accessories);
-            diffuse += w * ia * ra;
-            ill_after += w * ia;
-            ratio_after += w * ra;
-          }
+          const SampleShade shade = shadeSample(rig, g, n, has_normal);
           const float vis = acc.transmittance * alpha;
-          acc.color += vis * shadeFactor(diffuse, ambient) * glm::vec3(sample);
-          acc.ill_sum += vis * ill_after;
-          acc.ratio_sum += vis * ratio_after;
+          acc.color += vis * shadeFactor(shade.diffuse, ambient) * glm::vec3(sample);
+          acc.ill_sum += vis * shade.ill_after;
+          acc.ratio_sum += vis * shade.ratio_after;
           acc.vis_sum += vis;
           const float depth = static_cast<float>(t * cos_view);
           if (vis > acc.dominant_vis) {
@@ -324,27 +214,7 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
   });
   });
 
-  if (settings.collect_samples) {
-    // Concatenate the tiles in tile order: the layout is the same for any thread count.
-    ViewSamples vs;
-    vs.width = W;
-    vs.height = H;
-    std::size_t total = 0;
-    std::vector<std::size_t> tile_base(n_tiles);
-    for (int t = 0; t < n_tiles; ++t) {
-      tile_base[t] = total;
-      total += tile_samples[t].size();
-    }
-    vs.samples.reserve(total);
-    for (auto& s : tile_samples) vs.samples.insert(vs.samples.end(), s.begin(), s.end());
-    for (int py = 0; py < H; ++py)
-      for (int px = 0; px < W; ++px) {
-        const int tile = (py / kTileSize) * tiles_x + px / kTileSize;
-        composites[static_cast<std::size_t>(py) * W + px].first_sample += static_cast<std::uint32_t>(tile_base[tile]);
-      }
-    vs.pixels = std::move(composites);
-    result.samples = std::move(vs);
-  }
+  if (settings.collect_samples) result.samples = gatherViewSamples(tile_samples, composites, W, H, tiles_x);
   return result;
 }
 

@@ -543,20 +543,11 @@ std::optional<std::vector<std::vector<double>>> parseVectors(string_view s) {
   return out;
 }
 
-}  // namespace
-
-Volume readNrrd(const fs::path& file) {
-  const FileBytes file_bytes = readBytes(file, file, "");
-  const string_view text = file_bytes.bytes;
-  if (text.size() < 8 || text.compare(0, 7, "NRRD000") != 0 ||
-      !std::isdigit(static_cast<unsigned char>(text[7]))) {
-    fail(file, "not a NRRD file (it does not start with NRRD000x)");
-  }
-
-  // Field names are matched lower-case without spaces, which also accepts Teem's
-  // spelling variants ("datafile", "lineskip").
+// The NRRD header's fields (names lower-case without spaces, which also accepts Teem's
+// spelling variants such as "datafile", "lineskip") and where the data starts after the
+// blank line (npos when there is none).
+std::map<std::string, std::string> nrrdFields(const fs::path& file, string_view text, std::size_t& data_offset) {
   std::map<std::string, std::string> fields;
-  std::size_t data_offset = npos;
   for (std::size_t pos = text.find('\n'); pos != npos && pos + 1 < text.size();) {
     const std::size_t start = pos + 1, end = text.find('\n', start);
     string_view line(text.data() + start, (end == npos ? text.size() : end) - start);
@@ -579,6 +570,63 @@ Volume readNrrd(const fs::path& file) {
     }
     if (key == "datafile" && fields[key].starts_with("LIST")) break;  // file names follow
   }
+  return fields;
+}
+
+// The spatial fields of a NRRD header: the voxel spacing from 'space directions' (their
+// lengths) or 'spacings', and 'space origin'. `first` is the first spatial axis of `axes`.
+void readNrrdGeometry(const fs::path& file, const std::map<std::string, std::string>& fields, std::size_t axes,
+                      std::size_t first, Layout& layout) {
+  auto field = [&](const char* key) -> std::optional<string_view> {
+    const auto it = fields.find(key);
+    if (it == fields.end()) return std::nullopt;
+    return string_view(it->second);
+  };
+  if (const auto directions = field("spacedirections")) {
+    const auto vectors = parseVectors(*directions);
+    if (!vectors || vectors->size() != axes)
+      fail(file, "bad 'space directions' '" + printable(*directions) + "'");
+    for (int axis = 0; axis < 3; ++axis) {
+      const auto& v = (*vectors)[first + std::size_t(axis)];
+      if (v.empty()) fail(file, "'space directions' has 'none' for a spatial axis");
+      double squared = 0.0;
+      for (const double c : v) squared += c * c;
+      // Only the length is kept (rotations are dropped); an axis-aligned vector gives its
+      // component exactly.
+      const auto nonzero = std::count_if(v.begin(), v.end(), [](double c) { return c != 0.0; });
+      layout.spacing[axis] = checkSpacing(
+          file, nonzero == 1 ? std::abs(*std::find_if(v.begin(), v.end(), [](double c) { return c != 0.0; }))
+                             : std::sqrt(squared));
+    }
+  } else if (const auto spacings = field("spacings")) {
+    const auto values = parseList<double>(file, "spacings", *spacings, axes);
+    for (int axis = 0; axis < 3; ++axis) {
+      const double spacing = values[first + std::size_t(axis)];
+      layout.spacing[axis] = std::isnan(spacing) ? 1.0 : checkSpacing(file, spacing);  // nan: unknown
+    }
+  }
+  if (const auto origin = field("spaceorigin")) {
+    const auto vectors = parseVectors(*origin);
+    if (!vectors || vectors->size() != 1 || (*vectors)[0].size() != 3 ||
+        !std::all_of((*vectors)[0].begin(), (*vectors)[0].end(), [](double c) { return std::isfinite(c); })) {
+      fail(file, "bad 'space origin' '" + printable(*origin) + "' (expected (x,y,z))");
+    }
+    layout.origin = {(*vectors)[0][0], (*vectors)[0][1], (*vectors)[0][2]};
+  }
+}
+
+}  // namespace
+
+Volume readNrrd(const fs::path& file) {
+  const FileBytes file_bytes = readBytes(file, file, "");
+  const string_view text = file_bytes.bytes;
+  if (text.size() < 8 || text.compare(0, 7, "NRRD000") != 0 ||
+      !std::isdigit(static_cast<unsigned char>(text[7]))) {
+    fail(file, "not a NRRD file (it does not start with NRRD000x)");
+  }
+
+  std::size_t data_offset = npos;
+  const std::map<std::string, std::string> fields = nrrdFields(file, text, data_offset);
   auto field = [&](const char* key) -> std::optional<string_view> {
     const auto it = fields.find(key);
     if (it == fields.end()) return std::nullopt;
@@ -614,37 +662,7 @@ Volume readNrrd(const fs::path& file) {
   layout.dims = parseSizes(file, "sizes", {sizes.begin() + first, sizes.end()});
   checkSize(file, layout);
 
-  if (const auto directions = field("spacedirections")) {
-    const auto vectors = parseVectors(*directions);
-    if (!vectors || vectors->size() != axes)
-      fail(file, "bad 'space directions' '" + printable(*directions) + "'");
-    for (int axis = 0; axis < 3; ++axis) {
-      const auto& v = (*vectors)[first + std::size_t(axis)];
-      if (v.empty()) fail(file, "'space directions' has 'none' for a spatial axis");
-      double squared = 0.0;
-      for (const double c : v) squared += c * c;
-      // Only the length is kept (rotations are dropped); an axis-aligned vector gives its
-      // component exactly.
-      const auto nonzero = std::count_if(v.begin(), v.end(), [](double c) { return c != 0.0; });
-      layout.spacing[axis] = checkSpacing(
-          file, nonzero == 1 ? std::abs(*std::find_if(v.begin(), v.end(), [](double c) { return c != 0.0; }))
-                             : std::sqrt(squared));
-    }
-  } else if (const auto spacings = field("spacings")) {
-    const auto values = parseList<double>(file, "spacings", *spacings, axes);
-    for (int axis = 0; axis < 3; ++axis) {
-      const double spacing = values[first + std::size_t(axis)];
-      layout.spacing[axis] = std::isnan(spacing) ? 1.0 : checkSpacing(file, spacing);  // nan: unknown
-    }
-  }
-  if (const auto origin = field("spaceorigin")) {
-    const auto vectors = parseVectors(*origin);
-    if (!vectors || vectors->size() != 1 || (*vectors)[0].size() != 3 ||
-        !std::all_of((*vectors)[0].begin(), (*vectors)[0].end(), [](double c) { return std::isfinite(c); })) {
-      fail(file, "bad 'space origin' '" + printable(*origin) + "' (expected (x,y,z))");
-    }
-    layout.origin = {(*vectors)[0][0], (*vectors)[0][1], (*vectors)[0][2]};
-  }
+  readNrrdGeometry(file, fields, axes, first, layout);
 
   const std::string encoding = lower(need("encoding", "encoding"));
   const bool gzip = encoding == "gzip" || encoding == "gz";
@@ -725,12 +743,13 @@ void writeNrrd(const fs::path& file, const Volume& volume, ScalarType type, Nrrd
 
 // ---- MetaImage -----------------------------------------------------------------------
 
-Volume readMetaImage(const fs::path& file) {
-  const FileBytes file_bytes = readBytes(file, file, "");
-  const string_view text = file_bytes.bytes;
+namespace {
+
+// The MetaImage header's keys up to ElementDataFile (always the last header line; data may
+// follow): its value in data_name and the offset after its line in data_offset.
+std::map<std::string, std::string, std::less<>> metaImageKeys(const fs::path& file, string_view text,
+                                                              std::string& data_name, std::size_t& data_offset) {
   std::map<std::string, std::string, std::less<>> keys;
-  std::string data_name;
-  std::size_t data_offset = npos;
   for (std::size_t pos = 0; pos < text.size();) {
     const std::size_t end = text.find('\n', pos);
     const string_view line = trim(string_view(text.data() + pos, (end == npos ? text.size() : end) - pos));
@@ -758,6 +777,17 @@ Volume readMetaImage(const fs::path& file) {
     if (!keys.contains("NDims") && !keys.contains("ObjectType")) fail(file, "not a MetaImage file");
     fail(file, "missing required field 'ElementDataFile'");
   }
+  return keys;
+}
+
+}  // namespace
+
+Volume readMetaImage(const fs::path& file) {
+  const FileBytes file_bytes = readBytes(file, file, "");
+  const string_view text = file_bytes.bytes;
+  std::string data_name;
+  std::size_t data_offset = npos;
+  const std::map<std::string, std::string, std::less<>> keys = metaImageKeys(file, text, data_name, data_offset);
   auto key = [&](string_view name) -> std::optional<string_view> {
     const auto it = keys.find(name);
     if (it == keys.end()) return std::nullopt;

@@ -47,3 +47,6 @@ target_link_libraries(keylight_bench_key_stability PRIVATE keylight::planner key
 # Gradients at the sample against stored quantised normals: time and shading error (docs/rendering.md).
 add_executable(keylight_bench_gradient_encoding bench_gradient_encoding.cpp)
 target_link_libraries(keylight_bench_gradient_encoding PRIVATE keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+
+add_executable(keylight_bench_animation_model bench_animation_model.cpp)
+target_link_libraries(keylight_bench_animation_model PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)

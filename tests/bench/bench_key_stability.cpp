@@ -34,6 +34,7 @@
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/spherical_grid.h>
+#include <keylight/planner/view_plan.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
@@ -75,34 +76,39 @@ struct Setting {
   glm::dvec2 pan_px{0.0};  // the camera moved sideways by this many pixels of the 128^2 buffer
 };
 
-// One shared volume as docs/accuracy.md sets it up: its reference transfer function, the
-// camera (azimuth 30, elevation 20, view angle 30) and the scene's 128^3 extinction grid.
+// One shared volume as docs/accuracy.md sets it up (bench::sharedScene: its reference
+// transfer function, the camera at azimuth 30, elevation 20, view angle 30, the scene's
+// 128^3 light volumes), classified, with its extinction grid.
 struct SharedScene {
+  Scene scene;
   ClassifiedVolume classified;
   Camera camera;
   ExtinctionGrid grid128;
+  LightingModel model(const ExtinctionGrid& grid) const {
+    return LightingModel{&grid, scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
+  }
 };
 std::optional<SharedScene> loadSharedScene(const std::string& data_dir, const std::string& name) {
-  const fs::path file = bench::findSharedVolume(data_dir, name);
-  if (file.empty()) {
-    std::fprintf(stderr, "%s: no %s_*.nrrd in %s\n", name.c_str(), name.c_str(), data_dir.c_str());
+  SharedScene s;
+  try {
+    s.scene = bench::sharedScene(data_dir, name, 30.0, 20.0, 128);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
     return std::nullopt;
   }
-  const Volume volume = readVolume(file);
-  SharedScene scene{classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json"))),
-                    frameVolume(volume, 30.0, 30.0, 20.0), {}};
-  scene.grid128 = buildExtinctionGrid(scene.classified, 128);
-  return scene;
+  const Volume volume = readVolume(s.scene.volume_path);
+  s.classified = classifyVolume(volume, s.scene.transfer_function);
+  s.camera = sceneCamera(s.scene, volume);
+  s.grid128 = buildExtinctionGrid(s.classified, s.scene.lighting.light_volume_resolution);
+  return s;
 }
 
-// The key light alone at 512^2 with the reference renderer (128^3 light volumes, 60 deg).
+// The key light alone at 512^2 with the reference renderer (the scene's light volumes and cone).
 bench::Picture keyAlonePicture(const SharedScene& scene, LonLat key) {
-  RayCastSettings rs;
+  RayCastSettings rs = scene.scene.render;
   rs.width = rs.height = 512;
-  rs.sample_step = 0.5;
-  rs.shadow_offset_cells = 2.0;
   return bench::pictureOf(renderFrame(scene.classified, scene.grid128, scene.camera, {Light{key, 1.0, LightRole::Key}},
-                                      rs, LightingSettings{128, std::numbers::pi / 3.0}));
+                                      rs, scene.scene.lighting));
 }
 
 // --supersample M: is the key light's dependence on the pixel grid aliasing, which
@@ -128,11 +134,12 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
     const SharedScene& scene = *loaded;
     const ClassifiedVolume& cv = scene.classified;
     const Camera& camera = scene.camera;
-    const LightingModel model{&scene.grid128, std::numbers::pi / 3.0, 2.0};
+    const LightingModel model = scene.model(scene.grid128);
     const EyeFrame frame = eyeFrame(camera);
     std::vector<ViewContext> views;
     for (const glm::dvec2& ph : phases)
-      views.push_back(makeViewContext(cv, pannedCamera(camera, ph, 128), ViewContextSettings{128, 128, 0.5, 1.5}));
+      views.push_back(makeViewContext(cv, pannedCamera(camera, ph, 128),
+                                      ViewContextSettings{128, 128, scene.scene.render.sample_step, 1.5}));
     // value[v][node]; the pole row is one direction: evaluated once.
     std::vector<std::vector<double>> value(views.size(), std::vector<double>(grid.size(), 0.0));
     std::vector<int> distinct;
@@ -176,7 +183,7 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
     // here on the accurate slice already at hand): for each phase alone, and on the
     // objectives averaged over P and over Q.
     const ExtinctionGrid basis_grid = buildExtinctionGrid(cv, plannerLightVolumeResolution(cv, camera, 128, 128));
-    const LightingModel basis_model{&basis_grid, std::numbers::pi / 3.0, 2.0};
+    const LightingModel basis_model = scene.model(basis_grid);
     std::vector<std::vector<double>> simplified(views.size(), std::vector<double>(grid.size(), 0.0));
     for (std::size_t v = 0; v < views.size(); ++v) {
       const SimplifiedEvaluator evaluator(views[v], basisIlluminance(views[v], basis_model), options);
@@ -350,7 +357,6 @@ int main(int argc, char** argv) {
   KeyObjectiveOptions base_options = KeyObjectiveOptions::defaults();
   if (!aerial_guard.empty()) base_options.aerial_fisher_guard = aerial_guard == "on";
   const KeyObjectiveOptions& options = base_options;
-  const SphericalGrid grid = keyLightGrid(kDefaultKeyGridN);
 
   if (supersample > 0) return supersampleStudy(data_dir, names, options, supersample, sheet);
 
@@ -361,44 +367,40 @@ int main(int argc, char** argv) {
     const ClassifiedVolume& cv = scene.classified;
     const Camera& camera = scene.camera;
     const ExtinctionGrid& grid128 = scene.grid128;
-    const LightingModel model128{&grid128, std::numbers::pi / 3.0, 2.0};
-    const ViewContext view128 = makeViewContext(cv, camera, ViewContextSettings{128, 128, 0.5, 1.5});
+    const LightingModel model128 = scene.model(grid128);
+    const ViewContext view128 =
+        makeViewContext(cv, camera, ViewContextSettings{128, 128, scene.scene.render.sample_step, 1.5});
 
-    // Both planners' keys in one setting, and that setting's accurate terms at its own
-    // accurate key and at `other` (the reference key): which term made it move.
+    // Both planners' keys in one setting (through planView, `keylight plan`'s defaults but
+    // the setting's view size and light volumes), and that setting's accurate terms at its
+    // own accurate key and at `other` (the reference key): which term made it move.
     KeyLightTerms at_own, at_other;
     auto planKeys = [&](const Setting& s, LonLat* accurate_key, LonLat* simplified_key, const LonLat* other) {
-      const ExtinctionGrid own_grid = s.light_volume == 128 ? ExtinctionGrid{} : buildExtinctionGrid(cv, s.light_volume);
-      const ExtinctionGrid& scene_grid = s.light_volume == 128 ? grid128 : own_grid;
-      const LightingModel scene_model{&scene_grid, std::numbers::pi / 3.0, 2.0};
+      Scene setting_scene = scene.scene;
+      setting_scene.lighting.light_volume_resolution = s.light_volume;
+      PlannerScene planner(setting_scene, cv);
+      if (s.light_volume == 128) planner.shareExtinction(128, grid128);
+      const LightingModel scene_model = scene.model(planner.extinction(s.light_volume));
       const Camera moved = pannedCamera(camera, s.pan_px, 128);
       const bool reference_view = s.view_size == 128 && s.pan_px == glm::dvec2(0.0);
       const ViewContext view =
-          reference_view ? view128 : makeViewContext(cv, moved, ViewContextSettings{s.view_size, s.view_size, 0.5, 1.5});
+          reference_view ? view128
+                         : makeViewContext(cv, moved, ViewContextSettings{s.view_size, s.view_size,
+                                                                          scene.scene.render.sample_step, 1.5});
       KeyObjectiveOptions options = base_options;
       if (scale_lengths) options.min_shadow_length_px *= s.view_size / 128.0;
-      const KeySlice accurate = searchKeyLight(view, scene_model, grid, options, SearchMode::Accurate,
-                                               KeySearchSettings::coarseToFine(kDefaultAccurateCoarseN));
-      *accurate_key = grid.node(accurate.best);
+      PlanSettings settings = PlanSettings::defaults();
+      settings.view_size = s.view_size, settings.objective = options, settings.accessories = false;
+      PlanSettings accurate_settings = settings;
+      accurate_settings.mode = SearchMode::Accurate;
+      *accurate_key = planView(planner, moved, accurate_settings).key.direction;
       auto termsAt = [&](LonLat d) {
         const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(d));
         return evaluateKeyLight(view, accurateIlluminance(view, scene_model, l), l, options);
       };
       at_own = termsAt(*accurate_key);
       at_other = other ? termsAt(*other) : at_own;
-      // keylight plan's simplified planner: the basis at the scene-derived resolution, the
-      // check on the scene's light volumes.
-      const int basis_resolution = plannerLightVolumeResolution(cv, moved, s.view_size, s.light_volume);
-      const ExtinctionGrid basis_grid = buildExtinctionGrid(cv, basis_resolution);
-      const LightingModel basis_model{&basis_grid, std::numbers::pi / 3.0, 2.0};
-      KeySearchSettings search = KeySearchSettings::coarseToFine(kDefaultCoarseN);
-      search.accurate_check = kDefaultAccurateCheck;
-      search.accurate_climb = kDefaultAccurateClimb;
-      search.check_correction_rounds = checkCorrectionRoundsFor(search.coarse_n);
-      search.accurate_check_model = &scene_model;
-      const BasisIlluminance basis = basisIlluminance(view, basis_model);
-      const KeySlice simplified = searchKeyLight(view, basis_model, grid, options, SearchMode::Simplified, search, {}, &basis);
-      *simplified_key = grid.node(simplified.best);
+      *simplified_key = planView(planner, moved, settings).key.direction;
     };
     // The reference setting's accurate objective and the reference renderer.
     auto referenceKey = [&](LonLat d) {

@@ -34,6 +34,7 @@
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
+#include <keylight/planner/view_plan.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/image_io.h>
 #include <keylight/render/light_volume.h>
@@ -302,7 +303,7 @@ int run(int argc, char** argv) {
   std::string data_dir = dataDir();
   std::vector<std::string> names = {"neghip", "engine", "cthead", "boston_teapot",
                                     "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
-  int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, accurate_key_n = -1, accurate_accessory_n = -1, threads = 0;
+  int key_n = PlanSettings::defaults().key_n, accessory_n = PlanSettings::defaults().accessory_n, accurate_key_n = -1, accurate_accessory_n = -1, threads = 0;
   int view_size = 128, render_size = 512;
   std::string out_dir = "bench-out/planner", json_file, code_version;
   int sheet_cell = 200, overall_cell = 72, sheet_step = 4, overall_step = 6;  // PNGs < 150 KB
@@ -311,12 +312,12 @@ int run(int argc, char** argv) {
   // unless given.
   KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
   std::string caster_search, shadow_amount, fisher_guard;
-  std::string basis_layout = basisLayoutName(kDefaultBasisLayout);
-  double basis_aperture_deg = kDefaultBasisAperture * 180.0 / std::numbers::pi;
+  std::string basis_layout = basisLayoutName(PlanSettings::defaults().basis_layout);
+  double basis_aperture_deg = PlanSettings::defaults().basis_aperture * 180.0 / std::numbers::pi;
   int simplified_light_volume = 0;  // 0: from the scene, as keylight plan (plannerLightVolumeResolution)
   bool check_at_planner_resolution = false;  // the accurate check on the simplified side's light volumes
-  int accurate_check = kDefaultAccurateCheck;  // as `keylight plan`
-  bool accurate_climb = kDefaultAccurateClimb;
+  int accurate_check = PlanSettings::defaults().accurate_check;  // as `keylight plan`
+  bool accurate_climb = PlanSettings::defaults().accurate_climb;
   int check_rounds = kDefaultCheckCorrectionRounds;  // as keylight plan on the whole slice (this side searches every node)
   std::string accurate_cache;
   int phases = 1;             // both sides plan the key on the mean objective over phases^2 sub-pixel offsets
@@ -351,8 +352,8 @@ int run(int argc, char** argv) {
                  "simplified side's light-volume resolution (0: from the scene, at most 128, as keylight plan; the "
                  "accurate side and the renders keep 128)");
   app.add_flag("--check-at-planner-resolution", check_at_planner_resolution,
-               "the accurate check on the simplified side's light volumes instead of the accurate side's 128 (round 5 "
-               "of docs/speed-accuracy.md)");
+               "the accurate check on the simplified side's light volumes instead of the accurate side's 128 "
+               "(docs/speed-accuracy.md)");
   app.add_option("--render", render_size, "render size (pixels, square)");
   app.add_option("--threads", threads, "worker threads (0: all cores)");
   app.add_option("--out", out_dir, "output folder (renders, slices, sheets)");
@@ -424,30 +425,22 @@ int run(int argc, char** argv) {
   const std::vector<std::string> presets = {"headlight", "lightkit", "four", "butterfly"};
 
   for (const auto& name : names) {
-    const fs::path volume_file = bench::findSharedVolume(data_dir, name);
-    if (volume_file.empty()) {
-      std::cerr << "no volume " << name << " in " << data_dir << "\n";
-      return 1;
-    }
     const auto t0 = Clock::now();
-    const Volume volume = readVolume(volume_file);
-    const TransferFunction tf = loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json"));
-    const ClassifiedVolume cv = classifyVolume(volume, tf);
-    const ExtinctionGrid extinction = buildExtinctionGrid(cv, 128);
-    const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
+    const Scene scene = sharedScene(data_dir, name, 30.0, 20.0, 128);
+    const Volume volume = readVolume(scene.volume_path);
+    const ClassifiedVolume cv = classifyVolume(volume, scene.transfer_function);
+    const ExtinctionGrid extinction = buildExtinctionGrid(cv, scene.lighting.light_volume_resolution);
+    const Camera camera = sceneCamera(scene, volume);
+    PlannerScene planner(scene, cv);
+    planner.shareExtinction(scene.lighting.light_volume_resolution, extinction);
     const auto t1 = Clock::now();
+    // The accurate objective's views and lighting model, for scoring both sides' keys.
     const std::vector<ViewContext> views =
-        makePhaseViews(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5}, phases);
+        makePhaseViews(cv, camera, ViewContextSettings{view_size, view_size, scene.render.sample_step, 1.5}, phases);
     const ViewContext& view = views[0];  // the camera's own; the accessories and renders use it
-    const LightingModel model{&extinction, std::numbers::pi / 3.0, 2.0, basis_aperture_deg * std::numbers::pi / 180.0};
-    // The simplified side's own light volumes, as `keylight plan` builds them.
-    const int simp_resolution = simplified_light_volume > 0 ? simplified_light_volume
-                                                            : plannerLightVolumeResolution(cv, camera, view_size, 128);
-    const ExtinctionGrid simp_extinction = buildExtinctionGrid(cv, simp_resolution);
-    LightingModel simp_model = model;
-    simp_model.extinction = &simp_extinction;
+    const LightingModel model{&extinction, scene.lighting.cone_aperture, scene.render.shadow_offset_cells,
+                              basis_aperture_deg * std::numbers::pi / 180.0};
     AccessoryOptions accessory_options;
-    accessory_options.local = options.local;
     accessory_options.fill_perceptibility_scope = fillPerceptibilityScopeFromName(fill_scope);
     const auto t2 = Clock::now();
     std::fprintf(stderr, "%s: prepared in %.1f s, view context %.1f s, %zu samples\n", name.c_str(), seconds(t0, t1),
@@ -460,23 +453,25 @@ int run(int argc, char** argv) {
       for (const auto& d : p.accessories.details) p.rig.push_back(d.light);
     };
 
-    // Simplified planner (section 5).
+    // Simplified planner (section 5), searching every node, with `keylight plan`'s check.
+    PlanSettings simp_settings = PlanSettings::defaults();
+    simp_settings.key_n = key_n, simp_settings.accessory_n = accessory_n, simp_settings.coarse_n = 0;
+    simp_settings.basis_layout = basisLayoutFromName(basis_layout);
+    simp_settings.basis_aperture = basis_aperture_deg * std::numbers::pi / 180.0;
+    simp_settings.accurate_check = accurate_check, simp_settings.accurate_climb = accurate_climb;
+    simp_settings.check_rounds = check_rounds;
+    simp_settings.check_separation = check_separation_deg * std::numbers::pi / 180.0;
+    simp_settings.check_on_basis_grid = check_at_planner_resolution;
+    simp_settings.light_volume = simplified_light_volume;
+    simp_settings.view_size = view_size, simp_settings.phases = phases;
+    simp_settings.objective = options, simp_settings.accessory_options = accessory_options;
+    const int simp_resolution = planLightVolumeResolution(planner, camera, simp_settings);
     Plan simp;
     {
-      const auto a = Clock::now();
-      const std::vector<BasisIlluminance> bases = basisIlluminance(views, simp_model, basisLayoutFromName(basis_layout));
-      const BasisIlluminance& basis = bases[0];
-      const auto b = Clock::now();
-      simp.basis_s = seconds(a, b);
-      KeySearchSettings search;
-      search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
-      search.check_correction_rounds = check_rounds;
-      search.check_separation = check_separation_deg * std::numbers::pi / 180.0;
-      if (!check_at_planner_resolution) search.accurate_check_model = &model;  // as keylight plan
-      simp.slice = searchKeyLight(views, simp_model, keyLightGrid(key_n), options, SearchMode::Simplified, search, {}, bases);
-      simp.key_s = seconds(b, Clock::now());
-      simp.key = Light{simp.slice.grid.node(simp.slice.best), 1.0, LightRole::Key};
-      simp.accessories = planAccessoryLightsSimplified(view, basis, simp.key, accessoryLightGrid(accessory_n), accessory_options);
+      planner.extinction(simp_resolution);  // outside the plan time
+      const ViewPlan v = planView(planner, camera, simp_settings);
+      simp.slice = v.slice, simp.key = v.key, simp.accessories = v.accessories;
+      simp.basis_s = v.basis_seconds, simp.key_s = v.search_seconds;
       finishRig(simp);
     }
     std::fprintf(stderr, "%s: simplified plan %.2f s (key at %.1f, %.1f; %zu fills, %zu details)\n", name.c_str(),
@@ -484,6 +479,12 @@ int run(int argc, char** argv) {
                  simp.accessories.details.size());
 
     // Accurate planner: a light volume per candidate.
+    PlanSettings acc_settings = PlanSettings::defaults();
+    acc_settings.mode = SearchMode::Accurate;
+    acc_settings.key_n = accurate_key_n, acc_settings.accessory_n = accurate_accessory_n;
+    acc_settings.coarse_n = accurate_coarse_n;
+    acc_settings.view_size = view_size, acc_settings.phases = phases;
+    acc_settings.objective = options, acc_settings.accessory_options = accessory_options;
     Plan acc;
     // Everything the accurate side depends on besides the code.
     const std::string acc_tag = name + " acc_key_n " + std::to_string(accurate_key_n) + " acc_accessory_n " +
@@ -504,14 +505,11 @@ int run(int argc, char** argv) {
     const std::string fill_suffix = fill_default ? "" : "_fill" + fill_scope;
     const fs::path acc_fill_file =
         acc_file.empty() || fill_default ? acc_file : acc_file.parent_path() / (acc_file.stem().string() + fill_suffix + ".json");
-    // The accurate planner's Ill of a direction: a light volume, read at the view's samples.
-    const IlluminanceSource accurate_source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
     const std::string acc_fill_tag = acc_tag + (fill_default ? "" : " fill " + fill_scope);
     bool cached = !acc_fill_file.empty() && readAccurateCache(acc_fill_file, acc_fill_tag, keyLightGrid(accurate_key_n), &acc);
     if (!cached && !fill_default && !acc_file.empty() &&
         readAccurateCache(acc_file, acc_tag, keyLightGrid(accurate_key_n), &acc)) {
-      acc.accessories = planAccessoryLights(view, acc.key, accurate_source(acc.key.direction), accurate_source,
-                                            accessoryLightGrid(accurate_accessory_n), accessory_options);
+      acc.accessories = planAccessoriesForKey(planner, camera, acc.key, acc_settings);
       writeAccurateCache(acc_fill_file, acc_fill_tag, acc);
       cached = true;
     }
@@ -528,13 +526,9 @@ int run(int argc, char** argv) {
         if (!last.compare_exchange_strong(l, now)) return;
         std::fprintf(stderr, "%s: accurate key %d/%d, %.0f s\n", name.c_str(), done, total, now / 1000.0);
       };
-      const KeySearchSettings acc_search =
-          accurate_coarse_n > 0 ? KeySearchSettings::coarseToFine(accurate_coarse_n) : KeySearchSettings{};
-      acc.slice = searchKeyLight(views, model, keyLightGrid(accurate_key_n), options, SearchMode::Accurate, acc_search, progress);
-      acc.key_s = seconds(a, Clock::now());
-      acc.key = Light{acc.slice.grid.node(acc.slice.best), 1.0, LightRole::Key};
-      acc.accessories = planAccessoryLights(view, acc.key, accurate_source(acc.key.direction), accurate_source,
-                                            accessoryLightGrid(accurate_accessory_n), accessory_options);
+      const ViewPlan v = planView(planner, camera, acc_settings, progress);
+      acc.slice = v.slice, acc.key = v.key, acc.accessories = v.accessories;
+      acc.key_s = v.search_seconds;
       finishRig(acc);
       if (!acc_fill_file.empty()) writeAccurateCache(acc_fill_file, acc_fill_tag, acc);
     }
@@ -562,11 +556,9 @@ int run(int argc, char** argv) {
     writeSliceJson(out / (name + "_slice_accurate.json"), acc.slice);
 
     // Renders.
-    RayCastSettings rs;
+    RayCastSettings rs = scene.render;
     rs.width = rs.height = render_size;
-    rs.sample_step = 0.5;
-    rs.shadow_offset_cells = 2.0;
-    const LightingSettings lighting{128, std::numbers::pi / 3.0};
+    const LightingSettings lighting = scene.lighting;
     const auto t3 = Clock::now();
     RayCastSettings rs_full = rs;
     rs_full.ambient = 1.0;
@@ -626,9 +618,12 @@ int run(int argc, char** argv) {
         {"code_version", code_version},
         {"settings", {{"key_n", key_n}, {"accurate_key_n", accurate_key_n}, {"accessory_n", accessory_n},
                       {"accurate_accessory_n", accurate_accessory_n}, {"view", view_size}, {"render", render_size},
-                      {"light_volume", 128}, {"simplified_light_volume", simp_resolution},
-                      {"check_light_volume", check_at_planner_resolution ? simp_resolution : 128},
-                      {"aperture_deg", 60}, {"lookup_offset_cells", 2},
+                      {"light_volume", scene.lighting.light_volume_resolution},
+                      {"simplified_light_volume", simp_resolution},
+                      {"check_light_volume",
+                       check_at_planner_resolution ? simp_resolution : scene.lighting.light_volume_resolution},
+                      {"aperture_deg", scene.lighting.cone_aperture * kDeg},
+                      {"lookup_offset_cells", scene.render.shadow_offset_cells},
                       {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
                       {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout},
                       {"basis_aperture_deg", basis_aperture_deg}, {"accurate_check", accurate_check},

@@ -26,6 +26,7 @@
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
+#include <keylight/planner/view_plan.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/volume_level.h>
@@ -87,19 +88,21 @@ struct Setting {
   // light_volume 0: the planner's light volume from the scene (plannerLightVolumeResolution,
   // scene_budget.h: at most 64 and the renderer's 128), `keylight plan`'s default since
   // round 5 (the cap of 64 since round 7).
-  int key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, light_volume = 0, normal_table = 64, view = 128;
+  int key_n = PlanSettings::defaults().key_n, accessory_n = PlanSettings::defaults().accessory_n,
+      light_volume = PlanSettings::defaults().light_volume, normal_table = PlanSettings::defaults().normal_table_size,
+      view = PlanSettings::defaults().view_size;
   // Cone of the simplified planner's 13 basis light volumes (LightingModel::basis_aperture);
   // the accurate key search, the reference and the renderer keep the scene's 60 deg.
-  double aperture_deg = kDefaultBasisAperture * kDeg;
+  double aperture_deg = PlanSettings::defaults().basis_aperture * kDeg;
   // Coarse-to-fine key search from the coarse grid pi/2^coarse_n (0: exhaustive). The
   // planner's default since this chart showed it on the front (docs/speed-accuracy.md).
-  int coarse_n = kDefaultCoarseN;
-  BasisLayout basis = kDefaultBasisLayout;  // series "basis": 0 paper-mean, 1 two-rings
+  int coarse_n = PlanSettings::defaults().resolvedCoarseN();
+  BasisLayout basis = PlanSettings::defaults().basis_layout;  // series "basis": 0 paper-mean, 1 two-rings
   // The accurate check of the simplified key search (KeySearchSettings::accurate_check,
   // accurate_climb), as `keylight plan` runs it.
-  int accurate_check = kDefaultAccurateCheck;
-  bool accurate_climb = kDefaultAccurateClimb;
-  int check_rounds = checkCorrectionRoundsFor(kDefaultCoarseN);  // corrected rounds after the check, as keylight plan
+  int accurate_check = PlanSettings::defaults().accurate_check;
+  bool accurate_climb = PlanSettings::defaults().accurate_climb;
+  int check_rounds = PlanSettings::defaults().keySearchSettings().check_correction_rounds;  // corrected rounds after the check, as keylight plan
   // The check on the planner's own light volumes (round 5's default) instead of the
   // renderer's 128 (`keylight plan`'s since round 6).
   bool check_at_planner_resolution = false;
@@ -175,33 +178,39 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
 struct BenchScene {
   std::string name;
   double azimuth = 0.0;
+  Scene scene;  // bench::sharedScene: the scene loader's defaults
   Volume volume;
   ClassifiedVolume cv;
   Camera camera;
-  std::map<int, ExtinctionGrid> grids;  // by light-volume resolution, built on first use
+  std::map<int, ExtinctionGrid> grids;  // of the volume itself, by light-volume resolution, built on first use
   const ExtinctionGrid& grid(int resolution) {
     auto it = grids.find(resolution);
     if (it == grids.end()) it = grids.emplace(resolution, buildExtinctionGrid(cv, resolution)).first;
     return it->second;
   }
-  // The planner's levels of the volume (series volume_level) and their grids, by voxels per
-  // axis; 0 is the volume itself. Built on first use, outside the plan time (as `keylight
-  // animate` builds its level once for every frame).
+  // The renderer's and the reference's lighting model: the scene's own light volumes.
+  LightingModel renderModel(int resolution) {
+    return LightingModel{&grid(resolution), scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
+  }
+  // The planner's levels of the volume (series volume_level) by voxels per axis, 0 the
+  // volume itself, each with its planner inputs (grids built from the level). Built on
+  // first use, outside the plan time (as `keylight animate` builds its level once for
+  // every frame).
   std::map<int, ClassifiedVolume> levels;
-  std::map<std::pair<int, int>, ExtinctionGrid> level_grids;
-  TransferFunction tf;
+  std::map<int, std::unique_ptr<PlannerScene>> planners;
   const ClassifiedVolume& planVolume(int level) {
     if (level <= 0) return cv;
     auto it = levels.find(level);
-    if (it == levels.end()) it = levels.emplace(level, classifyVolume(volumeLevel(volume, level), tf)).first;
+    if (it == levels.end()) it = levels.emplace(level, classifyVolume(volumeLevel(volume, level), scene.transfer_function)).first;
     return it->second;
   }
-  const ExtinctionGrid& planGrid(int level, int resolution) {
-    if (level <= 0) return grid(resolution);
-    auto it = level_grids.find({level, resolution});
-    if (it == level_grids.end())
-      it = level_grids.emplace(std::make_pair(level, resolution), buildExtinctionGrid(planVolume(level), resolution)).first;
-    return it->second;
+  const PlannerScene& planner(int level) {
+    std::unique_ptr<PlannerScene>& p = planners[std::max(level, 0)];
+    if (!p) {
+      p = std::make_unique<PlannerScene>(scene, planVolume(level));
+      if (level <= 0) p->shareExtinction(kRenderLightVolume, grid(kRenderLightVolume));
+    }
+    return *p;
   }
 };
 
@@ -224,54 +233,39 @@ std::vector<Light> rigOf(const Light& key, const AccessoryResult& acc) {
   return rig;
 }
 
-// Plans once with a setting. The accurate series searches the key accurately and plans the
-// accessories with the simplified planner: an accurate accessory search takes 5-60 s per
-// view (docs/accuracy.md), which the time budget of the sweep allows for the reference only.
+// The setting as the view planner's settings. The accurate series searches the key
+// accurately and plans the accessories with the simplified planner: an accurate accessory
+// search takes 5-60 s per view (docs/accuracy.md), which the time budget of the sweep
+// allows for the reference only.
+PlanSettings planSettingsOf(const Setting& s, BenchScene& scene) {
+  PlanSettings p = PlanSettings::defaults();
+  p.mode = s.accurate ? SearchMode::Accurate : SearchMode::Simplified;
+  p.accessory_mode = SearchMode::Simplified;
+  p.key_n = s.key_n, p.accessory_n = s.accessory_n, p.coarse_n = s.coarse_n;
+  p.light_volume = s.light_volume, p.normal_table_size = s.normal_table, p.view_size = s.view;
+  p.basis_aperture = s.aperture_deg / kDeg, p.basis_layout = s.basis;
+  p.accurate_check = s.accurate_check, p.accurate_climb = s.accurate_climb, p.check_rounds = s.check_rounds;
+  p.check_on_basis_grid = s.check_at_planner_resolution;
+  if (s.level_at_volume_step)
+    p.view_sample_step = scene.scene.render.sample_step * scene.cv.minSpacing() / scene.planVolume(s.volume_level).minSpacing();
+  return p;
+}
+
+// Plans once with a setting, through the library's planView.
 Plan planOnce(BenchScene& scene, const Setting& s) {
+  const PlanSettings settings = planSettingsOf(s, scene);
+  const PlannerScene& planner = scene.planner(s.volume_level);
+  // The extinction grids per volume and resolution, outside the plan time (as the renderer's).
+  planner.extinction(planLightVolumeResolution(planner, scene.camera, settings));
+  planner.extinction(scene.scene.lighting.light_volume_resolution);
+  const ViewPlan v = planView(planner, scene.camera, settings);
   Plan p;
-  auto t = Clock::now();
-  // As `keylight plan`: the simplified planner's light volume from the scene, the accurate
-  // planner's the scene's (the renderer's) own.
-  const int lv = s.light_volume > 0 ? s.light_volume
-                 : s.accurate       ? kRenderLightVolume
-                                    : plannerLightVolumeResolution(scene.planVolume(s.volume_level), scene.camera, s.view,
-                                                                   kRenderLightVolume);
-  p.light_volume = lv;
-  // Per volume, outside the plan time (as the renderer's).
-  const ExtinctionGrid& grid = scene.planGrid(s.volume_level, lv);
-  t = Clock::now();
-  const ViewContext view =
-      makeViewContext(scene.planVolume(s.volume_level), scene.camera,
-                      ViewContextSettings{s.view, s.view,
-                                          s.level_at_volume_step ? 0.5 * scene.cv.minSpacing() /
-                                                                       scene.planVolume(s.volume_level).minSpacing()
-                                                                 : 0.5,
-                                          1.5});
-  p.view_s = since(t);
-  const LightingModel model{&grid, std::numbers::pi / 3.0, 2.0, s.aperture_deg / kDeg};
-  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
-  t = Clock::now();
-  const BasisIlluminance basis = basisIlluminance(view, model, s.basis);
-  p.basis_s = since(t);
-  KeySearchSettings ks;
-  ks.simplified.normal_table_size = s.normal_table;
-  ks.coarse_n = s.coarse_n;
-  ks.accurate_check = s.accurate_check, ks.accurate_climb = s.accurate_climb;
-  ks.check_correction_rounds = s.check_rounds;
-  const LightingModel check_model{&scene.planGrid(s.volume_level, kRenderLightVolume), std::numbers::pi / 3.0, 2.0};
-  if (!s.check_at_planner_resolution) ks.accurate_check_model = &check_model;
-  t = Clock::now();
-  const KeySlice slice = searchKeyLight(view, model, keyLightGrid(s.key_n), options,
-                                        s.accurate ? SearchMode::Accurate : SearchMode::Simplified, ks, {}, &basis);
-  p.key_s = since(t);
-  p.key_evaluations = slice.evaluations;
-  p.key = Light{slice.grid.node(slice.best), 1.0, LightRole::Key};
-  AccessoryOptions ao;
-  ao.local = options.local;
-  const AccessoryResult acc =
-      planAccessoryLightsSimplified(view, basis, p.key, accessoryLightGrid(s.accessory_n), ao, s.normal_table);
-  p.fill_s = acc.fill_seconds, p.detail_s = acc.detail_seconds;
-  p.rig = rigOf(p.key, acc);
+  p.light_volume = v.light_volume;
+  p.view_s = v.view_seconds, p.basis_s = v.basis_seconds, p.key_s = v.search_seconds;
+  p.fill_s = v.accessories.fill_seconds, p.detail_s = v.accessories.detail_seconds;
+  p.key_evaluations = v.slice.evaluations;
+  p.key = v.key;
+  p.rig = v.rig();
   return p;
 }
 
@@ -303,23 +297,24 @@ Reference fromJson(const nlohmann::json& j) {
   return r;
 }
 
-Reference computeReference(BenchScene& scene, const ViewContext& view, const LightingModel& model) {
+// The reference: the accurate planner searching every node of the n = 7 key grid, its
+// accessories accurate on the n = 5 grid.
+PlanSettings referenceSettings() {
+  PlanSettings p = PlanSettings::defaults();
+  p.mode = SearchMode::Accurate;
+  p.key_n = 7, p.coarse_n = 0, p.accessory_n = 5;
+  return p;
+}
+
+Reference computeReference(BenchScene& scene) {
   Reference r;
-  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
-  auto t = Clock::now();
-  const KeySlice slice = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Accurate);
-  r.key_s = since(t);
-  const Light key{slice.grid.node(slice.best), 1.0, LightRole::Key};
-  r.best = slice.value[slice.best];
-  auto toWorld = [&](LonLat d) { return worldFromEye(view.frame, eyeVectorFromLonLat(d)); };
-  const IlluminanceSource source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
-  AccessoryOptions ao;
-  ao.local = options.local;
-  const AccessoryResult acc = planAccessoryLights(view, key, source(key.direction), source, accessoryLightGrid(5), ao);
-  r.fill_s = acc.fill_seconds, r.detail_s = acc.detail_seconds;
-  r.rig = rigOf(key, acc);
+  const ViewPlan v = planView(scene.planner(0), scene.camera, referenceSettings());
+  r.key_s = v.search_seconds;
+  r.best = v.slice.value[v.slice.best];
+  r.fill_s = v.accessories.fill_seconds, r.detail_s = v.accessories.detail_seconds;
+  r.rig = v.rig();
   std::fprintf(stderr, "%s az %g: reference key %.1f s (%.1f, %.1f deg), fill %.1f s, detail %.1f s\n",
-               scene.name.c_str(), scene.azimuth, r.key_s, key.direction.lon * kDeg, key.direction.lat * kDeg,
+               scene.name.c_str(), scene.azimuth, r.key_s, v.key.direction.lon * kDeg, v.key.direction.lat * kDeg,
                r.fill_s, r.detail_s);
   return r;
 }
@@ -815,19 +810,24 @@ fs::path sharedVolumeFile(const std::string& data_dir, const std::string& name) 
   return file;
 }
 
-// Calls fn(name, azimuth, cv, grid, view) for every volume and frame: the volume classified
-// with its reference transfer function (cv), its 128^3 extinction grid, and the planner's view
-// (128^2) of frameVolume(volume, 30, azimuth, 20), as the sweep's views.
+// Calls fn(name, azimuth, scene, cv, grid, view) for every volume and frame: the benchmark
+// scene (bench::sharedScene at the azimuth, elevation 20), the volume classified with its
+// reference transfer function (cv), its 128^3 extinction grid, and the planner's 128^2 view
+// of the scene's camera, as the sweep's views.
 template <class Fn>
 void forEachView(const std::string& data_dir, const std::vector<std::string>& names, const std::vector<double>& frames,
                  Fn&& fn) {
   for (const auto& name : names) {
-    const Volume volume = readVolume(sharedVolumeFile(data_dir, name));
-    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
-    const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
-    for (const double azimuth : frames)
-      fn(name, azimuth, cv, grid,
-         makeViewContext(cv, frameVolume(volume, 30.0, azimuth, 20.0), ViewContextSettings{128, 128, 0.5, 1.5}));
+    Scene scene = sharedScene(data_dir, name, 0.0, 20.0, kRenderLightVolume);
+    const Volume volume = readVolume(scene.volume_path);
+    const ClassifiedVolume cv = classifyVolume(volume, scene.transfer_function);
+    const ExtinctionGrid grid = buildExtinctionGrid(cv, kRenderLightVolume);
+    for (const double azimuth : frames) {
+      scene.auto_camera->azimuth_deg = azimuth;
+      fn(name, azimuth, scene, cv, grid,
+         makeViewContext(cv, sceneCamera(scene, volume),
+                         ViewContextSettings{128, 128, scene.render.sample_step, 1.5}));
+    }
   }
 }
 
@@ -839,13 +839,13 @@ int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& 
   int mismatches = 0;
   std::printf("volume,azimuth,coarse_n,exhaustive_best,exhaustive_value,exhaustive_evaluations,c2f_best,c2f_value,"
               "c2f_evaluations,same_node,exhaustive_s,c2f_s\n");
-  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const ClassifiedVolume& cv,
-                                         const ExtinctionGrid&, const ViewContext& view) {
+  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const Scene& scene,
+                                         const ClassifiedVolume& cv, const ExtinctionGrid&, const ViewContext& view) {
     // The simplified slice as `keylight plan` computes it: the basis on the planner's light
     // volumes (plannerLightVolumeResolution, 64^3 here).
     const ExtinctionGrid planner_grid =
         buildExtinctionGrid(cv, plannerLightVolumeResolution(cv, view.camera, 128, kRenderLightVolume));
-    const LightingModel model{&planner_grid, std::numbers::pi / 3.0, 2.0};
+    const LightingModel model{&planner_grid, scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
     const BasisIlluminance basis = basisIlluminance(view, model);
     const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
     const KeySlice full = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, {}, &basis);
@@ -880,13 +880,14 @@ int interpolationCheck(const std::string& data_dir, const std::vector<std::strin
   const std::vector<int> apertures = {45, 60, 75, 90, 120};
   std::printf("volume,azimuth,grid,aperture_deg,directions,median_abs_err,p90_abs_err,mean_ill\n");
   std::map<std::pair<std::string, int>, std::vector<double>> medians;  // (grid, aperture) -> per view
-  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const ClassifiedVolume&,
-                                         const ExtinctionGrid& grid, const ViewContext& view) {
+  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const Scene& scene,
+                                         const ClassifiedVolume&, const ExtinctionGrid& grid, const ViewContext& view) {
     const std::vector<ViewSample>& samples = view.samples.samples;
     std::vector<BasisIlluminance> bases;
     for (const int a : apertures)
-      bases.push_back(basisIlluminance(view, LightingModel{&grid, std::numbers::pi / 3.0, 2.0, a / kDeg}));
-    const LightingModel render_model{&grid, std::numbers::pi / 3.0, 2.0};
+      bases.push_back(basisIlluminance(
+          view, LightingModel{&grid, scene.lighting.cone_aperture, scene.render.shadow_offset_cells, a / kDeg}));
+    const LightingModel render_model{&grid, scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
     for (const std::string grid_name : {"key", "accessory"}) {
       const SphericalGrid g = grid_name == "key" ? keyLightGrid(4) : accessoryLightGrid(3);
       std::vector<std::vector<double>> err(apertures.size());
@@ -941,7 +942,7 @@ int main(int argc, char** argv) {
   bool charts_only = false, landscape_check = false, references_only = false, interpolation_check = false;
   app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
   app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
-  app.add_option("--frames", frames, "camera azimuths, deg (frameVolume(volume, 30, azimuth, 20))")->delimiter(',');
+  app.add_option("--frames", frames, "camera azimuths, deg (the scene's automatic camera at elevation 20)")->delimiter(',');
   app.add_option("--series", series_only,
                  "only these series (comma-separated; the defaults always run): key_n, accessory_n, light_volume, "
                  "normal_table, view, aperture, accurate_key_n, coarse_to_fine, accurate_coarse_to_fine, "
@@ -997,24 +998,25 @@ int main(int argc, char** argv) {
     }
     BenchScene scene;
     scene.name = name;
-    scene.volume = readVolume(volume_file);
-    scene.tf = loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json"));
-    scene.cv = classifyVolume(scene.volume, scene.tf);
+    scene.scene = sharedScene(data_dir, name, 0.0, 20.0, kRenderLightVolume);
+    scene.volume = readVolume(scene.scene.volume_path);
+    scene.cv = classifyVolume(scene.volume, scene.scene.transfer_function);
     for (const double azimuth : frames) {
       scene.azimuth = azimuth;
-      scene.camera = frameVolume(scene.volume, 30.0, azimuth, 20.0);
+      scene.scene.auto_camera->azimuth_deg = azimuth;
+      scene.camera = sceneCamera(scene.scene, scene.volume);
       // The reference's view and light volumes: also the accurate objective of the regret.
       auto t = Clock::now();
       const ViewContext ref_view = makeViewContext(scene.cv, scene.camera, ViewContextSettings{128, 128, 0.5, 1.5});
       const double ref_view_s = since(t);
-      const LightingModel ref_model{&scene.grid(128), std::numbers::pi / 3.0, 2.0};
+      const LightingModel ref_model = scene.renderModel(kRenderLightVolume);
       const fs::path cache_file =
           cache_dir.empty() ? fs::path() : fs::path(cache_dir) / (name + "_az" + numberLabel(azimuth) + ".json");
       Reference ref;
       if (!cache_file.empty() && fs::exists(cache_file)) {
         ref = fromJson(nlohmann::json::parse(std::ifstream(cache_file)));
       } else {
-        ref = computeReference(scene, ref_view, ref_model);
+        ref = computeReference(scene);
         ref.view_s = ref_view_s;
         if (!cache_file.empty()) std::ofstream(cache_file) << toJson(ref).dump(1) << "\n";
       }
@@ -1027,7 +1029,7 @@ int main(int argc, char** argv) {
       };
       RayCastSettings rs;
       rs.width = rs.height = 512;
-      const LightingSettings lighting{128, std::numbers::pi / 3.0};
+      const LightingSettings lighting = scene.scene.lighting;
       const Picture ref_pic = pictureOf(renderFrame(scene.cv, scene.grid(128), scene.camera, ref.rig, rs, lighting));
       writeImage8(fs::path(out_dir) / (name + "_az" + numberLabel(azimuth) + "_reference.png"), 512, 512, 3,
                   ref_pic.rgb);

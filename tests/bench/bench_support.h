@@ -1,10 +1,12 @@
 #pragma once
-// Shared by the benchmark programs: 8-bit pictures, SSIM and mean absolute difference,
-// contact sheets, the light-direction angle, medians and the data folder.
+// Shared by the benchmark programs: the shared volumes' scenes (through the scene
+// loader), 8-bit pictures, SSIM and mean absolute difference, contact sheets, the
+// light-direction angle, medians and the data folder.
 
 #include <keylight/camera_paths/camera.h>
 #include <keylight/render/image_io.h>
 #include <keylight/render/ray_caster.h>
+#include <keylight/render/scene.h>
 
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
@@ -38,6 +40,25 @@ inline fs::path findSharedVolume(const std::string& data_dir, const std::string&
   for (const auto& e : fs::directory_iterator(data_dir))
     if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) return e.path();
   return {};
+}
+
+// The benchmarks' scene of a shared volume, read by the scene loader so that every
+// scene default (cone aperture, lookup offset, sampling) is the one `keylight` uses: the
+// volume's reference transfer function (data_dir/tf/NAME.json), the automatic camera at
+// (azimuth_deg, elevation_deg, view angle 30), a 512^2 image, sample step 0.5 and 128^3
+// light volumes (as scenes/engine.json). Throws std::runtime_error when the volume is missing.
+inline Scene sharedScene(const std::string& data_dir, const std::string& name, double azimuth_deg,
+                         double elevation_deg = 25.0, int light_volume = 128) {
+  const fs::path volume = findSharedVolume(data_dir, name);
+  if (volume.empty()) throw std::runtime_error("no shared volume " + name + " in " + data_dir);
+  const nlohmann::json j = {
+      {"volume", fs::absolute(volume).string()},
+      {"transfer_function", fs::absolute(fs::path(data_dir) / "tf" / (name + ".json")).string()},
+      {"camera", {{"auto", {{"azimuth", azimuth_deg}, {"elevation", elevation_deg}, {"view_angle", 30}}}}},
+      {"image", {{"width", 512}, {"height", 512}}},
+      {"sample_step", 0.5},
+      {"light_volume", {{"resolution", light_volume}}}};
+  return sceneFromJson(j, fs::current_path(), name + " (benchmark scene)");
 }
 
 inline double median(std::vector<double> v) {

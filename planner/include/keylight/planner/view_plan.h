@@ -25,6 +25,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 namespace keylight {
@@ -34,6 +35,12 @@ namespace keylight {
 struct PlanSettings {
   SearchMode mode = SearchMode::Simplified;
   bool literal = false;  // the paper's objective read literally (KeyObjectiveOptions::literal)
+  // The objective's readings (key_objective.h) when a study varies them; unset:
+  // KeyObjectiveOptions::defaults(), or ::literal() with `literal`.
+  std::optional<KeyObjectiveOptions> objective;
+  // The fill and detail searches' options (accessory_lights.h); their local-shape readings
+  // are always the objective's.
+  AccessoryOptions accessory_options;
   int key_n = kDefaultKeyGridN;              // key grid step pi / 2^n
   int accessory_n = kDefaultAccessoryGridN;  // accessory grid step pi / 2^n
   // Coarse-to-fine key search from this coarse grid; 0: every node; -1: the mode's
@@ -60,7 +67,19 @@ struct PlanSettings {
   // The simplified planner's basis light-volume resolution; 0: plannerLightVolumeResolution.
   // The accurate planner and the check read the scene's own resolution.
   int light_volume = 0;
+  // The accurate check on the basis light volumes instead of the scene's own (cheaper,
+  // and a different objective from the accurate planner's; measured in
+  // docs/speed-accuracy.md).
+  bool check_on_basis_grid = false;
+  // The simplified evaluator's normal table, bins per side (section 5; KeySearchSettings::simplified).
+  int normal_table_size = 64;
+  // The planner's view is marched at this step in voxels of the level it reads; 0: the
+  // scene's sample_step.
+  double view_sample_step = 0.0;
   bool accessories = true;  // plan the fill and detail lights after the key
+  // The accessory search's mode; unset: the key's (an accurate accessory search renders a
+  // light volume per candidate and intensity: 10-55 s per view).
+  std::optional<SearchMode> accessory_mode;
 
   static PlanSettings defaults() { return {}; }
 
@@ -112,7 +131,9 @@ struct ViewPlan {
   bool key_terms_accurate = false;  // simplified mode: whether key_terms are the accurate objective's
   AccessoryResult accessories;      // empty when PlanSettings::accessories is off
   int light_volume = 0;             // the basis light-volume resolution used
-  double key_seconds = 0.0;         // views, basis and key search
+  // Stage times: the view(s), the basis light volumes, the key search; key_seconds is
+  // their sum. The accessory stages' are in accessories.
+  double view_seconds = 0.0, basis_seconds = 0.0, search_seconds = 0.0, key_seconds = 0.0;
 
   std::vector<Light> rig() const;  // key, fills, details
 };
