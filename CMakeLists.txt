@@ -20,11 +20,14 @@ if(KEYLIGHT_NATIVE)
   add_compile_options(-march=native)
 endif()
 
-# Layers, bottom up: camera_paths -> render -> (dp) -> planner (+ the keylight CLI).
+# Layers, bottom up: camera_paths -> render -> (dp) -> planner -> plot, then the keylight
+# program, thin glue over them.
 add_subdirectory(camera_paths)
 add_subdirectory(render)
 add_subdirectory(dp)
 add_subdirectory(planner)
+add_subdirectory(plot)
+add_subdirectory(planner/cli)
 
 if(KEYLIGHT_BUILD_TESTS)
   enable_testing()

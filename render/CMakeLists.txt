@@ -11,13 +11,12 @@ add_library(keylight_render
   src/image_io.cpp
   src/scene.cpp
   src/classified_volume.cpp
-  src/renderer.cpp
-  src/overlay.cpp)
+  src/renderer.cpp)
 add_library(keylight::render ALIAS keylight_render)
 target_include_directories(keylight_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(keylight_render
   PUBLIC keylight::camera_paths glm::glm TBB::tbb nlohmann_json::nlohmann_json
-  PRIVATE PNG::PNG OpenEXR::OpenEXR ZLIB::ZLIB PkgConfig::LIBDEFLATE PkgConfig::CAIRO)
+  PRIVATE PNG::PNG OpenEXR::OpenEXR ZLIB::ZLIB PkgConfig::LIBDEFLATE)
 # The light-volume sweep's row kernel is cloned for AVX-512, AVX2 and the baseline
 # (target_clones). Without fused multiply-add contraction every clone computes the same
 # floats as the baseline, which has no FMA: results do not depend on the CPU.

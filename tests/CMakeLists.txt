@@ -11,6 +11,19 @@ target_compile_definitions(keylight_test_support INTERFACE
   KEYLIGHT_DEFAULT_DATA_DIR="${KEYLIGHT_DEFAULT_DATA_DIR}"
   KEYLIGHT_CLI_PATH="$<TARGET_FILE:keylight>")
 
+# The straightforward references the planner's fast paths are held to bit for bit (test
+# oracles, not part of the library; support/reference_planner.h). They call the planner's
+# internal kernels (planner/src/kernels/), so each source is built with the flags of the
+# library file whose fast path it mirrors.
+add_library(keylight_reference_planner STATIC support/reference_key_evaluation.cpp
+            support/reference_accessory_lights.cpp)
+target_include_directories(keylight_reference_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support
+                           PRIVATE ${PROJECT_SOURCE_DIR}/planner/src)
+target_link_libraries(keylight_reference_planner PUBLIC keylight::planner PRIVATE TBB::tbb)
+set_source_files_properties(support/reference_key_evaluation.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(support/reference_accessory_lights.cpp PROPERTIES COMPILE_OPTIONS
+                            "-fno-math-errno;-ffp-contract=off")
+
 # One test program per module; each file under the module's folder is part of it.
 function(keylight_module_tests module)
   file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
@@ -27,7 +40,10 @@ endfunction()
 
 keylight_module_tests(camera_paths keylight::camera_paths nlohmann_json::nlohmann_json)
 keylight_module_tests(render keylight::render keylight::camera_paths OpenImageIO::OpenImageIO)
-keylight_module_tests(planner keylight::planner keylight::render keylight::camera_paths)
+keylight_module_tests(planner keylight::planner keylight::render keylight::camera_paths keylight_reference_planner)
 keylight_module_tests(dp keylight::dp)
+keylight_module_tests(plot keylight::plot keylight::planner keylight::render keylight::camera_paths)
 
 add_subdirectory(bench)
+# keylight_bench_plan_speed --check compares the simplified key slice with the reference.
+target_link_libraries(keylight_bench_plan_speed PRIVATE keylight_reference_planner)

@@ -152,7 +152,7 @@ void appendWithin(const DirectionIndex& index, const AngleBound& bound, const gl
 
 void DirectionIndex::sortCellsByValue() {
   // In parallel over blocks of cells: the C1 solver calls this once per frame, between
-  // two parallel loops, and serially it was a tenth of the solve.
+  // two parallel loops, and serially it would take a tenth of the solve.
   const int cells = static_cast<int>(cell_start_.size()) - 1;
   tbb::parallel_for(tbb::blocked_range<int>(0, cells, 256), [&](const tbb::blocked_range<int>& r) {
     for (int c = r.begin(); c < r.end(); ++c)

@@ -5,7 +5,7 @@
 #include "commands.h"
 
 #include <keylight/planner/animation.h>
-#include <keylight/planner/light_path_plot.h>
+#include <keylight/plot/light_path_plot.h>
 #include <keylight/render/atomic_file.h>
 
 #include <glm/glm.hpp>

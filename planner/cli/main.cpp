@@ -6,7 +6,7 @@
 #include <keylight/render/image_io.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/lights.h>
-#include <keylight/render/overlay.h>
+#include <keylight/plot/overlay.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
 #include <keylight/render/memory_budget.h>
@@ -14,7 +14,7 @@
 
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
-#include <keylight/planner/landscape_image.h>
+#include <keylight/plot/landscape_image.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/planner/view_phases.h>

@@ -1,7 +1,10 @@
 #include <keylight/planner/key_objective.h>
-#include <keylight/planner/simplified_evaluator.h>
+#include <keylight/planner/perception.h>
 #include <keylight/planner/weighted_stats.h>
 #include <keylight/render/sampling.h>
+
+#include "kernels/key_terms.h"
+#include "kernels/shadow_march.h"
 
 #include <tbb/parallel_for.h>
 
@@ -12,10 +15,6 @@
 
 namespace keylight {
 namespace {
-
-float sampleRatio(const ViewSample& s, const glm::vec3& l) {
-  return glm::dot(s.normal, s.normal) > 0.0f ? std::max(0.0f, glm::dot(s.normal, l)) : 1.0f;
-}
 
 // The first point toward the light where the optical depth from the surface reaches 1:
 // the occluder that casts the shadow at the surface point (none: false).
@@ -105,9 +104,7 @@ DepthBufferView depthBufferView(const ViewContext& view) {
   d.surface_eye.assign(n, glm::vec3(0.0f));
   for (std::size_t p = 0; p < n; ++p) {
     if (view.surface_sample[p] < 0) continue;
-    const glm::dvec3 e = glm::dvec3(view.samples.samples[view.surface_sample[p]].position) - view.camera.position;
-    d.surface_eye[p] =
-        glm::vec3(glm::dot(e, view.frame.right), glm::dot(e, view.frame.up), -glm::dot(e, view.frame.back));
+    d.surface_eye[p] = kernels::surfaceEye(view, view.samples.samples[view.surface_sample[p]].position);
     d.depth[p] = view.samples.pixels[p].depth;
     ++d.foreground;
   }
@@ -131,14 +128,9 @@ double shadowPerception(const ViewContext& view, const CandidateImage& image, co
   };
   const bool depth_rule = options.caster_search == CasterSearch::DepthBuffer;
   const DepthBufferView db = depthBufferView(view);
-  // The depth-buffer march's constants, as SimplifiedEvaluator::evaluateReference has them.
+  // The depth-buffer march's constants, as the simplified evaluator has them.
   const double voxel = view.volume->minSpacing();
-  const glm::dvec3 l_eye(glm::dot(to_light, view.frame.right), glm::dot(to_light, view.frame.up),
-                         -glm::dot(to_light, view.frame.back));
-  const double sx = 1.0 / (view.tan_half * static_cast<double>(W) / H), sy = 1.0 / view.tan_half;
-  const double tolerance = options.caster_depth_tolerance_voxels * voxel;
-  const double thickness = options.caster_thickness_voxels * voxel;
-  const glm::dvec3 box_lo = view.volume->boundsMin(), box_hi = view.volume->boundsMax();
+  const kernels::ShadowMarchFrame frame = kernels::shadowMarchFrame(view, to_light, options);
 
   std::vector<double> ds, dv, w;
   std::vector<std::array<double, 3>> found(static_cast<std::size_t>(W) * H, {0.0, 0.0, -1.0});
@@ -149,25 +141,24 @@ double shadowPerception(const ViewContext& view, const CandidateImage& image, co
       if (contrast < options.contour_min_contrast) continue;
       const std::size_t p = static_cast<std::size_t>(y) * W + x;
       const ViewSample& s = view.samples.samples[view.surface_sample[p]];
-      double length = 0.0, receiver_depth = view.samples.pixels[p].depth, caster_depth = 0.0;
+      double length = 0.0, depth_difference = 0.0;
       if (depth_rule) {
-        // CasterSearch::DepthBuffer: simplified::shadowMarch, set up as the simplified
+        // CasterSearch::DepthBuffer: kernels::shadowMarch, set up as the simplified
         // evaluator sets it up (one pixel's footprint per step, from two voxels toward
-        // the light, bounded by the volume's box).
+        // the light, bounded by the volume's box); d_v reads the depth buffer at the
+        // caster's projection: perceived depth.
         const double depth_p = db.depth[p];
-        const double step = std::max(0.5 * voxel, 2.0 * depth_p * view.tan_half / H);
-        const glm::dvec3 e = glm::dvec3(db.surface_eye[p]) + 2.0 * voxel * l_eye;
-        const int steps =
-            simplified::stepsInsideBox(glm::dvec3(s.position) + 2.0 * voxel * to_light, to_light, step, box_lo, box_hi);
-        glm::dvec3 q;
-        if (!simplified::shadowMarch(e, step * l_eye, steps, db.depth.data(), nullptr, W, H, sx, sy, tolerance,
-                                     thickness, &q))
+        const double step = kernels::shadowMarchStep(voxel, depth_p, view.tan_half, H);
+        kernels::ShadowPair pair;
+        if (!kernels::depthBufferShadowPair(frame, db.depth.data(), glm::dvec3(db.surface_eye[p]),
+                                            glm::dvec3(s.position), depth_p, step, x, y, options.min_shadow_length_px,
+                                            &pair))
           continue;
-        length = std::sqrt((q.x - (x + 0.5)) * (q.x - (x + 0.5)) + (q.y - (y + 0.5)) * (q.y - (y + 0.5)));
-        if (length < options.min_shadow_length_px) continue;
-        receiver_depth = depth_p;
-        caster_depth = q.z;  // the depth buffer at the caster's projection: perceived depth
+        length = pair.ds;
+        depth_difference = pair.dv;
       } else {
+        const double receiver_depth = view.samples.pixels[p].depth;
+        double caster_depth = 0.0;
         glm::dvec3 occluder;
         if (!findOccluder(*view.volume, glm::dvec3(s.position), to_light, &occluder)) continue;
         const glm::dvec3 iv = view.project(occluder);
@@ -184,9 +175,10 @@ double shadowPerception(const ViewContext& view, const CandidateImage& image, co
         } else if (options.require_visible_caster) {
           continue;
         }
+        depth_difference = receiver_depth - caster_depth;
       }
-      const double jnd = justNoticeableDifference(perceivedLuminance8(image.luminance[p]));
-      found[p] = {length, receiver_depth - caster_depth, view.surface_transmittance[p] * contrast / jnd};  // Eq. 8
+      found[p] = {length, depth_difference,
+                  kernels::shadowPairWeight(view.surface_transmittance[p], contrast, image.luminance[p])};  // Eq. 8
     }
   });
   for (const auto& f : found) {
@@ -213,12 +205,11 @@ double aerialPerception(const ViewContext& view, std::span<const float> ill, con
     for (std::uint32_t k = px.first_sample; k < static_cast<std::uint32_t>(a.surface); ++k) {
       if (options.aerial_translucent_only && !view.translucent[k]) continue;
       const ViewSample& s = view.samples.samples[k];
-      veil += static_cast<double>(s.visibility) * ill[k] * sampleRatio(s, l);
+      veil += static_cast<double>(s.visibility) * ill[k] * kernels::diffuseRatio(s.normal, l);
     }
     const ViewSample& s = view.samples.samples[a.surface];
-    const double surface_seen = static_cast<double>(ill[a.surface]) * sampleRatio(s, l) * a.transmittance;
     dep[j] = a.dep;
-    logc[j] = std::log1p(veil / std::max(surface_seen, 1e-6));
+    logc[j] = kernels::aerialLogContrast(veil, ill[a.surface], kernels::diffuseRatio(s.normal, l), a.transmittance);
     w[j] = a.weight;
   });
   if (pixels) *pixels = static_cast<int>(dep.size());
@@ -242,7 +233,7 @@ KeyLightTerms evaluateKeyLight(const ViewContext& view, std::span<const float> i
                                  image.luminance);
   t.shadow = shadowPerception(view, image, to_light, options, &t.shadow_pairs);
   t.aerial = aerialPerception(view, ill, to_light, options, &t.aerial_pixels);
-  t.key = t.local * (options.alpha * t.shadow + (1.0 - options.alpha) * t.aerial);  // Eq. 3
+  t.key = kernels::keyLightObjective(t.local, t.shadow, t.aerial, options.alpha);  // Eq. 3
   return t;
 }
 

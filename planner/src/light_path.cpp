@@ -203,7 +203,7 @@ LightPath lightPathFromJson(const nlohmann::json& j, const std::string& source) 
     path.bound_source = j.at("bound_source").get<std::string>();
     path.slowest_feasible_speed_deg_s = j.at("slowest_feasible_speed_deg_s").get<double>();
     path.search_mode = j.at("search_mode").get<std::string>();
-    path.slice_spacing_deg = j.value("slice_spacing_deg", 0.0);  // absent before the option existed
+    path.slice_spacing_deg = j.value("slice_spacing_deg", 0.0);  // optional; absent means no spacing
     path.grid = gridFromJson(j.at("grid"), source);
     path.search_volume = j.at("search_volume").get<std::string>();
     path.total_value = j.at("total_value").get<double>();

@@ -10,6 +10,9 @@
 #include <keylight/planner/perception.h>
 #include <keylight/planner/weighted_stats.h>
 
+#include "kernels/key_terms.h"
+#include "kernels/shadow_march.h"
+
 #include <tbb/parallel_for.h>
 
 #include <cmath>
@@ -29,7 +32,7 @@ constexpr double kPi = std::numbers::pi;
 #if KEYLIGHT_MARCH_AVX512
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12's AVX-512 headers
-// simplified::shadowMarch for many rays at once: eight rays in the eight lanes of an
+// kernels::shadowMarch for many rays at once: eight rays in the eight lanes of an
 // AVX-512 register, one step of each per iteration, a finished lane taking the next ray.
 // Each lane does what the scalar march does, step for step (the running sum e += de,
 // IEEE add, multiply, divide, compare, truncate), so every ray's outcome is the same bit
@@ -50,8 +53,8 @@ struct MarchConstants {
 // One iteration of one group: refill its finished lanes, then one step of each. False
 // when the group has no ray left.
 __attribute__((target("avx512f,avx2,bmi2"), always_inline)) inline bool marchLanesStep(
-    MarchLanes& g, const MarchConstants& c, const simplified::MarchRays& rays, const float* depth_buffer,
-    const float* wedge_min, simplified::MarchHits* hits) {
+    MarchLanes& g, const MarchConstants& c, const kernels::MarchRays& rays, const float* depth_buffer,
+    const float* wedge_min, kernels::MarchHits* hits) {
   unsigned fill = g.done;
   const int remaining = g.end - g.next;
   if (std::popcount(fill) > remaining) fill = _pdep_u32((1u << remaining) - 1u, fill);
@@ -72,7 +75,7 @@ __attribute__((target("avx512f,avx2,bmi2"), always_inline)) inline bool marchLan
   g.left_surface = static_cast<__mmask8>(g.left_surface & ~m);
   g.next += std::popcount(fill);
 
-  // simplified::shadowMarch's loop body, in every active lane.
+  // kernels::shadowMarch's loop body, in every active lane.
   const __m512d inv = _mm512_div_pd(c.one, g.ez);
   // (e.x * inv * sx + 1.0) * 0.5 * W and (1.0 - e.y * inv * sy) * 0.5 * H
   const __m512d qx =
@@ -122,8 +125,8 @@ __attribute__((target("avx512f,avx2,bmi2"), always_inline)) inline bool marchLan
 }
 
 __attribute__((target("avx512f,avx2,bmi2"))) void shadowMarchRaysAvx512(
-    const simplified::MarchRays& rays, const float* depth_buffer, const float* wedge_min, int W, int H, double sx,
-    double sy, double tolerance, double thickness, simplified::MarchHits* hits) {
+    const kernels::MarchRays& rays, const float* depth_buffer, const float* wedge_min, int W, int H, double sx,
+    double sy, double tolerance, double thickness, kernels::MarchHits* hits) {
   MarchConstants c;
   c.one = _mm512_set1_pd(1.0), c.half = _mm512_set1_pd(0.5), c.zero = _mm512_setzero_pd();
   c.vw = _mm512_set1_pd(static_cast<double>(W)), c.vh = _mm512_set1_pd(static_cast<double>(H));
@@ -158,10 +161,6 @@ bool haveAvx512() {
 #endif
 }
 
-float ratioOf(const ViewSample& s, const glm::vec3& l) {
-  return glm::dot(s.normal, s.normal) > 0.0f ? std::max(0.0f, glm::dot(s.normal, l)) : 1.0f;
-}
-
 }  // namespace
 
 SimplifiedEvaluator::SimplifiedEvaluator(const ViewContext& view, const LightingModel& model,
@@ -176,24 +175,29 @@ SimplifiedEvaluator::SimplifiedEvaluator(const ViewContext& view, const BasisIll
   prepare(basis, settings);
 }
 
+// The diffuse ratio each basis stands for: its direction's, or for the mean basis the
+// mean of its six directions' ratios.
+struct SimplifiedEvaluator::BasisRatios {
+  std::array<std::vector<glm::vec3>, kMaxBasisCount> to_light;
+  BasisRatios(const ViewContext& view, BasisLayout layout, int K) {
+    const auto dirs = basisDirections(layout);
+    for (int k = 0; k < K; ++k)
+      for (const LonLat& d : dirs[k]) to_light[k].push_back(glm::vec3(worldFromEye(view.frame, eyeVectorFromLonLat(d))));
+  }
+  float operator()(const ViewSample& s, int k) const {
+    float r = 0.0f;
+    for (const auto& l : to_light[k]) r += kernels::diffuseRatio(s.normal, l);
+    return r / static_cast<float>(to_light[k].size());
+  }
+};
+
 void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const SimplifiedSettings& settings) {
   const ViewContext& view = *view_;
-  const ViewSamples& vs = view.samples;
   pixels_ = view.width * view.height;
   layout_ = basis.layout;
   basis_count_ = basis.count();
   const int K = basis_count_;
-  // The diffuse ratio each basis stands for: its direction's, or for the mean basis the
-  // mean of its six directions' ratios.
-  const auto dirs = basisDirections(layout_);
-  std::array<std::vector<glm::vec3>, kMaxBasisCount> to_light;
-  for (int k = 0; k < K; ++k)
-    for (const LonLat& d : dirs[k]) to_light[k].push_back(glm::vec3(worldFromEye(view.frame, eyeVectorFromLonLat(d))));
-  auto basisRatio = [&](const ViewSample& s, int k) {
-    float r = 0.0f;
-    for (const auto& l : to_light[k]) r += ratioOf(s, l);
-    return r / static_cast<float>(to_light[k].size());
-  };
+  const BasisRatios ratio(view, layout_, K);
 
   for (int k = 0; k < K; ++k) {
     pixel_ill_[k].assign(pixels_, 0.0f);
@@ -205,7 +209,28 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   const int S = settings.normal_table_size;
   std::vector<std::array<double, kMaxBasisCount>> table(static_cast<std::size_t>(S) * S, std::array<double, kMaxBasisCount>{});
   std::vector<glm::dvec3> table_normal(table.size(), glm::dvec3(0.0));
+  preparePixels(basis, ratio, S, &table, &table_normal);
+  prepareAerial(basis, ratio);
+  prepareGradients();
+  for (std::size_t b = 0; b < table.size(); ++b) {
+    if (glm::length(table_normal[b]) == 0.0) continue;
+    const glm::dvec3 ne = eyeFromWorld(view.frame, glm::normalize(table_normal[b]));
+    bin_nx_.push_back(static_cast<float>(ne.x));
+    bin_ny_.push_back(static_cast<float>(ne.y));
+    bin_nz_.push_back(static_cast<float>(ne.z));
+    for (int k = 0; k < K; ++k) bin_sum_[k].push_back(static_cast<float>(table[b][k]));
+  }
+  prepareShadow();
+}
 
+void SimplifiedEvaluator::preparePixels(const BasisIlluminance& basis, const BasisRatios& ratio, int S,
+                                        std::vector<std::array<double, kMaxBasisCount>>* table_out,
+                                        std::vector<glm::dvec3>* table_normal_out) {
+  const ViewContext& view = *view_;
+  const ViewSamples& vs = view.samples;
+  const int K = basis_count_;
+  std::vector<std::array<double, kMaxBasisCount>>& table = *table_out;
+  std::vector<glm::dvec3>& table_normal = *table_normal_out;
   // The per-pixel quantities in parallel: the surface, the composites, and each sample's
   // term of the normal table; the table's sums then run bin by bin in scan order (as a
   // serial pass would), so the table is the same for any thread count.
@@ -247,8 +272,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   tbb::parallel_for(0, pixels_, [&](int p) {
     const PixelComposite& px = vs.pixels[p];
     if (view.surface_sample[p] >= 0) {
-      const glm::dvec3 e = glm::dvec3(vs.samples[view.surface_sample[p]].position) - view.camera.position;
-      surface_eye_[p] = glm::vec3(glm::dot(e, view.frame.right), glm::dot(e, view.frame.up), -glm::dot(e, view.frame.back));
+      surface_eye_[p] = kernels::surfaceEye(view, vs.samples[view.surface_sample[p]].position);
       surface_world_[p] = vs.samples[view.surface_sample[p]].position;
       depth_buffer_[p] = px.depth;
     }
@@ -259,7 +283,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
       vis_sum += s.visibility;
       for (int k = 0; k < K; ++k) {
         ill_sum[k] += static_cast<double>(s.visibility) * basis.ill[k][i];
-        lum[k] += static_cast<double>(s.visibility) * basis.ill[k][i] * basisRatio(s, k);  // Eq. 1
+        lum[k] += static_cast<double>(s.visibility) * basis.ill[k][i] * ratio(s, k);  // Eq. 1
       }
     }
     std::array<double, kMaxBasisCount> pixel_jnd{};
@@ -276,11 +300,23 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
       for (int k = 0; k < K; ++k) {
         const double dl = per_pixel_jnd
                               ? pixel_jnd[k]
-                              : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * basisRatio(s, k)));
+                              : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * ratio(s, k)));
         t.local[k] = static_cast<double>(s.visibility) * basis.ill[k][i] / dl;
       }
     }
   });
+  tbb::parallel_for(std::size_t{0}, table.size(), [&](std::size_t b) {
+    for (std::size_t j = bin_begin[b]; j < bin_begin[b + 1]; ++j) {
+      table_normal[b] += bin_terms[j].normal;
+      for (int k = 0; k < K; ++k) table[b][k] += bin_terms[j].local[k];
+    }
+  });
+}
+
+void SimplifiedEvaluator::prepareAerial(const BasisIlluminance& basis, const BasisRatios& ratio) {
+  const ViewContext& view = *view_;
+  const ViewSamples& vs = view.samples;
+  const int K = basis_count_;
   // Aerial pixels (Eq. 10): the view's layers (aerialPerception's pixels, in pixel order)
   // with each basis's veil and surface illuminance.
   std::vector<AerialLayer> scratch;
@@ -294,7 +330,7 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     for (std::uint32_t i = px.first_sample; i < static_cast<std::uint32_t>(layer.surface); ++i) {
       if (options_.aerial_translucent_only && !view.translucent[i]) continue;
       const ViewSample& s = vs.samples[i];
-      for (int k = 0; k < K; ++k) a.veil[k] += s.visibility * basis.ill[k][i] * basisRatio(s, k);
+      for (int k = 0; k < K; ++k) a.veil[k] += s.visibility * basis.ill[k][i] * ratio(s, k);
     }
     a.dep = layer.dep;
     a.weight = layer.weight;
@@ -302,12 +338,11 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
     a.surface_normal = vs.samples[layer.surface].normal;
     for (int k = 0; k < K; ++k) a.surface_ill[k] = basis.ill[k][layer.surface];
   });
-  tbb::parallel_for(std::size_t{0}, table.size(), [&](std::size_t b) {
-    for (std::size_t j = bin_begin[b]; j < bin_begin[b + 1]; ++j) {
-      table_normal[b] += bin_terms[j].normal;
-      for (int k = 0; k < K; ++k) table[b][k] += bin_terms[j].local[k];
-    }
-  });
+}
+
+void SimplifiedEvaluator::prepareGradients() {
+  const ViewContext& view = *view_;
+  const int K = basis_count_;
   // Image gradients of each basis Ill image: central differences where both neighbours
   // are foreground, one-sided at the edges of the foreground (as shadowPerception).
   {
@@ -333,15 +368,6 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
         }
     });
   }
-  for (std::size_t b = 0; b < table.size(); ++b) {
-    if (glm::length(table_normal[b]) == 0.0) continue;
-    const glm::dvec3 ne = eyeFromWorld(view.frame, glm::normalize(table_normal[b]));
-    bin_nx_.push_back(static_cast<float>(ne.x));
-    bin_ny_.push_back(static_cast<float>(ne.y));
-    bin_nz_.push_back(static_cast<float>(ne.z));
-    for (int k = 0; k < K; ++k) bin_sum_[k].push_back(static_cast<float>(table[b][k]));
-  }
-  prepareShadow();
 }
 
 void SimplifiedEvaluator::prepareShadow() {
@@ -358,7 +384,7 @@ void SimplifiedEvaluator::prepareShadow() {
       fg_luminance_[k].push_back(pixel_luminance_[k][p]);
     }
     const double depth_p = depth_buffer_[p];
-    fg_step_.push_back(std::max(0.5 * voxel, 2.0 * depth_p * view.tan_half / H));
+    fg_step_.push_back(kernels::shadowMarchStep(voxel, depth_p, view.tan_half, H));
     fg_eye_.push_back(glm::dvec3(surface_eye_[p]));
     fg_world_.push_back(glm::dvec3(surface_world_[p]));
   }
@@ -373,7 +399,7 @@ void SimplifiedEvaluator::prepareShadow() {
     }
   wedge_min_depth_.assign(static_cast<std::size_t>(8) * pixels_, 0.0f);
   tbb::parallel_for(0, 8, [&](int o) {
-    simplified::wedgeMinDepth(dilated.data(), W, H, o, wedge_min_depth_.data() + static_cast<std::size_t>(o) * pixels_);
+    kernels::wedgeMinDepth(dilated.data(), W, H, o, wedge_min_depth_.data() + static_cast<std::size_t>(o) * pixels_);
   });
   vector_march_ = haveAvx512();
 }
@@ -397,13 +423,7 @@ double SimplifiedEvaluator::localTerm(const BasisWeights& beta, const int* used,
     const float* nx = bin_nx_.data();
     const float* ny = bin_ny_.data();
     const float* nzs = bin_nz_.data();
-    for (std::size_t b = 0; b < bins; ++b) {
-      const float nz = nzs[b];
-      const float c = nx[b] * lx + ny[b] * ly + nz * lz;
-      const float a = lz - c * nz;
-      const float w = std::sqrt(std::max(0.0f, 1.0f - c * c) * nz * nz + a * a);
-      wb[b] = (!gate || c > 0.0f) ? w : 0.0f;
-    }
+    for (std::size_t b = 0; b < bins; ++b) wb[b] = kernels::viewAxisTangentWeight(nx[b], ny[b], nzs[b], lx, ly, lz, gate);
     float total[kMaxBasisCount] = {};
     int j = 0;
     for (; j + 3 <= n_used; j += 3) {
@@ -458,9 +478,8 @@ double SimplifiedEvaluator::aerialTerm(const BasisWeights& beta, const int* used
       veil += beta.w[used[j]] * a.veil[used[j]];
       surface_ill += beta.w[used[j]] * a.surface_ill[used[j]];
     }
-    const float ratio = glm::dot(a.surface_normal, a.surface_normal) > 0.0f ? std::max(0.0f, glm::dot(a.surface_normal, lf)) : 1.0f;
     dep.push_back(a.dep);
-    logc.push_back(std::log1p(veil / std::max(surface_ill * ratio * a.transmittance, 1e-6)));
+    logc.push_back(kernels::aerialLogContrast(veil, surface_ill, kernels::diffuseRatio(a.surface_normal, lf), a.transmittance));
     wa.push_back(a.weight);
   }
   *pixels = static_cast<int>(dep.size());
@@ -476,7 +495,15 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
   const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(direction));
   KeyLightTerms t;
   t.local = localTerm(beta, used, n_used, eyeVectorFromLonLat(direction));
+  t.shadow = shadowTerm(beta, used, n_used, l, &t.shadow_pairs);
+  t.aerial = aerialTerm(beta, used, n_used, l, &t.aerial_pixels);
+  t.key = kernels::keyLightObjective(t.local, t.shadow, t.aerial, options_.alpha);  // Eq. 3
+  return t;
+}
 
+double SimplifiedEvaluator::shadowTerm(const BasisWeights& beta, const int* used, int n_used, const glm::dvec3& l,
+                                       int* pairs) const {
+  const ViewContext& view = *view_;
   // C_shadow on the depth buffer (Eqs. 8-9), over the foreground pixels only (the others
   // never enter), in scan order as the reference.
   const int W = view.width, H = view.height;
@@ -494,222 +521,52 @@ KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
       grad_y[i] += w * gyk[i];
     }
   }
-  const glm::dvec3 box_lo = view.volume->boundsMin(), box_hi = view.volume->boundsMax();
-  auto stepsInsideBox = [&](const glm::dvec3& start, const glm::dvec3& dir, double step) {
-    double t_exit = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < 3; ++a) {
-      if (dir[a] > 1e-12) t_exit = std::min(t_exit, (box_hi[a] - start[a]) / dir[a]);
-      else if (dir[a] < -1e-12) t_exit = std::min(t_exit, (box_lo[a] - start[a]) / dir[a]);
-    }
-    return std::isfinite(t_exit) ? std::max(0, static_cast<int>(t_exit / step) + 1) : 0;
-  };
   std::vector<double> ds, dv, ws;
-  const double voxel = view.volume->minSpacing();
-  const glm::dvec3 l_eye(glm::dot(l, view.frame.right), glm::dot(l, view.frame.up), -glm::dot(l, view.frame.back));
-  const double sx = 1.0 / (view.tan_half * static_cast<double>(W) / H), sy = 1.0 / view.tan_half;
-  const double tolerance = options_.caster_depth_tolerance_voxels * voxel;
-  const double thickness = options_.caster_thickness_voxels * voxel;
+  const kernels::ShadowMarchFrame frame = kernels::shadowMarchFrame(view, l, options_);
+  const double sx = frame.sx, sy = frame.sy, tolerance = frame.tolerance, thickness = frame.thickness;
   const double min_contrast2 = options_.contour_min_contrast * options_.contour_min_contrast;
   // The contour pixels (in scan order) and their marches toward the light, in eye
   // coordinates (right, up, depth), one pixel's footprint at a time.
-  thread_local simplified::MarchRays rays;
-  thread_local simplified::MarchHits hits;
+  thread_local kernels::MarchRays rays;
+  thread_local kernels::MarchHits hits;
   thread_local std::vector<std::uint32_t> ray_pixel;
   rays.reset(F);
   ray_pixel.resize(F);
-  // What the setup of every ray shares (the same expressions as the reference's, hoisted).
-  const glm::dvec3 start_offset = 2.0 * voxel * l, eye_offset = 2.0 * voxel * l_eye;
   for (std::size_t i = 0; i < F; ++i) {
     const double gx = grad_x[i], gy = grad_y[i];
     if (gx * gx + gy * gy < min_contrast2) continue;
-    const double step = fg_step_[i];
-    const glm::dvec3 e = fg_eye_[i] + eye_offset;
-    // Steps until the ray leaves the volume's box (nothing can occlude beyond it).
-    const int steps = stepsInsideBox(fg_world_[i] + start_offset, l, step);
-    const int octant = simplified::marchOctant(e, l_eye, sx, sy, W, H);
+    const kernels::ShadowRay ray = kernels::shadowRay(frame, fg_eye_[i], fg_world_[i], fg_step_[i]);
+    const int octant = kernels::marchOctant(ray.e, frame.l_eye, sx, sy, W, H);
     ray_pixel[rays.size()] = static_cast<std::uint32_t>(i);
-    rays.push(e, step * l_eye, steps, octant * pixels_);
+    rays.push(ray.e, ray.de, ray.steps, octant * pixels_);
   }
   hits.found.assign(rays.size(), 0);
   hits.q.resize(rays.size());
   // The early stop needs a falling depth along the ray (de.z < 0, the same sign for all).
-  const float* wedge = l_eye.z < 0.0 ? wedge_min_depth_.data() : nullptr;
+  const float* wedge = frame.l_eye.z < 0.0 ? wedge_min_depth_.data() : nullptr;
 #if KEYLIGHT_MARCH_AVX512
   if (vector_march_)
     shadowMarchRaysAvx512(rays, depth_buffer_.data(), wedge, W, H, sx, sy, tolerance, thickness, &hits);
   else
 #endif
-    simplified::shadowMarchRays(rays, depth_buffer_.data(), wedge, W, H, sx, sy, tolerance, thickness, &hits);
+    kernels::shadowMarchRays(rays, depth_buffer_.data(), wedge, W, H, sx, sy, tolerance, thickness, &hits);
   for (std::size_t r = 0; r < rays.size(); ++r) {
     if (!hits.found[r]) continue;
     const std::size_t i = ray_pixel[r];
     const int p = fg_pixel_[i];
-    const glm::dvec3& q = hits.q[r];
-    const int x = p % W, y = p / W;
-    const double length = std::sqrt((q.x - (x + 0.5)) * (q.x - (x + 0.5)) + (q.y - (y + 0.5)) * (q.y - (y + 0.5)));
-    if (length < options_.min_shadow_length_px) continue;
+    kernels::ShadowPair pair;
+    if (!kernels::shadowPairAt(hits.q[r], p % W, p / W, depth_buffer_[p], options_.min_shadow_length_px, &pair)) continue;
     const double gx = grad_x[i], gy = grad_y[i];
     const double contrast = std::sqrt(gx * gx + gy * gy);
-    const double depth_p = depth_buffer_[p];
     double lum = 0.0;
     for (int j = 0; j < n_used; ++j) lum += beta.w[used[j]] * fg_luminance_[used[j]][i];
-    ds.push_back(length);
-    dv.push_back(depth_p - q.z);
-    ws.push_back(view.surface_transmittance[p] * contrast / justNoticeableDifference(perceivedLuminance8(lum)));
+    ds.push_back(pair.ds);
+    dv.push_back(pair.dv);
+    ws.push_back(kernels::shadowPairWeight(view.surface_transmittance[p], contrast, lum));  // Eq. 8
   }
-  t.shadow_pairs = static_cast<int>(ds.size());
+  *pairs = static_cast<int>(ds.size());
   // Eq. 9 with the guard and the amount factor, as the accurate evaluator has it.
-  t.shadow = shadowTermOfPairs(ds, dv, ws, static_cast<int>(fg_pixel_.size()), options_);
-
-  t.aerial = aerialTerm(beta, used, n_used, l, &t.aerial_pixels);
-  t.key = t.local * (options_.alpha * t.shadow + (1.0 - options_.alpha) * t.aerial);  // Eq. 3
-  return t;
-}
-
-// The evaluation as it was before the speed-ups (the reference; see the header).
-KeyLightTerms SimplifiedEvaluator::evaluateReference(LonLat direction) const {
-  const ViewContext& view = *view_;
-  const BasisWeights beta = basisWeights(direction, layout_);
-  int used[kMaxBasisCount], n_used = 0;
-  for (int k = 0; k < basis_count_; ++k)
-    if (beta.w[k] != 0.0f) used[n_used++] = k;
-  const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(direction));
-  KeyLightTerms t;
-
-  // C_local from the normal table (Eq. 7), the eye ray taken as the view axis.
-  const glm::dvec3 le = eyeVectorFromLonLat(direction);
-  const std::size_t bins = bin_nx_.size();
-  if (options_.local.tangent_plane) {
-    // localShapeWeightViewAxis's tangent-plane form, in float over the bins (vectorises).
-    const float lx = static_cast<float>(le.x), ly = static_cast<float>(le.y), lz = static_cast<float>(le.z);
-    const bool gate = options_.local.gate_attached_shadow;
-    for (int j = 0; j < n_used; ++j) {
-      const float beta_k = beta.w[used[j]];
-      const float* sums = bin_sum_[used[j]].data();
-      float total = 0.0f;
-      for (std::size_t b = 0; b < bins; ++b) {
-        const float nz = bin_nz_[b];
-        const float c = bin_nx_[b] * lx + bin_ny_[b] * ly + nz * lz;
-        const float a = lz - c * nz;
-        const float w = std::sqrt(std::max(0.0f, 1.0f - c * c) * nz * nz + a * a);
-        total += ((!gate || c > 0.0f) ? w : 0.0f) * sums[b];
-      }
-      t.local += beta_k * static_cast<double>(total);
-    }
-  } else {
-    for (std::size_t b = 0; b < bins; ++b) {
-      const double w = localShapeWeightViewAxis(glm::dvec3(bin_nx_[b], bin_ny_[b], bin_nz_[b]), le, options_.local);
-      if (w == 0.0) continue;
-      double sum = 0.0;
-      for (int j = 0; j < n_used; ++j) sum += beta.w[used[j]] * bin_sum_[used[j]][b];
-      t.local += w * sum;
-    }
-  }
-
-  // C_shadow on the depth buffer (Eqs. 8-9).
-  const int W = view.width, H = view.height;
-  // The image gradient of the interpolated Ill is the interpolation of the basis
-  // gradients (the derivative is linear), precomputed per basis in prepare().
-  std::vector<float> grad_x(pixels_, 0.0f), grad_y(pixels_, 0.0f);
-  for (int j = 0; j < n_used; ++j) {
-    const float w = beta.w[used[j]];
-    const float* gxk = grad_x_[used[j]].data();
-    const float* gyk = grad_y_[used[j]].data();
-    for (int p = 0; p < pixels_; ++p) {
-      grad_x[p] += w * gxk[p];
-      grad_y[p] += w * gyk[p];
-    }
-  }
-  auto luminanceAt = [&](int p) {
-    double lum = 0.0;
-    for (int j = 0; j < n_used; ++j) lum += beta.w[used[j]] * pixel_luminance_[used[j]][p];
-    return lum;
-  };
-  const glm::dvec3 box_lo = view.volume->boundsMin(), box_hi = view.volume->boundsMax();
-  auto stepsInsideBox = [&](const glm::dvec3& start, const glm::dvec3& dir, double step) {
-    double t_exit = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < 3; ++a) {
-      if (dir[a] > 1e-12) t_exit = std::min(t_exit, (box_hi[a] - start[a]) / dir[a]);
-      else if (dir[a] < -1e-12) t_exit = std::min(t_exit, (box_lo[a] - start[a]) / dir[a]);
-    }
-    return std::isfinite(t_exit) ? std::max(0, static_cast<int>(t_exit / step) + 1) : 0;
-  };
-  std::vector<double> ds, dv, ws;
-  const double voxel = view.volume->minSpacing();
-  const glm::dvec3 l_eye(glm::dot(l, view.frame.right), glm::dot(l, view.frame.up), -glm::dot(l, view.frame.back));
-  const double sx = 1.0 / (view.tan_half * static_cast<double>(W) / H), sy = 1.0 / view.tan_half;
-  const double tolerance = options_.caster_depth_tolerance_voxels * voxel;
-  const double thickness = options_.caster_thickness_voxels * voxel;
-  for (int y = 0; y < H; ++y) {
-    for (int x = 0; x < W; ++x) {
-      const int p = y * W + x;
-      if (view.surface_sample[p] < 0) continue;
-      const double gx = grad_x[p], gy = grad_y[p];
-      if (gx * gx + gy * gy < options_.contour_min_contrast * options_.contour_min_contrast) continue;
-      const double contrast = std::sqrt(gx * gx + gy * gy);
-      const double depth_p = depth_buffer_[p];
-      // March toward the light in eye coordinates (right, up, depth), one pixel's
-      // footprint at a time, projecting with one division per step.
-      const double step = std::max(0.5 * voxel, 2.0 * depth_p * view.tan_half / H);
-      glm::dvec3 e = glm::dvec3(surface_eye_[p]) + 2.0 * voxel * l_eye;
-      const glm::dvec3 de = step * l_eye;
-      bool found = false, left_surface = false;
-      glm::dvec3 q;
-      // Steps until the ray leaves the volume's box (nothing can occlude beyond it).
-      const int steps = stepsInsideBox(glm::dvec3(surface_world_[p]) + 2.0 * voxel * l, l, step);
-      for (int k = 0; k < steps; ++k, e += de) {
-        if (e.z <= 1e-9) break;
-        const double inv = 1.0 / e.z;
-        const double qxf = (e.x * inv * sx + 1.0) * 0.5 * W, qyf = (1.0 - e.y * inv * sy) * 0.5 * H;
-        if (qxf < 0.0 || qyf < 0.0 || qxf >= W || qyf >= H) break;
-        const int qi = static_cast<int>(qyf) * W + static_cast<int>(qxf);
-        const float seen = depth_buffer_[qi];
-        // The ray must first leave the receiving surface (be in free space in front of
-        // the depth buffer) before meeting the visible surface again: otherwise a surface
-        // facing the viewer would "occlude" itself within the tolerance.
-        if (!left_surface) {
-          left_surface = e.z < seen - tolerance;
-          continue;
-        }
-        // At the visible surface, or just behind it: the caster. Far behind it the ray
-        // passes under what the depth buffer shows (a height field has no back side),
-        // which is not an occlusion (the usual thickness bound of screen-space shadows).
-        if (e.z >= seen - tolerance && e.z <= seen + thickness) {
-          q = {qxf, qyf, seen};
-          found = true;
-          break;
-        }
-      }
-      if (!found) continue;
-      const double length = std::sqrt((q.x - (x + 0.5)) * (q.x - (x + 0.5)) + (q.y - (y + 0.5)) * (q.y - (y + 0.5)));
-      if (length < options_.min_shadow_length_px) continue;
-      ds.push_back(length);
-      dv.push_back(depth_p - q.z);
-      ws.push_back(view.surface_transmittance[p] * contrast / justNoticeableDifference(perceivedLuminance8(luminanceAt(p))));
-    }
-  }
-  t.shadow_pairs = static_cast<int>(ds.size());
-  // Eq. 9 with the guard and the amount factor, as the accurate evaluator has it.
-  t.shadow = shadowTermOfPairs(ds, dv, ws, static_cast<int>(fg_pixel_.size()), options_);
-
-  // C_aerial (Eq. 10).
-  std::vector<double> dep, logc, wa;
-  const glm::vec3 lf(l);
-  for (const AerialPixel& a : aerial_) {
-    double veil = 0.0, surface_ill = 0.0;
-    for (int j = 0; j < n_used; ++j) {
-      veil += beta.w[used[j]] * a.veil[used[j]];
-      surface_ill += beta.w[used[j]] * a.surface_ill[used[j]];
-    }
-    const float ratio = glm::dot(a.surface_normal, a.surface_normal) > 0.0f ? std::max(0.0f, glm::dot(a.surface_normal, lf)) : 1.0f;
-    dep.push_back(a.dep);
-    logc.push_back(std::log1p(veil / std::max(surface_ill * ratio * a.transmittance, 1e-6)));
-    wa.push_back(a.weight);
-  }
-  t.aerial_pixels = static_cast<int>(dep.size());
-  t.aerial = aerialTermOfPixels(dep, logc, wa, options_);
-  t.key = t.local * (options_.alpha * t.shadow + (1.0 - options_.alpha) * t.aerial);  // Eq. 3
-  return t;
+  return shadowTermOfPairs(ds, dv, ws, static_cast<int>(fg_pixel_.size()), options_);
 }
 
 }  // namespace keylight

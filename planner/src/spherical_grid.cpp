@@ -42,7 +42,8 @@ SphericalGrid makeGrid(double lon_min, double lon_max, double lat_min, double la
       !std::isfinite(lat_max))
     throw std::invalid_argument("makeGrid: non-finite bound");
   if (lon_max < lon_min) throw std::invalid_argument("makeGrid: lon_max < lon_min");
-  // Latitude is an angle from the eye vector (NOTES.md "Coordinates"), so [0, pi].
+  // Latitude is an angle from the eye vector, so [0, pi] (docs/objectives.md,
+  // "Coordinates of a light direction").
   if (lat_min < 0.0 || lat_max > kPi || lat_max < lat_min)
     throw std::invalid_argument("makeGrid: latitudes must satisfy 0 <= lat_min <= lat_max <= pi");
 

@@ -175,9 +175,9 @@ double effectiveSampleSize(std::span<const float> w) { return effectiveSampleSiz
 
 double fisherLowerBound(double r, double n_eff, double z) {
   if (std::isnan(z) || z < 0.0) throw std::invalid_argument("fisherLowerBound: z must be >= 0");
-  // NOTES.md "Measured", reading 4: C_shadow uses the lower confidence bound of the
-  // weighted correlation, so a few shadow pairs that happen to line up cannot outscore
-  // many pairs with a slightly lower r. The standard error of atanh(r) is 1/sqrt(n - 3).
+  // docs/objectives.md, reading 4 (perceived shadow pairs): C_shadow uses the lower
+  // confidence bound of the weighted correlation, so a few shadow pairs that happen to
+  // line up cannot outscore many pairs with a slightly lower r. The standard error of atanh(r) is 1/sqrt(n - 3).
   if (std::isnan(r) || !(n_eff > 3.0)) return 0.0;
   const double a = std::min(std::abs(r), 1.0);  // atanh(1) = inf and tanh(inf) = 1: fine
   const double bound = std::tanh(std::atanh(a) - z / std::sqrt(n_eff - 3.0));

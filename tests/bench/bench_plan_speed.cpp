@@ -13,6 +13,7 @@
 #include <keylight/render/volume_io.h>
 
 #include "bench_support.h"
+#include "reference_planner.h"  // tests/support: the straightforward evaluation --check compares with
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -44,14 +45,14 @@ double relativeDifference(double a, double b) {
 }
 
 // --check: the key slice of the fast simplified evaluation against
-// SimplifiedEvaluator::evaluateReference (the evaluation before the speed-ups), node by
+// evaluateSimplifiedReference (tests/support, the straightforward evaluation), node by
 // node: the largest relative difference of each term, the count of nodes whose terms
 // differ at all, and whether the argmax is the same.
 nlohmann::json checkSlice(const ViewContext& view, const BasisIlluminance& basis, const KeyObjectiveOptions& options,
                           const KeySlice& slice) {
   const SimplifiedEvaluator evaluator(view, basis, options);
   std::vector<KeyLightTerms> ref(slice.grid.size());
-  tbb::parallel_for(0, slice.grid.size(), [&](int i) { ref[i] = evaluator.evaluateReference(slice.grid.node(i)); });
+  tbb::parallel_for(0, slice.grid.size(), [&](int i) { ref[i] = evaluateSimplifiedReference(evaluator, slice.grid.node(i)); });
   std::vector<float> ref_value(ref.size());
   double d_key = 0.0, d_local = 0.0, d_shadow = 0.0, d_aerial = 0.0;
   int differing = 0, pair_count_differing = 0;
@@ -91,7 +92,7 @@ int main(int argc, char** argv) {
   int light_volume = 0;
   bool check_at_planner_resolution = false;
   app.add_flag("--check-at-planner-resolution", check_at_planner_resolution,
-               "the accurate check on the planner's light volumes instead of the renderer's 128 (round 5)");
+               "the accurate check on the planner's light volumes instead of the renderer's 128");
   app.add_option("--light-volume", light_volume,
                  "planner light-volume resolution (0: as keylight plan: the simplified planner's from the scene, at "
                  "most 128; the accurate planner 128)");
@@ -114,7 +115,7 @@ int main(int argc, char** argv) {
   int phases = 1;
   app.add_option("--phases", phases, "the key on the mean objective over M x M sub-pixel phases (keylight plan --phases)")
       ->check(CLI::Range(1, 8));
-  app.add_flag("--check", check, "compare the key slice with SimplifiedEvaluator::evaluateReference");
+  app.add_flag("--check", check, "compare the key slice with the straightforward simplified evaluation (tests/support)");
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 

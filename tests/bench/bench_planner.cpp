@@ -6,7 +6,7 @@
 //     the difference from the accessories'), and the time of each side (key, fill,
 //     detail, total; the paper's Table 1);
 //  2. baselines (headlight, lightkit, four, butterfly) against the planned rigs, with two
-//     proxies that do not use the objective (NOTES.md "Measured"): relief and detail lost
+//     proxies that do not use the objective (docs/objectives.md, "Objective-free proxies"): relief and detail lost
 //     in shadow, and the key objective's terms at each rig's key direction;
 //  3. one JSON line per volume (stdout and --json), full-size renders and contact sheets.
 //
@@ -82,7 +82,7 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 // ---------------------------------------------------------------------------------------
-// Proxies (NOTES.md "Measured", last paragraph), on a rendered frame and the same view
+// Proxies (docs/objectives.md, "Objective-free proxies"), on a rendered frame and the same view
 // rendered unshadowed and unshaded (Ill = 1, ratio = 1 everywhere):
 //  relief = mean |central-difference gradient| of the 8-bit sRGB luminance (0-255) over
 //    foreground pixels (opacity > 0.5) whose four neighbours are foreground too and whose
@@ -349,7 +349,7 @@ int run(int argc, char** argv) {
                "simplified side: then climb the accurate objective (key_search.h; default on)");
   app.add_option("--view", view_size, "planner view size (pixels, square)");
   app.add_option("--light-volume", simplified_light_volume,
-                 "simplified side's light-volume resolution (0: from the scene, at most 128, as keylight plan; the "
+                 "simplified side's light-volume resolution (0: from the scene, at most 64, as keylight plan; the "
                  "accurate side and the renders keep 128)");
   app.add_flag("--check-at-planner-resolution", check_at_planner_resolution,
                "the accurate check on the simplified side's light volumes instead of the accurate side's 128 "

@@ -1,4 +1,4 @@
-// Speed against accuracy of the planner's simplifications (issue 5, docs/speed-accuracy.md).
+// Speed against accuracy of the planner's simplifications (docs/speed-accuracy.md).
 //
 // For each shared volume and camera frame, the reference is the accurate planner (a light
 // volume per candidate, sections 4.1-4.3) at its finest setting affordable here: key grid
@@ -6,7 +6,7 @@
 // 128^2. Then each setting of the simplified planner (section 5), one parameter at a time
 // from the defaults (key n 7 coarse-to-fine from n 5, accessory n 4, light volume from the
 // scene, normal table 64, image 128, basis aperture 90 deg, accurate check of 6 maxima with
-// the climb), the accurate key search at coarser grids, and the shortcuts of issue 5
+// the climb), the accurate key search at coarser grids, and the shortcuts
 // (coarse-to-fine key search; fixed light volumes against the scene-derived one) are planned
 // and compared with the reference:
 //  plan_s       median over --repeats of view context + basis + key + fill + detail time;
@@ -40,6 +40,8 @@
 #include "bench_support.h"
 
 #include <CLI/CLI.hpp>
+#include <keylight/plot/canvas.h>
+
 #include <cairo-svg.h>
 #include <cairo.h>
 #include <nlohmann/json.hpp>
@@ -86,8 +88,7 @@ struct Setting {
   double value = 0.0;  // its value
   bool accurate = false;       // accurate key search (accessories: simplified, see below)
   // light_volume 0: the planner's light volume from the scene (plannerLightVolumeResolution,
-  // scene_budget.h: at most 64 and the renderer's 128), `keylight plan`'s default since
-  // round 5 (the cap of 64 since round 7).
+  // scene_budget.h: at most 64 and the renderer's 128), `keylight plan`'s default.
   int key_n = PlanSettings::defaults().key_n, accessory_n = PlanSettings::defaults().accessory_n,
       light_volume = PlanSettings::defaults().light_volume, normal_table = PlanSettings::defaults().normal_table_size,
       view = PlanSettings::defaults().view_size;
@@ -103,8 +104,8 @@ struct Setting {
   int accurate_check = PlanSettings::defaults().accurate_check;
   bool accurate_climb = PlanSettings::defaults().accurate_climb;
   int check_rounds = PlanSettings::defaults().keySearchSettings().check_correction_rounds;  // corrected rounds after the check, as keylight plan
-  // The check on the planner's own light volumes (round 5's default) instead of the
-  // renderer's 128 (`keylight plan`'s since round 6).
+  // The check on the planner's own light volumes instead of the renderer's 128, which
+  // `keylight plan` uses.
   bool check_at_planner_resolution = false;
   // > 0: the planner reads the level of the volume with at most this many voxels per axis
   // (volumeLevel, scene_budget.h's plannerVolumeLevel); 0: the volume itself, as `keylight
@@ -139,7 +140,7 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
     if (n != base.accessory_n) add("accessory_n", n, [&](Setting& s) { s.accessory_n = n; });
   for (const BasisLayout b : {BasisLayout::PaperMean, BasisLayout::TwoRings})
     if (b != base.basis) add("basis", b == BasisLayout::TwoRings ? 1 : 0, [&](Setting& s) { s.basis = b; });
-  // Fixed resolutions (capped at the volume's voxels); 128 was the default of rounds 1-4,
+  // Fixed resolutions (capped at the volume's voxels);
   // 64 (the default's cap, kMaxBasisLightVolume) is the default's value on every view here.
   for (int r : {32, 96, 128, 256}) add("light_volume", r, [&](Setting& s) { s.light_volume = r; });
   for (int t : {32, 128}) add("normal_table", t, [&](Setting& s) { s.normal_table = t; });
@@ -225,13 +226,6 @@ struct Plan {
   int repeats = 1;
   double total() const { return view_s + basis_s + key_s + fill_s + detail_s; }
 };
-
-std::vector<Light> rigOf(const Light& key, const AccessoryResult& acc) {
-  std::vector<Light> rig{key};
-  for (const auto& f : acc.fills) rig.push_back(f.light);
-  for (const auto& d : acc.details) rig.push_back(d.light);
-  return rig;
-}
 
 // The setting as the view planner's settings. The accurate series searches the key
 // accurately and plans the accessories with the simplified planner: an accurate accessory
@@ -522,7 +516,8 @@ std::vector<SettingSummary> summarize(const std::vector<Row>& rows) {
 //    than it is better (one-sided, kSignTestAlpha); o is better than p in an error only
 //    when the sign test says so. A lower median alone is not a gain: with the accurate
 //    check most views match the reference exactly, so a median moves when two of 16
-//    views change, and rounds 1 and 3 (docs/speed-accuracy.md) moved defaults on such ties.
+//    views change, and a rule on medians would move a default on such a tie
+//    (docs/speed-accuracy.md, "What is measured").
 // o beats p when it is worse in no error and either faster beyond the noise
 // (ratio * (1 + tau) < 1) or, no slower beyond the noise (ratio <= 1 + tau), better in at
 // least one error. A setting is on the front when nothing beats it; `beaten_by` names the first that
@@ -598,15 +593,6 @@ std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, doub
   return out;
 }
 
-void rgbOf(int k, double* c) {
-  static const double palette[][3] = {{0.12, 0.47, 0.71}, {1.00, 0.50, 0.05}, {0.17, 0.63, 0.17}, {0.84, 0.15, 0.16},
-                                      {0.58, 0.40, 0.74}, {0.55, 0.34, 0.29}, {0.89, 0.47, 0.76}, {0.50, 0.50, 0.50},
-                                      {0.74, 0.74, 0.13}, {0.09, 0.75, 0.81}, {0.0, 0.0, 0.0},  {0.0, 0.45, 0.35},
-                                      {0.60, 0.0, 0.30}};
-  constexpr int count = sizeof(palette) / sizeof(palette[0]);
-  for (int i = 0; i < 3; ++i) c[i] = palette[k % count][i];
-}
-
 void label(cairo_t* cr, double x, double y, const std::string& s, double size, double align = 0.0) {
   cairo_set_font_size(cr, size);
   cairo_text_extents_t e;
@@ -620,9 +606,9 @@ void label(cairo_t* cr, double x, double y, const std::string& s, double size, d
 // values in order, the defaults' point on every series, the front as a dashed step line.
 void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, const std::string& ylabel,
                const std::string& title) {
-  cairo_set_source_rgb(cr, 1, 1, 1);
+  setColour(cr, kPaper);
   cairo_paint(cr);
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_select_font_face(cr, kFontFamily, CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   const double L = 80, R = 250, T = 40, B = 60;
   const double pw = W - L - R, ph = H - T - B;
   double tmin = 1e300, tmax = 0, emin = 0, emax = 0;
@@ -636,7 +622,7 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
   auto px = [&](double t) { return L + (std::log10(t) - lx0) / (lx1 - lx0) * pw; };
   auto py = [&](double e) { return T + ph - (e - y0) / (y1 - y0) * ph; };
   // Axes, ticks at 1, 2, 5 x 10^k seconds.
-  cairo_set_source_rgb(cr, 0, 0, 0);
+  setColour(cr, kInk);
   cairo_set_line_width(cr, 1);
   cairo_rectangle(cr, L, T, pw, ph);
   cairo_stroke(cr);
@@ -648,7 +634,7 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
       cairo_move_to(cr, px(t), T);
       cairo_line_to(cr, px(t), T + ph);
       cairo_stroke(cr);
-      cairo_set_source_rgb(cr, 0, 0, 0);
+      setColour(cr, kInk);
       label(cr, px(t), T + ph + 16, numberLabel(t), 11, 0.5);
     }
   const double ystep = std::pow(10.0, std::floor(std::log10((y1 - y0) / 5)));
@@ -658,7 +644,7 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
     cairo_move_to(cr, L, py(y));
     cairo_line_to(cr, L + pw, py(y));
     cairo_stroke(cr);
-    cairo_set_source_rgb(cr, 0, 0, 0);
+    setColour(cr, kInk);
     label(cr, L - 6, py(y) + 4, numberLabel(std::abs(y) < 1e-12 ? 0.0 : y), 11, 1.0);
   }
   label(cr, L + pw / 2, H - 18, "plan time (s, log scale; median over views)", 13, 0.5);
@@ -699,8 +685,8 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
   for (const auto& p : pts)
     if (p.is_default) def = &p;
   for (std::size_t k = 0; k < series.size(); ++k) {
-    double c[3];
-    rgbOf(static_cast<int>(k), c);
+    const Colour series_colour = seriesColour(static_cast<int>(k));
+    const double c[3] = {series_colour.r, series_colour.g, series_colour.b};
     std::vector<Point> s;
     for (const auto& p : pts)
       if (p.series == series[k]) s.push_back(p);
@@ -740,11 +726,11 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
     const double ly = T + 10 + 18 * k;
     cairo_rectangle(cr, L + pw + 14, ly - 8, 12, 8);
     cairo_fill(cr);
-    cairo_set_source_rgb(cr, 0, 0, 0);
+    setColour(cr, kInk);
     label(cr, L + pw + 32, ly, series[k], 12);
   }
   if (def) {
-    cairo_set_source_rgb(cr, 0, 0, 0);
+    setColour(cr, kInk);
     cairo_set_line_width(cr, 2);
     cairo_new_path(cr);
     cairo_arc(cr, px(def->time), py(def->error), 8, 0, 2 * std::numbers::pi);
@@ -752,7 +738,7 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
     label(cr, px(def->time) + 10, py(def->error) + 14, def->on_front ? "defaults (on front)" : "defaults", 11);
   }
   const double ly = T + 10 + 18 * series.size() + 10;
-  cairo_set_source_rgb(cr, 0, 0, 0);
+  setColour(cr, kInk);
   cairo_new_path(cr);
   cairo_arc(cr, L + pw + 20, ly - 4, 6, 0, 2 * std::numbers::pi);
   cairo_stroke(cr);
@@ -764,7 +750,7 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
   cairo_line_to(cr, L + pw + 28, ly + 14);
   cairo_stroke(cr);
   cairo_set_dash(cr, nullptr, 0, 0);
-  cairo_set_source_rgb(cr, 0, 0, 0);
+  setColour(cr, kInk);
   label(cr, L + pw + 32, ly + 18, "Pareto front (time and", 12);
   label(cr, L + pw + 32, ly + 34, "all four errors)", 12);
 }
@@ -804,12 +790,6 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
 }
 
 // The shared volume NAME_*.nrrd in data_dir (README of the shared data).
-fs::path sharedVolumeFile(const std::string& data_dir, const std::string& name) {
-  const fs::path file = bench::findSharedVolume(data_dir, name);
-  if (file.empty()) throw std::runtime_error("no volume " + name + " in " + data_dir);
-  return file;
-}
-
 // Calls fn(name, azimuth, scene, cv, grid, view) for every volume and frame: the benchmark
 // scene (bench::sharedScene at the azimuth, elevation 20), the volume classified with its
 // reference transfer function (cv), its 128^3 extinction grid, and the planner's 128^2 view

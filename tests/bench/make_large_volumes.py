@@ -11,7 +11,8 @@ It works slab by slab along z: each input slice is upsampled in x and y once (bi
 the two around an output slice are blended in z, and the output slice is appended to the file,
 so memory stays at a few output slices (well under 100 MB for 1024^3).
 
-Writes into --out (default bench-out/large), for each volume NAME_XxYxZ_uint8:
+The output keeps the source's sample type (uint8, or uint16 for cthead). Writes into --out
+(default bench-out/large), for each volume NAME_XxYxZ_TYPE:
   NAME_XxYxZ_uint8.nrrd          single-file NRRD, encoding raw (header + raw bytes)
   NAME_XxYxZ_uint8-gzip.nrrd     the same voxels gzip-encoded (only with --gzip)
   NAME_XxYxZ_uint8.json          scene for `keylight render` / `keylight plan` (absolute paths)
@@ -41,7 +42,10 @@ import vtk_peer  # noqa: E402  (its numpy NRRD reader; VTK itself is not importe
 SOURCES = {
     "engine": "engine_256x256x110_uint8.nrrd",
     "chest_ct_lidc": "chest_ct_lidc_256x256x133_uint8.nrrd",
+    "cthead": "cthead_256x256x113_uint16.nrrd",   # the uint16 case
 }
+# The sample types the output keeps (the source's), with their NRRD names and ranges.
+TYPES = {"uint8": (np.uint8, 255), "uint16": (np.uint16, 65535)}
 
 # Scene settings (docs/file-formats.md "Scene"); the camera as in scenes/engine.json.
 IMAGE = 1024
@@ -84,21 +88,21 @@ class SliceUpsampler:
         return self.cache[k]
 
 
-def nrrd_header(dims, spacing, encoding, comment):
-    lines = ["NRRD0004", "# " + comment, "type: uint8", "dimension: 3",
+def nrrd_header(dims, spacing, encoding, comment, type_name="uint8"):
+    lines = ["NRRD0004", "# " + comment, "type: " + type_name, "dimension: 3",
              "sizes: %d %d %d" % tuple(dims),
              "spacings: %s" % " ".join(repr(float(s)) for s in spacing),
              "kinds: domain domain domain", "endian: little", "encoding: " + encoding]
     return ("\n".join(lines) + "\n\n").encode("ascii")
 
 
-def output_dims(name, in_dims, size, max_bytes):
+def output_dims(name, in_dims, size, max_bytes, item_bytes=1):
     f = size / 256.0
     nx, ny = int(round(in_dims[0] * f)), int(round(in_dims[1] * f))
     nz = int(round(in_dims[2] * 2 * f))
     note = ""
-    if nx * ny * nz > max_bytes:
-        nz_fit = max_bytes // (nx * ny)
+    if nx * ny * nz * item_bytes > max_bytes:
+        nz_fit = max_bytes // (nx * ny * item_bytes)
         note = "%s at %d: %dx%dx%d is %.2f GiB > --max-bytes %.2f GiB, z cut to %d" % (
             name, size, nx, ny, nz, nx * ny * nz / 2**30, max_bytes / 2**30, nz_fit)
         nz = int(nz_fit)
@@ -148,21 +152,24 @@ def write_scenes(stem, volume_path, tf_path, dims, spacing):
 
 def upsample(name, src, size, out_dir, want_gzip, gzip_level, force, max_bytes, data_dir):
     vol, spacing_in = vtk_peer.read_nrrd(src)
-    if vol.dtype != np.uint8:
-        raise SystemExit("%s: expected uint8, got %s" % (src, vol.dtype))
+    type_name = {np.dtype(np.uint8): "uint8", np.dtype(np.uint16): "uint16"}.get(vol.dtype)
+    if type_name is None:
+        raise SystemExit("%s: expected uint8 or uint16, got %s" % (src, vol.dtype))
+    dtype, top = TYPES[type_name]
+    vol = vol.astype(vol.dtype.newbyteorder("<"), copy=False)
     in_dims = (vol.shape[2], vol.shape[1], vol.shape[0])
-    dims, note = output_dims(name, in_dims, size, max_bytes)
+    dims, note = output_dims(name, in_dims, size, max_bytes, np.dtype(dtype).itemsize)
     if note:
         print("make_large_volumes: " + note, file=sys.stderr)
     ext = [(n - 1) * s for n, s in zip(in_dims, spacing_in)]
     spacing = [e / (n - 1) for e, n in zip(ext, dims)]
-    stem = os.path.join(out_dir, "%s_%dx%dx%d_uint8" % (name, dims[0], dims[1], dims[2]))
+    stem = os.path.join(out_dir, "%s_%dx%dx%d_%s" % (name, dims[0], dims[1], dims[2], type_name))
     raw_path = stem + ".nrrd"
     gz_path = stem + "-gzip.nrrd"
     comment = ("%s upsampled trilinearly (extent preserved) from %dx%dx%d by tests/bench/make_large_volumes.py"
                % (os.path.basename(src), in_dims[0], in_dims[1], in_dims[2]))
-    nbytes = dims[0] * dims[1] * dims[2]
-    raw_header = nrrd_header(dims, spacing, "raw", comment)
+    nbytes = dims[0] * dims[1] * dims[2] * np.dtype(dtype).itemsize
+    raw_header = nrrd_header(dims, spacing, "raw", comment, type_name)
 
     todo_raw = force or not (os.path.isfile(raw_path) and os.path.getsize(raw_path) == len(raw_header) + nbytes)
     todo_gz = want_gzip and (force or not os.path.isfile(gz_path))
@@ -174,7 +181,7 @@ def upsample(name, src, size, out_dir, want_gzip, gzip_level, force, max_bytes, 
         f_gz = None
         if todo_gz:
             f_gz_file = open(gz_path + ".tmp", "wb")
-            f_gz_file.write(nrrd_header(dims, spacing, "gzip", comment))
+            f_gz_file.write(nrrd_header(dims, spacing, "gzip", comment, type_name))
             f_gz = gzip.GzipFile(fileobj=f_gz_file, mode="wb", compresslevel=gzip_level, mtime=0)
         if f_raw:
             f_raw.write(raw_header)
@@ -184,7 +191,7 @@ def upsample(name, src, size, out_dir, want_gzip, gzip_level, force, max_bytes, 
             w = float(wz[k])
             a = up.get(k0)
             s = a if w == 0.0 else a * (1.0 - w) + up.get(k1) * w
-            out = np.clip(np.rint(s), 0, 255).astype(np.uint8)
+            out = np.clip(np.rint(s), 0, top).astype(np.dtype(dtype).newbyteorder("<"))
             buf = out.tobytes()
             if f_raw:
                 f_raw.write(buf)

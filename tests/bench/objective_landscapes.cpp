@@ -27,7 +27,7 @@
 // NAME_slices.json beside the pictures holds every term's whole slice per reading.
 
 #include <keylight/planner/key_search.h>
-#include <keylight/planner/landscape_image.h>
+#include <keylight/plot/landscape_image.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/render/classified_volume.h>
@@ -111,7 +111,7 @@ nlohmann::json termsJson(const KeyLightTerms& t) {
           {"shadow_pairs", t.shadow_pairs}, {"aerial_pixels", t.aerial_pixels}};
 }
 
-// Two proxies of NOTES.md "Measured" that do not use the objective, on a rendered frame:
+// Two proxies of docs/objectives.md, "Objective-free proxies" that do not use the objective, on a rendered frame:
 // relief = mean image-space gradient of the displayed luminance (Rec. 709 Y of the linear
 // colour over black) over foreground pixels (opacity >= 0.5) whose dominant normal has
 // |n . v| >= 0.3; dark = share of foreground pixels whose lighting Ill * ratio (the

@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """Time and measure Keylight (render, plan, animate) and VTK's CPU ray caster on large volumes.
 
-The volumes and scenes come from tests/bench/make_large_volumes.py (NAME_XxYxZ_uint8.nrrd with
-NAME_XxYxZ_uint8.json, -orbit.json and -camera.json beside it). Every command runs under
+The volumes and scenes come from tests/bench/make_large_volumes.py (NAME_XxYxZ_TYPE.nrrd with
+NAME_XxYxZ_TYPE.json, -orbit.json and -camera.json beside it). Every command runs under
 `/usr/bin/time -v` (peak RSS and wall time); the VTK peer as
 `xvfb-run -a /usr/bin/time -v /usr/bin/python3 tests/bench/vtk_peer.py ...`, so the RSS is the
 Python process's. Per volume, --repeats rounds of: keylight render, VTK, keylight plan,
@@ -223,9 +223,9 @@ def find_volumes(args):
     found, missing = [], []
     for size in [int(s) for s in args.sizes.split(",") if s]:
         for name in [n for n in args.names.split(",") if n]:
-            pat = os.path.join(args.volumes, "%s_%dx*x*_uint8%s.nrrd" % (name, size, suffix))
+            pat = os.path.join(args.volumes, "%s_%dx*x*_uint*%s.nrrd" % (name, size, suffix))
             hits = sorted(p for p in glob.glob(pat) if re.fullmatch(
-                r"%s_%dx\d+x\d+_uint8%s\.nrrd" % (re.escape(name), size, re.escape(suffix)), os.path.basename(p)))
+                r"%s_%dx\d+x\d+_uint(8|16)%s\.nrrd" % (re.escape(name), size, re.escape(suffix)), os.path.basename(p)))
             if not hits:
                 missing.append(pat)
                 continue

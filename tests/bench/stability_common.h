@@ -7,7 +7,8 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
-#include <keylight/planner/landscape_image.h>
+#include <keylight/plot/canvas.h>
+#include <keylight/plot/landscape_image.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/render/classified_volume.h>
@@ -30,6 +31,12 @@
 #include <vector>
 
 namespace stability {
+
+using keylight::kFontFamily;
+using keylight::kInk;
+using keylight::kPaper;
+using keylight::selectFont;
+using keylight::setColour;
 
 namespace fs = std::filesystem;
 constexpr double kPi = std::numbers::pi;
@@ -171,9 +178,9 @@ struct Figure {
   Figure(int w, int h) {
     surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
     cr = cairo_create(surface);
-    cairo_set_source_rgb(cr, 1, 1, 1);
+    setColour(cr, kPaper);
     cairo_paint(cr);
-    cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_select_font_face(cr, kFontFamily, CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
   }
   ~Figure() {
     cairo_destroy(cr);
@@ -193,15 +200,13 @@ struct Figure {
 inline void text(cairo_t* cr, double x, double y, const std::string& s, double size, double align = 0.0,
                  double valign = 0.0, bool bold = false, double rotate = 0.0) {
   cairo_save(cr);
-  cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL,
-                         bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(cr, size);
+  selectFont(cr, size, bold);
   cairo_text_extents_t e;
   cairo_text_extents(cr, s.c_str(), &e);
   cairo_translate(cr, x, y);
   cairo_rotate(cr, rotate);
   cairo_move_to(cr, -align * e.x_advance, valign * size);
-  cairo_set_source_rgb(cr, 0, 0, 0);
+  setColour(cr, kInk);
   cairo_show_text(cr, s.c_str());
   cairo_restore(cr);
 }
@@ -228,7 +233,7 @@ inline void drawAxes(cairo_t* cr, const Axes& a, const std::vector<double>& xt, 
                      const std::string& xlabel, const std::string& ylabel, const char* xf = "%g",
                      const char* yf = "%g", double font = 13.0) {
   cairo_save(cr);
-  cairo_set_source_rgb(cr, 0, 0, 0);
+  setColour(cr, kInk);
   cairo_set_line_width(cr, 1.0);
   cairo_rectangle(cr, a.r.x, a.r.y, a.r.w, a.r.h);
   cairo_stroke(cr);
@@ -290,7 +295,7 @@ inline void drawColourBar(cairo_t* cr, const Rect& rin, double vmin, double vmax
     cairo_rectangle(cr, r.x, r.y + k, r.w, 1.0);
     cairo_fill(cr);
   }
-  cairo_set_source_rgb(cr, 0, 0, 0);
+  setColour(cr, kInk);
   cairo_set_line_width(cr, 1.0);
   cairo_rectangle(cr, r.x, r.y, r.w, r.h);
   cairo_stroke(cr);
@@ -313,7 +318,7 @@ inline void marker(cairo_t* cr, double x, double y, double radius, double r, dou
   cairo_set_source_rgb(cr, r, g, b);
   if (outline) {
     cairo_fill_preserve(cr);
-    cairo_set_source_rgb(cr, 0, 0, 0);
+    setColour(cr, kInk);
     cairo_set_line_width(cr, 1.0);
     cairo_stroke(cr);
   } else {
@@ -334,7 +339,7 @@ inline void star(cairo_t* cr, double x, double y, double radius, double r, doubl
   cairo_close_path(cr);
   cairo_set_source_rgb(cr, r, g, b);
   cairo_fill_preserve(cr);
-  cairo_set_source_rgb(cr, 0, 0, 0);
+  setColour(cr, kInk);
   cairo_set_line_width(cr, 1.2);
   cairo_stroke(cr);
 }

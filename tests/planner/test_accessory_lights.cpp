@@ -12,6 +12,7 @@
 #include <numbers>
 
 #include "analytic_scenes.h"
+#include "reference_planner.h"
 
 namespace keylight {
 namespace {
@@ -214,14 +215,13 @@ TEST(AccessoryLights, FastSearchEqualsTheReferenceEvaluation) {
   std::size_t placed = 0;
   for (AccessoryOptions options : {AccessoryOptions{}, five, loose, shadowed}) {
     for (bool accurate : {false, true}) {
-      AccessoryOptions reference_options = options;
-      reference_options.reference_evaluation = true;
       const SphericalGrid grid = accessoryLightGrid(3);
-      auto plan = [&](const AccessoryOptions& o) {
-        return accurate ? planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, o)
-                        : planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, o);
-      };
-      const AccessoryResult fast = plan(options), ref = plan(reference_options);
+      const AccessoryResult fast =
+          accurate ? planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options)
+                   : planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, options);
+      const AccessoryResult ref =
+          accurate ? planAccessoryLightsReference(scene.view, scene.key, key_ill, scene.source(), grid, options)
+                   : planAccessoryLightsSimplifiedReference(scene.view, basis, scene.key, grid, options);
       ASSERT_EQ(fast.fills.size(), ref.fills.size());
       ASSERT_EQ(fast.details.size(), ref.details.size());
       placed += fast.fills.size() + fast.details.size();
@@ -255,8 +255,8 @@ TEST(AccessoryLights, NoStageUsesOneDirectionTwice) {
   options.shadow_threshold = 0.9;  // Eq. 12 over most elements, so S_fill is defined
   const SphericalGrid grid = accessoryLightGrid(2);
   for (bool reference : {false, true}) {
-    options.reference_evaluation = reference;
-    const AccessoryResult r = planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, options);
+    const AccessoryResult r = reference ? planAccessoryLightsSimplifiedReference(scene.view, basis, scene.key, grid, options)
+                                        : planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, options);
     for (const auto* stage : {&r.fills, &r.details}) {
       EXPECT_EQ(stage->size(), 6u);
       for (std::size_t a = 0; a < stage->size(); ++a)

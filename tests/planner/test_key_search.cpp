@@ -1,5 +1,6 @@
-// Coarse-to-fine key search (key_search.h, issue 5) against the exhaustive search of
-// section 5.3, and the scene-derived resolutions (scene_budget.h), on analytic scenes.
+// Coarse-to-fine key search (key_search.h; docs/speed-accuracy.md) against the exhaustive
+// search of section 5.3, and the scene-derived resolutions (scene_budget.h), on analytic
+// scenes.
 
 #include <keylight/camera_paths/camera.h>
 #include <keylight/planner/global_effects.h>

@@ -14,6 +14,7 @@
 #include <numbers>
 
 #include "analytic_scenes.h"
+#include "reference_planner.h"
 
 namespace keylight {
 namespace {
@@ -158,8 +159,8 @@ TEST(Objectives, ShadowTermFavoursASideLightOverTheHeadlight) {
   EXPECT_GT(side.shadow_pairs, 20);
   EXPECT_GT(side.shadow, head.shadow + 0.2);
   EXPECT_LE(side.shadow, 1.0);
-  // The term varies with the light direction (NOTES.md: a reading that makes it
-  // constant is wrong).
+  // The term varies with the light direction (a reading that makes it constant is of no
+  // use; docs/objectives.md, reading 4 (perceived shadow pairs)).
   const KeyLightTerms other = scene.terms(90.0, 30.0, KeyObjectiveOptions::defaults());
   EXPECT_NE(other.shadow, side.shadow);
 }
@@ -282,7 +283,7 @@ TEST(KeySearch, FastSimplifiedEvaluationEqualsTheReferenceBitForBit) {
     int with_pairs = 0;
     for (int i = 0; i < grid.size(); ++i) {
       const KeyLightTerms fast = evaluator.evaluate(grid.node(i));
-      const KeyLightTerms ref = evaluator.evaluateReference(grid.node(i));
+      const KeyLightTerms ref = evaluateSimplifiedReference(evaluator, grid.node(i));
       ASSERT_EQ(fast.key, ref.key) << "node " << i << " vector " << vector;
       ASSERT_EQ(fast.shadow, ref.shadow) << "node " << i;
       ASSERT_EQ(fast.aerial, ref.aerial) << "node " << i;
@@ -295,7 +296,7 @@ TEST(KeySearch, FastSimplifiedEvaluationEqualsTheReferenceBitForBit) {
   // The search's slice is the evaluator's, node by node (copies of the pole row included).
   const KeySlice slice = searchKeyLight(scene.view, model, grid, options, SearchMode::Simplified);
   evaluator.setVectorMarch(true);
-  for (int i = 0; i < grid.size(); ++i) EXPECT_EQ(slice.terms[i].key, evaluator.evaluateReference(grid.node(i)).key);
+  for (int i = 0; i < grid.size(); ++i) EXPECT_EQ(slice.terms[i].key, evaluateSimplifiedReference(evaluator, grid.node(i)).key);
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// Longitude/latitude light-direction grids (NOTES.md "Coordinates") and slice argmax.
+// Longitude/latitude light-direction grids (docs/objectives.md, "Coordinates of a light
+// direction") and slice argmax.
 
 #include <keylight/planner/spherical_grid.h>
 
@@ -135,7 +136,8 @@ TEST(SphericalGrid, MakeGridRejectsBadArguments) {
 
 TEST(SphericalGrid, PoleRowIsTheHeadlight) {
   // Every node of the latitude-0 row is the same direction, the vector toward the eye;
-  // the grid keeps the row on purpose (NOTES.md "Coordinates").
+  // the grid keeps the row on purpose (docs/objectives.md, "Coordinates of a light
+  // direction").
   for (const SphericalGrid& grid : {keyLightGrid(), accessoryLightGrid(5)})
     for (int i = 0; i < grid.lon_count; ++i) expectNear(grid.eyeVector(grid.index(i, 0)), {0.0, 0.0, 1.0});
 }

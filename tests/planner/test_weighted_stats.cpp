@@ -1,5 +1,6 @@
 // Weighted mean, variance, Pearson correlation, effective sample size and the Fisher-z
-// lower bound (paper Eqs. 8-10; NOTES.md "Key-light objective" and "Measured").
+// lower bound (paper Eqs. 8-10; docs/objectives.md, "Degenerate correlations" and
+// reading 4 (perceived shadow pairs)).
 
 #include <keylight/planner/weighted_stats.h>
 

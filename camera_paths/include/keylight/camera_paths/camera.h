@@ -1,6 +1,6 @@
 #pragma once
 // A perspective camera in ParaView's terms, its eye frame, and the longitude/latitude
-// light directions of NOTES.md "Coordinates".
+// light directions of docs/objectives.md, "Coordinates of a light direction".
 
 #include <glm/vec3.hpp>
 
@@ -32,7 +32,8 @@ Camera normalizedCamera(const Camera& camera);
 // Eye frame of normalizedCamera(camera); same errors.
 EyeFrame eyeFrame(const Camera& camera);
 
-// Light direction as longitude/latitude (radians), NOTES.md "Coordinates":
+// Light direction as longitude/latitude (radians), docs/objectives.md, "Coordinates of a
+// light direction":
 // latitude = angle from the vector toward the eye (0 = headlight), longitude = angle of
 // the projection in the image plane (0 = image +x, pi/2 = image up).
 struct LonLat {

@@ -40,11 +40,9 @@ struct AccessoryOptions {
   double ratio_threshold = 0.2;   // S_detail over samples with ratio_key below this (Eq. 15)
   FillPerceptibilityScope fill_perceptibility_scope = FillPerceptibilityScope::View;  // Eq. 13's sum
   LocalShapeReading local;        // readings for w_detail (as Eq. 6)
-  // Search with the straightforward evaluation of each candidate (no shared parts, no
-  // lanes), kept as the reference that tests and
-  // `keylight_bench_plan_speed --check` compare the default against (same lights, same
-  // terms bit for bit; docs/benchmarks.md).
-  bool reference_evaluation = false;
+  // The straightforward search of each stage, which the tests hold these searches to (same
+  // lights, same terms bit for bit), is a test oracle, not an option:
+  // tests/support/reference_planner.h.
 };
 
 struct AccessoryTerms {

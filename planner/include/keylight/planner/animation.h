@@ -1,5 +1,5 @@
 #pragma once
-// The animation light-path planner (paper section 4.4; NOTES.md "Animation";
+// The animation light-path planner (paper section 4.4; docs/objectives.md, "Key-light path bounds";
 // docs/animation.md). Its stages, each a function of the previous one's output:
 //
 //   camera path --animationFrames--> per-frame cameras

@@ -15,11 +15,12 @@
 namespace keylight {
 
 // The cone aperture of the simplified planner's 13 basis light volumes: 90 deg, wider
-// than the renderer's 60, chosen on the speed-accuracy front (docs/speed-accuracy.md,
-// "How this revision's defaults were settled": without the accurate check, median regret
-// 1.24 % at 90 deg against 1.78 % at the render cone, the other errors tied, within the
-// timing noise; with the check the cone barely matters). It is not a closer Ill: the interpolated Ill is slightly further from the
-// rendered one at 90 deg (same page). The bases lie 30 deg apart and their shadows are
+// than the renderer's 60 (docs/speed-accuracy.md, "Basis cone aperture"): without the
+// accurate check it ranks near-tied peaks better than the render cone (lower median
+// regret, the other errors tied, within the timing noise); with the check every cone
+// from 45 to 120 deg is on the speed-accuracy front and none is better on more views.
+// It is not a closer Ill: the interpolated Ill is slightly further from the rendered one
+// at 90 deg (same section). The bases lie 30 deg apart and their shadows are
 // blended bilinearly (section 5), so a hard shadow edge appears as shifted copies; a
 // softer basis shadow blurs them, which plausibly is what changes how the shadow term
 // ranks near-tied peaks. That explanation is not measured.

@@ -22,13 +22,14 @@ enum class CasterSearch {
   // March toward the light against the view's depth buffer: the first step at or just
   // behind the visible surface (within [seen - caster_depth_tolerance_voxels, seen +
   // caster_thickness_voxels]) is the caster. A caster hidden from the viewer cannot be
-  // perceived (NOTES.md reading 4), so this is the perceived reading by construction.
+  // perceived (docs/objectives.md, reading 4 (perceived shadow pairs)), so this is the
+  // perceived reading by construction (reading 6 (caster on the depth buffer)).
   DepthBuffer,
 };
 
 // How much perceivable shadow there is, the factor F of C_shadow = guarded |corr| x F
-// (NOTES.md "Measured", reading 4). Without it (None) C_shadow is a gate: ~0.95-1 as
-// soon as ~5 near-collinear pairs exist, 0 below (docs/accuracy.md). With it,
+// (docs/objectives.md, reading 7 (amount of perceivable shadow)). Without it (None)
+// C_shadow is a gate: ~0.95-1 as soon as ~5 near-collinear pairs exist, 0 below. With it,
 // F = 1 - exp(-n / n0) grows smoothly from 0 (no pairs) to 1 (plenty of shadow contour),
 // n0 = shadow_amount_n0_per_sqrt_px * sqrt(foreground pixels): the number of contour
 // pixels scales with the length of the shadow edges, i.e. with the image's linear size,
@@ -39,8 +40,9 @@ enum class ShadowAmount {
   EffectivePairCount,  // n = Kish's (sum w)^2 / sum w^2 of the Eq. 8 weights
 };
 
-// Every reading of NOTES.md "Measured" as a named option. literal() is the paper read
-// word for word; defaults() are the readings chosen by measurement (docs/objectives.md).
+// Every reading of the key objective as a named option (docs/objectives.md, "Readings of
+// the paper", readings 1-7). literal() is the paper read word for word; defaults() are
+// the readings chosen by measurement.
 struct KeyObjectiveOptions {
   double alpha = 0.5;                       // section 5.3 weight of C_shadow against C_aerial
   JndReading jnd = JndReading::PerPixel;    // reading 1
@@ -54,12 +56,14 @@ struct KeyObjectiveOptions {
   // still counts as inside the caster (the depth buffer has no back faces).
   double caster_thickness_voxels = 6.0;
   // Accurate evaluator only (the simplified one always searches the depth buffer). The
-  // default gives both evaluators one rule; with VolumeMarch they counted 2-16x different
-  // numbers of pairs at the same direction (docs/accuracy.md, "What changed").
+  // default gives both evaluators one rule; with VolumeMarch they count 2-16x different
+  // numbers of pairs at the same direction (docs/objectives.md, reading 6 (caster on the
+  // depth buffer)).
   CasterSearch caster_search = CasterSearch::DepthBuffer;
   bool fisher_guard = true;                 // lower confidence bound of |corr| (small samples)
-  // The amount factor F and its scale: PairCount with 0.25 met the agreement targets on
-  // the four trial volumes where the gate (None) and other readings did not (measured).
+  // The amount factor F and its scale: PairCount with 0.25 meets the agreement targets on
+  // the four trial volumes where the gate (None) and the other readings tried do not
+  // (docs/objectives.md, reading 7 (amount of perceivable shadow)).
   ShadowAmount shadow_amount = ShadowAmount::PairCount;
   double shadow_amount_n0_per_sqrt_px = 0.25;  // n0 / sqrt(foreground pixels)
   // Aerial (Eq. 10), reading 5.
@@ -67,9 +71,10 @@ struct KeyObjectiveOptions {
   bool aerial_translucent_only = true;      // only behind translucent layers (else every sample in front)
   // Reading 4's small-sample guard applied to Eq. 10 as well: C_aerial = the Fisher lower
   // bound of the correlation for Kish's effective number of pixels (w_aerial is 1 / a
-  // variance, so a few nearly uniform layers can carry almost all the weight). Without
-  // it a correlation over a handful of pixels moves the key light when only the view
-  // buffer's size changes (docs/stability.md, section 4).
+  // variance, so a few nearly uniform layers can carry almost all the weight). Meant to
+  // keep a correlation over a handful of pixels from moving the key light when only the
+  // view buffer's size changes; measured, it steadies one volume and unsteadies others,
+  // so it is off (docs/stability.md, section 4).
   bool aerial_fisher_guard = false;
 
   static KeyObjectiveOptions defaults() { return {}; }
@@ -79,7 +84,8 @@ struct KeyObjectiveOptions {
 // The revision of what the default and literal readings compute. Anything that caches
 // objective values across runs (the animation's slice cache) keys on it, so it must be
 // raised whenever a change alters a value of defaults() or literal().
-// 2: the depth-buffer caster rule and the graded shadow amount became the defaults.
+// Revision 2: defaults() include the depth-buffer caster rule and the graded shadow
+// amount (docs/objectives.md, readings 6 and 7).
 inline constexpr int kKeyObjectiveRevision = 2;
 
 struct KeyLightTerms {

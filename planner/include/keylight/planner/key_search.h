@@ -1,6 +1,7 @@
 #pragma once
-// Exhaustive key-light search over the eye-frame grid (section 4.1; NOTES.md
-// "Coordinates": longitude [0, pi], latitude [0, pi/3], step pi / 2^n): the objective
+// Exhaustive key-light search over the eye-frame grid (sections 4.1 and 4.4;
+// docs/objectives.md, "Coordinates of a light direction": longitude [0, pi], latitude
+// [0, pi/3], step pi / 2^n): the objective
 // slice C_key(lon, lat) and its maximum, accurate or simplified.
 
 #include <keylight/planner/global_effects.h>
@@ -57,9 +58,10 @@ struct KeySlice {
 // no coarse node samples and where optima often are). Why this is enough: the optimum of
 // a landscape that is smooth at the scale of a coarse step lies within a coarse step of
 // one of its best coarse maxima; the shared volumes' landscapes have few broad basins
-// (docs/stability.md), and the exhaustive optimum was found on 15 of the 16 views measured
-// with coarse_n = 5 (the 16th 0.2 % below it; docs/speed-accuracy.md). It is a heuristic,
-// not a bound: a narrow peak
+// (docs/stability.md); on most views of the speed-accuracy chart it finds the exhaustive
+// optimum, elsewhere a peak a few percent below it, and with the accurate check after it
+// the two searches tie against the accurate reference (docs/speed-accuracy.md, "The
+// shortcuts", has the current counts). It is a heuristic, not a bound: a narrow peak
 // between coarse nodes can be missed, which is why the exhaustive search stays the
 // default of the signature without settings. The nodes not evaluated get the bilinear
 // interpolation of the coarse slice, so the slice remains a landscape over the whole grid
@@ -121,17 +123,18 @@ inline constexpr int kDefaultAccurateCheck = 6;
 inline constexpr bool kDefaultAccurateClimb = true;
 // `keylight plan`'s corrected rounds after the check (3 candidates each; docs/accuracy.md,
 // "The corrected rounds"), when the key search evaluates every node: on the eight shared
-// volumes they bring the last one, chest_ct_lidc, to the accurate planner's key. After the
-// coarse-to-fine search they found nothing new on any of the eight (the basins it did not
-// refine have only coarse nodes to rank) at 1.3-1.5x the plan time, so there the default
-// is 0 (checkCorrectionRoundsFor).
+// volumes they bring chest_ct_lidc, where the check alone misses, to the accurate
+// planner's key. After the coarse-to-fine search they find nothing new on any of the
+// eight (the basins it did not refine have only coarse nodes to rank) at 1.3-1.5x the
+// plan time, so there the default is 0 (checkCorrectionRoundsFor).
 inline constexpr int kDefaultCheckCorrectionRounds = 4;
 inline constexpr int checkCorrectionRoundsFor(int coarse_n) { return coarse_n > 0 ? 0 : kDefaultCheckCorrectionRounds; }
 
 // `keylight plan`'s coarse grids (docs/speed-accuracy.md "The shortcuts"): n = 5 for the
-// simplified search with the accurate check (the speed-accuracy front: 0.96x the time of
-// n = 4 and no worse a median error), n = 4 for the accurate search (the exhaustive
-// accurate key on 15 of 16 views in half the time of the exhaustive search at n = 6).
+// simplified search with the accurate check (on the speed-accuracy front; n = 4 is no
+// faster beyond the timing noise and no closer to the accurate reference), n = 4 for the
+// accurate search (the exhaustive accurate key on almost every view of the chart, in less
+// time than the exhaustive accurate search at n = 6).
 inline constexpr int kDefaultCoarseN = 5;
 // `keylight plan --phases M`'s separation of the checked maxima (M > 1): on the mean
 // objective over 16 phases the best six simplified maxima are often bumps of one peak;

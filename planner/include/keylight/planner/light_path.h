@@ -1,5 +1,5 @@
 #pragma once
-// The outputs of an animation plan (paper section 4.4; NOTES.md "Animation") as plain
+// The outputs of an animation plan (paper section 4.4; docs/animation.md) as plain
 // values: the key-light search volume (the per-frame objective slices stacked, frames x
 // latitude x longitude) and the light path (per frame the camera, the key light on the
 // planned path, the unconstrained optimum and the accessory lights). File formats:

@@ -14,9 +14,9 @@
 
 namespace keylight {
 
-// Where the just-noticeable difference of Eq. 2 is evaluated (NOTES.md "Measured",
-// reading 1): per sample, from L(i) = visibility(i) diffuse(i) (the literal reading,
-// which clamps most samples to L = 1), or per pixel, from the pixel's composited
+// Where the just-noticeable difference of Eq. 2 is evaluated (docs/objectives.md,
+// reading 1 (per-pixel JND)): per sample, from L(i) = visibility(i) diffuse(i) (the
+// literal reading, which clamps most samples to L = 1), or per pixel, from the pixel's composited
 // perceived luminance (what the eye sees there), used for every sample of that pixel.
 enum class JndReading { PerSample, PerPixel };
 

@@ -1,8 +1,8 @@
 #pragma once
 // Per-sample perception terms of sections 3-4 of the paper (Eqs. 1, 2, 6 and the w_detail
 // of Eq. 16), as plain inline functions over plain values so that a CUDA kernel can call
-// them too. Readings of the ambiguous places follow ../shared/paper/NOTES.md; each option
-// is named in LocalShapeReading and documented in docs/objectives.md.
+// them too. Readings of the ambiguous places are those of docs/objectives.md, "Readings
+// of the paper"; each option is named in LocalShapeReading.
 
 #include <glm/glm.hpp>
 
@@ -13,14 +13,15 @@ namespace keylight {
 
 // Eq. 2: log(dL / L) = 1 - (3/8) log L, so dL = b L^(5/8) with b = 10 for base-10 logs
 // (the base only scales b, which no objective depends on). L is the perceived
-// luminance mapped to the 8-bit range and clamped to [1, 256] (NOTES.md).
+// luminance mapped to the 8-bit range and clamped to [1, 256] (docs/objectives.md,
+// "Luminance scale of the JND").
 inline double perceivedLuminance8(double luminance) { return std::clamp(255.0 * luminance, 1.0, 256.0); }
 inline double justNoticeableDifference(double luminance8) {
   return 10.0 * std::pow(std::clamp(luminance8, 1.0, 256.0), 5.0 / 8.0);
 }
 
-// How Eq. 6 is read (NOTES.md "Measured: what a literal reading does, and readings that
-// work", readings 2 and 3).
+// How Eq. 6 is read (docs/objectives.md, reading 2 (attached-shadow gate) and reading 3
+// (tangent-plane weight)).
 struct LocalShapeReading {
   // Reading 2: attached-shadow samples (n . l <= 0) have no diffuse gradient; w_l = 0.
   bool gate_attached_shadow = true;
@@ -43,15 +44,32 @@ struct TangentAngles {
   double cos_theta;  // cos theta_l
 };
 
-inline TangentAngles tangentAngles(const glm::dvec3& n, const glm::dvec3& l, const glm::dvec3& v) {
+// What tangentAngles() takes from the normal n and the eye v alone, so that a caller
+// that tries many lights at one sample (the detail-light search) computes it once.
+struct TangentEye {
+  double cos_vn = 0.0;    // |cos a_vn| = |n . v|
+  glm::dvec3 eu{0.0};     // the eye ray projected on the tangent plane, normalised (0 if degenerate)
+  bool degenerate = true; // eye along the normal: theta_l undefined
+};
+
+inline TangentEye tangentEye(const glm::dvec3& n, const glm::dvec3& v) {
+  TangentEye e;
+  e.cos_vn = std::abs(glm::dot(n, v));
+  const glm::dvec3 es = v - glm::dot(n, v) * n;       // eye ray projected on the tangent plane
+  const double le = glm::length(es);
+  e.degenerate = le < 1e-12;
+  e.eu = e.degenerate ? glm::dvec3(0.0) : es / le;
+  return e;
+}
+
+inline TangentAngles tangentAngles(const glm::dvec3& n, const glm::dvec3& l, const TangentEye& e) {
   TangentAngles a{};
   a.cos_ln = glm::dot(n, l);
   a.sin_ln = std::sqrt(std::max(0.0, 1.0 - a.cos_ln * a.cos_ln));
-  a.cos_vn = std::abs(glm::dot(n, v));
+  a.cos_vn = e.cos_vn;
   const glm::dvec3 ls = l - a.cos_ln * n;             // light projected on the tangent plane
-  const glm::dvec3 es = v - glm::dot(n, v) * n;       // eye ray projected on the tangent plane
-  const double ll = glm::length(ls), le = glm::length(es);
-  if (ll < 1e-12 || le < 1e-12) {
+  const double ll = glm::length(ls);
+  if (ll < 1e-12 || e.degenerate) {
     // Light or eye along the normal: theta_l is undefined; take theta_l = 0 (the
     // factor is then 1 / cos a_vn, or 1 after reading 3, as for any theta when the
     // surface faces the eye).
@@ -59,10 +77,14 @@ inline TangentAngles tangentAngles(const glm::dvec3& n, const glm::dvec3& l, con
     a.cos_theta = 1.0;
     return a;
   }
-  const glm::dvec3 lu = ls / ll, eu = es / le;
-  a.cos_theta = std::clamp(glm::dot(lu, eu), -1.0, 1.0);
-  a.sin_theta = glm::length(glm::cross(eu, lu));
+  const glm::dvec3 lu = ls / ll;
+  a.cos_theta = std::clamp(glm::dot(lu, e.eu), -1.0, 1.0);
+  a.sin_theta = glm::length(glm::cross(e.eu, lu));
   return a;
+}
+
+inline TangentAngles tangentAngles(const glm::dvec3& n, const glm::dvec3& l, const glm::dvec3& v) {
+  return tangentAngles(n, l, tangentEye(n, v));
 }
 
 // Eq. 6: w_l = |sin a_ln| sqrt(sin^2 th_l + cos^2 th_l / cos^2 a_vn), with the reading's
@@ -96,8 +118,9 @@ inline double localShapeWeightViewAxis(const glm::dvec3& n, const glm::dvec3& l,
   return std::sqrt(std::max(0.0, s2 - a * a / t2 + a * a / (t2 * cvn * cvn)));
 }
 
-// The vector inside Eq. 16's w_detail for one light k, with NOTES.md's correction of the
-// printed formula (the second component carries cos th_l, by analogy with Eq. 6):
+// The vector inside Eq. 16's w_detail for one light k, with the printed formula corrected
+// (the second component carries cos th_l, by analogy with Eq. 6; docs/objectives.md,
+// "Detail-light weight"):
 // (sin a_ln sin th_l, sin a_ln cos th_l / cos a_vn), weighted by the light's intensity.
 // The caller sums these over the key and detail lights and divides the length by the
 // total intensity.

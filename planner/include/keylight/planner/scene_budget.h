@@ -32,9 +32,9 @@ int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camer
                              int max_resolution);
 
 // The simplified planner's basis light volumes are never finer than this (measured on the
-// chart, docs/speed-accuracy.md: with the accurate check on the scene's own light
-// volumes, a 64^3 basis is 0.93x the time of the footprint rule's 93-106 with no error
-// worse on the views; 32^3 moves the key on 7 of 16 views).
+// chart, docs/speed-accuracy.md, "Is each default on the front": with the accurate check
+// on the scene's own light volumes, the basis only ranks the candidates, which 64^3 does
+// as well as 96^3 or 128^3 in less time; 32^3 does not, its key worse on 7 of 16 views).
 inline constexpr int kMaxBasisLightVolume = 64;
 
 // The simplified planner's light-volume resolution (the 13 basis volumes), `keylight
@@ -50,7 +50,7 @@ int plannerLightVolumeResolution(const ClassifiedVolume& volume, const Camera& c
 // across costs the planner what a volume of that size does, while those no larger are
 // planned from themselves. Two voxels a pixel is what the 256-class volumes give the
 // default 128^2 view, where the planner's accuracy is measured (docs/speed-accuracy.md,
-// "Volume level"). max_voxels_per_axis > 0 overrides the rule.
+// "The planner's volume level"). max_voxels_per_axis > 0 overrides the rule.
 int plannerVolumeMaxVoxels(int view_size, int max_voxels_per_axis = 0);
 Volume plannerVolumeLevel(const Volume& volume, int view_size, int max_voxels_per_axis = 0);
 

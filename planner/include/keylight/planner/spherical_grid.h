@@ -1,6 +1,7 @@
 #pragma once
 // Regular longitude/latitude grids of light directions in the camera's eye frame, the
-// search spaces of the planner (paper sections 4.1-4.3 and 5.3; NOTES.md "Coordinates").
+// search spaces of the planner (paper sections 4.1-4.4 and 5.3; docs/objectives.md,
+// "Coordinates of a light direction").
 
 #include <keylight/camera_paths/camera.h>
 
@@ -20,9 +21,9 @@ namespace keylight {
 // The grid is regular on purpose, pole included: every node of the row lat = lat_min = 0
 // is the same direction (the headlight), so that row holds lon_count copies of one
 // direction. Geodesic grids under-sample the pole, where the optimum often is (paper
-// section 5.3, NOTES.md "Coordinates"); the repetition costs one row of evaluations. A
-// caller that evaluates the objective per node should expect (and may exploit) equal
-// values along that row.
+// section 5.3; docs/objectives.md, "Coordinates of a light direction"); the repetition
+// costs one row of evaluations. A caller that evaluates the objective per node should
+// expect (and may exploit) equal values along that row.
 struct SphericalGrid {
   double lon_min = 0.0, lon_max = 0.0;
   double lat_min = 0.0, lat_max = 0.0;
@@ -62,9 +63,9 @@ SphericalGrid makeGrid(double lon_min, double lon_max, double lat_min, double la
 
 // The planner's default grids. The key grid is the paper's (section 5.3, n = 7). The
 // accessory grid is one step coarser than the paper's n = 5: on the speed-accuracy chart
-// (docs/speed-accuracy.md, 16 views) n = 5 takes 1.5x the plan time of n = 4 for final
-// rigs no closer to the accurate reference (MAD per view better on 4, worse on 5, equal
-// on 7), so n = 4 is on the Pareto front and n = 5 off it.
+// (docs/speed-accuracy.md, "Is each default on the front") n = 5 finds the same keys at
+// about 1.4x the plan time, and its final rigs are not significantly closer to the
+// accurate reference, so n = 4 is the faster of two points on the Pareto front.
 inline constexpr int kDefaultKeyGridN = 7;
 inline constexpr int kDefaultAccessoryGridN = 4;
 

@@ -43,10 +43,10 @@ struct ViewContext {
   // Per pixel: visibility_acc in front of the surface sample (Eq. 8's visibility_acc(p)).
   std::vector<float> surface_transmittance;
   // Per sample: 1 if it belongs to a genuinely translucent layer in front of its pixel's
-  // opaque surface (NOTES.md reading 5): more than `translucent_margin_voxels` in front of
-  // it along the ray, and no opaque material (a voxel-thick slab of opacity >= 0.5)
-  // within that distance in 3D, which excludes the soft edge ramp of opaque surfaces
-  // that grazing rays cross at silhouettes.
+  // opaque surface (docs/objectives.md, reading 5 (translucent margin)): more than
+  // `translucent_margin_voxels` in front of it along the ray, and no opaque material (a
+  // voxel-thick slab of opacity >= 0.5) within that distance in 3D, which excludes the
+  // soft edge ramp of opaque surfaces that grazing rays cross at silhouettes.
   std::vector<std::uint8_t> translucent;
   // The pixels of Eq. 10 in pixel order, for either reading of the layer (index:
   // KeyObjectiveOptions::aerial_translucent_only): aerialLayers(*this, reading).
@@ -62,14 +62,15 @@ struct ViewContext {
 struct ViewContextSettings {
   int width = 128, height = 128;   // the planner's image (the paper's depth buffer is 128^2)
   double sample_step = 0.5;        // voxels
-  double translucent_margin_voxels = 1.5;  // NOTES.md reading 5
+  double translucent_margin_voxels = 1.5;  // docs/objectives.md, reading 5 (translucent margin)
 };
 
 ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera, const ViewContextSettings& settings);
 
-// The pixels of Eq. 10 with their light-independent parts. translucent_only (NOTES.md
-// reading 5): the layer is the translucent samples in front of the opaque surface;
-// otherwise every sample in front of the pixel's surface sample (the literal reading).
+// The pixels of Eq. 10 with their light-independent parts. translucent_only
+// (docs/objectives.md, reading 5 (translucent margin)): the layer is the translucent
+// samples in front of the opaque surface; otherwise every sample in front of the pixel's
+// surface sample (the literal reading).
 std::vector<AerialLayer> aerialLayers(const ViewContext& view, bool translucent_only);
 // The view's stored layers for a reading (ViewContext::aerial_layers), or, for a view that
 // makeViewContext did not make, aerialLayers computed into `scratch`.

@@ -2,8 +2,8 @@
 // Weighted statistics for the planner's correlation terms: C_shadow and C_aerial (paper
 // Eqs. 8-10), S_fill and S_detail (sections 4.2, 4.3) are weighted Pearson coefficients.
 //
-// Shared rules (NOTES.md "Key-light objective": every weighted Pearson must be defined
-// for degenerate input): x, y and w have equal sizes (else std::invalid_argument);
+// Shared rules (docs/objectives.md, "Degenerate correlations": every weighted Pearson is
+// defined for degenerate input): x, y and w have equal sizes (else std::invalid_argument);
 // weights are finite and >= 0 (else std::invalid_argument); a point with weight 0 is
 // ignored completely, its x and y included; the values of points with positive weight
 // must be finite (else std::invalid_argument). Empty input, or weights that sum to 0,
@@ -36,7 +36,8 @@ double effectiveSampleSize(std::span<const float> w);
 // Lower one-sided confidence bound of |r| from Fisher's z transform,
 // tanh(atanh(|r|) - z / sqrt(n_eff - 3)), clamped at 0; z = 1.645 is the 95 % one-sided
 // normal quantile. Guards C_shadow against correlations of a handful of shadow pairs
-// (NOTES.md "Measured", reading 4, with n_eff from effectiveSampleSize). 0 when
+// (docs/objectives.md, reading 4 (perceived shadow pairs), with n_eff from
+// effectiveSampleSize). 0 when
 // n_eff <= 3 (the z transform's standard error 1/sqrt(n - 3) is undefined) or r is NaN;
 // |r| > 1 counts as 1. Throws std::invalid_argument for a negative or NaN z.
 double fisherLowerBound(double r, double n_eff, double z = 1.645);

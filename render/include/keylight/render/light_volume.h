@@ -94,8 +94,8 @@ inline float sampleLightVolume(const LightVolumeView& v, const glm::vec3& g) {
 // Storage for a light volume's nodes: every node is written by the sweep, so the
 // allocation is not zero-filled, and large blocks are 2 MiB-aligned with transparent huge
 // pages requested (Linux), so that a fresh 8 MiB volume costs a handful of page faults
-// instead of 2048 (in a virtual machine each fault is a trap: at 128^3 that was most of a
-// render's light-volume time).
+// instead of 2048 (in a virtual machine each fault is a trap: at 128^3, with 4 KiB pages,
+// the faults are most of a render's light-volume time).
 // The allocation behind LightVolumeAllocator; free it with std::free.
 void* allocateLightVolumeBytes(std::size_t bytes);
 

@@ -11,7 +11,8 @@
 
 namespace keylight {
 
-// Section 3 / NOTES.md "Shading model": the key light gives global (Ill) and local
+// Section 3 (docs/rendering.md, "Shading and light roles"; docs/objectives.md, "Shading
+// model and light roles"): the key light gives global (Ill) and local
 // (ratio) effects, a fill light only global, a detail light only local.
 enum class LightRole { Key, Fill, Detail };
 
@@ -24,9 +25,9 @@ struct Light {
   LightRole role = LightRole::Key;
 };
 
-// Baseline rigs (docs/lighting.md cites each): "headlight", "lightkit" (vtkLightKit's
-// defaults), "four" (four consistent lights of equal intensity), "butterfly" (key high
-// above the view axis). Throws std::invalid_argument for an unknown name.
+// Baseline rigs (docs/rendering.md, "Baseline rigs (presets)", cites each): "headlight",
+// "lightkit" (vtkLightKit's defaults), "four" (four consistent lights of equal
+// intensity), "butterfly" (key high above the view axis). Throws std::invalid_argument for an unknown name.
 std::vector<Light> lightPreset(std::string_view name);
 std::vector<std::string> lightPresetNames();
 

@@ -1,6 +1,7 @@
 #pragma once
-// Per-sample shading of section 3 (NOTES.md "Shading model"): diffuse only, light roles,
-// plain inline functions over plain values so that a CUDA kernel can call them too.
+// Per-sample shading of section 3 (docs/rendering.md, "Shading and light roles"): diffuse
+// only, light roles, plain inline functions over plain values so that a CUDA kernel can
+// call them too.
 
 #include <algorithm>
 
@@ -22,8 +23,9 @@ struct AccessoryTerms {
   float detail_intensity = 0.0f;
 };
 
-// Ill_after and ratio_after of one key light k mixed with the accessories, as NOTES.md
-// gives them: Ill_after = (I_k Ill_k + sum I_f Ill_f) / (I_k + sum I_f) and
+// Ill_after and ratio_after of one key light k mixed with the accessories, as
+// docs/rendering.md, "Shading and light roles", gives them:
+// Ill_after = (I_k Ill_k + sum I_f Ill_f) / (I_k + sum I_f) and
 // ratio_after = (I_k ratio_k + sum I_d ratio_d) / (I_k + sum I_d).
 inline float illuminanceAfter(float key_intensity, float key_ill, const AccessoryTerms& acc) {
   const float den = key_intensity + acc.fill_intensity;

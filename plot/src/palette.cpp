@@ -1,12 +1,7 @@
-#include <keylight/planner/landscape_image.h>
-#include <keylight/render/image_io.h>
+#include <keylight/plot/palette.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
-#include <limits>
-#include <stdexcept>
-#include <string>
 
 namespace keylight {
 namespace {
@@ -60,107 +55,36 @@ constexpr std::uint8_t kViridis[256][3] = {
     {246, 230, 32}, {248, 230, 33}, {251, 231, 35}, {253, 231, 37},
 };
 
-using Rgb = std::array<std::uint8_t, 3>;
-constexpr Rgb kBlack{0, 0, 0};
-constexpr Rgb kWhite{255, 255, 255};
-constexpr Rgb kGrey{128, 128, 128};
-
-class Canvas {
- public:
-  Canvas(int width, int height)
-      : width_(width), height_(height), pixels_(static_cast<std::size_t>(width) * height * 3, 0) {}
-  void set(int x, int y, Rgb c) {
-    const std::size_t k = (static_cast<std::size_t>(y) * width_ + x) * 3;
-    pixels_[k] = c[0];
-    pixels_[k + 1] = c[1];
-    pixels_[k + 2] = c[2];
-  }
-  void fill(int x0, int y0, int w, int h, Rgb c) {
-    for (int y = y0; y < y0 + h; ++y)
-      for (int x = x0; x < x0 + w; ++x) set(x, y, c);
-  }
-  int width() const { return width_; }
-  int height() const { return height_; }
-  const std::vector<std::uint8_t>& pixels() const { return pixels_; }
-
- private:
-  int width_, height_;
-  std::vector<std::uint8_t> pixels_;
-};
+constexpr Colour kSeries[] = {{0.12, 0.47, 0.71}, {1.00, 0.50, 0.05}, {0.17, 0.63, 0.17}, {0.84, 0.15, 0.16},
+                              {0.58, 0.40, 0.74}, {0.55, 0.34, 0.29}, {0.89, 0.47, 0.76}, {0.50, 0.50, 0.50},
+                              {0.74, 0.74, 0.13}, {0.09, 0.75, 0.81}, {0.0, 0.0, 0.0},    {0.0, 0.45, 0.35},
+                              {0.60, 0.0, 0.30}};
 
 }  // namespace
 
-Rgb viridis8(double t) {
+Colour roleColour(LightRole role) {
+  switch (role) {
+    case LightRole::Key: return kKeyColour;
+    case LightRole::Fill: return kFillColour;
+    case LightRole::Detail: return kDetailColour;
+  }
+  return kKeyColour;
+}
+
+std::array<std::uint8_t, 3> viridis8(double t) {
   if (std::isnan(t)) t = 0.0;
   const int k = static_cast<int>(std::lround(std::clamp(t, 0.0, 1.0) * 255.0));
   return {kViridis[k][0], kViridis[k][1], kViridis[k][2]};
 }
 
-void writeLandscapePng(const std::filesystem::path& file, const SphericalGrid& grid,
-                       const std::vector<float>& slice, int optimum_index, int cell_pixels) {
-  if (grid.size() <= 0) throw std::invalid_argument("writeLandscapePng: empty grid");
-  if (slice.size() != static_cast<std::size_t>(grid.size()))
-    throw std::invalid_argument("writeLandscapePng: slice has " + std::to_string(slice.size()) +
-                                " values for " + std::to_string(grid.size()) + " nodes");
-  if (optimum_index < -1 || optimum_index >= grid.size())
-    throw std::invalid_argument("writeLandscapePng: optimum index " + std::to_string(optimum_index) +
-                                " outside the grid");
-  if (cell_pixels < 1 || cell_pixels > 64)
-    throw std::invalid_argument("writeLandscapePng: cell_pixels must be in [1, 64]");
+Colour viridis(double t) {
+  const auto v = viridis8(t);
+  return colour255(v[0], v[1], v[2]);
+}
 
-  const int c = cell_pixels;
-  Canvas canvas((grid.lon_count + 5) * c, (grid.lat_count + 2) * c);  // black: the border
-
-  float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
-  for (const float v : slice)
-    if (std::isfinite(v)) {
-      lo = std::min(lo, v);
-      hi = std::max(hi, v);
-    }
-  const double range = static_cast<double>(hi) - static_cast<double>(lo);
-  auto colour = [&](float v) -> Rgb {
-    if (std::isnan(v)) return kGrey;
-    if (!(range > 0.0) || !std::isfinite(range)) {
-      // Flat (or only infinite) slices: +-inf go to the ends, finite values to the middle.
-      if (std::isinf(v)) return viridis8(v > 0 ? 1.0 : 0.0);
-      return viridis8(0.5);
-    }
-    return viridis8((static_cast<double>(v) - lo) / range);
-  };
-
-  // Latitude index j is the row, so latitude 0 (the headlight pole) is the top row.
-  const int map_x = c, map_y = c, map_w = grid.lon_count * c, map_h = grid.lat_count * c;
-  for (int j = 0; j < grid.lat_count; ++j)
-    for (int i = 0; i < grid.lon_count; ++i)
-      canvas.fill(map_x + i * c, map_y + j * c, c, c, colour(slice[static_cast<std::size_t>(grid.index(i, j))]));
-
-  // Colour bar: maximum at the top, like the map's brightest cells.
-  const int bar_x = (grid.lon_count + 2) * c, bar_w = 2 * c;
-  for (int k = 0; k < map_h; ++k) {
-    const double t = map_h > 1 ? 1.0 - static_cast<double>(k) / (map_h - 1) : 1.0;
-    canvas.fill(bar_x, map_y + k, bar_w, 1, viridis8(t));
-  }
-
-  if (optimum_index >= 0) {
-    const int cx = map_x + grid.lonIndex(optimum_index) * c + c / 2;
-    const int cy = map_y + grid.latIndex(optimum_index) * c + c / 2;
-    const int arm = std::max(3, 2 * c), half = c / 4;  // white arm length, half thickness
-    auto in_cross = [&](int dx, int dy, int grow) {
-      return (std::abs(dx) <= arm + grow && std::abs(dy) <= half + grow) ||
-             (std::abs(dy) <= arm + grow && std::abs(dx) <= half + grow);
-    };
-    // Clipped to the map: the cross marks a cell, and drawing into the border or the bar
-    // would make them read as data.
-    for (int y = std::max(map_y, cy - arm - 1); y <= std::min(map_y + map_h - 1, cy + arm + 1); ++y)
-      for (int x = std::max(map_x, cx - arm - 1); x <= std::min(map_x + map_w - 1, cx + arm + 1); ++x) {
-        if (in_cross(x - cx, y - cy, 0))
-          canvas.set(x, y, kWhite);
-        else if (in_cross(x - cx, y - cy, 1))
-          canvas.set(x, y, kBlack);  // outline: visible on the bright end of viridis too
-      }
-  }
-
-  writeImage8(file, canvas.width(), canvas.height(), 3, canvas.pixels());
+Colour seriesColour(int index) {
+  constexpr int count = sizeof(kSeries) / sizeof(kSeries[0]);
+  return kSeries[((index % count) + count) % count];
 }
 
 }  // namespace keylight

@@ -1,6 +1,6 @@
 // Landscape pictures of objective slices (viridis map, optimum cross, colour bar).
 
-#include <keylight/planner/landscape_image.h>
+#include <keylight/plot/landscape_image.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/render/image_io.h>
 

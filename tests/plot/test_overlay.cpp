@@ -1,7 +1,7 @@
 // The render overlay: where the light-direction gizmo paints, in which colours, and that
 // it leaves the rest of the image alone.
 
-#include <keylight/render/overlay.h>
+#include <keylight/plot/overlay.h>
 
 #include <gtest/gtest.h>
 

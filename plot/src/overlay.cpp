@@ -1,4 +1,5 @@
-#include <keylight/render/overlay.h>
+#include <keylight/plot/canvas.h>
+#include <keylight/plot/overlay.h>
 
 #include <cairo.h>
 
@@ -20,29 +21,9 @@ constexpr double kDeg = kPi / 180.0;
 // as a disc at the centre, as the paper draws lights pointing along the view direction.
 constexpr double kAxisTolerance = 3.0 * kDeg;
 
-struct Rgb {
-  double r, g, b;
-};
-constexpr Rgb rgb255(int r, int g, int b) { return {r / 255.0, g / 255.0, b / 255.0}; }
-
-// The paper's Fig. 1 colours.
-constexpr Rgb kKeyColour = rgb255(220, 40, 40);
-constexpr Rgb kFillColour = rgb255(40, 200, 60);
-constexpr Rgb kDetailColour = rgb255(110, 190, 255);
-constexpr Rgb kOutline = rgb255(15, 15, 20);             // dark outline under every mark and label
-constexpr Rgb kKeyGrid = rgb255(0, 0, 0);                // Fig. 1a: the key grid in black ...
-constexpr Rgb kAccessoryGrid = rgb255(30, 80, 235);      // ... the accessory grid in blue
-
-Rgb roleColour(LightRole role) {
-  switch (role) {
-    case LightRole::Key: return kKeyColour;
-    case LightRole::Fill: return kFillColour;
-    case LightRole::Detail: return kDetailColour;
-  }
-  return kKeyColour;
-}
-
-void setColour(cairo_t* cr, const Rgb& c, double alpha = 1.0) { cairo_set_source_rgba(cr, c.r, c.g, c.b, alpha); }
+using Rgb = Colour;
+constexpr Rgb kKeyGrid = colour255(0, 0, 0);            // Fig. 1a: the key grid in black ...
+constexpr Rgb kAccessoryGrid = colour255(30, 80, 235);  // ... the accessory grid in blue
 
 std::string intensityText(double intensity) {
   char buf[32];
@@ -296,7 +277,7 @@ void drawLightOverlay(std::vector<std::uint8_t>& rgb, int width, int height, con
     g.radius = layout.radius;
     g.unit = layout.radius / 76.8;
     const double dot_max = std::max(2.5, 0.09 * g.radius);
-    cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
+    cairo_select_font_face(cr, kFontFamily, CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_BOLD);
     cairo_set_font_size(cr, fontSize(g.radius));
 
     // The view hemisphere: a translucent light disc so that the grids and the dark

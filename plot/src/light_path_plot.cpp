@@ -1,6 +1,7 @@
-#include <keylight/planner/light_path_plot.h>
+#include <keylight/plot/canvas.h>
+#include <keylight/plot/light_path_plot.h>
 
-#include <keylight/planner/landscape_image.h>
+#include <keylight/plot/landscape_image.h>
 #include <keylight/render/atomic_file.h>
 
 #include <cairo-svg.h>
@@ -104,13 +105,13 @@ LightPathPlotLayout lightPathPlotLayout(const LightPathPlotOptions& options, int
   const double top = l.title.h;
   const double split = top + 0.47 * (H - top);
   const double col = std::round(0.6 * W);
-  l.panel1 = {m, top, col - 1.5 * m, split - top - 0.5 * m};
-  l.panel3 = {col, top, W - col - m, split - top - 0.5 * m};
-  l.panel2 = {m, split + 0.5 * m, W - 2.0 * m, H - split - 1.5 * m};
+  l.key_per_frame = {m, top, col - 1.5 * m, split - top - 0.5 * m};
+  l.sphere_path = {col, top, W - col - m, split - top - 0.5 * m};
+  l.sampled_slices = {m, split + 0.5 * m, W - 2.0 * m, H - split - 1.5 * m};
 
   // Panel 1: three stacked plots sharing the frame axis (heights 1 : 1 : 0.75).
   {
-    const PlotRect& p = l.panel1;
+    const PlotRect& p = l.key_per_frame;
     const double x0 = p.x + 70.0 * u, x1 = p.x + p.w - 16.0 * u;
     const double y0 = p.y + 60.0 * u, y1 = p.y + p.h - 42.0 * u;
     const double gap = 10.0 * u;
@@ -121,7 +122,7 @@ LightPathPlotLayout lightPathPlotLayout(const LightPathPlotOptions& options, int
   }
   // Panel 3: the disc, with two lines of notes below it.
   {
-    const PlotRect& p = l.panel3;
+    const PlotRect& p = l.sphere_path;
     const double y0 = p.y + 62.0 * u, y1 = p.y + p.h - 44.0 * u;
     l.sphere_radius = std::max(10.0, 0.5 * std::min(p.w - 60.0 * u, y1 - y0));
     l.sphere_cx = p.x + 0.5 * p.w;
@@ -130,7 +131,7 @@ LightPathPlotLayout lightPathPlotLayout(const LightPathPlotOptions& options, int
   // Panel 2: a grid of slice plots (up to 3 per row for 6 or fewer), the colour bar at
   // the right. Plot rectangles are whole pixels so that the heat maps are crisp.
   {
-    const PlotRect& p = l.panel2;
+    const PlotRect& p = l.sampled_slices;
     const int n = std::max(1, slice_count);
     const int cols = n <= 3 ? n : (n + 1) / 2;
     const int rows = (n + cols - 1) / cols;
@@ -277,20 +278,13 @@ namespace {
 // ---------------------------------------------------------------------------------------
 // Drawing.
 
-struct Rgb {
-  double r, g, b;
-};
-constexpr Rgb rgb255(int r, int g, int b) { return {r / 255.0, g / 255.0, b / 255.0}; }
-constexpr Rgb kInk = rgb255(25, 25, 30);
-constexpr Rgb kMuted = rgb255(95, 95, 105);
-constexpr Rgb kFrameLine = rgb255(175, 175, 185);
-constexpr Rgb kGridLine = rgb255(228, 228, 234);
-constexpr Rgb kKey = rgb255(215, 25, 28);        // planned key light: red everywhere
-constexpr Rgb kNode = rgb255(245, 165, 150);     // the DP's grid node: light
-constexpr Rgb kCamera = rgb255(85, 85, 95);
-constexpr Rgb kNan = rgb255(128, 128, 128);
-constexpr Rgb kWhite = rgb255(255, 255, 255);
-constexpr Rgb kDiscFill = rgb255(246, 247, 251);
+using Rgb = Colour;
+constexpr Rgb kNode = colour255(245, 165, 150);     // the DP's grid node: light
+constexpr Rgb kCamera = colour255(85, 85, 95);
+constexpr Rgb kNan = kMissing;
+constexpr Rgb kWhite = kPaper;
+constexpr Rgb kDiscFill = colour255(246, 247, 251);
+constexpr Rgb kKey = kKeyColour;  // the planned key light: the key's colour everywhere
 
 const char* const kDegSign = "\xc2\xb0";
 const char* const kDot = " \xc2\xb7 ";
@@ -306,18 +300,11 @@ struct Ctx {
   double u;  // 1 at the default 1500 x 1100
 };
 
-void colour(const Ctx& c, const Rgb& k, double alpha = 1.0) { cairo_set_source_rgba(c.cr, k.r, k.g, k.b, alpha); }
+void colour(const Ctx& c, const Rgb& k, double alpha = 1.0) { setColour(c.cr, k, alpha); }
 
-void font(const Ctx& c, double size, bool bold) {
-  cairo_select_font_face(c.cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
-  cairo_set_font_size(c.cr, size * c.u);
-}
+void font(const Ctx& c, double size, bool bold) { selectFont(c.cr, size * c.u, bold); }
 
-double textWidth(const Ctx& c, const std::string& s) {
-  cairo_text_extents_t e;
-  cairo_text_extents(c.cr, s.c_str(), &e);
-  return e.x_advance;
-}
+double textWidth(const Ctx& c, const std::string& s) { return textAdvance(c.cr, s); }
 
 // Text anchored at (x, y): ax 0 / 0.5 / 1 = left / centre / right end, ay 0 / 0.5 / 1 =
 // top / middle / bottom of the font box; rotated by angle (radians, counter-clockwise on
@@ -428,7 +415,7 @@ void legend(const Ctx& c, double x, double y, double x_max, const std::vector<Le
       case Swatch::RedDisc: dot(c, cx + 0.5 * sw, cy, 4.5, kKey); break;
       case Swatch::WhiteRing:
         cairo_rectangle(c.cr, cx, cy - 8.0 * c.u, sw, 16.0 * c.u);
-        colour(c, rgb255(59, 82, 139));  // a mid viridis colour behind the ring
+        colour(c, colour255(59, 82, 139));  // a mid viridis colour behind the ring
         cairo_fill(c.cr);
         ring(c, cx + 0.5 * sw, cy, 5.0);
         break;
@@ -555,9 +542,71 @@ AxisRange angleRange(double lo, double hi, const std::vector<double>& data, int 
 // ---------------------------------------------------------------------------------------
 // Panel 1: longitude, latitude and speed per frame (eye frame).
 
-void drawPanel1(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path) {
-  panelFrame(c, L.panel1, "1", "Key light per frame (eye frame of each frame's camera)");
-  legend(c, L.panel1.x + 12.0 * c.u, L.panel1.y + 40.0 * c.u, L.panel1.x + L.panel1.w - 10.0 * c.u,
+// Panel 1's lower plot: the key light's angular speed (in the frame the bound applies
+// to), the camera's (world frame) and the bound, against the frame number.
+void drawSpeedPlot(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path, double f0, double f1,
+                   const std::vector<double>& xt) {
+  const auto& F = path.frames;
+  const bool eye = path.bound_frame == "eye";
+  const std::vector<KeyStep> steps = keyLightSteps(path, eye);
+  std::vector<glm::dvec2> key_speed, cam_speed;
+  double top = path.max_speed_deg_s > 0.0 ? path.max_speed_deg_s : 0.0;
+  for (const KeyStep& s : steps) {
+    key_speed.push_back({s.frame_mid, s.speed_deg_s});
+    if (std::isfinite(s.speed_deg_s)) top = std::max(top, s.speed_deg_s);
+  }
+  if (!eye)
+    for (std::size_t i = 1; i < F.size(); ++i) {
+      const double dt = path.fps > 0.0 ? (F[i].frame - F[i - 1].frame) / path.fps : F[i].time_s - F[i - 1].time_s;
+      const double v = dt > 0.0 ? angleDeg(cameraDirection(F[i - 1].camera), cameraDirection(F[i].camera)) / dt
+                                : std::numeric_limits<double>::quiet_NaN();
+      cam_speed.push_back({0.5 * (F[i].frame + F[i - 1].frame), v});
+      if (std::isfinite(v)) top = std::max(top, v);
+    }
+  if (!(top > 0.0)) top = 1.0;
+  std::vector<double> st = niceTicks(0.0, top * 1.1, 3);
+  const double st_step = st.size() >= 2 ? st[1] - st[0] : top;
+  const double hi = std::max(top * 1.1, st.empty() ? top : st.back() + 0.0 * st_step);
+  const Axes sp_a{L.speed_plot, f0, f1, 0.0, hi};
+  drawAxes(c, sp_a, xt, st, true);
+  cairo_save(c.cr);
+  clipTo(c, sp_a.r);
+  cairo_set_line_join(c.cr, CAIRO_LINE_JOIN_ROUND);
+  if (!cam_speed.empty()) {
+    cairo_new_path(c.cr);
+    polyline(c, sp_a, cam_speed);
+    colour(c, kCamera);
+    cairo_set_line_width(c.cr, 1.3 * c.u);
+    cairo_stroke(c.cr);
+  }
+  if (path.max_speed_deg_s > 0.0) {
+    cairo_save(c.cr);
+    dash(c, 6.0, 4.0);
+    cairo_move_to(c.cr, sp_a.r.x, sp_a.py(path.max_speed_deg_s));
+    cairo_line_to(c.cr, sp_a.r.x + sp_a.r.w, sp_a.py(path.max_speed_deg_s));
+    colour(c, kInk);
+    cairo_set_line_width(c.cr, 1.4 * c.u);
+    cairo_stroke(c.cr);
+    cairo_restore(c.cr);
+  }
+  cairo_new_path(c.cr);
+  polyline(c, sp_a, key_speed);
+  colour(c, kKey);
+  cairo_set_line_width(c.cr, 2.2 * c.u);
+  cairo_stroke(c.cr);
+  cairo_restore(c.cr);
+  text(c, L.speed_plot.x - 52.0 * c.u, L.speed_plot.y + 0.5 * L.speed_plot.h, std::string("speed ") + kDegSign + "/s",
+       12.0, 0.5, 0.5, kInk, false, -0.5 * kPi);
+  text(c, L.speed_plot.x + L.speed_plot.w, L.speed_plot.y + L.speed_plot.h + 22.0 * c.u,
+       eye ? "speed: key light in the eye frame (the bound's frame)" : "speed: angle per second in the world frame", 11.0,
+       1.0, 0.0, kMuted);
+  text(c, L.speed_plot.x + 0.5 * L.speed_plot.w, L.speed_plot.y + L.speed_plot.h + 22.0 * c.u, "frame", 12.0, 0.5, 0.0,
+       kInk);
+}
+
+void drawKeyPerFramePanel(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path) {
+  panelFrame(c, L.key_per_frame, "1", "Key light per frame (eye frame of each frame's camera)");
+  legend(c, L.key_per_frame.x + 12.0 * c.u, L.key_per_frame.y + 40.0 * c.u, L.key_per_frame.x + L.key_per_frame.w - 10.0 * c.u,
          {{Swatch::Line, kKey, "planned path (smoothed)"},
           {Swatch::WhiteDot, kWhite, "per-frame optimum (no bound)"},
           {Swatch::ThinLine, kNode, "DP grid node"},
@@ -565,7 +614,7 @@ void drawPanel1(const Ctx& c, const LightPathPlotLayout& L, const LightPath& pat
           {Swatch::Dashed, kInk, "speed bound"}});
   const auto& F = path.frames;
   if (F.empty()) {
-    text(c, L.panel1.x + 0.5 * L.panel1.w, L.panel1.y + 0.5 * L.panel1.h, "no frames", 14.0, 0.5, 0.5, kMuted);
+    text(c, L.key_per_frame.x + 0.5 * L.key_per_frame.w, L.key_per_frame.y + 0.5 * L.key_per_frame.h, "no frames", 14.0, 0.5, 0.5, kMuted);
     return;
   }
   double f0 = F.front().frame, f1 = F.front().frame;
@@ -638,62 +687,7 @@ void drawPanel1(const Ctx& c, const LightPathPlotLayout& L, const LightPath& pat
   series(lat_a, [](LonLat d) { return d.lat * kDegPerRad; }, true);
   text(c, L.lat_plot.x - 52.0 * c.u, L.lat_plot.y + 0.5 * L.lat_plot.h, "latitude", 12.0, 0.5, 0.5, kInk, false, -0.5 * kPi);
 
-  // Speed: the key light's in the frame the bound applies to, and the camera's (world).
-  const bool eye = path.bound_frame == "eye";
-  const std::vector<KeyStep> steps = keyLightSteps(path, eye);
-  std::vector<glm::dvec2> key_speed, cam_speed;
-  double top = path.max_speed_deg_s > 0.0 ? path.max_speed_deg_s : 0.0;
-  for (const KeyStep& s : steps) {
-    key_speed.push_back({s.frame_mid, s.speed_deg_s});
-    if (std::isfinite(s.speed_deg_s)) top = std::max(top, s.speed_deg_s);
-  }
-  if (!eye)
-    for (std::size_t i = 1; i < F.size(); ++i) {
-      const double dt = path.fps > 0.0 ? (F[i].frame - F[i - 1].frame) / path.fps : F[i].time_s - F[i - 1].time_s;
-      const double v = dt > 0.0 ? angleDeg(cameraDirection(F[i - 1].camera), cameraDirection(F[i].camera)) / dt
-                                : std::numeric_limits<double>::quiet_NaN();
-      cam_speed.push_back({0.5 * (F[i].frame + F[i - 1].frame), v});
-      if (std::isfinite(v)) top = std::max(top, v);
-    }
-  if (!(top > 0.0)) top = 1.0;
-  std::vector<double> st = niceTicks(0.0, top * 1.1, 3);
-  const double st_step = st.size() >= 2 ? st[1] - st[0] : top;
-  const double hi = std::max(top * 1.1, st.empty() ? top : st.back() + 0.0 * st_step);
-  const Axes sp_a{L.speed_plot, f0, f1, 0.0, hi};
-  drawAxes(c, sp_a, xt, st, true);
-  cairo_save(c.cr);
-  clipTo(c, sp_a.r);
-  cairo_set_line_join(c.cr, CAIRO_LINE_JOIN_ROUND);
-  if (!cam_speed.empty()) {
-    cairo_new_path(c.cr);
-    polyline(c, sp_a, cam_speed);
-    colour(c, kCamera);
-    cairo_set_line_width(c.cr, 1.3 * c.u);
-    cairo_stroke(c.cr);
-  }
-  if (path.max_speed_deg_s > 0.0) {
-    cairo_save(c.cr);
-    dash(c, 6.0, 4.0);
-    cairo_move_to(c.cr, sp_a.r.x, sp_a.py(path.max_speed_deg_s));
-    cairo_line_to(c.cr, sp_a.r.x + sp_a.r.w, sp_a.py(path.max_speed_deg_s));
-    colour(c, kInk);
-    cairo_set_line_width(c.cr, 1.4 * c.u);
-    cairo_stroke(c.cr);
-    cairo_restore(c.cr);
-  }
-  cairo_new_path(c.cr);
-  polyline(c, sp_a, key_speed);
-  colour(c, kKey);
-  cairo_set_line_width(c.cr, 2.2 * c.u);
-  cairo_stroke(c.cr);
-  cairo_restore(c.cr);
-  text(c, L.speed_plot.x - 52.0 * c.u, L.speed_plot.y + 0.5 * L.speed_plot.h, std::string("speed ") + kDegSign + "/s",
-       12.0, 0.5, 0.5, kInk, false, -0.5 * kPi);
-  text(c, L.speed_plot.x + L.speed_plot.w, L.speed_plot.y + L.speed_plot.h + 22.0 * c.u,
-       eye ? "speed: key light in the eye frame (the bound's frame)" : "speed: angle per second in the world frame", 11.0,
-       1.0, 0.0, kMuted);
-  text(c, L.speed_plot.x + 0.5 * L.speed_plot.w, L.speed_plot.y + L.speed_plot.h + 22.0 * c.u, "frame", 12.0, 0.5, 0.0,
-       kInk);
+  drawSpeedPlot(c, L, path, f0, f1, xt);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -728,15 +722,10 @@ void paintPixels(const Ctx& c, const PlotRect& r, const std::function<Rgb(int, i
   cairo_surface_destroy(img);
 }
 
-Rgb viridisRgb(double t) {
-  const auto v = viridis8(t);
-  return rgb255(v[0], v[1], v[2]);
-}
-
-void drawPanel2(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path, const SearchVolume* volume,
+void drawSampledSlicesPanel(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path, const SearchVolume* volume,
                 const std::vector<std::size_t>& sampled) {
-  panelFrame(c, L.panel2, "2", "Objective slices C_key(longitude, latitude) of sampled frames (eye frame)");
-  legend(c, L.panel2.x + 12.0 * c.u, L.panel2.y + 40.0 * c.u, L.panel2.x + L.panel2.w - 10.0 * c.u,
+  panelFrame(c, L.sampled_slices, "2", "Objective slices C_key(longitude, latitude) of sampled frames (eye frame)");
+  legend(c, L.sampled_slices.x + 12.0 * c.u, L.sampled_slices.y + 40.0 * c.u, L.sampled_slices.x + L.sampled_slices.w - 10.0 * c.u,
          {{Swatch::RedDisc, kKey, "planned key light"},
           {Swatch::WhiteRing, kWhite, "per-frame optimum"},
           {Swatch::GreySquare, kNan, "forbidden node (NaN)"}});
@@ -749,8 +738,8 @@ void drawPanel2(const Ctx& c, const LightPathPlotLayout& L, const LightPath& pat
     else
       why = "search volume not available for these frames: it holds frames " + std::to_string(volume->first_frame) +
             "-" + std::to_string(volume->first_frame + volume->frame_count - 1);
-    text(c, L.panel2.x + 0.5 * L.panel2.w, L.panel2.y + 0.5 * L.panel2.h, why, 15.0, 0.5, 0.5, kMuted, false, 0.0,
-         L.panel2.w - 40.0 * c.u);
+    text(c, L.sampled_slices.x + 0.5 * L.sampled_slices.w, L.sampled_slices.y + 0.5 * L.sampled_slices.h, why, 15.0, 0.5, 0.5, kMuted, false, 0.0,
+         L.sampled_slices.w - 40.0 * c.u);
     return;
   }
   const SphericalGrid& g = volume->grid;
@@ -788,7 +777,7 @@ void drawPanel2(const Ctx& c, const LightPathPlotLayout& L, const LightPath& pat
       const int j = std::clamp(static_cast<int>(std::floor((lat - ax.lat0) / sdeg)), 0, g.lat_count - 1);
       const float v = s[j * g.lon_count + i];
       if (std::isnan(v)) return kNan;
-      return viridisRgb((v - lo) / (hi - lo));
+      return viridis((v - lo) / (hi - lo));
     });
     const Axes a{r, ax.lon0, ax.lon1, ax.lat0, ax.lat1};
     cairo_save(c.cr);
@@ -827,14 +816,14 @@ void drawPanel2(const Ctx& c, const LightPathPlotLayout& L, const LightPath& pat
   for (const PlotRect& r : L.slice_plots)
     if (row_y.empty() || std::abs(row_y.back() - (r.y + 0.5 * r.h)) > 1.0) row_y.push_back(r.y + 0.5 * r.h);
   for (double y : row_y)
-    text(c, L.panel2.x + 12.0 * c.u, y, "latitude", 12.0, 0.5, 0.5, kInk, false, -0.5 * kPi);
-  text(c, L.panel2.x + 0.5 * (L.colour_bar.x - L.panel2.x), L.panel2.y + L.panel2.h - 6.0 * c.u,
+    text(c, L.sampled_slices.x + 12.0 * c.u, y, "latitude", 12.0, 0.5, 0.5, kInk, false, -0.5 * kPi);
+  text(c, L.sampled_slices.x + 0.5 * (L.colour_bar.x - L.sampled_slices.x), L.sampled_slices.y + L.sampled_slices.h - 6.0 * c.u,
        "longitude (0" + std::string(kDegSign) + " = light from the image right, 90" + kDegSign + " = from above)", 12.0,
        0.5, 1.0, kInk);
 
   // Colour bar.
   const PlotRect& cb = L.colour_bar;
-  paintPixels(c, cb, [&](int, int y) { return viridisRgb(1.0 - (y + 0.5) / cb.h); });
+  paintPixels(c, cb, [&](int, int y) { return viridis(1.0 - (y + 0.5) / cb.h); });
   cairo_save(c.cr);
   rect(c, cb);
   colour(c, kMuted);
@@ -937,9 +926,36 @@ std::vector<glm::dvec3> arc(const glm::dvec3& a, const glm::dvec3& b, int n) {
   return pts;
 }
 
-void drawPanel3(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path, const SphereView& view) {
-  panelFrame(c, L.panel3, "3", "Path on the sphere (world frame, orthographic)");
-  legend(c, L.panel3.x + 12.0 * c.u, L.panel3.y + 40.0 * c.u, L.panel3.x + L.panel3.w - 10.0 * c.u,
+// Panel 3's notes: the view, and how far the key light sits from the camera.
+void drawSpherePathNotes(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path, const SphereView& view,
+                         const std::vector<glm::dvec3>& cams, const glm::dvec3& pole, int tick_step) {
+  const auto& F = path.frames;
+  double a_min = std::numeric_limits<double>::infinity(), a_max = -a_min, a_sum = 0.0;
+  int a_n = 0;
+  for (std::size_t i = 0; i < F.size(); ++i)
+    if (finite3(F[i].key_world)) {
+      const double a = angleDeg(cams[i], F[i].key_world);
+      a_min = std::min(a_min, a);
+      a_max = std::max(a_max, a);
+      a_sum += a;
+      ++a_n;
+    }
+  const glm::dvec3& t = view.toward_viewer;
+  const std::string l1 = fmt("viewed from (%.2f, %.2f, %.2f)%s; graticule 30", t.x, t.y, t.z,
+                             view.automatic ? " (automatic)" : "") +
+                         std::string(kDegSign) + fmt(" about the scene up (%.2f, %.2f, %.2f)", pole.x, pole.y, pole.z);
+  const std::string l2 =
+      a_n > 0 ? fmt("key light to camera: mean %.1f", a_sum / a_n) + kDegSign + fmt(", %.1f", a_min) + kDegSign +
+                    fmt(" to %.1f", a_max) + kDegSign + fmt("; frame labels every %d frames", tick_step)
+              : std::string("no finite key-light vectors");
+  const double bottom = L.sphere_path.y + L.sphere_path.h;
+  text(c, L.sphere_path.x + 0.5 * L.sphere_path.w, bottom - 26.0 * c.u, l1, 11.0, 0.5, 1.0, kMuted, false, 0.0, L.sphere_path.w - 20.0 * c.u);
+  text(c, L.sphere_path.x + 0.5 * L.sphere_path.w, bottom - 8.0 * c.u, l2, 11.0, 0.5, 1.0, kMuted, false, 0.0, L.sphere_path.w - 20.0 * c.u);
+}
+
+void drawSpherePathPanel(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path, const SphereView& view) {
+  panelFrame(c, L.sphere_path, "3", "Path on the sphere (world frame, orthographic)");
+  legend(c, L.sphere_path.x + 12.0 * c.u, L.sphere_path.y + 40.0 * c.u, L.sphere_path.x + L.sphere_path.w - 10.0 * c.u,
          {{Swatch::Line, kKey, "planned key light"},
           {Swatch::WhiteDot, kWhite, "optimum"},
           {Swatch::ThinLine, kCamera, "camera direction"},
@@ -962,8 +978,8 @@ void drawPanel3(const Ctx& c, const LightPathPlotLayout& L, const LightPath& pat
   if (glm::length(e1) < 0.3) e1 = glm::cross(pole, glm::dvec3(1.0, 0.0, 0.0));
   e1 = glm::normalize(e1);
   const glm::dvec3 e2 = glm::cross(pole, e1);
-  const CurveStyle grat{rgb255(196, 198, 210), 0.8, 0.9, 0.5};
-  const CurveStyle equator{rgb255(160, 162, 180), 1.1, 0.9, 0.5};
+  const CurveStyle grat{colour255(196, 198, 210), 0.8, 0.9, 0.5};
+  const CurveStyle equator{colour255(160, 162, 180), 1.1, 0.9, 0.5};
   for (int lat = -60; lat <= 60; lat += 30) {
     std::vector<glm::dvec3> pts;
     const double la = lat * kRadPerDeg;
@@ -1033,31 +1049,10 @@ void drawPanel3(const Ctx& c, const LightPathPlotLayout& L, const LightPath& pat
     out = len > 1e-6 ? out / len : glm::dvec2(0.7071, -0.7071);
     const double dist = 12.0 * c.u;
     haloText(c, q.x + out.x * dist, q.y + out.y * dist, (i == 0 ? "frame " : "") + std::to_string(F[i].frame), 10.5,
-             0.5 - 0.5 * out.x, 0.5 - 0.5 * out.y, rgb255(150, 15, 20), alpha);
+             0.5 - 0.5 * out.x, 0.5 - 0.5 * out.y, colour255(150, 15, 20), alpha);
   }
 
-  // Notes: the view, and how far the key light sits from the camera.
-  double a_min = std::numeric_limits<double>::infinity(), a_max = -a_min, a_sum = 0.0;
-  int a_n = 0;
-  for (std::size_t i = 0; i < F.size(); ++i)
-    if (finite3(F[i].key_world)) {
-      const double a = angleDeg(cams[i], F[i].key_world);
-      a_min = std::min(a_min, a);
-      a_max = std::max(a_max, a);
-      a_sum += a;
-      ++a_n;
-    }
-  const glm::dvec3& t = view.toward_viewer;
-  const std::string l1 = fmt("viewed from (%.2f, %.2f, %.2f)%s; graticule 30", t.x, t.y, t.z,
-                             view.automatic ? " (automatic)" : "") +
-                         std::string(kDegSign) + fmt(" about the scene up (%.2f, %.2f, %.2f)", pole.x, pole.y, pole.z);
-  const std::string l2 =
-      a_n > 0 ? fmt("key light to camera: mean %.1f", a_sum / a_n) + kDegSign + fmt(", %.1f", a_min) + kDegSign +
-                    fmt(" to %.1f", a_max) + kDegSign + fmt("; frame labels every %d frames", tick_step)
-              : std::string("no finite key-light vectors");
-  const double bottom = L.panel3.y + L.panel3.h;
-  text(c, L.panel3.x + 0.5 * L.panel3.w, bottom - 26.0 * c.u, l1, 11.0, 0.5, 1.0, kMuted, false, 0.0, L.panel3.w - 20.0 * c.u);
-  text(c, L.panel3.x + 0.5 * L.panel3.w, bottom - 8.0 * c.u, l2, 11.0, 0.5, 1.0, kMuted, false, 0.0, L.panel3.w - 20.0 * c.u);
+  drawSpherePathNotes(c, L, path, view, cams, pole, tick_step);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1125,9 +1120,9 @@ void drawFigure(cairo_t* cr, const LightPath& path, const SearchVolume* volume, 
   cairo_paint(cr);
   cairo_restore(cr);
   drawTitle(c, L, path, options.title);
-  drawPanel1(c, L, path);
-  drawPanel2(c, L, path, volume, sampled);
-  drawPanel3(c, L, path, view);
+  drawKeyPerFramePanel(c, L, path);
+  drawSampledSlicesPanel(c, L, path, volume, sampled);
+  drawSpherePathPanel(c, L, path, view);
 }
 
 void check(cairo_status_t status, const std::filesystem::path& file, const char* what) {

@@ -1,10 +1,11 @@
 #pragma once
 // Picture of an objective slice over a light-direction grid ("landscape"), to check by
-// eye that a term varies with the light direction and where its optimum lies (NOTES.md
-// "Key-light objective": every reading "must vary with light direction on a real data
-// set; show its landscape").
+// eye that a term varies with the light direction and where its optimum lies: a reading
+// of a term is of use only if it varies with the light on real data (docs/objectives.md,
+// "Measured landscapes").
 
 #include <keylight/planner/spherical_grid.h>
+#include <keylight/plot/palette.h>  // viridis8
 
 #include <array>
 #include <cstdint>
@@ -12,10 +13,6 @@
 #include <vector>
 
 namespace keylight {
-
-// 8-bit sRGB viridis colour (matplotlib's 256-entry table) of t in [0, 1]; t is clamped,
-// NaN gives the t = 0 colour.
-std::array<std::uint8_t, 3> viridis8(double t);
 
 // Layout, in units of c = cell_pixels, on a black canvas of (lon_count + 5) c by
 // (lat_count + 2) c pixels:

@@ -52,7 +52,7 @@ struct PlotRect {
 
 struct LightPathPlotLayout {
   PlotRect title;                            // title and subtitle band
-  PlotRect panel1, panel2, panel3;           // eye-frame plots, objective slices, sphere
+  PlotRect key_per_frame, sampled_slices, sphere_path;           // eye-frame plots, objective slices, sphere
   PlotRect lon_plot, lat_plot, speed_plot;   // panel 1's plotting areas
   std::vector<PlotRect> slice_plots;         // panel 2, one per sampled frame (whole pixels)
   PlotRect colour_bar;                       // panel 2
