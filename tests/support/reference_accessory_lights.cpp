@@ -1,5 +1,5 @@
 // The reference of the accessory-light searches (reference_planner.h): the library's
-// problems (planAccessoryLights*With, planner/src/accessory_stages.h) searched the
+// problems (planAccessoryLights*With, planner/src/accessories/accessory_stages.h) searched the
 // straightforward way, every candidate direction and intensity on its own. Built as
 // accessory_lights.cpp is, -fno-math-errno -ffp-contract=off (tests/CMakeLists.txt), so
 // that the formulas of planner/src/kernels/ round here as they do in the library.
@@ -9,7 +9,7 @@
 #include <keylight/planner/perception.h>
 #include <keylight/planner/weighted_stats.h>
 
-#include "accessory_stages.h"
+#include "accessories/accessory_stages.h"
 #include "kernels/accessory_terms.h"
 
 #include <vector>
