@@ -71,7 +71,7 @@ PreparedRig prepareRig(const ClassifiedVolume& volume, const EyeFrame& frame, co
       // slice terraces as stripes); shadows move by at most one cell.
       const glm::dvec3 to_light = lit.light_volume->to_light;
       const double cell = std::max({lit.light_volume->spacing.x, lit.light_volume->spacing.y, lit.light_volume->spacing.z});
-      p.lookup_offset = glm::vec3(settings.shadow_offset_cells * cell * to_light / lit.light_volume->spacing);
+      p.lookup_offset = glm::vec3(settings.lookup_offset_cells * cell * to_light / lit.light_volume->spacing);
     }
     switch (p.role) {
       case LightRole::Key:

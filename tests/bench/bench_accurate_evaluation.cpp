@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
     const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
     const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
     const ExtinctionGrid grid = buildExtinctionGrid(cv, resolution);
-    const LightingModel model{&grid, std::numbers::pi / 3, 2.0};
+    const LightingModel model{&grid, kDefaultConeAperture, kDefaultLookupOffsetCells};
     const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
     const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
     const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(LonLat{lon_deg * std::numbers::pi / 180.0,
@@ -83,11 +83,11 @@ int main(int argc, char** argv) {
     std::vector<float> ill;
     CandidateImage image;
     KeyLightTerms terms;
-    const double t_volume = timeMs(repeats, [&] { lv = buildLightVolume(grid, l, model.aperture); });
+    const double t_volume = timeMs(repeats, [&] { lv = buildLightVolume(grid, l, model.cone_aperture); });
     const double t_lookup = timeMs(repeats, [&] { ill = sampleIlluminance(view.samples, lv, model.lookup_offset_cells); });
     std::vector<float> swept;
     const double t_swept = timeMs(repeats, [&] {
-      swept = sweepShadingIlluminance(grid, l, model.aperture, model.lookup_offset_cells, view.samples.samples);
+      swept = sweepShadingIlluminance(grid, l, model.cone_aperture, model.lookup_offset_cells, view.samples.samples);
     });
     if (swept != ill) {
       std::cerr << name << ": sweepShadingIlluminance differs from the stored light volume's lookup\n";
@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
     // grid, as keylight plan), the evaluator's preparation and one node.
     const int planner_resolution = plannerLightVolumeResolution(cv, camera, view_size, resolution);
     const ExtinctionGrid planner_grid = buildExtinctionGrid(cv, planner_resolution);
-    LightingModel planner_model{&planner_grid, std::numbers::pi / 3, 2.0};
+    LightingModel planner_model{&planner_grid, kDefaultConeAperture, kDefaultLookupOffsetCells};
     BasisIlluminance basis;
     const double t_basis = timeMs(repeats, [&] { basis = basisIlluminance(view, planner_model, kDefaultBasisLayout); });
     std::unique_ptr<SimplifiedEvaluator> evaluator;

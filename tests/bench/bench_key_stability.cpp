@@ -85,7 +85,7 @@ struct SharedScene {
   Camera camera;
   ExtinctionGrid grid128;
   LightingModel model(const ExtinctionGrid& grid) const {
-    return LightingModel{&grid, scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
+    return LightingModel{&grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
   }
 };
 std::optional<SharedScene> loadSharedScene(const std::string& data_dir, const std::string& name) {
@@ -148,7 +148,7 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
     tbb::parallel_for(0, static_cast<int>(distinct.size()), [&](int k) {
       const int i = distinct[k];
       const glm::dvec3 l = grid.worldVector(i, frame);
-      const LightVolume lv = buildLightVolume(*model.extinction, l, model.aperture);
+      const LightVolume lv = buildLightVolume(*model.extinction, l, model.cone_aperture);
       for (std::size_t v = 0; v < views.size(); ++v) {
         const auto& samples = views[v].samples.samples;
         std::vector<float> ill(samples.size());

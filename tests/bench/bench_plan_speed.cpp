@@ -7,6 +7,8 @@
 #include <keylight/planner/view_phases.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/spherical_grid.h>
+#include <keylight/planner/view_context.h>
+#include <keylight/planner/view_plan.h>
 #include <keylight/planner/simplified_evaluator.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
@@ -79,7 +81,8 @@ int main(int argc, char** argv) {
   CLI::App app{"Keylight planning speed (Table 1)"};
   std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
   std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain"};
-  int repeats = 3, threads = 2, key_n = kDefaultKeyGridN, accessory_n = kDefaultAccessoryGridN, view_size = 128, image = 512;
+  int repeats = 3, threads = 2, key_n = PlanSettings::defaults().key_n, accessory_n = PlanSettings::defaults().accessory_n,
+      view_size = PlanSettings::defaults().view_size, image = 512;
   int coarse_n = -1;  // keylight plan's default key search (0: every node; -1: the mode's default)
   app.add_option("--data", data_dir);
   app.add_option("--volumes", names)->delimiter(',');
@@ -97,15 +100,15 @@ int main(int argc, char** argv) {
                  "planner light-volume resolution (0: as keylight plan: the simplified planner's from the scene, at "
                  "most 128; the accurate planner 128)");
   bool check = false, accurate = false;
-  int accurate_check = kDefaultAccurateCheck;  // as keylight plan
-  bool accurate_climb = kDefaultAccurateClimb;
+  int accurate_check = PlanSettings::defaults().accurate_check;  // as keylight plan
+  bool accurate_climb = PlanSettings::defaults().accurate_climb;
   int check_rounds = -1;  // -1: as keylight plan, checkCorrectionRoundsFor the search
   app.add_option("--check-rounds", check_rounds, "simplified: corrected rounds after the check (keylight plan --check-rounds)");
   app.add_option("--accurate-check", accurate_check,
                  "simplified: re-rank the best K key maxima by the accurate objective (0: off), as keylight plan")
       ->check(CLI::Range(0, 64));
   app.add_flag("--accurate-climb,!--no-accurate-climb", accurate_climb, "simplified: then climb (default on)");
-  std::string basis_layout = basisLayoutName(kDefaultBasisLayout);
+  std::string basis_layout = basisLayoutName(PlanSettings::defaults().basis_layout);
   app.add_option("--basis", basis_layout, "simplified planner's basis layout")->check(CLI::IsMember({"paper-mean", "two-rings"}));
   app.add_flag("--accurate", accurate,
                "the accurate planner as keylight plan --accurate runs it (a light volume per candidate, key and "
@@ -119,79 +122,65 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
+  // The view planner's settings: the library's defaults with the flags applied.
+  PlanSettings settings = PlanSettings::defaults();
+  settings.mode = accurate ? SearchMode::Accurate : SearchMode::Simplified;
+  settings.key_n = key_n, settings.accessory_n = accessory_n, settings.coarse_n = coarse_n;
+  settings.view_size = view_size, settings.phases = phases, settings.light_volume = light_volume;
+  settings.basis_layout = basisLayoutFromName(basis_layout);
+  settings.accurate_check = accurate_check, settings.accurate_climb = accurate_climb;
+  settings.check_rounds = check_rounds;
+  settings.check_separation = check_separation_deg * std::numbers::pi / 180.0;
+  settings.check_on_basis_grid = check_at_planner_resolution;
+  const int rounds_used = settings.keySearchSettings().check_correction_rounds;
+
   for (const auto& name : names) {
-    const fs::path file = bench::findSharedVolume(data_dir, name);
-    const Volume volume = readVolume(file);
-    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
-    const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
-    // The renderer's light volumes (128, the scene default) and the planner's, as
-    // `keylight plan` chooses them; built outside the plan time, as there.
-    const ExtinctionGrid grid = buildExtinctionGrid(cv, 128);
-    const int planner_resolution = light_volume > 0 ? light_volume
-                                   : accurate       ? 128
-                                                    : plannerLightVolumeResolution(cv, camera, view_size, 128);
-    const ExtinctionGrid planner_grid = planner_resolution == 128 ? ExtinctionGrid{} : buildExtinctionGrid(cv, planner_resolution);
-    const LightingModel model{planner_resolution == 128 ? &grid : &planner_grid, std::numbers::pi / 3, 2.0};
-    const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+    const Scene scene = bench::sharedScene(data_dir, name, 30.0, 20.0, 128);
+    const Volume volume = readVolume(scene.volume_path);
+    const ClassifiedVolume cv = classifyVolume(volume, scene.transfer_function);
+    const Camera camera = sceneCamera(scene, volume);
+    // The renderer's light volumes (the scene's) and the planner's, as `keylight plan`
+    // chooses them; built outside the plan time, as there.
+    const ExtinctionGrid grid = buildExtinctionGrid(cv, scene.lighting.light_volume_resolution);
+    PlannerScene planner(scene, cv);
+    planner.shareExtinction(scene.lighting.light_volume_resolution, grid);
+    const int planner_resolution = planLightVolumeResolution(planner, camera, settings);
+    planner.extinction(planner_resolution);
     std::vector<double> view_s, basis_s, key_s, check_s, fill_s, detail_s, render_s, total_s;
     std::vector<int> checked;
-    int rounds_used = 0;
     std::vector<Light> rig;
     nlohmann::json check_result;
     for (int r = 0; r < repeats; ++r) {
       const auto t0 = Clock::now();
-      const std::vector<ViewContext> views =
-          makePhaseViews(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5}, phases);
-      const ViewContext& view = views[0];
-      view_s.push_back(since(t0));
-      auto t = Clock::now();
-      std::vector<BasisIlluminance> bases;
-      if (!accurate) bases = basisIlluminance(views, model, basisLayoutFromName(basis_layout));
-      const BasisIlluminance no_basis;
-      const BasisIlluminance& basis = bases.empty() ? no_basis : bases[0];
-      basis_s.push_back(since(t));
-      t = Clock::now();
-      KeySearchSettings search;
-      const int c = coarse_n >= 0 ? coarse_n : accurate ? kDefaultAccurateCoarseN : kDefaultCoarseN;
-      if (c > 0 && c < key_n) search = KeySearchSettings::coarseToFine(c);
-      search.accurate_check = accurate_check, search.accurate_climb = accurate_climb;
-      search.check_correction_rounds = check_rounds >= 0 ? check_rounds : checkCorrectionRoundsFor(search.coarse_n);
-      rounds_used = search.check_correction_rounds;
-      search.check_separation = check_separation_deg * std::numbers::pi / 180.0;
-      // As keylight plan: the check on the scene's (the renderer's) light volumes.
-      const LightingModel check_model{&grid, std::numbers::pi / 3, 2.0};
-      if (!check_at_planner_resolution) search.accurate_check_model = &check_model;
-      const KeySlice slice = searchKeyLight(views, model, keyLightGrid(key_n), options,
-                                            accurate ? SearchMode::Accurate : SearchMode::Simplified, search, {}, bases);
-      key_s.push_back(since(t));
-      check_s.push_back(slice.accurate_check_seconds);
-      checked.push_back(static_cast<int>(slice.accurate_checked.size()));
-      const Light key{slice.grid.node(slice.best), 1.0, LightRole::Key};
-      AccessoryOptions accessory;
-      accessory.local = options.local;
-      auto toWorld = [&](LonLat d) { return worldFromEye(view.frame, eyeVectorFromLonLat(d)); };
-      const IlluminanceSource source = [&](LonLat d) { return accurateIlluminance(view, model, toWorld(d)); };
-      const AccessoryResult acc =
-          accurate ? planAccessoryLights(view, key, source(key.direction), source, accessoryLightGrid(accessory_n), accessory)
-                   : planAccessoryLightsSimplified(view, basis, key, accessoryLightGrid(accessory_n), accessory);
-      fill_s.push_back(acc.fill_seconds);
-      detail_s.push_back(acc.detail_seconds);
+      const ViewPlan plan = planView(planner, camera, settings);
       total_s.push_back(since(t0));
-      if (check && r == 0 && !accurate) check_result = checkSlice(view, basis, options, slice);  // not timed
-      rig = {key};
-      for (const auto& f : acc.fills) rig.push_back(f.light);
-      for (const auto& d : acc.details) rig.push_back(d.light);
-      RayCastSettings rs;
+      view_s.push_back(plan.view_seconds);
+      basis_s.push_back(plan.basis_seconds);
+      key_s.push_back(plan.search_seconds);
+      check_s.push_back(plan.slice.accurate_check_seconds);
+      checked.push_back(static_cast<int>(plan.slice.accurate_checked.size()));
+      fill_s.push_back(plan.accessories.fill_seconds);
+      detail_s.push_back(plan.accessories.detail_seconds);
+      rig = plan.rig();
+      if (check && r == 0 && !accurate) {  // not timed: the view and basis planView used, rebuilt
+        const LightingModel model{&planner.extinction(planner_resolution), scene.lighting.cone_aperture,
+                                  scene.render.lookup_offset_cells, settings.basis_aperture};
+        const ViewContext view = makeViewContext(
+            cv, camera, ViewContextSettings{view_size, view_size, scene.render.sample_step, 1.5});
+        check_result = checkSlice(view, basisIlluminance(view, model, settings.basis_layout), settings.objectiveOptions(),
+                                  plan.slice);
+      }
+      RayCastSettings rs = scene.render;
       rs.width = rs.height = image;
-      t = Clock::now();
-      renderFrame(cv, grid, camera, rig, rs, LightingSettings{});
+      const auto t = Clock::now();
+      renderFrame(cv, grid, camera, rig, rs, scene.lighting);
       render_s.push_back(since(t));
     }
     const nlohmann::json row = {
         {"volume", name}, {"mode", accurate ? "accurate" : "simplified"}, {"basis", accurate ? "" : basis_layout},
         {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
         {"view_size", view_size}, {"phases", phases}, {"check_separation_deg", check_separation_deg}, {"light_volume", planner_resolution},
-        {"check_light_volume", check_at_planner_resolution ? planner_resolution : 128}, {"accurate_check", accurate ? 0 : accurate_check},
+        {"check_light_volume", check_at_planner_resolution ? planner_resolution : scene.lighting.light_volume_resolution}, {"accurate_check", accurate ? 0 : accurate_check},
         {"accurate_climb", !accurate && accurate_climb}, {"check_rounds", accurate ? 0 : rounds_used}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
         {"key_s", median(key_s)}, {"key_check_s", median(check_s)}, {"accurate_checked", checked.empty() ? 0 : checked.front()},
         {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},

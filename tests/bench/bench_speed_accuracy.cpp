@@ -191,7 +191,7 @@ struct BenchScene {
   }
   // The renderer's and the reference's lighting model: the scene's own light volumes.
   LightingModel renderModel(int resolution) {
-    return LightingModel{&grid(resolution), scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
+    return LightingModel{&grid(resolution), scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
   }
   // The planner's levels of the volume (series volume_level) by voxels per axis, 0 the
   // volume itself, each with its planner inputs (grids built from the level). Built on
@@ -825,7 +825,7 @@ int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& 
     // volumes (plannerLightVolumeResolution, 64^3 here).
     const ExtinctionGrid planner_grid =
         buildExtinctionGrid(cv, plannerLightVolumeResolution(cv, view.camera, 128, kRenderLightVolume));
-    const LightingModel model{&planner_grid, scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
+    const LightingModel model{&planner_grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
     const BasisIlluminance basis = basisIlluminance(view, model);
     const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
     const KeySlice full = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, {}, &basis);
@@ -866,8 +866,8 @@ int interpolationCheck(const std::string& data_dir, const std::vector<std::strin
     std::vector<BasisIlluminance> bases;
     for (const int a : apertures)
       bases.push_back(basisIlluminance(
-          view, LightingModel{&grid, scene.lighting.cone_aperture, scene.render.shadow_offset_cells, a / kDeg}));
-    const LightingModel render_model{&grid, scene.lighting.cone_aperture, scene.render.shadow_offset_cells};
+          view, LightingModel{&grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells, a / kDeg}));
+    const LightingModel render_model{&grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
     for (const std::string grid_name : {"key", "accessory"}) {
       const SphericalGrid g = grid_name == "key" ? keyLightGrid(4) : accessoryLightGrid(3);
       std::vector<std::vector<double>> err(apertures.size());

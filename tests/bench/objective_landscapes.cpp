@@ -196,7 +196,7 @@ int main(int argc, char** argv) {
     const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
     const auto t1 = Clock::now();
     const ViewContext view = makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, 0.5, 1.5});
-    const LightingModel model{&extinction, std::numbers::pi / 3.0, 2.0};
+    const LightingModel model{&extinction, kDefaultConeAperture, kDefaultLookupOffsetCells};
     const SphericalGrid grid = keyLightGrid(n);
     const auto t2 = Clock::now();
 
@@ -284,8 +284,8 @@ int main(int argc, char** argv) {
     RayCastSettings rs;
     rs.width = rs.height = render_size;
     rs.sample_step = 0.5;
-    rs.shadow_offset_cells = 2.0;
-    const LightingSettings lighting{128, std::numbers::pi / 3.0};
+    rs.lookup_offset_cells = 2.0;
+    const LightingSettings lighting{128, kDefaultConeAperture};
     const std::array<std::pair<const char*, LonLat>, 3> lights = {
         std::pair<const char*, LonLat>{"headlight", LonLat{0.0, 0.0}},
         {"literal", grid.node(readings[0].slice.best)},

@@ -161,7 +161,7 @@ inline void prepareView(PreparedView& p, const keylight::Volume& volume, const k
   p.extinction = keylight::buildExtinctionGrid(p.classified, 128);
   p.camera = camera;
   p.view = keylight::makeViewContext(p.classified, camera, keylight::ViewContextSettings{view_size, view_size, 0.5, 1.5});
-  p.model = keylight::LightingModel{&p.extinction, kPi / 3.0, 2.0};
+  p.model = keylight::LightingModel{&p.extinction, keylight::kDefaultConeAperture, keylight::kDefaultLookupOffsetCells};
   p.basis = keylight::basisIlluminance(p.view, p.model);
 }
 

@@ -85,7 +85,7 @@ struct ShadowScene : test::ObliqueShadowScene {
   BasisIlluminance rings = basisIlluminance(view, matched, BasisLayout::TwoRings);
   ShadowScene() : test::ObliqueShadowScene(64) {}
   static LightingModel matchedCone(LightingModel m) {
-    m.basis_aperture = m.aperture;
+    m.basis_aperture = m.cone_aperture;
     return m;
   }
   std::vector<float> exact(LonLat d) const {
@@ -145,10 +145,10 @@ TEST(BasisIlluminance, TwoRingsFollowsTheCastShadowAboveThePiOverSixRing) {
 
 TEST(BasisIlluminance, TheBasisVolumesUseTheBasisConeAndTheAccurateOnesTheRenderCone) {
   const ShadowScene& s = scene();
-  ASSERT_NE(s.model.basis_aperture, s.model.aperture);  // the default planner cone is wider
+  ASSERT_NE(s.model.basis_aperture, s.model.cone_aperture);  // the default planner cone is wider
   const BasisIlluminance wide = basisIlluminance(s.view, s.model, BasisLayout::TwoRings);
   LightingModel wide_render = s.model;
-  wide_render.aperture = s.model.basis_aperture;
+  wide_render.cone_aperture = s.model.basis_aperture;
   // Basis 8 is the direction (pi/3, pi/3): exactly the light volume of the basis cone.
   const LonLat d{kPi / 3.0, kPi / 3.0};
   const glm::dvec3 l = worldFromEye(s.view.frame, eyeVectorFromLonLat(d));

@@ -22,7 +22,7 @@ std::vector<float> basisVolumeIlluminance(const ViewContext& view, const Lightin
 
 std::vector<float> accurateIlluminance(const ViewContext& view, const LightingModel& model, const glm::dvec3& to_light) {
   if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  return sweepShadingIlluminance(*model.extinction, to_light, model.aperture, model.lookup_offset_cells,
+  return sweepShadingIlluminance(*model.extinction, to_light, model.cone_aperture, model.lookup_offset_cells,
                                  view.samples.samples);
 }
 
@@ -100,7 +100,7 @@ StackedSamples stackSamples(std::span<const ViewContext> views) {
 std::vector<float> accurateIlluminance(const StackedSamples& samples, const LightingModel& model,
                                        const glm::dvec3& to_light) {
   if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  return sweepShadingIlluminance(*model.extinction, to_light, model.aperture, model.lookup_offset_cells, samples.samples);
+  return sweepShadingIlluminance(*model.extinction, to_light, model.cone_aperture, model.lookup_offset_cells, samples.samples);
 }
 
 std::vector<BasisIlluminance> basisIlluminance(std::span<const ViewContext> views, const LightingModel& model,

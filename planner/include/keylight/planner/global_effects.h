@@ -26,14 +26,14 @@ namespace keylight {
 // ranks near-tied peaks. That explanation is not measured.
 inline constexpr double kDefaultBasisAperture = 1.5707963267948966;  // pi / 2
 
-// How light volumes are built for the planner. `aperture` and `lookup_offset_cells` are
-// the renderer's settings, so that the accurate planner scores what is rendered;
+// How light volumes are built for the planner. `cone_aperture` and `lookup_offset_cells`
+// are the renderer's settings (LightingSettings, RayCastSettings), so that the accurate planner scores what is rendered;
 // `basis_aperture` is the simplified planner's own (above) and only its 13 basis light
 // volumes read it.
 struct LightingModel {
   const ExtinctionGrid* extinction = nullptr;
-  double aperture = 1.0471975511965976;  // pi / 3, full cone angle (radians)
-  double lookup_offset_cells = 2.0;      // RayCastSettings::shadow_offset_cells
+  double cone_aperture = kDefaultConeAperture;          // full cone angle, radians
+  double lookup_offset_cells = kDefaultLookupOffsetCells;  // light-grid cells toward the light
   double basis_aperture = kDefaultBasisAperture;
 };
 

@@ -19,6 +19,13 @@
 
 namespace keylight {
 
+// The light-volume settings' defaults, one place for the scene file, the renderer and the
+// planner (the scene's "light_volume" object, docs/file-formats.md): the cone of the
+// multidirectional occlusion, a full angle of 60 deg (section 3), and the lookup offset,
+// in light-grid cells toward the light, against surfaces shadowing themselves.
+inline constexpr double kDefaultConeAperture = 1.0471975511965976;  // pi / 3, radians
+inline constexpr double kDefaultLookupOffsetCells = 2.0;
+
 // Extinction (per world unit) on the light-volume grid: nodes spanning the volume's
 // bounds, at most `resolution` per axis and never more than the volume's own voxels.
 // Built once per classified volume and grid; shared by every light direction.
@@ -138,7 +145,7 @@ struct LightVolume {
   float illuminanceAt(const glm::dvec3& world) const;
   // Ill as the renderer shades with it: read offset_cells light-grid cells (the largest
   // node spacing) toward the light, against self-shadowing (RayCastSettings::
-  // shadow_offset_cells). The planner uses this so that it scores what is rendered.
+  // lookup_offset_cells). The planner uses this so that it scores what is rendered.
   float shadingIlluminanceAt(const glm::dvec3& world, double offset_cells) const {
     const double cell = std::max({spacing.x, spacing.y, spacing.z});
     return illuminanceAt(world + offset_cells * cell * to_light);

@@ -26,7 +26,7 @@ struct RayCastSettings {
   double ambient = 0.0;
   // Illuminance is looked up this many light-grid cells toward the light (against
   // self-shadowing of surfaces by their own voxels).
-  double shadow_offset_cells = 2.0;
+  double lookup_offset_cells = kDefaultLookupOffsetCells;
   glm::dvec3 background{0.0};
   bool collect_samples = false;      // fill RenderResult::samples
   float min_sample_visibility = 1e-4f;  // samples kept in ViewSamples

@@ -19,7 +19,7 @@ namespace keylight {
 
 struct LightingSettings {
   int light_volume_resolution = 128;  // per axis, capped by the volume's own size
-  double cone_aperture = 1.0471975511965976;  // pi / 3, full angle (radians)
+  double cone_aperture = kDefaultConeAperture;  // full angle, radians (JSON aperture_deg)
 };
 
 // Camera looking at the volume's centre from `azimuth_deg`/`elevation_deg` (azimuth 0 =
