@@ -586,6 +586,20 @@ AccessoryResult planAccessoryLightsSimplified(const ViewContext& view, const Bas
   return planAccessoryLightsSimplifiedWith(fastStageSearches(), view, basis, key, grid, options, normal_table_size);
 }
 
+namespace {
+
+// The fill stage's outcome and time into the result.
+void storeFillOutcome(const accessory::FillOutcome& fills, std::chrono::steady_clock::time_point t0,
+                      AccessoryResult& result) {
+  result.fills = fills.fills;
+  result.fill_without = fills.without;
+  result.fill_stop = fills.stop;
+  result.fill_rejected = fills.rejected;
+  result.fill_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
 AccessoryResult accessory::planAccessoryLightsWith(const StageSearches& searches, const ViewContext& view,
                                                    const Light& key, std::span<const float> key_ill,
                                                    const IlluminanceSource& illuminance, const SphericalGrid& grid,
@@ -615,11 +629,7 @@ AccessoryResult accessory::planAccessoryLightsWith(const StageSearches& searches
     for (std::size_t i = 0; i < n; ++i) out[i] = full[index[i]];
     return out;
   }, grid, options, key_intensity);
-  result.fills = fills.fills;
-  result.fill_without = fills.without;
-  result.fill_stop = fills.stop;
-  result.fill_rejected = fills.rejected;
-  result.fill_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  storeFillOutcome(fills, t0, result);
 
   const auto t1 = Clock::now();
   DetailProblem dp;
@@ -675,11 +685,7 @@ AccessoryResult accessory::planAccessoryLightsSimplifiedWith(const StageSearches
   };
   fp.ill_key = interpolate(key.direction);
   const FillOutcome fills = searches.fills(fp, interpolate, grid, options, key_intensity);
-  result.fills = fills.fills;
-  result.fill_without = fills.without;
-  result.fill_stop = fills.stop;
-  result.fill_rejected = fills.rejected;
-  result.fill_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  storeFillOutcome(fills, t0, result);
 
   // The normal table: bins of the eye-frame normal, each with the weights of Eqs. 15 and
   // 16 summed over its samples (Ill_after and dL of the sample's pixel).
