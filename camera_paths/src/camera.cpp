@@ -36,8 +36,7 @@ glm::dvec3 leastAlignedAxis(const glm::dvec3& dir) {
 // Orthonormal (right, up) for a unit view direction and a desired view-up. Built from
 // cross products rather than subtracting the projection: for a view-up nearly parallel
 // to dir the subtraction cancels catastrophically, the cross products do not.
-void rightAndUp(const glm::dvec3& dir, const glm::dvec3& view_up, glm::dvec3& right,
-                glm::dvec3& up) {
+void rightAndUp(const glm::dvec3& dir, const glm::dvec3& view_up, glm::dvec3& right, glm::dvec3& up) {
   constexpr double kParallel = 1e-9;
   glm::dvec3 hint = view_up;
   const bool zero = hint == glm::dvec3(0.0);
@@ -64,9 +63,9 @@ void validate(const Camera& camera) {
 
 // Unit view direction; the difference of two finite points can overflow, so scale first.
 glm::dvec3 viewDirection(const Camera& camera) {
-  const double scale = std::max({std::abs(camera.position.x), std::abs(camera.position.y),
-                                 std::abs(camera.position.z), std::abs(camera.focal_point.x),
-                                 std::abs(camera.focal_point.y), std::abs(camera.focal_point.z)});
+  const double scale =
+      std::max({std::abs(camera.position.x), std::abs(camera.position.y), std::abs(camera.position.z),
+                std::abs(camera.focal_point.x), std::abs(camera.focal_point.y), std::abs(camera.focal_point.z)});
   return safeNormalize(camera.focal_point / scale - camera.position / scale);
 }
 
@@ -114,8 +113,7 @@ glm::dvec3 worldFromEye(const EyeFrame& frame, const glm::dvec3& eye_vector) {
 }
 
 glm::dvec3 eyeFromWorld(const EyeFrame& frame, const glm::dvec3& world_vector) {
-  return {glm::dot(frame.right, world_vector), glm::dot(frame.up, world_vector),
-          glm::dot(frame.back, world_vector)};
+  return {glm::dot(frame.right, world_vector), glm::dot(frame.up, world_vector), glm::dot(frame.back, world_vector)};
 }
 
 }  // namespace keylight

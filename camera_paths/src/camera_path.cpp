@@ -17,9 +17,7 @@ namespace {
 using detail::formatNumber;
 using detail::isFinite;
 
-double maxAbs(const glm::dvec3& v) {
-  return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
-}
+double maxAbs(const glm::dvec3& v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
 // --- Keyframes ---------------------------------------------------------------------
 
@@ -51,8 +49,8 @@ Camera sampleKeyframes(const std::vector<CameraKeyframe>& keys, double t) {
   if (keys.size() == 1) return normalizedCamera(keys.front().camera);
   t = std::clamp(t, keys.front().time, keys.back().time);
   // Segment i with keys[i].time <= t < keys[i+1].time; the last one includes its end.
-  const auto after = std::upper_bound(keys.begin(), keys.end(), t,
-                                      [](double v, const CameraKeyframe& k) { return v < k.time; });
+  const auto after =
+      std::upper_bound(keys.begin(), keys.end(), t, [](double v, const CameraKeyframe& k) { return v < k.time; });
   const size_t i = std::min<size_t>(after - keys.begin(), keys.size() - 1) - 1;
   const double s = (t - keys[i].time) / (keys[i + 1].time - keys[i].time);
 
@@ -61,8 +59,7 @@ Camera sampleKeyframes(const std::vector<CameraKeyframe>& keys, double t) {
   c.focal_point = hermite(keys, i, s, [&](size_t k) { return keys[k].camera.focal_point; });
   // Interpolate the keys' normalised view-ups, so that [0,0,5] weighs like [0,0,1] and a
   // key that is not orthogonal does not drag its neighbours' segments.
-  c.view_up =
-      hermite(keys, i, s, [&](size_t k) { return normalizedCamera(keys[k].camera).view_up; });
+  c.view_up = hermite(keys, i, s, [&](size_t k) { return normalizedCamera(keys[k].camera).view_up; });
   c.view_angle_deg = hermite(keys, i, s, [&](size_t k) { return keys[k].camera.view_angle_deg; });
 
   // Hermite overshoot can leave the valid range between keys; keep the camera usable.
@@ -111,9 +108,7 @@ OrbitBasis orbitBasis(const OrbitSpec& spec) {
     // Front along the axis says nothing about azimuth 0: use the world axis least aligned
     // with the orbit axis instead, which is the best-conditioned choice.
     const glm::dvec3 m = glm::abs(b.a);
-    front = m.x <= m.y && m.x <= m.z ? glm::dvec3(1, 0, 0)
-            : m.y <= m.z             ? glm::dvec3(0, 1, 0)
-                                     : glm::dvec3(0, 0, 1);
+    front = m.x <= m.y && m.x <= m.z ? glm::dvec3(1, 0, 0) : m.y <= m.z ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1);
     u = front - glm::dot(front, b.a) * b.a;
   }
   b.u = glm::normalize(u);
@@ -122,15 +117,14 @@ OrbitBasis orbitBasis(const OrbitSpec& spec) {
 }
 
 void validateOrbit(const OrbitSpec& spec) {
-  if (!isFinite(spec.focal_point) || !isFinite(spec.axis) || !isFinite(spec.front) ||
-      !std::isfinite(spec.distance) || !std::isfinite(spec.elevation_deg) ||
-      !std::isfinite(spec.azimuth_start_deg) || !std::isfinite(spec.azimuth_sweep_deg) ||
-      !std::isfinite(spec.duration_s) || !std::isfinite(spec.view_angle_deg)) {
+  if (!isFinite(spec.focal_point) || !isFinite(spec.axis) || !isFinite(spec.front) || !std::isfinite(spec.distance) ||
+      !std::isfinite(spec.elevation_deg) || !std::isfinite(spec.azimuth_start_deg) ||
+      !std::isfinite(spec.azimuth_sweep_deg) || !std::isfinite(spec.duration_s) ||
+      !std::isfinite(spec.view_angle_deg)) {
     throw std::invalid_argument("orbit has a non-finite field");
   }
   if (!(spec.distance > 0.0)) {
-    throw std::invalid_argument("orbit distance " + formatNumber(spec.distance) +
-                                " must be positive");
+    throw std::invalid_argument("orbit distance " + formatNumber(spec.distance) + " must be positive");
   }
   // A distance lost in the rounding of the focal point would put the eye on it.
   if (spec.distance <= 1e-12 * maxAbs(spec.focal_point)) {
@@ -138,13 +132,11 @@ void validateOrbit(const OrbitSpec& spec) {
                                 " is too small for the focal point's magnitude");
   }
   if (!(spec.duration_s > 0.0)) {
-    throw std::invalid_argument("orbit duration " + formatNumber(spec.duration_s) +
-                                " s must be positive");
+    throw std::invalid_argument("orbit duration " + formatNumber(spec.duration_s) + " s must be positive");
   }
   if (spec.axis == glm::dvec3(0.0)) throw std::invalid_argument("orbit axis is zero");
   if (!(spec.view_angle_deg > 0.0 && spec.view_angle_deg < 180.0)) {
-    throw std::invalid_argument("orbit view angle " + formatNumber(spec.view_angle_deg) +
-                                " deg is outside (0, 180)");
+    throw std::invalid_argument("orbit view angle " + formatNumber(spec.view_angle_deg) + " deg is outside (0, 180)");
   }
 }
 
@@ -152,8 +144,7 @@ Camera sampleOrbit(const OrbitSpec& spec, double t) {
   const OrbitBasis b = orbitBasis(spec);
   t = std::clamp(t, 0.0, spec.duration_s);
   double sin_az, cos_az, sin_el, cos_el;
-  sinCosDeg(spec.azimuth_start_deg + spec.azimuth_sweep_deg * (t / spec.duration_s), sin_az,
-            cos_az);
+  sinCosDeg(spec.azimuth_start_deg + spec.azimuth_sweep_deg * (t / spec.duration_s), sin_az, cos_az);
   sinCosDeg(spec.elevation_deg, sin_el, cos_el);
   const glm::dvec3 horizontal = cos_az * b.u + sin_az * b.v;
   Camera c;
@@ -176,13 +167,11 @@ CameraPath CameraPath::fromKeyframes(std::vector<CameraKeyframe> keyframes) {
       throw std::invalid_argument("keyframe time " + formatNumber(k.time) + " is not finite");
     }
   }
-  std::stable_sort(
-      keyframes.begin(), keyframes.end(),
-      [](const CameraKeyframe& a, const CameraKeyframe& b) { return a.time < b.time; });
+  std::stable_sort(keyframes.begin(), keyframes.end(),
+                   [](const CameraKeyframe& a, const CameraKeyframe& b) { return a.time < b.time; });
   for (size_t i = 1; i < keyframes.size(); ++i) {
     if (keyframes[i].time == keyframes[i - 1].time) {
-      throw std::invalid_argument("two keyframes share the key time " +
-                                  formatNumber(keyframes[i].time) + " s");
+      throw std::invalid_argument("two keyframes share the key time " + formatNumber(keyframes[i].time) + " s");
     }
   }
   for (const CameraKeyframe& k : keyframes) {
@@ -207,9 +196,7 @@ CameraPath CameraPath::orbit(const OrbitSpec& spec) {
 
 double CameraPath::startTime() const { return is_orbit_ ? 0.0 : keyframes_.front().time; }
 
-double CameraPath::endTime() const {
-  return is_orbit_ ? orbit_.duration_s : keyframes_.back().time;
-}
+double CameraPath::endTime() const { return is_orbit_ ? orbit_.duration_s : keyframes_.back().time; }
 
 Camera CameraPath::sample(double t) const {
   if (std::isnan(t)) throw std::invalid_argument("camera path sampled at time NaN");
@@ -218,8 +205,7 @@ Camera CameraPath::sample(double t) const {
 
 std::vector<double> CameraPath::frameTimes(double fps) const {
   if (!(fps > 0.0) || !std::isfinite(fps)) {
-    throw std::invalid_argument("frame rate " + formatNumber(fps) +
-                                " must be a positive finite number");
+    throw std::invalid_argument("frame rate " + formatNumber(fps) + " must be a positive finite number");
   }
   // The 1e-9 keeps a last frame that lands on endTime up to rounding (e.g. 8 s * 30 fps).
   const double last = std::floor(duration() * fps + 1e-9);

@@ -20,8 +20,7 @@ using nlohmann::json;
   throw std::runtime_error(std::string(source) + ": " + problem);
 }
 
-[[noreturn]] void failAt(std::string_view source, const std::string& where,
-                         const std::string& problem) {
+[[noreturn]] void failAt(std::string_view source, const std::string& where, const std::string& problem) {
   fail(source, where.empty() ? problem : where + ": " + problem);
 }
 
@@ -39,18 +38,16 @@ glm::dvec3 readVec3(const json& value, std::string_view source, const std::strin
     failAt(source, where, std::string("expected an array of 3 numbers, got ") + value.type_name());
   }
   if (value.size() != 3) {
-    failAt(source, where,
-           "expected an array of 3 numbers, got " + std::to_string(value.size()) + " elements");
+    failAt(source, where, "expected an array of 3 numbers, got " + std::to_string(value.size()) + " elements");
   }
   glm::dvec3 v;
-  for (int k = 0; k < 3; ++k)
-    v[k] = readNumber(value[k], source, where + "[" + std::to_string(k) + "]");
+  for (int k = 0; k < 3; ++k) v[k] = readNumber(value[k], source, where + "[" + std::to_string(k) + "]");
   return v;
 }
 
 // The member `key` of object at path `prefix`; absent: the default, or an error if none.
-const json* member(const json& object, const char* key, std::string_view source,
-                   const std::string& prefix, bool required) {
+const json* member(const json& object, const char* key, std::string_view source, const std::string& prefix,
+                   bool required) {
   const auto it = object.find(key);
   if (it != object.end()) return &*it;
   if (required) {
@@ -59,18 +56,16 @@ const json* member(const json& object, const char* key, std::string_view source,
   return nullptr;
 }
 
-std::string join(const std::string& prefix, const char* key) {
-  return prefix.empty() ? key : prefix + "." + key;
-}
+std::string join(const std::string& prefix, const char* key) { return prefix.empty() ? key : prefix + "." + key; }
 
-double numberField(const json& object, const char* key, std::string_view source,
-                   const std::string& prefix, std::optional<double> fallback = std::nullopt) {
+double numberField(const json& object, const char* key, std::string_view source, const std::string& prefix,
+                   std::optional<double> fallback = std::nullopt) {
   const json* value = member(object, key, source, prefix, !fallback);
   return value ? readNumber(*value, source, join(prefix, key)) : *fallback;
 }
 
-glm::dvec3 vec3Field(const json& object, const char* key, std::string_view source,
-                     const std::string& prefix, std::optional<glm::dvec3> fallback = std::nullopt) {
+glm::dvec3 vec3Field(const json& object, const char* key, std::string_view source, const std::string& prefix,
+                     std::optional<glm::dvec3> fallback = std::nullopt) {
   const json* value = member(object, key, source, prefix, !fallback);
   return value ? readVec3(*value, source, join(prefix, key)) : *fallback;
 }
@@ -122,10 +117,8 @@ CameraPath readOrbit(const json& object, std::string_view source) {
   spec.front = vec3Field(object, "Front", source, "", defaults.front);
   spec.distance = numberField(object, "Distance", source, "");
   spec.elevation_deg = numberField(object, "Elevation", source, "", defaults.elevation_deg);
-  spec.azimuth_start_deg =
-      numberField(object, "AzimuthStart", source, "", defaults.azimuth_start_deg);
-  spec.azimuth_sweep_deg =
-      numberField(object, "AzimuthSweep", source, "", defaults.azimuth_sweep_deg);
+  spec.azimuth_start_deg = numberField(object, "AzimuthStart", source, "", defaults.azimuth_start_deg);
+  spec.azimuth_sweep_deg = numberField(object, "AzimuthSweep", source, "", defaults.azimuth_sweep_deg);
   spec.duration_s = numberField(object, "Duration", source, "");
   spec.view_angle_deg = numberField(object, "ViewAngle", source, "", kDefaultViewAngle);
   try {
@@ -156,12 +149,10 @@ CameraPath cameraPathFromJson(const json& document, std::string_view source_name
   }
   const std::string& kind = type->get_ref<const std::string&>();
   if (kind == "keyframes") {
-    return readKeyframes(*member(document, "keyframes", source_name, "", true), source_name,
-                         "keyframes");
+    return readKeyframes(*member(document, "keyframes", source_name, "", true), source_name, "keyframes");
   }
   if (kind == "orbit") return readOrbit(document, source_name);
-  fail(source_name,
-       "unknown camera path type \"" + kind + "\" (expected \"keyframes\" or \"orbit\")");
+  fail(source_name, "unknown camera path type \"" + kind + "\" (expected \"keyframes\" or \"orbit\")");
 }
 
 nlohmann::json cameraPathToJson(const CameraPath& path) {

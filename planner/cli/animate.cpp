@@ -47,7 +47,8 @@ void parseFrameRange(const std::string& text, int& first, int& last) {
   } catch (const std::exception&) {
     throw std::runtime_error("--frame " + text + ": expected A, A-B or A- (frame numbers from 0)");
   }
-  if (first < 0 || (last >= 0 && last < first)) throw std::runtime_error("--frame " + text + ": empty or negative range");
+  if (first < 0 || (last >= 0 && last < first))
+    throw std::runtime_error("--frame " + text + ": empty or negative range");
 }
 
 // Progress on stderr: a rewritten line on a terminal, a line per 10% otherwise.
@@ -133,12 +134,18 @@ int runAnimate(const AnimateOptions& opt) {
   // Everything that can fail on bad input is checked before OUT is touched.
   AnimationSettings s;
   s.fps = opt.fps;
-  if (opt.continuity == "c1") s.continuity = Continuity::C1;
-  else if (opt.continuity == "c2") s.continuity = Continuity::C2;
-  else throw std::runtime_error("--continuity " + opt.continuity + ": expected c1 or c2");
-  if (opt.bound_frame == "world") s.bound_frame = BoundFrame::World;
-  else if (opt.bound_frame == "eye") s.bound_frame = BoundFrame::Eye;
-  else throw std::runtime_error("--bound-frame " + opt.bound_frame + ": expected world or eye");
+  if (opt.continuity == "c1")
+    s.continuity = Continuity::C1;
+  else if (opt.continuity == "c2")
+    s.continuity = Continuity::C2;
+  else
+    throw std::runtime_error("--continuity " + opt.continuity + ": expected c1 or c2");
+  if (opt.bound_frame == "world")
+    s.bound_frame = BoundFrame::World;
+  else if (opt.bound_frame == "eye")
+    s.bound_frame = BoundFrame::Eye;
+  else
+    throw std::runtime_error("--bound-frame " + opt.bound_frame + ": expected world or eye");
   s.max_speed_deg_s = opt.max_speed;
   s.max_accel_deg_s2 = opt.max_accel;
   if (opt.max_accel && s.continuity != Continuity::C2)
@@ -173,9 +180,8 @@ int runAnimate(const AnimateOptions& opt) {
 
   fs::create_directories(out_dir);
   ProgressPrinter printer(opt.quiet);
-  AnimationProgress progress{[&](const std::string& stage, int done, int total, int reused) {
-    printer(stage, done, total, reused);
-  }};
+  AnimationProgress progress{
+      [&](const std::string& stage, int done, int total, int reused) { printer(stage, done, total, reused); }};
   AnimationRunStats stats;
   SearchVolume volume;
   LightPath path = planAnimation(data, frames, s, out_dir / "cache", progress, &volume, &stats);
@@ -187,9 +193,11 @@ int runAnimate(const AnimateOptions& opt) {
   writeLightPathPlot(path, &volume, out_dir / "lightpath.png", out_dir / "lightpath.svg");
   bool video = false;
   if (!opt.no_render && !opt.no_video) {
-    if (haveFfmpeg()) video = encodeVideo(out_dir, frames.front().frame, s.fps, opt.quiet);
-    else if (!opt.quiet) std::fprintf(stderr, "keylight: ffmpeg not found: no animation.mp4 (the frames are in %s)\n",
-                                      (out_dir / "frames").c_str());
+    if (haveFfmpeg())
+      video = encodeVideo(out_dir, frames.front().frame, s.fps, opt.quiet);
+    else if (!opt.quiet)
+      std::fprintf(stderr, "keylight: ffmpeg not found: no animation.mp4 (the frames are in %s)\n",
+                   (out_dir / "frames").c_str());
   }
 
   const double total_s = std::chrono::duration<double>(Clock::now() - t_start).count();
@@ -202,11 +210,13 @@ int runAnimate(const AnimateOptions& opt) {
               path.total_value, path.independent_total_value,
               path.independent_total_value != 0.0 ? 100.0 * path.total_value / path.independent_total_value : 0.0,
               maxStepDeg(path));
-  std::printf("time: slices %.1f s (%d computed, %d reused, %d interpolated), path %.2f s, accessory lights %.1f s (%d, %d reused), "
-              "frames %.1f s (%d rendered, %d reused), total %.1f s\n",
-              stats.slices_s, stats.slices_computed, stats.slices_reused, stats.slices_interpolated, stats.dp_s, stats.accessories_s,
-              stats.accessories_computed, stats.accessories_reused, stats.frames_s, stats.frames_rendered,
-              stats.frames_reused, total_s);
+  std::printf(
+      "time: slices %.1f s (%d computed, %d reused, %d interpolated), path %.2f s, accessory lights %.1f s (%d, %d "
+      "reused), "
+      "frames %.1f s (%d rendered, %d reused), total %.1f s\n",
+      stats.slices_s, stats.slices_computed, stats.slices_reused, stats.slices_interpolated, stats.dp_s,
+      stats.accessories_s, stats.accessories_computed, stats.accessories_reused, stats.frames_s, stats.frames_rendered,
+      stats.frames_reused, total_s);
   std::printf("wrote %s/lightpath.json, lightpath.png, lightpath.svg, search_volume.json%s%s\n", out_dir.c_str(),
               opt.no_render ? "" : ", frames/", video ? ", animation.mp4" : "");
   return 0;
@@ -219,7 +229,8 @@ int runPlot(const PlotOptions& opt) {
   const fs::path png = prefix.string() + ".png", svg = prefix.string() + ".svg";
   std::error_code ec;
   const fs::path folder = fs::absolute(png).parent_path();
-  if (!fs::is_directory(folder, ec)) throw std::runtime_error(png.string() + ": cannot write: folder " + folder.string() + " does not exist");
+  if (!fs::is_directory(folder, ec))
+    throw std::runtime_error(png.string() + ": cannot write: folder " + folder.string() + " does not exist");
   std::optional<SearchVolume> volume;
   if (!path.search_volume.empty()) {
     const fs::path header = file.parent_path() / path.search_volume;

@@ -1,36 +1,36 @@
 // keylight: the command-line program. Thin glue: it parses arguments, calls the
 // libraries, reports progress and errors, and holds no algorithm.
 
+#include <keylight/plot/overlay.h>
 #include <keylight/render/atomic_file.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/image_io.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/lights.h>
-#include <keylight/plot/overlay.h>
+#include <keylight/render/memory_budget.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
-#include <keylight/render/memory_budget.h>
 #include <keylight/render/volume_io.h>
 
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
-#include <keylight/plot/landscape_image.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/planner/view_phases.h>
 #include <keylight/planner/view_plan.h>
+#include <keylight/plot/landscape_image.h>
 
 #include "commands.h"
 
+#include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
 
 #include <atomic>
 #include <chrono>
-#include <fstream>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <numbers>
@@ -179,15 +179,20 @@ void writeSlice(const std::string& prefix, const KeySlice& slice) {
   });
   const SphericalGrid& g = slice.grid;
   const LonLat best = g.node(slice.best);
-  const nlohmann::json j = {{"data_file", raw.filename().string()}, {"type", "float32"}, {"endian", "little"},
+  const nlohmann::json j = {{"data_file", raw.filename().string()},
+                            {"type", "float32"},
+                            {"endian", "little"},
                             {"layout", "value[lat_index * lon_count + lon_index]"},
-                            {"lon_count", g.lon_count}, {"lat_count", g.lat_count},
+                            {"lon_count", g.lon_count},
+                            {"lat_count", g.lat_count},
                             {"lon_min_deg", g.lon_min * 180.0 / 3.14159265358979323846},
                             {"lat_min_deg", g.lat_min * 180.0 / 3.14159265358979323846},
                             {"step_deg", g.step * 180.0 / 3.14159265358979323846},
-                            {"optimum", {{"index", slice.best}, {"longitude", best.lon * 180.0 / 3.14159265358979323846},
-                                         {"latitude", best.lat * 180.0 / 3.14159265358979323846},
-                                         {"value", slice.value[slice.best]}}}};
+                            {"optimum",
+                             {{"index", slice.best},
+                              {"longitude", best.lon * 180.0 / 3.14159265358979323846},
+                              {"latitude", best.lat * 180.0 / 3.14159265358979323846},
+                              {"value", slice.value[slice.best]}}}};
   writeFileAtomically(header, [&](const fs::path& tmp) {
     std::ofstream out(tmp);
     out << j.dump(1) << "\n";
@@ -207,8 +212,10 @@ int runPlan(const PlanOptions& opt) {
   const Volume volume = readVolume(scene.volume_path);
   // The planner's level of the volume (scene_budget.h): the plan reads nothing finer.
   const Volume level = plannerVolumeLevel(volume, settings.view_size, opt.plan_voxels);
-  checkMemory(opt.scene, planMemoryEstimate(volume, level, scene.lighting.light_volume_resolution, settings.view_size, settings.phases),
-              "lower the scene's light_volume.resolution or --view-size");
+  checkMemory(
+      opt.scene,
+      planMemoryEstimate(volume, level, scene.lighting.light_volume_resolution, settings.view_size, settings.phases),
+      "lower the scene's light_volume.resolution or --view-size");
   ClassifiedVolume classified;
   try {
     classified = classifyVolume(level, scene.transfer_function);
@@ -232,7 +239,8 @@ int runPlan(const PlanOptions& opt) {
     if (done != total && now - last < 1000) return;
     if (!last_report->compare_exchange_strong(last, now)) return;
     const double eta = done > 0 ? (now / 1000.0) * (total - done) / done : 0.0;
-    std::fprintf(stderr, "\rkeylight: key light %d/%d candidates, ETA %.0f s   %s", done, total, eta, done == total ? "\n" : "");
+    std::fprintf(stderr, "\rkeylight: key light %d/%d candidates, ETA %.0f s   %s", done, total, eta,
+                 done == total ? "\n" : "");
   };
   const ViewPlan plan = planView(planner_scene, camera, settings, progress);
   const KeySlice& slice = plan.slice;
@@ -248,9 +256,11 @@ int runPlan(const PlanOptions& opt) {
   const KeyLightTerms& t = plan.key_terms;
   const KeyObjectiveOptions options = settings.objectiveOptions();
   constexpr double deg = 180.0 / std::numbers::pi;
-  std::printf("key light: longitude %.1f, latitude %.1f (C_key %.4g = C_local %.4g x (%.2f C_shadow %.3f + %.2f C_aerial %.3f)%s)\n",
-              plan.key.direction.lon * deg, plan.key.direction.lat * deg, t.key, t.local, options.alpha, t.shadow,
-              1.0 - options.alpha, t.aerial, plan.key_terms_accurate ? ", accurate objective" : "");
+  std::printf(
+      "key light: longitude %.1f, latitude %.1f (C_key %.4g = C_local %.4g x (%.2f C_shadow %.3f + %.2f C_aerial "
+      "%.3f)%s)\n",
+      plan.key.direction.lon * deg, plan.key.direction.lat * deg, t.key, t.local, options.alpha, t.shadow,
+      1.0 - options.alpha, t.aerial, plan.key_terms_accurate ? ", accurate objective" : "");
   for (const auto& f : accessories.fills)
     std::printf("fill light: longitude %.1f, latitude %.1f, intensity %.3f (S_fill %.3f, P_fill %.4g)\n",
                 f.light.direction.lon * deg, f.light.direction.lat * deg, f.light.intensity, f.terms.strength,
@@ -261,8 +271,8 @@ int runPlan(const PlanOptions& opt) {
                 d.terms.perceptibility);
   char check_note[96] = "";
   if (!slice.accurate_checked.empty())
-    std::snprintf(check_note, sizeof check_note, "; accurate check %.3f s, %zu directions", slice.accurate_check_seconds,
-                  slice.accurate_checked.size());
+    std::snprintf(check_note, sizeof check_note, "; accurate check %.3f s, %zu directions",
+                  slice.accurate_check_seconds, slice.accurate_checked.size());
   std::printf("light volumes: %d per axis (scene %d)\n", plan.light_volume, scene.lighting.light_volume_resolution);
   if (level.dims != volume.dims)
     std::printf("planner volume: level of %d x %d x %d voxels (the volume: %d x %d x %d)\n", level.dims.x, level.dims.y,
@@ -271,8 +281,8 @@ int runPlan(const PlanOptions& opt) {
     std::printf("key: the mean objective over %d sub-pixel phases of the %d^2 planner view\n",
                 settings.phases * settings.phases, settings.view_size);
   std::printf("time (%s): key %.3f s (%d of %d candidates evaluated%s), fill %.3f s, detail %.3f s, total %.3f s\n",
-              opt.plan.accurate ? "accurate" : "simplified", plan.key_seconds, slice.evaluations, slice.grid.size(), check_note,
-              accessories.fill_seconds, accessories.detail_seconds,
+              opt.plan.accurate ? "accurate" : "simplified", plan.key_seconds, slice.evaluations, slice.grid.size(),
+              check_note, accessories.fill_seconds, accessories.detail_seconds,
               plan.key_seconds + accessories.fill_seconds + accessories.detail_seconds);
   return 0;
 }
@@ -298,11 +308,14 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--exr", render.exr, "also write a float EXR with depth, illuminance, ratio, normal, opacity");
   render_cmd->add_option("--preset", render.preset, "light rig preset: headlight, lightkit, four, butterfly");
   render_cmd->add_option("--rig", render.rig, "light rig JSON file ({\"lights\": [...]})");
-  render_cmd->add_option("--light", render.lights, "a light as lon,lat,intensity[,role] (degrees; role key|fill|detail)");
+  render_cmd->add_option("--light", render.lights,
+                         "a light as lon,lat,intensity[,role] (degrees; role key|fill|detail)");
   render_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   render_cmd->add_flag("-q,--quiet", render.quiet, "no timing line");
-  render_cmd->add_flag("--overlay", render.overlay, "draw the lights as arrows with their intensities in a corner gizmo");
-  render_cmd->add_flag("--overlay-grids", render.overlay_grids, "the overlay with the key (black) and accessory (blue) search grids (implies --overlay)");
+  render_cmd->add_flag("--overlay", render.overlay,
+                       "draw the lights as arrows with their intensities in a corner gizmo");
+  render_cmd->add_flag("--overlay-grids", render.overlay_grids,
+                       "the overlay with the key (black) and accessory (blue) search grids (implies --overlay)");
 
   PlanOptions plan;
   auto* plan_cmd = app.add_subcommand("plan", "design the lights for the scene's camera (key light: section 4.1)");
@@ -311,9 +324,10 @@ int main(int argc, char** argv) {
   addPlanFlags(*plan_cmd, plan.plan);
   plan_cmd->add_option("--landscape", plan.landscape, "PNG of the key-light objective over (longitude, latitude)");
   plan_cmd->add_option("--slice", plan.slice, "write the key-light slice as PREFIX.raw + PREFIX.json");
-  plan_cmd->add_option("--plan-voxels", plan.plan_voxels,
-                       "the planner reads a level of the volume with at most this many voxels per axis (default: "
-                       "twice --view-size; the final render always uses the volume itself)")
+  plan_cmd
+      ->add_option("--plan-voxels", plan.plan_voxels,
+                   "the planner reads a level of the volume with at most this many voxels per axis (default: "
+                   "twice --view-size; the final render always uses the volume itself)")
       ->check(CLI::Range(0, 1 << 20));
   plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");
@@ -327,14 +341,16 @@ int main(int argc, char** argv) {
   animate_cmd->add_option("--fps", animate.fps, "frames per second")->check(CLI::Range(0.001, 1000.0));
   animate_cmd->add_option("--continuity", animate.continuity, "c1 (speed bound) or c2 (also acceleration)");
   animate_cmd->add_option("--bound-frame", animate.bound_frame, "world (default: shadows stay still) or eye");
-  animate_cmd->add_option("--max-speed", animate.max_speed, "key-light angular speed bound, deg/s (default: docs/animation.md)");
+  animate_cmd->add_option("--max-speed", animate.max_speed,
+                          "key-light angular speed bound, deg/s (default: docs/animation.md)");
   animate_cmd->add_option("--max-accel", animate.max_accel, "C2 angular acceleration bound, deg/s^2");
   animate_cmd->add_flag("--relax", animate.relax, "raise an infeasible --max-speed to the slowest feasible one");
   animate_cmd->add_option("--frame", animate.frames, "frame range A, A-B or A- (from 0)");
   addPlanFlags(*animate_cmd, animate.plan);
-  animate_cmd->add_option("--slice-spacing", animate.slice_spacing_deg,
-                          "compute key-light slices only at keyframes this many degrees of camera turn apart and "
-                          "interpolate between (default 0: every frame; docs/animation.md)")
+  animate_cmd
+      ->add_option("--slice-spacing", animate.slice_spacing_deg,
+                   "compute key-light slices only at keyframes this many degrees of camera turn apart and "
+                   "interpolate between (default 0: every frame; docs/animation.md)")
       ->check(CLI::Range(0.0, 180.0));
   animate_cmd->add_flag("--no-accessories", animate.no_accessories, "key light only: no fill or detail lights");
   animate_cmd->add_flag("--no-render", animate.no_render, "plan only: no frames, no video");

@@ -15,7 +15,8 @@ PlanSettings PlanFlags::toSettings() const {
 
 void addPlanFlags(CLI::App& cmd, PlanFlags& f) {
   PlanSettings& s = f.settings;
-  cmd.add_flag("--accurate", f.accurate, "render a light volume per candidate instead of interpolating the basis directions");
+  cmd.add_flag("--accurate", f.accurate,
+               "render a light volume per candidate instead of interpolating the basis directions");
   cmd.add_flag("--literal", s.literal, "the paper's objective read literally (docs/objectives.md), for comparison");
   cmd.add_option("--key-n", s.key_n, "key grid step pi/2^n")->check(CLI::Range(1, 9));
   cmd.add_option("--coarse-n", s.coarse_n,
@@ -23,7 +24,8 @@ void addPlanFlags(CLI::App& cmd, PlanFlags& f) {
                  "with --accurate 4; 0: every node; plan --landscape and --slice always search every node)")
       ->check(CLI::Range(0, 8));
   cmd.add_option("--accessory-n", s.accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
-  cmd.add_option("--basis", f.basis, "simplified planner's basis: paper-mean (the paper's 8 directions) or two-rings (13)")
+  cmd.add_option("--basis", f.basis,
+                 "simplified planner's basis: paper-mean (the paper's 8 directions) or two-rings (13)")
       ->check(CLI::IsMember({"paper-mean", "two-rings"}));
   cmd.add_option("--basis-aperture", f.basis_aperture_deg,
                  "cone aperture of the simplified planner's basis light volumes, deg (the renderer keeps the "

@@ -12,7 +12,6 @@
 namespace keylight {
 namespace {
 
-
 // 8-bit sRGB pixels of the palette's colours.
 using Rgb = std::array<std::uint8_t, 3>;
 constexpr Rgb pixelOf(const Colour& c) {
@@ -48,13 +47,12 @@ class Canvas {
 
 }  // namespace
 
-
-void writeLandscapePng(const std::filesystem::path& file, const SphericalGrid& grid,
-                       const std::vector<float>& slice, int optimum_index, int cell_pixels) {
+void writeLandscapePng(const std::filesystem::path& file, const SphericalGrid& grid, const std::vector<float>& slice,
+                       int optimum_index, int cell_pixels) {
   if (grid.size() <= 0) throw std::invalid_argument("writeLandscapePng: empty grid");
   if (slice.size() != static_cast<std::size_t>(grid.size()))
-    throw std::invalid_argument("writeLandscapePng: slice has " + std::to_string(slice.size()) +
-                                " values for " + std::to_string(grid.size()) + " nodes");
+    throw std::invalid_argument("writeLandscapePng: slice has " + std::to_string(slice.size()) + " values for " +
+                                std::to_string(grid.size()) + " nodes");
   if (optimum_index < -1 || optimum_index >= grid.size())
     throw std::invalid_argument("writeLandscapePng: optimum index " + std::to_string(optimum_index) +
                                 " outside the grid");

@@ -170,7 +170,8 @@ SliceAxes sliceAxes(const SphericalGrid& grid) {
 glm::dvec2 slicePixel(const PlotRect& plot, const SphericalGrid& grid, LonLat direction) {
   const SliceAxes a = sliceAxes(grid);
   const double lon = direction.lon * kDegPerRad, lat = direction.lat * kDegPerRad;
-  return {plot.x + (lon - a.lon0) / (a.lon1 - a.lon0) * plot.w, plot.y + plot.h - (lat - a.lat0) / (a.lat1 - a.lat0) * plot.h};
+  return {plot.x + (lon - a.lon0) / (a.lon1 - a.lon0) * plot.w,
+          plot.y + plot.h - (lat - a.lat0) / (a.lat1 - a.lat0) * plot.h};
 }
 
 SphereView lightPathSphereView(const LightPath& path, const LightPathPlotOptions& options) {
@@ -279,7 +280,7 @@ namespace {
 // Drawing.
 
 using Rgb = Colour;
-constexpr Rgb kNode = colour255(245, 165, 150);     // the DP's grid node: light
+constexpr Rgb kNode = colour255(245, 165, 150);  // the DP's grid node: light
 constexpr Rgb kCamera = colour255(85, 85, 95);
 constexpr Rgb kNan = kMissing;
 constexpr Rgb kWhite = kPaper;
@@ -411,8 +412,12 @@ void legend(const Ctx& c, double x, double y, double x_max, const std::vector<Le
         cairo_set_line_width(c.cr, (e.swatch == Swatch::Line ? 2.6 : e.swatch == Swatch::Dashed ? 1.6 : 1.4) * c.u);
         cairo_stroke(c.cr);
         break;
-      case Swatch::WhiteDot: dot(c, cx + 0.5 * sw, cy, 3.0, kWhite); break;
-      case Swatch::RedDisc: dot(c, cx + 0.5 * sw, cy, 4.5, kKey); break;
+      case Swatch::WhiteDot:
+        dot(c, cx + 0.5 * sw, cy, 3.0, kWhite);
+        break;
+      case Swatch::RedDisc:
+        dot(c, cx + 0.5 * sw, cy, 4.5, kKey);
+        break;
       case Swatch::WhiteRing:
         cairo_rectangle(c.cr, cx, cy - 8.0 * c.u, sw, 16.0 * c.u);
         colour(c, colour255(59, 82, 139));  // a mid viridis colour behind the ring
@@ -493,8 +498,10 @@ void drawAxes(const Ctx& c, const Axes& a, const std::vector<double>& xticks, co
   cairo_stroke(cr);
   cairo_restore(cr);
   if (x_labels)
-    for (double t : xticks) text(c, a.px(t), a.r.y + a.r.h + tl + 2.0 * c.u, tickLabel(t, xticks), 11.0, 0.5, 0.0, kInk);
-  for (double t : yticks) text(c, a.r.x - tl - 3.0 * c.u, a.py(t), tickLabel(t, yticks) + y_suffix, 11.0, 1.0, 0.5, kInk);
+    for (double t : xticks)
+      text(c, a.px(t), a.r.y + a.r.h + tl + 2.0 * c.u, tickLabel(t, xticks), 11.0, 0.5, 0.0, kInk);
+  for (double t : yticks)
+    text(c, a.r.x - tl - 3.0 * c.u, a.py(t), tickLabel(t, yticks) + y_suffix, 11.0, 1.0, 0.5, kInk);
 }
 
 void clipTo(const Ctx& c, const PlotRect& r) {
@@ -598,15 +605,16 @@ void drawSpeedPlot(const Ctx& c, const LightPathPlotLayout& L, const LightPath& 
   text(c, L.speed_plot.x - 52.0 * c.u, L.speed_plot.y + 0.5 * L.speed_plot.h, std::string("speed ") + kDegSign + "/s",
        12.0, 0.5, 0.5, kInk, false, -0.5 * kPi);
   text(c, L.speed_plot.x + L.speed_plot.w, L.speed_plot.y + L.speed_plot.h + 22.0 * c.u,
-       eye ? "speed: key light in the eye frame (the bound's frame)" : "speed: angle per second in the world frame", 11.0,
-       1.0, 0.0, kMuted);
+       eye ? "speed: key light in the eye frame (the bound's frame)" : "speed: angle per second in the world frame",
+       11.0, 1.0, 0.0, kMuted);
   text(c, L.speed_plot.x + 0.5 * L.speed_plot.w, L.speed_plot.y + L.speed_plot.h + 22.0 * c.u, "frame", 12.0, 0.5, 0.0,
        kInk);
 }
 
 void drawKeyPerFramePanel(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path) {
   panelFrame(c, L.key_per_frame, "1", "Key light per frame (eye frame of each frame's camera)");
-  legend(c, L.key_per_frame.x + 12.0 * c.u, L.key_per_frame.y + 40.0 * c.u, L.key_per_frame.x + L.key_per_frame.w - 10.0 * c.u,
+  legend(c, L.key_per_frame.x + 12.0 * c.u, L.key_per_frame.y + 40.0 * c.u,
+         L.key_per_frame.x + L.key_per_frame.w - 10.0 * c.u,
          {{Swatch::Line, kKey, "planned path (smoothed)"},
           {Swatch::WhiteDot, kWhite, "per-frame optimum (no bound)"},
           {Swatch::ThinLine, kNode, "DP grid node"},
@@ -614,7 +622,8 @@ void drawKeyPerFramePanel(const Ctx& c, const LightPathPlotLayout& L, const Ligh
           {Swatch::Dashed, kInk, "speed bound"}});
   const auto& F = path.frames;
   if (F.empty()) {
-    text(c, L.key_per_frame.x + 0.5 * L.key_per_frame.w, L.key_per_frame.y + 0.5 * L.key_per_frame.h, "no frames", 14.0, 0.5, 0.5, kMuted);
+    text(c, L.key_per_frame.x + 0.5 * L.key_per_frame.w, L.key_per_frame.y + 0.5 * L.key_per_frame.h, "no frames", 14.0,
+         0.5, 0.5, kMuted);
     return;
   }
   double f0 = F.front().frame, f1 = F.front().frame;
@@ -679,13 +688,17 @@ void drawKeyPerFramePanel(const Ctx& c, const LightPathPlotLayout& L, const Ligh
 
   const Axes lon_a{L.lon_plot, f0, f1, lon_r.lo, lon_r.hi};
   drawAxes(c, lon_a, xt, lon_r.ticks, false, kDegSign);
-  series(lon_a, [](LonLat d) { return d.lon * kDegPerRad; }, true);
-  text(c, L.lon_plot.x - 52.0 * c.u, L.lon_plot.y + 0.5 * L.lon_plot.h, "longitude", 12.0, 0.5, 0.5, kInk, false, -0.5 * kPi);
+  series(
+      lon_a, [](LonLat d) { return d.lon * kDegPerRad; }, true);
+  text(c, L.lon_plot.x - 52.0 * c.u, L.lon_plot.y + 0.5 * L.lon_plot.h, "longitude", 12.0, 0.5, 0.5, kInk, false,
+       -0.5 * kPi);
 
   const Axes lat_a{L.lat_plot, f0, f1, lat_r.lo, lat_r.hi};
   drawAxes(c, lat_a, xt, lat_r.ticks, false, kDegSign);
-  series(lat_a, [](LonLat d) { return d.lat * kDegPerRad; }, true);
-  text(c, L.lat_plot.x - 52.0 * c.u, L.lat_plot.y + 0.5 * L.lat_plot.h, "latitude", 12.0, 0.5, 0.5, kInk, false, -0.5 * kPi);
+  series(
+      lat_a, [](LonLat d) { return d.lat * kDegPerRad; }, true);
+  text(c, L.lat_plot.x - 52.0 * c.u, L.lat_plot.y + 0.5 * L.lat_plot.h, "latitude", 12.0, 0.5, 0.5, kInk, false,
+       -0.5 * kPi);
 
   drawSpeedPlot(c, L, path, f0, f1, xt);
 }
@@ -722,24 +735,26 @@ void paintPixels(const Ctx& c, const PlotRect& r, const std::function<Rgb(int, i
   cairo_surface_destroy(img);
 }
 
-void drawSampledSlicesPanel(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path, const SearchVolume* volume,
-                const std::vector<std::size_t>& sampled) {
+void drawSampledSlicesPanel(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path,
+                            const SearchVolume* volume, const std::vector<std::size_t>& sampled) {
   panelFrame(c, L.sampled_slices, "2", "Objective slices C_key(longitude, latitude) of sampled frames (eye frame)");
-  legend(c, L.sampled_slices.x + 12.0 * c.u, L.sampled_slices.y + 40.0 * c.u, L.sampled_slices.x + L.sampled_slices.w - 10.0 * c.u,
+  legend(c, L.sampled_slices.x + 12.0 * c.u, L.sampled_slices.y + 40.0 * c.u,
+         L.sampled_slices.x + L.sampled_slices.w - 10.0 * c.u,
          {{Swatch::RedDisc, kKey, "planned key light"},
           {Swatch::WhiteRing, kWhite, "per-frame optimum"},
           {Swatch::GreySquare, kNan, "forbidden node (NaN)"}});
   if (sampled.empty()) {
     std::string why;
     if (!volume)
-      why = "search volume not available" + (path.search_volume.empty() ? std::string() : " (" + path.search_volume + ")");
+      why = "search volume not available" +
+            (path.search_volume.empty() ? std::string() : " (" + path.search_volume + ")");
     else if (!volumeConsistent(volume))
       why = "search volume not available: its values do not match its grid and frame count";
     else
       why = "search volume not available for these frames: it holds frames " + std::to_string(volume->first_frame) +
             "-" + std::to_string(volume->first_frame + volume->frame_count - 1);
-    text(c, L.sampled_slices.x + 0.5 * L.sampled_slices.w, L.sampled_slices.y + 0.5 * L.sampled_slices.h, why, 15.0, 0.5, 0.5, kMuted, false, 0.0,
-         L.sampled_slices.w - 40.0 * c.u);
+    text(c, L.sampled_slices.x + 0.5 * L.sampled_slices.w, L.sampled_slices.y + 0.5 * L.sampled_slices.h, why, 15.0,
+         0.5, 0.5, kMuted, false, 0.0, L.sampled_slices.w - 40.0 * c.u);
     return;
   }
   const SphericalGrid& g = volume->grid;
@@ -796,7 +811,8 @@ void drawSampledSlicesPanel(const Ctx& c, const LightPathPlotLayout& L, const Li
     }
     cairo_stroke(c.cr);
     cairo_restore(c.cr);
-    for (double t : lon_t) text(c, a.px(t), r.y + r.h + tl + 1.0 * c.u, tickLabel(t, lon_t) + kDegSign, 10.5, 0.5, 0.0, kInk);
+    for (double t : lon_t)
+      text(c, a.px(t), r.y + r.h + tl + 1.0 * c.u, tickLabel(t, lon_t) + kDegSign, 10.5, 0.5, 0.0, kInk);
     for (double t : lat_t) text(c, r.x - tl - 2.0 * c.u, a.py(t), tickLabel(t, lat_t) + kDegSign, 10.5, 1.0, 0.5, kInk);
     std::string head = fmt("frame %d", f.frame);
     if (path.fps > 0.0 || f.time_s != 0.0) head += fmt("  t = %.2f s", f.time_s);
@@ -817,7 +833,8 @@ void drawSampledSlicesPanel(const Ctx& c, const LightPathPlotLayout& L, const Li
     if (row_y.empty() || std::abs(row_y.back() - (r.y + 0.5 * r.h)) > 1.0) row_y.push_back(r.y + 0.5 * r.h);
   for (double y : row_y)
     text(c, L.sampled_slices.x + 12.0 * c.u, y, "latitude", 12.0, 0.5, 0.5, kInk, false, -0.5 * kPi);
-  text(c, L.sampled_slices.x + 0.5 * (L.colour_bar.x - L.sampled_slices.x), L.sampled_slices.y + L.sampled_slices.h - 6.0 * c.u,
+  text(c, L.sampled_slices.x + 0.5 * (L.colour_bar.x - L.sampled_slices.x),
+       L.sampled_slices.y + L.sampled_slices.h - 6.0 * c.u,
        "longitude (0" + std::string(kDegSign) + " = light from the image right, 90" + kDegSign + " = from above)", 12.0,
        0.5, 1.0, kInk);
 
@@ -941,16 +958,18 @@ void drawSpherePathNotes(const Ctx& c, const LightPathPlotLayout& L, const Light
       ++a_n;
     }
   const glm::dvec3& t = view.toward_viewer;
-  const std::string l1 = fmt("viewed from (%.2f, %.2f, %.2f)%s; graticule 30", t.x, t.y, t.z,
-                             view.automatic ? " (automatic)" : "") +
-                         std::string(kDegSign) + fmt(" about the scene up (%.2f, %.2f, %.2f)", pole.x, pole.y, pole.z);
-  const std::string l2 =
-      a_n > 0 ? fmt("key light to camera: mean %.1f", a_sum / a_n) + kDegSign + fmt(", %.1f", a_min) + kDegSign +
-                    fmt(" to %.1f", a_max) + kDegSign + fmt("; frame labels every %d frames", tick_step)
-              : std::string("no finite key-light vectors");
+  const std::string l1 =
+      fmt("viewed from (%.2f, %.2f, %.2f)%s; graticule 30", t.x, t.y, t.z, view.automatic ? " (automatic)" : "") +
+      std::string(kDegSign) + fmt(" about the scene up (%.2f, %.2f, %.2f)", pole.x, pole.y, pole.z);
+  const std::string l2 = a_n > 0 ? fmt("key light to camera: mean %.1f", a_sum / a_n) + kDegSign +
+                                       fmt(", %.1f", a_min) + kDegSign + fmt(" to %.1f", a_max) + kDegSign +
+                                       fmt("; frame labels every %d frames", tick_step)
+                                 : std::string("no finite key-light vectors");
   const double bottom = L.sphere_path.y + L.sphere_path.h;
-  text(c, L.sphere_path.x + 0.5 * L.sphere_path.w, bottom - 26.0 * c.u, l1, 11.0, 0.5, 1.0, kMuted, false, 0.0, L.sphere_path.w - 20.0 * c.u);
-  text(c, L.sphere_path.x + 0.5 * L.sphere_path.w, bottom - 8.0 * c.u, l2, 11.0, 0.5, 1.0, kMuted, false, 0.0, L.sphere_path.w - 20.0 * c.u);
+  text(c, L.sphere_path.x + 0.5 * L.sphere_path.w, bottom - 26.0 * c.u, l1, 11.0, 0.5, 1.0, kMuted, false, 0.0,
+       L.sphere_path.w - 20.0 * c.u);
+  text(c, L.sphere_path.x + 0.5 * L.sphere_path.w, bottom - 8.0 * c.u, l2, 11.0, 0.5, 1.0, kMuted, false, 0.0,
+       L.sphere_path.w - 20.0 * c.u);
 }
 
 void drawSpherePathPanel(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path, const SphereView& view) {
@@ -984,7 +1003,8 @@ void drawSpherePathPanel(const Ctx& c, const LightPathPlotLayout& L, const Light
     std::vector<glm::dvec3> pts;
     const double la = lat * kRadPerDeg;
     for (int a = 0; a <= 360; a += 3)
-      pts.push_back(std::cos(la) * (std::cos(a * kRadPerDeg) * e1 + std::sin(a * kRadPerDeg) * e2) + std::sin(la) * pole);
+      pts.push_back(std::cos(la) * (std::cos(a * kRadPerDeg) * e1 + std::sin(a * kRadPerDeg) * e2) +
+                    std::sin(la) * pole);
     sphereCurve(c, d, view, pts, lat == 0 ? equator : grat);
   }
   for (int lon = 0; lon < 360; lon += 30) {
@@ -1015,12 +1035,14 @@ void drawSpherePathPanel(const Ctx& c, const LightPathPlotLayout& L, const Light
   // Frame ticks: every tick_step frames (and the last), a dotted arc camera -> key.
   const double span = F.back().frame - F.front().frame;
   std::vector<double> tick_steps = niceTicks(0.0, std::max(span, 1.0), 6);
-  const int tick_step = std::max(1, static_cast<int>(std::lround(tick_steps.size() >= 2 ? tick_steps[1] - tick_steps[0] : 1.0)));
+  const int tick_step =
+      std::max(1, static_cast<int>(std::lround(tick_steps.size() >= 2 ? tick_steps[1] - tick_steps[0] : 1.0)));
   std::vector<std::size_t> ticked;
   for (std::size_t i = 0; i < F.size(); ++i)
     if ((F[i].frame - F.front().frame) % tick_step == 0 || i + 1 == F.size()) ticked.push_back(i);
   for (std::size_t i : ticked)
-    if (finite3(F[i].key_world)) sphereCurve(c, d, view, arc(cams[i], unitOr(F[i].key_world, cams[i]), 24), {kCamera, 1.1, 0.9, 0.4, true});
+    if (finite3(F[i].key_world))
+      sphereCurve(c, d, view, arc(cams[i], unitOr(F[i].key_world, cams[i]), 24), {kCamera, 1.1, 0.9, 0.4, true});
 
   sphereCurve(c, d, view, keys, {kKey, 2.6, 1.0, 0.45});
   for (const auto& f : F) {
@@ -1064,10 +1086,12 @@ std::string upper(std::string s) {
 
 void drawTitle(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path, const std::string& custom) {
   const auto& F = path.frames;
-  std::string scene = path.scene.empty() ? std::string("(no scene)") : std::filesystem::path(path.scene).filename().string();
+  std::string scene =
+      path.scene.empty() ? std::string("(no scene)") : std::filesystem::path(path.scene).filename().string();
   std::string title = "Key-light path: " + scene + kDot + upper(path.continuity) + kDot;
-  title += path.max_speed_deg_s > 0.0 ? "bound " + fmt("%.3g", path.max_speed_deg_s) + kDegSign + "/s (" + path.bound_frame + ")"
-                                      : std::string("no bound");
+  title += path.max_speed_deg_s > 0.0
+               ? "bound " + fmt("%.3g", path.max_speed_deg_s) + kDegSign + "/s (" + path.bound_frame + ")"
+               : std::string("no bound");
   title += kDot + std::to_string(F.size()) + " frames";
   if (!custom.empty()) title = custom;
   const double W = L.title.w;
@@ -1079,8 +1103,9 @@ void drawTitle(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path
     if (F.size() >= 2) a += fmt(" (%.2f s)", (F.back().frame - F.front().frame) / path.fps);
   }
   a += kDot + std::string("max speed bound ") +
-       (path.max_speed_deg_s > 0.0 ? fmt("%.3g", path.max_speed_deg_s) + kDegSign + "/s in the " + path.bound_frame + " frame"
-                                   : std::string("none"));
+       (path.max_speed_deg_s > 0.0
+            ? fmt("%.3g", path.max_speed_deg_s) + kDegSign + "/s in the " + path.bound_frame + " frame"
+            : std::string("none"));
   if (!path.bound_source.empty()) a += " (" + path.bound_source + ")";
   if (path.slowest_feasible_speed_deg_s > 0.0)
     a += fmt(", slowest feasible %.3g", path.slowest_feasible_speed_deg_s) + kDegSign + "/s";
@@ -1103,7 +1128,8 @@ void drawTitle(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path
   };
   b = stepText(false);
   if (path.bound_frame == "eye") b += "; " + stepText(true);
-  b += kDot + fmt("total value %.4g vs independent per-frame optima %.4g", path.total_value, path.independent_total_value);
+  b += kDot +
+       fmt("total value %.4g vs independent per-frame optima %.4g", path.total_value, path.independent_total_value);
   if (path.independent_total_value != 0.0 && std::isfinite(path.total_value / path.independent_total_value))
     b += fmt(" (%.1f %%)", 100.0 * path.total_value / path.independent_total_value);
   text(c, 16.0 * c.u, 44.0 * c.u, a, 13.0, 0.0, 0.0, kMuted, false, 0.0, W - 32.0 * c.u);

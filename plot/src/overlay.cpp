@@ -97,11 +97,11 @@ void strokeOutlined(cairo_t* cr, const Rgb& colour, double width, double outline
 
 struct Mark {
   const Light* light;
-  glm::dvec3 v;     // unit vector toward the light, eye frame
-  double x, y;      // projected tip
-  double dot;       // disc radius
-  bool behind;      // z < 0
-  bool on_axis;     // within kAxisTolerance of the view axis
+  glm::dvec3 v;  // unit vector toward the light, eye frame
+  double x, y;   // projected tip
+  double dot;    // disc radius
+  bool behind;   // z < 0
+  bool on_axis;  // within kAxisTolerance of the view axis
 };
 
 void drawMark(cairo_t* cr, const Gizmo& g, const Mark& m) {
@@ -234,7 +234,8 @@ GizmoLayout lightGizmoLayout(int width, int height, const OverlayOptions& option
   GizmoLayout layout;
   layout.radius = std::min(0.15 * side * std::max(options.scale, 0.0), 0.40 * side);
   const double unit = layout.radius / 76.8;
-  const double label = std::max(2.5, 0.09 * layout.radius) + std::max(2.0, 3.0 * unit) + 2.6 * fontSize(layout.radius) + 3.0;
+  const double label =
+      std::max(2.5, 0.09 * layout.radius) + std::max(2.0, 3.0 * unit) + 2.6 * fontSize(layout.radius) + 3.0;
   const double margin = std::max(0.0, std::min(label, 0.5 * side - layout.radius));
   layout.cx = margin + layout.radius;
   layout.cy = height - margin - layout.radius;
@@ -265,7 +266,8 @@ void drawLightOverlay(std::vector<std::uint8_t>& rgb, int width, int height, con
     std::unique_ptr<cairo_surface_t, SurfaceDeleter> surface(
         cairo_image_surface_create_for_data(data.data(), CAIRO_FORMAT_RGB24, width, height, stride));
     if (cairo_surface_status(surface.get()) != CAIRO_STATUS_SUCCESS)
-      throw std::runtime_error(std::string("drawLightOverlay: ") + cairo_status_to_string(cairo_surface_status(surface.get())));
+      throw std::runtime_error(std::string("drawLightOverlay: ") +
+                               cairo_status_to_string(cairo_surface_status(surface.get())));
     std::unique_ptr<cairo_t, ContextDeleter> context(cairo_create(surface.get()));
     cairo_t* cr = context.get();
     cairo_set_antialias(cr, CAIRO_ANTIALIAS_BEST);
@@ -321,7 +323,8 @@ void drawLightOverlay(std::vector<std::uint8_t>& rgb, int width, int height, con
       m.behind = m.v.z < 0.0;
       m.x = m.on_axis ? g.cx : g.px(m.v);
       m.y = m.on_axis ? g.cy : g.py(m.v);
-      const double frac = max_intensity > 0.0 && std::isfinite(l.intensity) ? std::max(0.0, l.intensity) / max_intensity : 0.0;
+      const double frac =
+          max_intensity > 0.0 && std::isfinite(l.intensity) ? std::max(0.0, l.intensity) / max_intensity : 0.0;
       m.dot = std::max(0.3 * dot_max, dot_max * std::sqrt(frac));
       marks.push_back(m);
     }

@@ -20,21 +20,18 @@ void writeFileAtomically(const fs::path& file, const std::function<void(const fs
   const fs::path folder = file.has_parent_path() ? file.parent_path() : fs::path(".");
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) {
-    throw std::runtime_error(file.string() + ": cannot write: folder " + folder.string() +
-                             " does not exist");
+    throw std::runtime_error(file.string() + ": cannot write: folder " + folder.string() + " does not exist");
   }
   if (fs::is_directory(file, ec)) {
     throw std::runtime_error(file.string() + ": cannot write: it is a folder");
   }
-  const fs::path temporary =
-      folder / ("." + file.stem().string() + ".tmp" + std::to_string(::getpid()) + "-" +
-                std::to_string(counter++) + file.extension().string());
+  const fs::path temporary = folder / ("." + file.stem().string() + ".tmp" + std::to_string(::getpid()) + "-" +
+                                       std::to_string(counter++) + file.extension().string());
   {
     // Probe writability first so the error names the destination, not the temp name.
     std::ofstream probe(temporary, std::ios::binary);
     if (!probe) {
-      throw std::runtime_error(file.string() + ": cannot write: folder " + folder.string() +
-                               " is not writable");
+      throw std::runtime_error(file.string() + ": cannot write: folder " + folder.string() + " is not writable");
     }
   }
   try {

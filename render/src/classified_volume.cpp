@@ -113,7 +113,8 @@ ClassifiedVolume classifyVolume(const Volume& volume, const TransferFunction& tf
       cv.value_index_offset = -lowest;
       cv.extinction_of_value.resize(static_cast<std::size_t>(highest - lowest + 1));
       for (int v = lowest; v <= highest; ++v)
-        cv.extinction_of_value[static_cast<std::size_t>(v - lowest)] = lookupTransfer(cv.transfer, static_cast<float>(v)).w;
+        cv.extinction_of_value[static_cast<std::size_t>(v - lowest)] =
+            lookupTransfer(cv.transfer, static_cast<float>(v)).w;
     }
   });
 

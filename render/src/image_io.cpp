@@ -23,7 +23,8 @@ namespace {
 
 std::string lowerExtension(const std::filesystem::path& file) {
   std::string ext = file.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
 }
 
@@ -100,8 +101,7 @@ std::vector<std::uint8_t> toSrgb8(const RenderResult& image, const glm::dvec3& b
   std::vector<std::uint8_t> out(static_cast<std::size_t>(image.width) * image.height * 3);
   for (std::size_t i = 0; i < image.rgba.size(); ++i) {
     const glm::vec3 c = image.over(i, background);
-    for (int k = 0; k < 3; ++k)
-      out[3 * i + k] = static_cast<std::uint8_t>(std::lround(255.0f * linearToSrgb(c[k])));
+    for (int k = 0; k < 3; ++k) out[3 * i + k] = static_cast<std::uint8_t>(std::lround(255.0f * linearToSrgb(c[k])));
   }
   return out;
 }
@@ -128,15 +128,15 @@ void writePng(const std::filesystem::path& file, const RenderResult& image, cons
 }
 
 void writeExr(const std::filesystem::path& file, const RenderResult& image) {
-  const std::vector<std::string> names = {"R", "G", "B", "A", "Z", "illuminance", "ratio",
-                                          "N.X", "N.Y", "N.Z", "opacity"};
+  const std::vector<std::string> names = {"R",     "G",   "B",   "A",   "Z",      "illuminance",
+                                          "ratio", "N.X", "N.Y", "N.Z", "opacity"};
   const std::size_t nc = names.size();
   std::vector<float> data(image.rgba.size() * nc);
   for (std::size_t i = 0; i < image.rgba.size(); ++i) {
     const glm::vec4 c = image.rgba[i];
     const glm::vec3 n = image.normal[i];
-    const float values[] = {c.r, c.g, c.b, c.a, image.depth[i], image.illuminance[i], image.ratio[i],
-                            n.x, n.y, n.z, image.opacity[i]};
+    const float values[] = {
+        c.r, c.g, c.b, c.a, image.depth[i], image.illuminance[i], image.ratio[i], n.x, n.y, n.z, image.opacity[i]};
     std::copy(std::begin(values), std::end(values), &data[i * nc]);
   }
   writeFileAtomically(file, [&](const std::filesystem::path& temporary) {

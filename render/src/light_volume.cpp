@@ -11,9 +11,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <cmath>
 #include <map>
 #include <numbers>
 #include <stdexcept>
@@ -120,8 +120,7 @@ ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolutio
 
 float LightVolume::illuminanceAt(const glm::dvec3& world) const {
   const glm::dvec3 g = gridCoordinate(world);
-  if (glm::any(glm::lessThan(g, glm::dvec3(0.0))) || glm::any(glm::greaterThan(g, glm::dvec3(dims - 1))))
-    return 1.0f;
+  if (glm::any(glm::lessThan(g, glm::dvec3(0.0))) || glm::any(glm::greaterThan(g, glm::dvec3(dims - 1)))) return 1.0f;
   return sampleLightVolume(view(), glm::vec3(g));
 }
 
@@ -137,14 +136,16 @@ struct ConeSweep {
   double ds = 0.0;          // path length between slices
   glm::dvec2 shift{0.0};    // in-slice shift of the upstream point per slice (grid units)
   SliceKernel spread;
-  int pad = 0, pb = 0, pc = 0;  // padded slice buffers
+  int pad = 0, pb = 0, pc = 0;          // padded slice buffers
   std::vector<glm::vec2> slice_offset;  // per slice (LightVolumeView)
 };
 
 ConeSweep planConeSweep(const ExtinctionGrid& extinction, const glm::dvec3& to_light_in, double aperture) {
   const double length = glm::length(to_light_in);
-  if (!(length > 0.0) || !std::isfinite(length)) throw std::invalid_argument("light direction must be a non-zero vector");
-  if (!(aperture >= 0.0) || aperture >= std::numbers::pi) throw std::invalid_argument("cone aperture must lie in [0, pi)");
+  if (!(length > 0.0) || !std::isfinite(length))
+    throw std::invalid_argument("light direction must be a non-zero vector");
+  if (!(aperture >= 0.0) || aperture >= std::numbers::pi)
+    throw std::invalid_argument("cone aperture must lie in [0, pi)");
   ConeSweep w;
   w.l = to_light_in / length;
   const glm::dvec3& l = w.l;
@@ -261,7 +262,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void coneSweepRow(
     for (int t = 0; t < taps; ++t) acc = acc + weights[t] * loadLanes(prev_ill + i0 + offsets[t]);
     RowLanes tau = {};
     for (int t = 0; t < 4; ++t)
-      tau = tau + (here.w[t] * loadLanes(cur_tau + i0 + here.at[t]) + there.w[t] * loadLanes(prev_tau + i0 + there.at[t]));
+      tau = tau +
+            (here.w[t] * loadLanes(cur_tau + i0 + here.at[t]) + there.w[t] * loadLanes(prev_tau + i0 + there.at[t]));
     const RowLanes lit = acc * expNonPositiveLanes(-half_ds * tau);
     std::memcpy(out + i0, &lit, sizeof(float) * static_cast<std::size_t>(std::min(kRowBlock, n - i0)));
   }
@@ -435,8 +437,10 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
       extinction, w,
       [&](int s, const float* cur, const float* prev) {
         // cur is slice s, prev slice s - step: the slab between them is k0 = min(s, s - step).
-        if (w.step < 0) readSlab(s, cur, prev);
-        else readSlab(s - 1, prev, cur);
+        if (w.step < 0)
+          readSlab(s, cur, prev);
+        else
+          readSlab(s - 1, prev, cur);
       },
       steps);
   return ill;

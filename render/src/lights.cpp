@@ -34,9 +34,12 @@ double number(const nlohmann::json& j, const char* key, std::string_view source)
 
 std::string lightRoleName(LightRole role) {
   switch (role) {
-    case LightRole::Key: return "key";
-    case LightRole::Fill: return "fill";
-    case LightRole::Detail: return "detail";
+    case LightRole::Key:
+      return "key";
+    case LightRole::Fill:
+      return "fill";
+    case LightRole::Detail:
+      return "detail";
   }
   return "key";
 }
@@ -57,15 +60,15 @@ std::vector<Light> lightPreset(std::string_view name) {
     // (-75, -10) with key:fill 3; two back lights at (0, +-110) with key:back 3.5; a
     // headlight with key:head 3. All are ordinary lights (both effects).
     const double key = 0.75;
-    return {cameraLight(50, 10, key), cameraLight(-75, -10, key / 3.0),
-            cameraLight(0, 110, key / 3.5), cameraLight(0, -110, key / 3.5),
-            cameraLight(0, 0, key / 3.0)};
+    return {cameraLight(50, 10, key), cameraLight(-75, -10, key / 3.0), cameraLight(0, 110, key / 3.5),
+            cameraLight(0, -110, key / 3.5), cameraLight(0, 0, key / 3.0)};
   }
   if (name == "four") {
     // Four consistent lights of equal intensity (the paper's Fig. 1d): the corners of
     // the view, 45 degrees off the view axis.
     std::vector<Light> rig;
-    for (double lon : {45.0, 135.0, -135.0, -45.0}) rig.push_back(Light{{lon * kDeg, 45.0 * kDeg}, 0.25, LightRole::Key});
+    for (double lon : {45.0, 135.0, -135.0, -45.0})
+      rig.push_back(Light{{lon * kDeg, 45.0 * kDeg}, 0.25, LightRole::Key});
     return rig;
   }
   if (name == "butterfly") {

@@ -36,13 +36,18 @@ std::size_t cgroupBytes(const char* file) {
 std::size_t parseByteCount(const std::string& text) {
   char* end = nullptr;
   const double value = std::strtod(text.c_str(), &end);
-  if (end == text.c_str() || !(value > 0.0)) throw std::runtime_error("KEYLIGHT_MEMORY_LIMIT: bad value '" + text + "'");
+  if (end == text.c_str() || !(value > 0.0))
+    throw std::runtime_error("KEYLIGHT_MEMORY_LIMIT: bad value '" + text + "'");
   double scale = 1.0;
   const std::string suffix(end);
-  if (suffix == "K" || suffix == "k" || suffix == "KiB") scale = 1024.0;
-  else if (suffix == "M" || suffix == "MiB") scale = 1024.0 * 1024.0;
-  else if (suffix == "G" || suffix == "GiB") scale = 1024.0 * 1024.0 * 1024.0;
-  else if (!suffix.empty()) throw std::runtime_error("KEYLIGHT_MEMORY_LIMIT: bad value '" + text + "' (bytes, or K, M, G)");
+  if (suffix == "K" || suffix == "k" || suffix == "KiB")
+    scale = 1024.0;
+  else if (suffix == "M" || suffix == "MiB")
+    scale = 1024.0 * 1024.0;
+  else if (suffix == "G" || suffix == "GiB")
+    scale = 1024.0 * 1024.0 * 1024.0;
+  else if (!suffix.empty())
+    throw std::runtime_error("KEYLIGHT_MEMORY_LIMIT: bad value '" + text + "' (bytes, or K, M, G)");
   return static_cast<std::size_t>(value * scale);
 }
 
@@ -82,9 +87,12 @@ std::size_t frameBufferBytes(int width, int height) {
 std::string formatBytes(std::size_t bytes) {
   char text[32];
   const double b = static_cast<double>(bytes);
-  if (b >= 1024.0 * 1024.0 * 1024.0) std::snprintf(text, sizeof text, "%.2f GiB", b / (1024.0 * 1024.0 * 1024.0));
-  else if (b >= 1024.0 * 1024.0) std::snprintf(text, sizeof text, "%.1f MiB", b / (1024.0 * 1024.0));
-  else std::snprintf(text, sizeof text, "%.0f KiB", b / 1024.0);
+  if (b >= 1024.0 * 1024.0 * 1024.0)
+    std::snprintf(text, sizeof text, "%.2f GiB", b / (1024.0 * 1024.0 * 1024.0));
+  else if (b >= 1024.0 * 1024.0)
+    std::snprintf(text, sizeof text, "%.1f MiB", b / (1024.0 * 1024.0));
+  else
+    std::snprintf(text, sizeof text, "%.0f KiB", b / 1024.0);
   return text;
 }
 

@@ -21,7 +21,7 @@ struct PreparedLight {
   float intensity;
   LightRole role;
   LightVolumeView ill;
-  glm::vec3 grid_scale;  // volume grid coordinate -> light grid coordinate
+  glm::vec3 grid_scale;     // volume grid coordinate -> light grid coordinate
   glm::vec3 lookup_offset;  // light grid units, toward the light (see below)
   bool has_volume;
 };
@@ -70,7 +70,8 @@ PreparedRig prepareRig(const ClassifiedVolume& volume, const EyeFrame& frame, co
       // not shadowed by its own voxels (self-shadowing "acne", which shows the data's
       // slice terraces as stripes); shadows move by at most one cell.
       const glm::dvec3 to_light = lit.light_volume->to_light;
-      const double cell = std::max({lit.light_volume->spacing.x, lit.light_volume->spacing.y, lit.light_volume->spacing.z});
+      const double cell =
+          std::max({lit.light_volume->spacing.x, lit.light_volume->spacing.y, lit.light_volume->spacing.z});
       p.lookup_offset = glm::vec3(settings.lookup_offset_cells * cell * to_light / lit.light_volume->spacing);
     }
     switch (p.role) {
@@ -78,11 +79,16 @@ PreparedRig prepareRig(const ClassifiedVolume& volume, const EyeFrame& frame, co
         rig.key_intensity_total += p.intensity;
         rig.keys.push_back(p);
         break;
-      case LightRole::Fill: rig.fills.push_back(p); break;
-      case LightRole::Detail: rig.details.push_back(p); break;
+      case LightRole::Fill:
+        rig.fills.push_back(p);
+        break;
+      case LightRole::Detail:
+        rig.details.push_back(p);
+        break;
     }
   }
-  if (!(rig.key_intensity_total > 0.0f)) throw std::invalid_argument("a light rig needs a key light with positive intensity");
+  if (!(rig.key_intensity_total > 0.0f))
+    throw std::invalid_argument("a light rig needs a key light with positive intensity");
   return rig;
 }
 
@@ -90,7 +96,8 @@ PreparedRig prepareRig(const ClassifiedVolume& volume, const EyeFrame& frame, co
 StepTable stepTableFor(const TransferTable& tf, double step_world) {
   std::vector<glm::vec4> step_table(tf.entries.size());
   for (std::size_t i = 0; i < step_table.size(); ++i)
-    step_table[i] = glm::vec4(glm::vec3(tf.entries[i]), 1.0f - std::exp(-tf.entries[i].w * static_cast<float>(step_world)));
+    step_table[i] =
+        glm::vec4(glm::vec3(tf.entries[i]), 1.0f - std::exp(-tf.entries[i].w * static_cast<float>(step_world)));
   return StepTable{std::move(step_table), static_cast<float>(tf.inv_bin), static_cast<float>(-tf.x_min * tf.inv_bin)};
 }
 
@@ -108,7 +115,8 @@ PixelRect projectedBoxRect(const ClassifiedVolume& volume, const Camera& camera,
   double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
   for (int corner = 0; corner < 8; ++corner) {
     const glm::dvec3 w = volume.origin + glm::dvec3(corner & 1 ? box_max.x : 0.0, corner & 2 ? box_max.y : 0.0,
-                                                    corner & 4 ? box_max.z : 0.0) * volume.spacing;
+                                                    corner & 4 ? box_max.z : 0.0) *
+                                             volume.spacing;
     const glm::dvec3 e = w - camera.position;
     const double depth = glm::dot(e, view_dir);
     if (depth <= 1e-9) return PixelRect{0, W - 1, 0, H - 1};
@@ -119,10 +127,9 @@ PixelRect projectedBoxRect(const ClassifiedVolume& volume, const Camera& camera,
     y0 = std::min(y0, (1.0 - sy) * 0.5 * H);
     y1 = std::max(y1, (1.0 - sy) * 0.5 * H);
   }
-  return PixelRect{static_cast<int>(std::max(0.0, std::floor(x0) - 1.0)),
-                   static_cast<int>(std::min(W - 1.0, std::ceil(x1) + 1.0)),
-                   static_cast<int>(std::max(0.0, std::floor(y0) - 1.0)),
-                   static_cast<int>(std::min(H - 1.0, std::ceil(y1) + 1.0))};
+  return PixelRect{
+      static_cast<int>(std::max(0.0, std::floor(x0) - 1.0)), static_cast<int>(std::min(W - 1.0, std::ceil(x1) + 1.0)),
+      static_cast<int>(std::max(0.0, std::floor(y0) - 1.0)), static_cast<int>(std::min(H - 1.0, std::ceil(y1) + 1.0))};
 }
 
 // Section 3 shading of one sample with light roles: accessories first (fill lights add
@@ -158,8 +165,8 @@ inline SampleShade shadeSample(const PreparedRig& rig, const glm::vec3& g, const
 
 // The tiles' samples concatenated in tile order (the layout is the same for any thread
 // count), each pixel's first sample moved to its place in the whole.
-ViewSamples gatherViewSamples(std::vector<std::vector<ViewSample>>& tile_samples, std::vector<PixelComposite>& composites,
-                              int W, int H, int tiles_x) {
+ViewSamples gatherViewSamples(std::vector<std::vector<ViewSample>>& tile_samples,
+                              std::vector<PixelComposite>& composites, int W, int H, int tiles_x) {
   ViewSamples vs;
   vs.width = W;
   vs.height = H;
@@ -294,8 +301,8 @@ Ray pixelRay(const Camera& camera, int width, int height, double x, double y) {
   return {cam.position, glm::normalize(-frame.back + sx * frame.right + sy * frame.up)};
 }
 
-RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_in,
-                          const std::vector<LitLight>& lights, const RayCastSettings& settings) {
+RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_in, const std::vector<LitLight>& lights,
+                          const RayCastSettings& settings) {
   if (settings.width <= 0 || settings.height <= 0) throw std::invalid_argument("image size must be positive");
   if (!(settings.sample_step > 0.0)) throw std::invalid_argument("sample step must be positive");
   const Camera camera = normalizedCamera(camera_in);
@@ -334,81 +341,81 @@ RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_i
 
   // The ray loop is compiled once per sample type; the samples are read in their own type.
   dispatchScalarType(volume.volume.source_type, [&](auto sample_type) {
-  using T = decltype(sample_type);
-  const GridView<T> samples = volume.grid<T>();
-  tbb::parallel_for(0, n_tiles, [&](int tile) {
-    const int tx0 = (tile % tiles_x) * kTileSize, ty0 = (tile / tiles_x) * kTileSize;
-    for (int py = ty0; py < std::min(ty0 + kTileSize, H); ++py) {
-      for (int px = tx0; px < std::min(tx0 + kTileSize, W); ++px) {
-        const std::size_t pixel = static_cast<std::size_t>(py) * W + px;
-        if (px < cull.x0 || px > cull.x1 || py < cull.y0 || py > cull.y1) continue;
-        const double sx = (2.0 * (px + 0.5) / W - 1.0) * tan_half * aspect;
-        const double sy = (1.0 - 2.0 * (py + 0.5) / H) * tan_half;
-        const glm::dvec3 dir = glm::normalize(view_dir + sx * frame.right + sy * frame.up);
-        // The ray in grid coordinates: g(t) = og + t * dg, t in world units.
-        const glm::dvec3 og = (camera.position - volume.origin) / volume.spacing;
-        const glm::dvec3 dg = dir / volume.spacing;
-        double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
-        if (!clipRayToBox(og, dg, box_max, t0, t1)) {
-          if (settings.collect_samples) composites[pixel].depth = std::numeric_limits<float>::infinity();
-          continue;
-        }
-        const double cos_view = glm::dot(dir, view_dir);  // world t -> eye-space depth
-        const long n_steps = static_cast<long>(std::ceil((t1 - t0) / step_world - 1e-9));
-        Accumulator acc;
-        std::vector<ViewSample>* out = settings.collect_samples ? &tile_samples[tile] : nullptr;
-        const std::uint32_t first_sample = out ? static_cast<std::uint32_t>(out->size()) : 0;
-
-        // March in float grid coordinates: sample k sits at the midpoint of its segment,
-        // u = k + 0.5 steps from the entry point (the last, shorter segment at its own
-        // midpoint).
-        const glm::vec3 p0(og + t0 * dg);
-        const glm::vec3 dp(dg * step_world);
-        const glm::vec3 inv_dp(dp.x != 0.0f ? 1.0f / dp.x : INFINITY, dp.y != 0.0f ? 1.0f / dp.y : INFINITY,
-                               dp.z != 0.0f ? 1.0f / dp.z : INFINITY);
-        const float last_fraction = static_cast<float>((t1 - t0) / step_world - (n_steps - 1));
-        for (long k = 0; k < n_steps; ++k) {
-          const bool last_step = k == n_steps - 1;
-          const float u = last_step ? static_cast<float>(k) + 0.5f * last_fraction : static_cast<float>(k) + 0.5f;
-          const glm::vec3 g = glm::clamp(p0 + u * dp, glm::vec3(0.0f), grid_max);
-          // Empty-space skipping (emptyCubeExit).
-          const glm::ivec3 c = glm::min(glm::ivec3(g) >> cell_shift, volume.macrocell_dims - 1);
-          if (const int empty = volume.emptyDistance(c.x, c.y, c.z); empty > 0) {
-            const float u_exit = emptyCubeExit(c, empty, cell_shift, p0, dp, inv_dp);
-            if (!(u_exit < static_cast<float>(n_steps))) break;
-            const long next = static_cast<long>(std::ceil(u_exit - 0.5f));
-            k = std::max(k, next - 1);  // the loop's ++k makes it max(k + 1, next)
+    using T = decltype(sample_type);
+    const GridView<T> samples = volume.grid<T>();
+    tbb::parallel_for(0, n_tiles, [&](int tile) {
+      const int tx0 = (tile % tiles_x) * kTileSize, ty0 = (tile / tiles_x) * kTileSize;
+      for (int py = ty0; py < std::min(ty0 + kTileSize, H); ++py) {
+        for (int px = tx0; px < std::min(tx0 + kTileSize, W); ++px) {
+          const std::size_t pixel = static_cast<std::size_t>(py) * W + px;
+          if (px < cull.x0 || px > cull.x1 || py < cull.y0 || py > cull.y1) continue;
+          const double sx = (2.0 * (px + 0.5) / W - 1.0) * tan_half * aspect;
+          const double sy = (1.0 - 2.0 * (py + 0.5) / H) * tan_half;
+          const glm::dvec3 dir = glm::normalize(view_dir + sx * frame.right + sy * frame.up);
+          // The ray in grid coordinates: g(t) = og + t * dg, t in world units.
+          const glm::dvec3 og = (camera.position - volume.origin) / volume.spacing;
+          const glm::dvec3 dg = dir / volume.spacing;
+          double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
+          if (!clipRayToBox(og, dg, box_max, t0, t1)) {
+            if (settings.collect_samples) composites[pixel].depth = std::numeric_limits<float>::infinity();
             continue;
           }
-          const double t = t0 + static_cast<double>(u) * step_world;
-          glm::vec4 sample = lookupStep(step_lookup, sampleValue(samples, g));
-          if (sample.w <= 0.0f) continue;
-          const glm::vec4 vg = sampleValueGradient(samples, g);
-          if (last_step && last_fraction < 1.0f) {  // the ray's last, shorter step
-            sample.w = 1.0f - std::pow(1.0f - sample.w, last_fraction);
-          }
-          const float alpha = sample.w;
-          const glm::vec3 grad = glm::vec3(vg.y, vg.z, vg.w) * inv_spacing;
-          const float gmag = std::sqrt(glm::dot(grad, grad));
-          const bool has_normal = gmag > min_gradient;
-          const glm::vec3 n = has_normal ? grad * (-1.0f / gmag) : glm::vec3(0.0f);
+          const double cos_view = glm::dot(dir, view_dir);  // world t -> eye-space depth
+          const long n_steps = static_cast<long>(std::ceil((t1 - t0) / step_world - 1e-9));
+          Accumulator acc;
+          std::vector<ViewSample>* out = settings.collect_samples ? &tile_samples[tile] : nullptr;
+          const std::uint32_t first_sample = out ? static_cast<std::uint32_t>(out->size()) : 0;
 
-          const SampleShade shade = shadeSample(rig, g, n, has_normal);
-          const float depth = static_cast<float>(t * cos_view);
-          const float vis =
-              accumulate(acc, alpha, shadeFactor(shade.diffuse, ambient), glm::vec3(sample), shade, n, depth);
-          if (out && vis >= settings.min_sample_visibility) {
-            out->push_back(ViewSample{glm::vec3(volume.origin + glm::dvec3(g) * volume.spacing), n,
-                                      glm::vec3(sample), vis, alpha, depth, gmag});
+          // March in float grid coordinates: sample k sits at the midpoint of its segment,
+          // u = k + 0.5 steps from the entry point (the last, shorter segment at its own
+          // midpoint).
+          const glm::vec3 p0(og + t0 * dg);
+          const glm::vec3 dp(dg * step_world);
+          const glm::vec3 inv_dp(dp.x != 0.0f ? 1.0f / dp.x : INFINITY, dp.y != 0.0f ? 1.0f / dp.y : INFINITY,
+                                 dp.z != 0.0f ? 1.0f / dp.z : INFINITY);
+          const float last_fraction = static_cast<float>((t1 - t0) / step_world - (n_steps - 1));
+          for (long k = 0; k < n_steps; ++k) {
+            const bool last_step = k == n_steps - 1;
+            const float u = last_step ? static_cast<float>(k) + 0.5f * last_fraction : static_cast<float>(k) + 0.5f;
+            const glm::vec3 g = glm::clamp(p0 + u * dp, glm::vec3(0.0f), grid_max);
+            // Empty-space skipping (emptyCubeExit).
+            const glm::ivec3 c = glm::min(glm::ivec3(g) >> cell_shift, volume.macrocell_dims - 1);
+            if (const int empty = volume.emptyDistance(c.x, c.y, c.z); empty > 0) {
+              const float u_exit = emptyCubeExit(c, empty, cell_shift, p0, dp, inv_dp);
+              if (!(u_exit < static_cast<float>(n_steps))) break;
+              const long next = static_cast<long>(std::ceil(u_exit - 0.5f));
+              k = std::max(k, next - 1);  // the loop's ++k makes it max(k + 1, next)
+              continue;
+            }
+            const double t = t0 + static_cast<double>(u) * step_world;
+            glm::vec4 sample = lookupStep(step_lookup, sampleValue(samples, g));
+            if (sample.w <= 0.0f) continue;
+            const glm::vec4 vg = sampleValueGradient(samples, g);
+            if (last_step && last_fraction < 1.0f) {  // the ray's last, shorter step
+              sample.w = 1.0f - std::pow(1.0f - sample.w, last_fraction);
+            }
+            const float alpha = sample.w;
+            const glm::vec3 grad = glm::vec3(vg.y, vg.z, vg.w) * inv_spacing;
+            const float gmag = std::sqrt(glm::dot(grad, grad));
+            const bool has_normal = gmag > min_gradient;
+            const glm::vec3 n = has_normal ? grad * (-1.0f / gmag) : glm::vec3(0.0f);
+
+            const SampleShade shade = shadeSample(rig, g, n, has_normal);
+            const float depth = static_cast<float>(t * cos_view);
+            const float vis =
+                accumulate(acc, alpha, shadeFactor(shade.diffuse, ambient), glm::vec3(sample), shade, n, depth);
+            if (out && vis >= settings.min_sample_visibility) {
+              out->push_back(ViewSample{glm::vec3(volume.origin + glm::dvec3(g) * volume.spacing), n, glm::vec3(sample),
+                                        vis, alpha, depth, gmag});
+            }
+            if (acc.transmittance < t_stop) break;
           }
-          if (acc.transmittance < t_stop) break;
+
+          storePixel(acc, pixel, result);
+          if (out) composites[pixel] = pixelComposite(acc, first_sample, static_cast<std::uint32_t>(out->size()));
         }
-
-        storePixel(acc, pixel, result);
-        if (out) composites[pixel] = pixelComposite(acc, first_sample, static_cast<std::uint32_t>(out->size()));
       }
-    }
-  });
+    });
   });
 
   if (settings.collect_samples) result.samples = gatherViewSamples(tile_samples, composites, W, H, tiles_x);

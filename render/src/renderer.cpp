@@ -6,10 +6,9 @@
 
 namespace keylight {
 
-RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& extinction,
-                         const Camera& camera, const std::vector<Light>& lights,
-                         const RayCastSettings& settings, const LightingSettings& lighting,
-                         FrameTimings* timings) {
+RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& extinction, const Camera& camera,
+                         const std::vector<Light>& lights, const RayCastSettings& settings,
+                         const LightingSettings& lighting, FrameTimings* timings) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   std::vector<std::unique_ptr<LightVolume>> volumes;
@@ -44,7 +43,8 @@ MemoryEstimate frameMemoryEstimate(const Volume& volume, const Scene& scene, int
   estimate.add("volume samples", volume.sampleBytes())
       .add("macrocells and tables", volume.voxelCount() / 64 + (std::size_t{1} << 20))
       .add("extinction grid", extinctionGridBytes(volume.dims, resolution, copies))
-      .add("light volumes", static_cast<std::size_t>(std::max(light_volumes, 1)) * lightVolumeBytes(volume.dims, resolution))
+      .add("light volumes",
+           static_cast<std::size_t>(std::max(light_volumes, 1)) * lightVolumeBytes(volume.dims, resolution))
       .add("image buffers", frameBufferBytes(scene.render.width, scene.render.height));
   return estimate;
 }

@@ -28,7 +28,8 @@ nlohmann::json parseJsonFile(const fs::path& file, const char* what) {
 
 double numberField(const nlohmann::json& j, const char* key, const std::string& source) {
   const auto& v = j.at(key);
-  if (!v.is_number() || !std::isfinite(v.get<double>())) fail(source, std::string("\"") + key + "\" must be a finite number");
+  if (!v.is_number() || !std::isfinite(v.get<double>()))
+    fail(source, std::string("\"") + key + "\" must be a finite number");
   return v.get<double>();
 }
 
@@ -59,8 +60,8 @@ fs::path resolvePath(const std::string& raw, const fs::path& base_dir, const nlo
 
 }  // namespace
 
-Camera frameVolume(const Volume& volume, double view_angle_deg, double azimuth_deg, double elevation_deg,
-                   double fill, const glm::dvec3& view_up) {
+Camera frameVolume(const Volume& volume, double view_angle_deg, double azimuth_deg, double elevation_deg, double fill,
+                   const glm::dvec3& view_up) {
   const double deg = std::numbers::pi / 180.0;
   const glm::dvec3 center = volume.center();
   const double radius = 0.5 * glm::length(volume.boundsMax() - volume.boundsMin());
@@ -107,7 +108,8 @@ Scene sceneFromJson(const nlohmann::json& j, const fs::path& base_dir, const std
           }
           if (glm::length(ac.view_up) == 0.0) fail(source, "camera auto view_up must not be zero");
         }
-        if (!(ac.view_angle_deg > 0.0 && ac.view_angle_deg < 180.0)) fail(source, "camera view_angle must lie in (0, 180)");
+        if (!(ac.view_angle_deg > 0.0 && ac.view_angle_deg < 180.0))
+          fail(source, "camera view_angle must lie in (0, 180)");
         scene.auto_camera = ac;
       } else {
         scene.camera = cameraFromJson(cam, source);

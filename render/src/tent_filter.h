@@ -5,9 +5,9 @@
 // max(ratio, 1)), so that thin structures keep their mass on the coarser grid. Ratio 1 is
 // the identity. Shared by the light volumes' extinction grids and the volume levels.
 
-#include <glm/glm.hpp>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <glm/glm.hpp>
 
 #include <algorithm>
 #include <cmath>

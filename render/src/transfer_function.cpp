@@ -61,8 +61,7 @@ glm::dvec3 labToRgb(glm::dvec3 lab) {
   const double fz = fy - lab.z / 200.0;
   auto finv = [](double f) { return f * f * f > 0.008856 ? f * f * f : (f - 16.0 / 116.0) / 7.787; };
   const double x = 0.9505 * finv(fx), y = finv(fy), z = 1.089 * finv(fz);
-  return glm::clamp(glm::dvec3(3.2406 * x - 1.5372 * y - 0.4986 * z,
-                               -0.9689 * x + 1.8758 * y + 0.0415 * z,
+  return glm::clamp(glm::dvec3(3.2406 * x - 1.5372 * y - 0.4986 * z, -0.9689 * x + 1.8758 * y + 0.0415 * z,
                                0.0557 * x - 0.2040 * y + 1.0570 * z),
                     0.0, 1.0);
 }
@@ -72,9 +71,12 @@ glm::dvec3 rgbToHsv(glm::dvec3 c) {
   const double d = mx - mn;
   double h = 0.0;
   if (d > 0.0) {
-    if (mx == c.r) h = std::fmod((c.g - c.b) / d + 6.0, 6.0);
-    else if (mx == c.g) h = (c.b - c.r) / d + 2.0;
-    else h = (c.r - c.g) / d + 4.0;
+    if (mx == c.r)
+      h = std::fmod((c.g - c.b) / d + 6.0, 6.0);
+    else if (mx == c.g)
+      h = (c.b - c.r) / d + 2.0;
+    else
+      h = (c.r - c.g) / d + 4.0;
     h /= 6.0;
   }
   return {h, mx > 0.0 ? d / mx : 0.0, mx};
@@ -86,12 +88,18 @@ glm::dvec3 hsvToRgb(glm::dvec3 hsv) {
   const double f = h - std::floor(h);
   const double p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
   switch (i) {
-    case 0: return {v, t, p};
-    case 1: return {q, v, p};
-    case 2: return {p, v, t};
-    case 3: return {p, q, v};
-    case 4: return {t, p, v};
-    default: return {v, p, q};
+    case 0:
+      return {v, t, p};
+    case 1:
+      return {q, v, p};
+    case 2:
+      return {p, v, t};
+    case 3:
+      return {p, q, v};
+    case 4:
+      return {t, p, v};
+    default:
+      return {v, p, q};
   }
 }
 
@@ -100,8 +108,8 @@ std::vector<double> numberArray(const nlohmann::json& object, const char* key, s
   const auto& array = object.at(key);
   if (!array.is_array()) fail(source, std::string("\"") + key + "\" is not an array");
   if (array.empty() || array.size() % 4 != 0) {
-    fail(source, std::string("\"") + key + "\" must hold groups of 4 numbers (has " +
-                     std::to_string(array.size()) + ")");
+    fail(source,
+         std::string("\"") + key + "\" must hold groups of 4 numbers (has " + std::to_string(array.size()) + ")");
   }
   std::vector<double> out;
   out.reserve(array.size());
@@ -113,8 +121,8 @@ std::vector<double> numberArray(const nlohmann::json& object, const char* key, s
   }
   for (std::size_t i = 4; i < out.size(); i += 4) {
     if (out[i] < out[i - 4]) {
-      fail(source, std::string("\"") + key + "\" points are not sorted by position (" +
-                       std::to_string(out[i - 4]) + " before " + std::to_string(out[i]) + ")");
+      fail(source, std::string("\"") + key + "\" points are not sorted by position (" + std::to_string(out[i - 4]) +
+                       " before " + std::to_string(out[i]) + ")");
     }
   }
   return out;
@@ -123,8 +131,7 @@ std::vector<double> numberArray(const nlohmann::json& object, const char* key, s
 template <class Node>
 std::size_t segmentIndex(const std::vector<Node>& nodes, double x) {
   // Index i of the segment [nodes[i].x, nodes[i+1].x] holding x (nodes.size() >= 2).
-  auto it = std::upper_bound(nodes.begin(), nodes.end(), x,
-                             [](double v, const Node& n) { return v < n.x; });
+  auto it = std::upper_bound(nodes.begin(), nodes.end(), x, [](double v, const Node& n) { return v < n.x; });
   std::size_t i = static_cast<std::size_t>(it - nodes.begin());
   return std::clamp<std::size_t>(i == 0 ? 0 : i - 1, 0, nodes.size() - 2);
 }
@@ -140,15 +147,19 @@ glm::dvec3 TransferFunction::colorAt(double x) const {
   const double t = span > 0.0 ? (x - color[i].x) / span : 1.0;
   const glm::dvec3 a = color[i].rgb, b = color[i + 1].rgb;
   switch (color_space) {
-    case ColorSpace::Lab: return labToRgb(glm::mix(rgbToLab(a), rgbToLab(b), t));
+    case ColorSpace::Lab:
+      return labToRgb(glm::mix(rgbToLab(a), rgbToLab(b), t));
     case ColorSpace::HSV: {
       glm::dvec3 ha = rgbToHsv(a), hb = rgbToHsv(b);
       // VTK's HSVWrap: go the short way round the hue circle.
-      if (hb.x - ha.x > 0.5) ha.x += 1.0;
-      else if (ha.x - hb.x > 0.5) hb.x += 1.0;
+      if (hb.x - ha.x > 0.5)
+        ha.x += 1.0;
+      else if (ha.x - hb.x > 0.5)
+        hb.x += 1.0;
       return hsvToRgb(glm::mix(ha, hb, t));
     }
-    case ColorSpace::RGB: break;
+    case ColorSpace::RGB:
+      break;
   }
   return glm::mix(a, b, t);
 }
@@ -160,13 +171,11 @@ double TransferFunction::opacityAt(double x) const {
   const std::size_t i = segmentIndex(opacity, x);
   const double span = opacity[i + 1].x - opacity[i].x;
   if (span <= 0.0) return opacity[i + 1].opacity;
-  return vtkPiecewiseInterpolate(opacity[i].opacity, opacity[i + 1].opacity,
-                                 (x - opacity[i].x) / span, opacity[i].midpoint,
-                                 opacity[i].sharpness);
+  return vtkPiecewiseInterpolate(opacity[i].opacity, opacity[i + 1].opacity, (x - opacity[i].x) / span,
+                                 opacity[i].midpoint, opacity[i].sharpness);
 }
 
-TransferFunction transferFunctionFromJson(const nlohmann::json& json, std::string_view source,
-                                          std::string_view name) {
+TransferFunction transferFunctionFromJson(const nlohmann::json& json, std::string_view source, std::string_view name) {
   const nlohmann::json* object = &json;
   if (json.is_array()) {
     if (json.empty()) fail(source, "transfer function preset array is empty");
@@ -185,11 +194,14 @@ TransferFunction transferFunctionFromJson(const nlohmann::json& json, std::strin
   TransferFunction tf;
   tf.name = object->value("Name", std::string());
   const std::string space = object->value("ColorSpace", std::string("RGB"));
-  if (space == "RGB") tf.color_space = TransferFunction::ColorSpace::RGB;
+  if (space == "RGB")
+    tf.color_space = TransferFunction::ColorSpace::RGB;
   else if (space == "Lab" || space == "CIELAB" || space == "Diverging" || space == "Lab/CIEDE2000")
     tf.color_space = TransferFunction::ColorSpace::Lab;  // Diverging approximated by Lab: docs
-  else if (space == "HSV") tf.color_space = TransferFunction::ColorSpace::HSV;
-  else fail(source, "unknown ColorSpace \"" + space + "\" (RGB, Lab, HSV, Diverging)");
+  else if (space == "HSV")
+    tf.color_space = TransferFunction::ColorSpace::HSV;
+  else
+    fail(source, "unknown ColorSpace \"" + space + "\" (RGB, Lab, HSV, Diverging)");
 
   const auto rgb = numberArray(*object, "RGBPoints", source);
   for (std::size_t i = 0; i < rgb.size(); i += 4) {
@@ -241,7 +253,10 @@ nlohmann::json transferFunctionToJson(const TransferFunction& tf) {
   const char* space = tf.color_space == TransferFunction::ColorSpace::Lab   ? "Lab"
                       : tf.color_space == TransferFunction::ColorSpace::HSV ? "HSV"
                                                                             : "RGB";
-  return {{"Name", tf.name}, {"ColorSpace", space}, {"RGBPoints", rgb}, {"Points", points},
+  return {{"Name", tf.name},
+          {"ColorSpace", space},
+          {"RGBPoints", rgb},
+          {"Points", points},
           {"ScalarOpacityUnitDistance", tf.opacity_unit_distance}};
 }
 
@@ -266,8 +281,7 @@ TransferTable buildTransferTable(const TransferFunction& tf, double x_min, doubl
   for (int k = 1; (1 << k) <= entries; ++k) {
     const auto& prev = table.range_max_tau[k - 1];
     std::vector<float> level(entries - (1 << k) + 1);
-    for (std::size_t i = 0; i < level.size(); ++i)
-      level[i] = std::max(prev[i], prev[i + (1 << (k - 1))]);
+    for (std::size_t i = 0; i < level.size(); ++i) level[i] = std::max(prev[i], prev[i + (1 << (k - 1))]);
     table.range_max_tau.push_back(std::move(level));
   }
   return table;
@@ -276,8 +290,7 @@ TransferTable buildTransferTable(const TransferFunction& tf, double x_min, doubl
 float maxExtinctionInRange(const TransferTable& table, float lo, float hi) {
   const int last = static_cast<int>(table.entries.size()) - 1;
   auto bin = [&](float x) {
-    return std::clamp(static_cast<double>((x - table.x_min) * table.inv_bin), 0.0,
-                      static_cast<double>(last));
+    return std::clamp(static_cast<double>((x - table.x_min) * table.inv_bin), 0.0, static_cast<double>(last));
   };
   const int a = static_cast<int>(std::floor(bin(std::min(lo, hi))));
   const int b = std::min(last, static_cast<int>(std::ceil(bin(std::max(lo, hi)))));

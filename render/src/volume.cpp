@@ -1,7 +1,7 @@
 #include <keylight/render/volume.h>
 
-#include <tbb/parallel_reduce.h>
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -11,11 +11,16 @@ namespace keylight {
 
 std::string scalarTypeName(ScalarType type) {
   switch (type) {
-    case ScalarType::UInt8: return "uint8";
-    case ScalarType::Int8: return "int8";
-    case ScalarType::UInt16: return "uint16";
-    case ScalarType::Int16: return "int16";
-    case ScalarType::Float32: return "float";
+    case ScalarType::UInt8:
+      return "uint8";
+    case ScalarType::Int8:
+      return "int8";
+    case ScalarType::UInt16:
+      return "uint16";
+    case ScalarType::Int16:
+      return "int16";
+    case ScalarType::Float32:
+      return "float";
   }
   return "unknown";
 }
@@ -23,10 +28,13 @@ std::string scalarTypeName(ScalarType type) {
 std::size_t scalarTypeSize(ScalarType type) {
   switch (type) {
     case ScalarType::UInt8:
-    case ScalarType::Int8: return 1;
+    case ScalarType::Int8:
+      return 1;
     case ScalarType::UInt16:
-    case ScalarType::Int16: return 2;
-    case ScalarType::Float32: return 4;
+    case ScalarType::Int16:
+      return 2;
+    case ScalarType::Float32:
+      return 4;
   }
   return 0;
 }
@@ -88,7 +96,9 @@ void updateValueRange(Volume& volume) {
           }
           return Range{lo, hi};
         },
-        [](const Range& a, const Range& b) { return Range{std::min(a.first, b.first), std::max(a.second, b.second)}; });
+        [](const Range& a, const Range& b) {
+          return Range{std::min(a.first, b.first), std::max(a.second, b.second)};
+        });
     volume.min_value = static_cast<float>(r.first);
     volume.max_value = static_cast<float>(r.second);
   });

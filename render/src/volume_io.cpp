@@ -106,15 +106,13 @@ template <typename T>
 std::vector<T> parseList(const fs::path& file, string_view field, string_view value, std::size_t count) {
   const auto parts = words(value);
   if (parts.size() != count) {
-    fail(file,
-         fmt("'%.*s' needs %zu values, found %zu", int(field.size()), field.data(), count, parts.size()));
+    fail(file, fmt("'%.*s' needs %zu values, found %zu", int(field.size()), field.data(), count, parts.size()));
   }
   std::vector<T> out;
   for (const auto part : parts) {
     const auto parsed = parseNumber<T>(part);
     if (!parsed) {
-      fail(file,
-           fmt("'%.*s' has a bad value '%s'", int(field.size()), field.data(), printable(part).c_str()));
+      fail(file, fmt("'%.*s' has a bad value '%s'", int(field.size()), field.data(), printable(part).c_str()));
     }
     out.push_back(*parsed);
   }
@@ -123,8 +121,7 @@ std::vector<T> parseList(const fs::path& file, string_view field, string_view va
 
 glm::ivec3 parseSizes(const fs::path& file, string_view field, const std::vector<long long>& sizes) {
   for (const long long size : sizes) {
-    if (size <= 0)
-      fail(file, fmt("size %lld in '%.*s' is zero or negative", size, int(field.size()), field.data()));
+    if (size <= 0) fail(file, fmt("size %lld in '%.*s' is zero or negative", size, int(field.size()), field.data()));
     if (size > std::numeric_limits<int>::max()) fail(file, fmt("size %lld is too large", size));
   }
   return {int(sizes[0]), int(sizes[1]), int(sizes[2])};
@@ -207,22 +204,32 @@ void checkSize(const fs::path& file, const Layout& layout) {
 
 std::optional<double> typeMin(ScalarType type) {
   switch (type) {
-    case ScalarType::UInt8: return 0.0;
-    case ScalarType::Int8: return -128.0;
-    case ScalarType::UInt16: return 0.0;
-    case ScalarType::Int16: return -32768.0;
-    case ScalarType::Float32: break;
+    case ScalarType::UInt8:
+      return 0.0;
+    case ScalarType::Int8:
+      return -128.0;
+    case ScalarType::UInt16:
+      return 0.0;
+    case ScalarType::Int16:
+      return -32768.0;
+    case ScalarType::Float32:
+      break;
   }
   return std::nullopt;
 }
 
 std::optional<double> typeMax(ScalarType type) {
   switch (type) {
-    case ScalarType::UInt8: return 255.0;
-    case ScalarType::Int8: return 127.0;
-    case ScalarType::UInt16: return 65535.0;
-    case ScalarType::Int16: return 32767.0;
-    case ScalarType::Float32: break;
+    case ScalarType::UInt8:
+      return 255.0;
+    case ScalarType::Int8:
+      return 127.0;
+    case ScalarType::UInt16:
+      return 65535.0;
+    case ScalarType::Int16:
+      return 32767.0;
+    case ScalarType::Float32:
+      break;
   }
   return std::nullopt;
 }
@@ -323,8 +330,8 @@ void checkRawSize(const fs::path& file, std::size_t present, std::size_t expecte
     fail(file, fmt("truncated data or sizes do not match: %zu bytes expected, found %zu", expected, present));
   }
   if (present > expected) {
-    fail(file, fmt("sizes do not match the data: %zu bytes expected, found %zu (%zu extra)", expected,
-                   present, present - expected));
+    fail(file, fmt("sizes do not match the data: %zu bytes expected, found %zu (%zu extra)", expected, present,
+                   present - expected));
   }
 }
 
@@ -363,8 +370,8 @@ void zlibInflateExactly(const fs::path& file, string_view in, std::size_t expect
     fail(file, fmt("truncated compressed data: the stream ends after %zu of %zu bytes", produced, expected));
   }
   if (produced < expected) {
-    fail(file, fmt("sizes do not match the data: the compressed stream holds %zu bytes, %zu expected",
-                   produced, expected));
+    fail(file,
+         fmt("sizes do not match the data: the compressed stream holds %zu bytes, %zu expected", produced, expected));
   }
 }
 
@@ -376,21 +383,19 @@ void zlibInflateExactly(const fs::path& file, string_view in, std::size_t expect
 std::shared_ptr<std::byte[]> inflateExactly(const fs::path& file, string_view in, std::size_t expected) {
   // Deflate cannot compress better than about 1032:1, so larger sizes are a lie.
   if (expected / 1100 > in.size() + 64) {
-    fail(file,
-         fmt("sizes do not match the data: %zu compressed bytes cannot hold %zu bytes", in.size(), expected));
+    fail(file, fmt("sizes do not match the data: %zu compressed bytes cannot hold %zu bytes", in.size(), expected));
   }
   checkSampleMemory(file, expected, "a raw (uncompressed) volume file is mapped instead of decoded");
   std::shared_ptr<std::byte[]> out(new std::byte[expected + 1]);
-  const bool gzip = in.size() >= 2 && static_cast<unsigned char>(in[0]) == 0x1f &&
-                    static_cast<unsigned char>(in[1]) == 0x8b;
+  const bool gzip =
+      in.size() >= 2 && static_cast<unsigned char>(in[0]) == 0x1f && static_cast<unsigned char>(in[1]) == 0x8b;
   libdeflate_decompressor* decompressor = libdeflate_alloc_decompressor();
   if (!decompressor) throw std::bad_alloc();
   std::size_t used_in = 0, produced = 0;
-  const libdeflate_result result =
-      gzip ? libdeflate_gzip_decompress_ex(decompressor, in.data(), in.size(), out.get(), expected + 1, &used_in,
-                                           &produced)
-           : libdeflate_zlib_decompress_ex(decompressor, in.data(), in.size(), out.get(), expected + 1, &used_in,
-                                           &produced);
+  const libdeflate_result result = gzip ? libdeflate_gzip_decompress_ex(decompressor, in.data(), in.size(), out.get(),
+                                                                        expected + 1, &used_in, &produced)
+                                        : libdeflate_zlib_decompress_ex(decompressor, in.data(), in.size(), out.get(),
+                                                                        expected + 1, &used_in, &produced);
   libdeflate_free_decompressor(decompressor);
   if (result == LIBDEFLATE_SUCCESS && produced == expected) return out;
   zlibInflateExactly(file, in, expected, reinterpret_cast<char*>(out.get()));
@@ -400,8 +405,7 @@ std::shared_ptr<std::byte[]> inflateExactly(const fs::path& file, string_view in
 // gzip = true writes a gzip member (NRRD), false a zlib stream (MetaImage).
 std::string deflateBytes(string_view in, bool gzip) {
   z_stream s{};
-  if (deflateInit2(&s, Z_DEFAULT_COMPRESSION, Z_DEFLATED, gzip ? 15 + 16 : 15, 8, Z_DEFAULT_STRATEGY) !=
-      Z_OK) {
+  if (deflateInit2(&s, Z_DEFAULT_COMPRESSION, Z_DEFLATED, gzip ? 15 + 16 : 15, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
     throw std::runtime_error("zlib: cannot start compression");
   }
   std::string out;
@@ -438,8 +442,7 @@ std::string encodeSamples(const Volume& volume, ScalarType type) {
         fmt("volume has %zu bytes of samples for %zu voxels", volume.samples.size(), volume.voxelCount()));
   }
   for (int axis = 0; axis < 3; ++axis) {
-    if (!std::isfinite(volume.spacing[axis]) || volume.spacing[axis] <= 0.0 ||
-        !std::isfinite(volume.origin[axis])) {
+    if (!std::isfinite(volume.spacing[axis]) || volume.spacing[axis] <= 0.0 || !std::isfinite(volume.origin[axis])) {
       throw std::invalid_argument("volume spacing must be positive and the origin finite");
     }
   }
@@ -455,8 +458,8 @@ std::string encodeSamples(const Volume& volume, ScalarType type) {
         const std::size_t x = i % std::size_t(volume.dims.x);
         const std::size_t y = i / std::size_t(volume.dims.x) % std::size_t(volume.dims.y);
         const std::size_t z = i / (std::size_t(volume.dims.x) * std::size_t(volume.dims.y));
-        throw std::invalid_argument(fmt("value %g at voxel (%zu, %zu, %zu) cannot be stored as %s",
-                                        double(samples[i]), x, y, z, scalarTypeName(type).c_str()));
+        throw std::invalid_argument(fmt("value %g at voxel (%zu, %zu, %zu) cannot be stored as %s", double(samples[i]),
+                                        x, y, z, scalarTypeName(type).c_str()));
       }
       char* dst = out.data() + i * size;
       auto store = [&](auto sample, auto bits) {
@@ -465,11 +468,21 @@ std::string encodeSamples(const Volume& volume, ScalarType type) {
         std::memcpy(dst, &bits, sizeof(bits));
       };
       switch (type) {
-        case ScalarType::UInt8: store(std::uint8_t(value), std::uint8_t{}); break;
-        case ScalarType::Int8: store(std::int8_t(value), std::uint8_t{}); break;
-        case ScalarType::UInt16: store(std::uint16_t(value), std::uint16_t{}); break;
-        case ScalarType::Int16: store(std::int16_t(value), std::uint16_t{}); break;
-        case ScalarType::Float32: store(float(value), std::uint32_t{}); break;
+        case ScalarType::UInt8:
+          store(std::uint8_t(value), std::uint8_t{});
+          break;
+        case ScalarType::Int8:
+          store(std::int8_t(value), std::uint8_t{});
+          break;
+        case ScalarType::UInt16:
+          store(std::uint16_t(value), std::uint16_t{});
+          break;
+        case ScalarType::Int16:
+          store(std::int16_t(value), std::uint16_t{});
+          break;
+        case ScalarType::Float32:
+          store(float(value), std::uint32_t{});
+          break;
       }
     }
   });
@@ -584,8 +597,7 @@ void readNrrdGeometry(const fs::path& file, const std::map<std::string, std::str
   };
   if (const auto directions = field("spacedirections")) {
     const auto vectors = parseVectors(*directions);
-    if (!vectors || vectors->size() != axes)
-      fail(file, "bad 'space directions' '" + printable(*directions) + "'");
+    if (!vectors || vectors->size() != axes) fail(file, "bad 'space directions' '" + printable(*directions) + "'");
     for (int axis = 0; axis < 3; ++axis) {
       const auto& v = (*vectors)[first + std::size_t(axis)];
       if (v.empty()) fail(file, "'space directions' has 'none' for a spatial axis");
@@ -620,8 +632,7 @@ void readNrrdGeometry(const fs::path& file, const std::map<std::string, std::str
 Volume readNrrd(const fs::path& file) {
   const FileBytes file_bytes = readBytes(file, file, "");
   const string_view text = file_bytes.bytes;
-  if (text.size() < 8 || text.compare(0, 7, "NRRD000") != 0 ||
-      !std::isdigit(static_cast<unsigned char>(text[7]))) {
+  if (text.size() < 8 || text.compare(0, 7, "NRRD000") != 0 || !std::isdigit(static_cast<unsigned char>(text[7]))) {
     fail(file, "not a NRRD file (it does not start with NRRD000x)");
   }
 
@@ -641,8 +652,8 @@ Volume readNrrd(const fs::path& file) {
   const string_view type_name = need("type", "type");
   const auto type = nrrdType(type_name);
   if (!type) {
-    fail(file, "unknown or unsupported type '" + printable(type_name) +
-                   "' (supported: uint8, int8, uint16, int16, float)");
+    fail(file,
+         "unknown or unsupported type '" + printable(type_name) + "' (supported: uint8, int8, uint16, int16, float)");
   }
   layout.type = *type;
 
@@ -656,8 +667,7 @@ Volume readNrrd(const fs::path& file) {
   // A 4-D file is accepted only as a 3-D volume with a leading channel axis of size 1.
   const std::size_t first = axes - 3;
   if (first == 1 && sizes[0] != 1) {
-    fail(file,
-         fmt("dimension 4 with %lld values per voxel is not supported (scalar volumes only)", sizes[0]));
+    fail(file, fmt("dimension 4 with %lld values per voxel is not supported (scalar volumes only)", sizes[0]));
   }
   layout.dims = parseSizes(file, "sizes", {sizes.begin() + first, sizes.end()});
   checkSize(file, layout);
@@ -694,8 +704,7 @@ Volume readNrrd(const fs::path& file) {
   string_view data;
   if (const auto name = field("datafile")) {
     const auto parts = words(*name);
-    if (!parts.empty() && parts[0] == "LIST")
-      fail(file, "'data file: LIST' (several data files) is not supported");
+    if (!parts.empty() && parts[0] == "LIST") fail(file, "'data file: LIST' (several data files) is not supported");
     if (name->find('%') != npos || (parts.size() >= 4 && parseNumber<long long>(parts[1]))) {
       fail(file, "'data file' with a file name pattern (several data files) is not supported");
     }
@@ -733,8 +742,8 @@ void writeNrrd(const fs::path& file, const Volume& volume, ScalarType type, Nrrd
   if (o == glm::dvec3(0.0)) {
     header += "spacings: " + num(s.x) + " " + num(s.y) + " " + num(s.z) + "\n";
   } else {
-    header += "space dimension: 3\nspace directions: (" + num(s.x) + ",0,0) (0," + num(s.y) + ",0) (0,0," +
-              num(s.z) + ")\nspace origin: (" + num(o.x) + "," + num(o.y) + "," + num(o.z) + ")\n";
+    header += "space dimension: 3\nspace directions: (" + num(s.x) + ",0,0) (0," + num(s.y) + ",0) (0,0," + num(s.z) +
+              ")\nspace origin: (" + num(o.x) + "," + num(o.y) + "," + num(o.z) + ")\n";
   }
   header += std::string("kinds: domain domain domain\nendian: little\nencoding: ") +
             (encoding == NrrdEncoding::Gzip ? "gzip" : "raw") + "\n\n";
@@ -814,8 +823,7 @@ Volume readMetaImage(const fs::path& file) {
   if (!ndims || *ndims != 3) {
     fail(file, "NDims '" + printable(*key("NDims")) + "' is not supported (only 3-D volumes)");
   }
-  if (const auto channels = key("ElementNumberOfChannels");
-      channels && parseNumber<long long>(*channels) != 1) {
+  if (const auto channels = key("ElementNumberOfChannels"); channels && parseNumber<long long>(*channels) != 1) {
     fail(file, "ElementNumberOfChannels " + printable(*channels) + " is not supported (scalar volumes only)");
   }
 
@@ -837,8 +845,7 @@ Volume readMetaImage(const fs::path& file) {
   for (const char* name : {"ElementSpacing", "ElementSize"}) {
     if (const auto value = key(name)) {
       const auto spacing = parseList<double>(file, name, *value, 3);
-      layout.spacing = {checkSpacing(file, spacing[0]), checkSpacing(file, spacing[1]),
-                        checkSpacing(file, spacing[2])};
+      layout.spacing = {checkSpacing(file, spacing[0]), checkSpacing(file, spacing[1]), checkSpacing(file, spacing[2])};
       break;
     }
   }
@@ -876,11 +883,9 @@ Volume readMetaImage(const fs::path& file) {
     data_bytes = readBytes(path, file, "data file " + path.string());
     data = data_bytes.bytes;
     // HeaderSize -1 means "the data is at the end of the file" (raw data only).
-    if (header_size == -1 && (compressed || !binary))
-      fail(file, "HeaderSize -1 needs uncompressed binary data");
-    const std::size_t skip = header_size == -1
-                                 ? (data.size() > layout.bytes() ? data.size() - layout.bytes() : 0)
-                                 : std::size_t(header_size);
+    if (header_size == -1 && (compressed || !binary)) fail(file, "HeaderSize -1 needs uncompressed binary data");
+    const std::size_t skip = header_size == -1 ? (data.size() > layout.bytes() ? data.size() - layout.bytes() : 0)
+                                               : std::size_t(header_size);
     if (skip > data.size()) checkRawSize(file, 0, layout.bytes());
     data.remove_prefix(skip);
   }
@@ -891,8 +896,8 @@ Volume readMetaImage(const fs::path& file) {
       const auto size = parseNumber<long long>(*value);
       if (!size || *size <= 0) fail(file, "bad CompressedDataSize '" + printable(*value) + "'");
       if (std::size_t(*size) > data.size()) {
-        fail(file, fmt("truncated compressed data: CompressedDataSize is %lld, only %zu bytes present", *size,
-                       data.size()));
+        fail(file,
+             fmt("truncated compressed data: CompressedDataSize is %lld, only %zu bytes present", *size, data.size()));
       }
       data = data.substr(0, std::size_t(*size));
     }
@@ -914,8 +919,7 @@ void writeMetaImage(const fs::path& file, const Volume& volume, ScalarType type,
   const glm::dvec3& s = volume.spacing;
   const glm::dvec3& o = volume.origin;
   std::string header = std::string("ObjectType = Image\nNDims = 3\nBinaryData = True\n") +
-                       "BinaryDataByteOrderMSB = False\nCompressedData = " + (compressed ? "True" : "False") +
-                       "\n";
+                       "BinaryDataByteOrderMSB = False\nCompressedData = " + (compressed ? "True" : "False") + "\n";
   if (compressed) header += fmt("CompressedDataSize = %zu\n", data.size());
   header += "TransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = " + num(o.x) + " " + num(o.y) + " " + num(o.z) +
             "\nCenterOfRotation = 0 0 0\nElementSpacing = " + num(s.x) + " " + num(s.y) + " " + num(s.z) +
@@ -923,17 +927,14 @@ void writeMetaImage(const fs::path& file, const Volume& volume, ScalarType type,
             "ElementType = " + kTypeNames[static_cast<int>(type)] + "\n";
   if (extension == ".mha") {
     header += "ElementDataFile = LOCAL\n";
-    writeFileAtomically(file, [&](const fs::path& temporary) {
-      writeParts(temporary, file, {header, data});
-    });
+    writeFileAtomically(file, [&](const fs::path& temporary) { writeParts(temporary, file, {header, data}); });
     return;
   }
   // Data file first, so a header never names a data file that is not there yet.
   fs::path data_file = file;
   data_file.replace_extension(compressed ? ".zraw" : ".raw");
   header += "ElementDataFile = " + data_file.filename().string() + "\n";
-  writeFileAtomically(data_file,
-                      [&](const fs::path& temporary) { writeParts(temporary, data_file, {data}); });
+  writeFileAtomically(data_file, [&](const fs::path& temporary) { writeParts(temporary, data_file, {data}); });
   try {
     writeFileAtomically(file, [&](const fs::path& temporary) { writeParts(temporary, file, {header}); });
   } catch (...) {
@@ -954,14 +955,13 @@ Volume readVolume(const fs::path& file) {
 std::string describeVolume(const Volume& volume, const std::string& source_name, int bins) {
   if (bins < 1) throw std::invalid_argument("describeVolume: bins must be at least 1");
   const glm::dvec3 extent = glm::dvec3(volume.dims - 1) * volume.spacing;
-  std::string out = "file:     " + source_name + "\n" +
-                    fmt("dims:     %d x %d x %d (%zu voxels)\n", volume.dims.x, volume.dims.y, volume.dims.z,
-                        volume.voxelCount()) +
-                    "type:     " + scalarTypeName(volume.source_type) + "\n" +
-                    fmt("spacing:  %g x %g x %g\n", volume.spacing.x, volume.spacing.y, volume.spacing.z) +
-                    fmt("extent:   %g x %g x %g (bounds %g %g %g to %g %g %g)\n", extent.x, extent.y,
-                        extent.z, volume.origin.x, volume.origin.y, volume.origin.z, volume.boundsMax().x,
-                        volume.boundsMax().y, volume.boundsMax().z);
+  std::string out =
+      "file:     " + source_name + "\n" +
+      fmt("dims:     %d x %d x %d (%zu voxels)\n", volume.dims.x, volume.dims.y, volume.dims.z, volume.voxelCount()) +
+      "type:     " + scalarTypeName(volume.source_type) + "\n" +
+      fmt("spacing:  %g x %g x %g\n", volume.spacing.x, volume.spacing.y, volume.spacing.z) +
+      fmt("extent:   %g x %g x %g (bounds %g %g %g to %g %g %g)\n", extent.x, extent.y, extent.z, volume.origin.x,
+          volume.origin.y, volume.origin.z, volume.boundsMax().x, volume.boundsMax().y, volume.boundsMax().z);
   const std::size_t n = samplesMatchDims(volume) ? volume.voxelCount() : 0;
   if (n == 0) return out + "values:   none\n";
   // Computed here rather than trusted from min_value/max_value, which callers may not update.
@@ -980,8 +980,7 @@ std::string describeVolume(const Volume& volume, const std::string& source_name,
     }
   });
   out += fmt("range:    %g to %g\n", lo, hi) + fmt("mean:     %g\n", sum / double(n)) +
-         fmt("minimum:  %.1f %% of voxels equal the minimum %g (the air, in most scans)\n",
-             100.0 * at_min / n, lo) +
+         fmt("minimum:  %.1f %% of voxels equal the minimum %g (the air, in most scans)\n", 100.0 * at_min / n, lo) +
          fmt("histogram (%d bins over [%g, %g], bars scaled to the fullest bin):\n", bins, lo, hi);
   const std::size_t fullest = *std::max_element(counts.begin(), counts.end());
   const double width = (hi - lo) / bins;
@@ -989,8 +988,8 @@ std::string describeVolume(const Volume& volume, const std::string& source_name,
     const std::size_t count = counts[std::size_t(i)];
     // A non-empty bin shows at least one mark so small structures stay visible beside the air.
     const std::size_t bar = count == 0 ? 0 : std::max<std::size_t>(1, (count * 40 + fullest / 2) / fullest);
-    out += fmt("  %10g .. %-10g %10zu %6.2f %% ", lo + i * width, i + 1 == bins ? hi : lo + (i + 1) * width,
-               count, 100.0 * count / n) +
+    out += fmt("  %10g .. %-10g %10zu %6.2f %% ", lo + i * width, i + 1 == bins ? hi : lo + (i + 1) * width, count,
+               100.0 * count / n) +
            std::string(bar, '#') + "\n";
   }
   return out;

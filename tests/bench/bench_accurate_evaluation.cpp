@@ -15,9 +15,9 @@
 
 #include "bench_support.h"
 
+#include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -49,8 +49,8 @@ double timeMs(int repeats, F&& f) {
 int main(int argc, char** argv) {
   CLI::App app{"Keylight: the parts of one accurate key-light evaluation"};
   std::string data_dir = bench::dataDir();
-  std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain",
-                                    "neghip", "mri_head_ch2"};
+  std::vector<std::string> names = {"engine",        "aneurism", "boston_teapot", "cthead",
+                                    "chest_ct_lidc", "mrbrain",  "neghip",        "mri_head_ch2"};
   int repeats = 7, threads = 2, resolution = 128, view_size = 128;
   double lon_deg = 60.0, lat_deg = 35.0;
   app.add_option("--data", data_dir);
@@ -71,7 +71,8 @@ int main(int argc, char** argv) {
       return 1;
     }
     const Volume volume = readVolume(file);
-    const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
+    const ClassifiedVolume cv =
+        classifyVolume(volume, loadTransferFunction(fs::path(data_dir) / "tf" / (name + ".json")));
     const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
     const ExtinctionGrid grid = buildExtinctionGrid(cv, resolution);
     const LightingModel model{&grid, kDefaultConeAperture, kDefaultLookupOffsetCells};
@@ -84,7 +85,8 @@ int main(int argc, char** argv) {
     CandidateImage image;
     KeyLightTerms terms;
     const double t_volume = timeMs(repeats, [&] { lv = buildLightVolume(grid, l, model.cone_aperture); });
-    const double t_lookup = timeMs(repeats, [&] { ill = sampleIlluminance(view.samples, lv, model.lookup_offset_cells); });
+    const double t_lookup =
+        timeMs(repeats, [&] { ill = sampleIlluminance(view.samples, lv, model.lookup_offset_cells); });
     std::vector<float> swept;
     const double t_swept = timeMs(repeats, [&] {
       swept = sweepShadingIlluminance(grid, l, model.cone_aperture, model.lookup_offset_cells, view.samples.samples);
@@ -100,7 +102,8 @@ int main(int argc, char** argv) {
     const double t_image = timeMs(repeats, [&] { image = candidateImage(view, ill, l); });
     const double t_shadow = timeMs(repeats, [&] { shadow = shadowPerception(view, image, l, options); });
     const double t_aerial = timeMs(repeats, [&] { aerial = aerialPerception(view, ill, l, options); });
-    const double t_all = timeMs(repeats, [&] { terms = evaluateKeyLight(view, accurateIlluminance(view, model, l), l, options); });
+    const double t_all =
+        timeMs(repeats, [&] { terms = evaluateKeyLight(view, accurateIlluminance(view, model, l), l, options); });
     // The simplified side for comparison: its basis (13 light volumes on the planner's
     // grid, as keylight plan), the evaluator's preparation and one node.
     const int planner_resolution = plannerLightVolumeResolution(cv, camera, view_size, resolution);

@@ -51,13 +51,15 @@ struct ModelRun {
 };
 
 // A scene like the bundled orbit's for one shared volume.
-fs::path writeOrbitScene(const fs::path& dir, const std::string& name, const fs::path& volume, const std::string& data) {
+fs::path writeOrbitScene(const fs::path& dir, const std::string& name, const fs::path& volume,
+                         const std::string& data) {
   Scene probe;
   {
     const fs::path still = dir / (name + "-still.json");
     std::ofstream(still) << nlohmann::json{{"volume", volume.string()},
                                            {"transfer_function", data + "/tf/" + name + ".json"},
-                                           {"camera", {{"auto", {{"azimuth", 30}, {"elevation", 25}, {"view_angle", 30}}}}}}
+                                           {"camera",
+                                            {{"auto", {{"azimuth", 30}, {"elevation", 25}, {"view_angle", 30}}}}}}
                                 .dump();
     probe = loadScene(still);
   }
@@ -86,7 +88,8 @@ fs::path writeOrbitScene(const fs::path& dir, const std::string& name, const fs:
   return file;
 }
 
-ModelRun runModel(const SceneData& data, const std::vector<AnimationFrame>& frames, const PlanSettings& plan, double fps) {
+ModelRun runModel(const SceneData& data, const std::vector<AnimationFrame>& frames, const PlanSettings& plan,
+                  double fps) {
   AnimationSettings s;
   s.fps = fps;
   s.plan = plan;
@@ -104,8 +107,8 @@ ModelRun runModel(const SceneData& data, const std::vector<AnimationFrame>& fram
   for (std::size_t k = 0; k < path.frames.size(); ++k) {
     const LightPathFrame& f = path.frames[k];
     const ViewContext view = makeViewContext(data.plannerVolume(), f.camera, view_settings);
-    const KeyLightTerms terms =
-        evaluateAccurateKeyLight(std::span<const ViewContext>(&view, 1), accurate, f.key_world, plan.objectiveOptions());
+    const KeyLightTerms terms = evaluateAccurateKeyLight(std::span<const ViewContext>(&view, 1), accurate, f.key_world,
+                                                         plan.objectiveOptions());
     run.accurate_sum += terms.key;
     run.keys.push_back(f.key);
     if (k > 0) {
@@ -154,7 +157,9 @@ int main(int argc, char** argv) {
   unchecked.accurate_check = 0;
   std::ofstream json;
   if (!json_out.empty()) json.open(json_out);
-  std::printf("| orbit | frames | summed accurate C_key: plan's model / unchecked | ratio | slices per frame (s): plan's / unchecked | largest key step (deg): plan's / unchecked | key angle, median over frames (deg) |\n");
+  std::printf(
+      "| orbit | frames | summed accurate C_key: plan's model / unchecked | ratio | slices per frame (s): plan's / "
+      "unchecked | largest key step (deg): plan's / unchecked | key angle, median over frames (deg) |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   for (const auto& [label, file] : scenes) {
     const SceneData scene = loadSceneData(file, PlanSettings::defaults().view_size, false);

@@ -7,8 +7,8 @@
 #include <keylight/dp/neighbours.h>
 #include <keylight/dp/path_solver.h>
 
-#include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <chrono>

@@ -16,9 +16,9 @@
 #include <keylight/render/transfer_function.h>
 #include <keylight/render/volume_io.h>
 
+#include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -38,7 +38,8 @@ using Clock = std::chrono::steady_clock;
 std::uint16_t encodeOctahedral(glm::vec3 n) {
   n /= std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
   glm::vec2 e(n.x, n.y);
-  if (n.z < 0.0f) e = (1.0f - glm::abs(glm::vec2(e.y, e.x))) * glm::vec2(e.x >= 0 ? 1.0f : -1.0f, e.y >= 0 ? 1.0f : -1.0f);
+  if (n.z < 0.0f)
+    e = (1.0f - glm::abs(glm::vec2(e.y, e.x))) * glm::vec2(e.x >= 0 ? 1.0f : -1.0f, e.y >= 0 ? 1.0f : -1.0f);
   const auto q = [](float v) { return static_cast<std::uint16_t>(std::lround((v * 0.5f + 0.5f) * 255.0f)); };
   return static_cast<std::uint16_t>(q(e.x) | (q(e.y) << 8));
 }
@@ -86,12 +87,15 @@ QuantisedGradients quantise(const ClassifiedVolume& cv) {
   for (std::size_t i = 0; i < g.size(); ++i) {
     const float m = glm::length(g[i]);
     q.direction[i] = m > smallest ? encodeOctahedral(g[i] / m) : 0;
-    q.magnitude[i] = m > smallest ? static_cast<std::uint8_t>(1 + std::lround((std::log(m) - q.log_min) / q.log_step)) : 0;
+    q.magnitude[i] =
+        m > smallest ? static_cast<std::uint8_t>(1 + std::lround((std::log(m) - q.log_min) / q.log_step)) : 0;
   }
   q.direction_of_code.resize(65536);
-  for (int code = 0; code < 65536; ++code) q.direction_of_code[code] = decodeOctahedral(static_cast<std::uint16_t>(code));
+  for (int code = 0; code < 65536; ++code)
+    q.direction_of_code[code] = decodeOctahedral(static_cast<std::uint16_t>(code));
   q.magnitude_of_code.assign(256, 0.0f);
-  for (int code = 1; code < 256; ++code) q.magnitude_of_code[code] = std::exp(q.log_min + static_cast<float>(code - 1) * q.log_step);
+  for (int code = 1; code < 256; ++code)
+    q.magnitude_of_code[code] = std::exp(q.log_min + static_cast<float>(code - 1) * q.log_step);
   return q;
 }
 
@@ -102,7 +106,8 @@ glm::vec3 quantisedGradientAt(const QuantisedGradients& q, const glm::ivec3& d, 
   const glm::vec3 f = p - glm::vec3(x0, y0, z0);
   glm::vec3 c[8];
   for (int k = 0; k < 8; ++k) {
-    const std::size_t i = (static_cast<std::size_t>(z0 + (k >> 2)) * d.y + (y0 + ((k >> 1) & 1))) * d.x + (x0 + (k & 1));
+    const std::size_t i =
+        (static_cast<std::size_t>(z0 + (k >> 2)) * d.y + (y0 + ((k >> 1) & 1))) * d.x + (x0 + (k & 1));
     c[k] = q.direction_of_code[q.direction[i]] * q.magnitude_of_code[q.magnitude[i]];
   }
   const glm::vec3 c00 = c[0] + (c[1] - c[0]) * f.x, c10 = c[2] + (c[3] - c[2]) * f.x;
@@ -168,7 +173,8 @@ int main(int argc, char** argv) {
       // |max(0, n_q . l) - max(0, n . l)| over each pixel's samples, for the headlight and an
       // oblique light, in 8-bit levels of a fully lit white surface.
       const EyeFrame frame = eyeFrame(normalizedCamera(camera));
-      for (const auto& [label, lonlat] : {std::pair{"headlight", LonLat{0.0, 0.0}}, std::pair{"oblique", LonLat{2.36, 0.79}}}) {
+      for (const auto& [label, lonlat] :
+           {std::pair{"headlight", LonLat{0.0, 0.0}}, std::pair{"oblique", LonLat{2.36, 0.79}}}) {
         const glm::vec3 l = glm::vec3(worldFromEye(frame, eyeVectorFromLonLat(lonlat)));
         std::vector<double> pixel_error;
         for (const PixelComposite& px : r.samples->pixels) {
@@ -183,9 +189,12 @@ int main(int argc, char** argv) {
           if (weight > 0.0) pixel_error.push_back(255.0 * err);
         }
         std::sort(pixel_error.begin(), pixel_error.end());
-        row[label] = {{"mean_levels", pixel_error.empty() ? 0.0 : std::accumulate(pixel_error.begin(), pixel_error.end(), 0.0) / pixel_error.size()},
-                      {"p99_levels", pixel_error.empty() ? 0.0 : pixel_error[pixel_error.size() * 99 / 100]},
-                      {"max_levels", pixel_error.empty() ? 0.0 : pixel_error.back()}};
+        row[label] = {
+            {"mean_levels", pixel_error.empty()
+                                ? 0.0
+                                : std::accumulate(pixel_error.begin(), pixel_error.end(), 0.0) / pixel_error.size()},
+            {"p99_levels", pixel_error.empty() ? 0.0 : pixel_error[pixel_error.size() * 99 / 100]},
+            {"max_levels", pixel_error.empty() ? 0.0 : pixel_error.back()}};
       }
     });
     std::printf("%s\n", row.dump().c_str());

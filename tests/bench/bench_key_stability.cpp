@@ -30,10 +30,10 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
-#include <keylight/planner/view_phases.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/spherical_grid.h>
+#include <keylight/planner/view_phases.h>
 #include <keylight/planner/view_plan.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/renderer.h>
@@ -42,10 +42,10 @@
 
 #include "bench_support.h"
 
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdio>
@@ -64,8 +64,12 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 
 nlohmann::json lonLatJson(LonLat d) { return {{"lon_deg", d.lon * kDeg}, {"lat_deg", d.lat * kDeg}}; }
 nlohmann::json termsJson(const KeyLightTerms& t) {
-  return {{"key", t.key},         {"local", t.local}, {"shadow", t.shadow}, {"aerial", t.aerial},
-          {"shadow_pairs", t.shadow_pairs}, {"aerial_pixels", t.aerial_pixels}};
+  return {{"key", t.key},
+          {"local", t.local},
+          {"shadow", t.shadow},
+          {"aerial", t.aerial},
+          {"shadow_pairs", t.shadow_pairs},
+          {"aerial_pixels", t.aerial_pixels}};
 }
 
 // One planner setting: the view buffer's size and the scene's light-volume resolution.
@@ -119,8 +123,8 @@ bench::Picture keyAlonePicture(const SharedScene& scene, LonLat key) {
 // over Q.
 // If the means agree where the single phases scatter, supersampling the objective is the
 // cure. Renders as in the main study (the key alone, reference camera).
-int supersampleStudy(const std::string& data_dir, const std::vector<std::string>& names, const KeyObjectiveOptions& options,
-                     int m, const std::string& sheet) {
+int supersampleStudy(const std::string& data_dir, const std::vector<std::string>& names,
+                     const KeyObjectiveOptions& options, int m, const std::string& sheet) {
   std::vector<bench::Picture> cells;  // per volume: 4 single phases, then the means over P and Q
   const SphericalGrid grid = keyLightGrid(5);
   std::vector<glm::dvec2> phases;  // P, then Q
@@ -197,7 +201,8 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
       for (int dj = -1; dj <= 1; ++dj)
         for (int di = -1; di <= 1; ++di) {
           const int a = grid.lonIndex(i) + di, b = grid.latIndex(i) + dj;
-          if ((di || dj) && a >= 0 && b >= 0 && a < grid.lon_count && b < grid.lat_count) out.push_back(grid.index(a, b));
+          if ((di || dj) && a >= 0 && b >= 0 && a < grid.lon_count && b < grid.lat_count)
+            out.push_back(grid.index(a, b));
         }
       return out;
     };
@@ -208,7 +213,8 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
         for (const int nb : neighbours(i)) is_max = is_max && !(simp[nb] > simp[i]);
         if (is_max) maxima.push_back(i);
       }
-      std::sort(maxima.begin(), maxima.end(), [&](int a, int b) { return simp[a] > simp[b] || (simp[a] == simp[b] && a < b); });
+      std::sort(maxima.begin(), maxima.end(),
+                [&](int a, int b) { return simp[a] > simp[b] || (simp[a] == simp[b] && a < b); });
       if (maxima.size() > 6) maxima.resize(6);
       int best = maxima.front();
       for (const int m : maxima)
@@ -288,19 +294,22 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
                                 {"mean_over_q", lonLatJson(mean_q)},
                                 {"means_angle_deg", means_angle},
                                 {"means_ssim", means_ssim},
-                                {"single_phase_agreement_within_5deg", {{"search", single_within},
-                                                                        {"with_check", single_checked_within},
-                                                                        {"phases", views.size()}}},
+                                {"single_phase_agreement_within_5deg",
+                                 {{"search", single_within},
+                                  {"with_check", single_checked_within},
+                                  {"phases", views.size()}}},
                                 {"averaged_agreement", averaged_agreement}}
                      .dump()
               << std::endl;
-    std::fprintf(stderr,
-                 "%s: single phases up to %.1f deg apart (SSIM down to %.4f); mean over P (%.1f, %.1f), over Q (%.1f, %.1f): "
-                 "%.1f deg apart, SSIM %.4f\n",
-                 name.c_str(), spread, min_ssim, mean_p.lon * kDeg, mean_p.lat * kDeg, mean_q.lon * kDeg,
-                 mean_q.lat * kDeg, means_angle, means_ssim);
+    std::fprintf(
+        stderr,
+        "%s: single phases up to %.1f deg apart (SSIM down to %.4f); mean over P (%.1f, %.1f), over Q (%.1f, %.1f): "
+        "%.1f deg apart, SSIM %.4f\n",
+        name.c_str(), spread, min_ssim, mean_p.lon * kDeg, mean_p.lat * kDeg, mean_q.lon * kDeg, mean_q.lat * kDeg,
+        means_angle, means_ssim);
     for (const auto& a : averaged_agreement)
-      std::fprintf(stderr, "  averaged over %s: simplified search %.1f deg (SSIM %.4f), with the check %.1f deg (SSIM %.4f)\n",
+      std::fprintf(stderr,
+                   "  averaged over %s: simplified search %.1f deg (SSIM %.4f), with the check %.1f deg (SSIM %.4f)\n",
                    a["set"].get<std::string>().c_str(), a["simplified_search"]["angle_deg"].get<double>(),
                    a["simplified_search"]["ssim"].get<double>(), a["simplified_with_check"]["angle_deg"].get<double>(),
                    a["simplified_with_check"]["ssim"].get<double>());
@@ -324,9 +333,10 @@ int main(int argc, char** argv) {
   bool scale_lengths = false, pans = true;
   int supersample = 0;
   std::string sheet;
-  app.add_option("--sheet", sheet,
-                 "--supersample: a contact sheet PNG, one row per volume: the key light alone for the first four phases "
-                 "of P, then for the means over P and over Q");
+  app.add_option(
+      "--sheet", sheet,
+      "--supersample: a contact sheet PNG, one row per volume: the key light alone for the first four phases "
+      "of P, then for the means over P and over Q");
   app.add_option("--supersample", supersample,
                  "instead: the accurate objective on the n = 5 grid, exhaustive, for 2 M^2 sub-pixel phases of the "
                  "128^2 buffer, alone and averaged over two sets of M^2 (section 4's remedy)");
@@ -335,7 +345,8 @@ int main(int argc, char** argv) {
   app.add_flag("--scale-shadow-length", scale_lengths,
                "reading 4's 2 px minimum shadow length scaled with the view buffer (2 px at 128^2)");
   app.add_option("--data", data_dir, "shared data folder (KEYLIGHT_DATA_DIR, else ../shared/data)");
-  app.add_option("--aerial-guard", aerial_guard, "KeyObjectiveOptions::aerial_fisher_guard: on | off (default: the default)")
+  app.add_option("--aerial-guard", aerial_guard,
+                 "KeyObjectiveOptions::aerial_fisher_guard: on | off (default: the default)")
       ->check(CLI::IsMember({"on", "off"}));
   app.add_option("--volumes", names)->delimiter(',');
   app.add_option("--view-sizes", view_sizes, "view-buffer sizes (light volumes at 128^3)")->delimiter(',');
@@ -384,9 +395,10 @@ int main(int argc, char** argv) {
       const Camera moved = pannedCamera(camera, s.pan_px, 128);
       const bool reference_view = s.view_size == 128 && s.pan_px == glm::dvec2(0.0);
       const ViewContext view =
-          reference_view ? view128
-                         : makeViewContext(cv, moved, ViewContextSettings{s.view_size, s.view_size,
-                                                                          scene.scene.render.sample_step, 1.5});
+          reference_view
+              ? view128
+              : makeViewContext(cv, moved,
+                                ViewContextSettings{s.view_size, s.view_size, scene.scene.render.sample_step, 1.5});
       KeyObjectiveOptions options = base_options;
       if (scale_lengths) options.min_shadow_length_px *= s.view_size / 128.0;
       PlanSettings settings = PlanSettings::defaults();
@@ -420,7 +432,8 @@ int main(int argc, char** argv) {
       LonLat acc, simp;
       if (s.view_size == 128 && s.light_volume == 128 && s.pan_px == glm::dvec2(0.0))
         acc = ref_accurate, simp = ref_simplified, at_own = at_other = ref_terms;
-      else planKeys(s, &acc, &simp, &ref_accurate);
+      else
+        planKeys(s, &acc, &simp, &ref_accurate);
       auto side = [&](LonLat key) {
         const double value = referenceKey(key);
         return nlohmann::json{{"key", lonLatJson(key)},
@@ -446,13 +459,14 @@ int main(int argc, char** argv) {
                                   {"aerial_fisher_guard", options.aerial_fisher_guard},
                                   {"scaled_shadow_length", scale_lengths}};
       std::cout << row.dump() << std::endl;
-      std::fprintf(stderr,
-                   "%s %-16s accurate (%6.1f, %5.1f) %5.1f deg, regret %5.2f %%, SSIM %.4f | simplified %5.1f deg from it"
-                   " | here: own key %.3f (%.2f, %.2f, %.2f; %d pairs), reference key %.3f (%.2f, %.2f, %.2f; %d pairs)\n",
-                   name.c_str(), s.name.c_str(), acc.lon * kDeg, acc.lat * kDeg, a["angle_to_reference_deg"].get<double>(),
-                   100.0 * a["reference_regret"].get<double>(), a["ssim_to_reference"].get<double>(), angle(simp, acc),
-                   at_own.key, at_own.local, at_own.shadow, at_own.aerial, at_own.shadow_pairs, at_other.key,
-                   at_other.local, at_other.shadow, at_other.aerial, at_other.shadow_pairs);
+      std::fprintf(
+          stderr,
+          "%s %-16s accurate (%6.1f, %5.1f) %5.1f deg, regret %5.2f %%, SSIM %.4f | simplified %5.1f deg from it"
+          " | here: own key %.3f (%.2f, %.2f, %.2f; %d pairs), reference key %.3f (%.2f, %.2f, %.2f; %d pairs)\n",
+          name.c_str(), s.name.c_str(), acc.lon * kDeg, acc.lat * kDeg, a["angle_to_reference_deg"].get<double>(),
+          100.0 * a["reference_regret"].get<double>(), a["ssim_to_reference"].get<double>(), angle(simp, acc),
+          at_own.key, at_own.local, at_own.shadow, at_own.aerial, at_own.shadow_pairs, at_other.key, at_other.local,
+          at_other.shadow, at_other.aerial, at_other.shadow_pairs);
     }
     std::fprintf(stderr, "%s: accurate key moves up to %.1f deg (SSIM down to %.4f); simplified up to %.1f deg\n",
                  name.c_str(), max_angle_accurate, min_ssim_accurate, max_angle_simplified);

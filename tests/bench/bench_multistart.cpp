@@ -33,10 +33,10 @@
 
 #include <keylight/planner/simplified_evaluator.h>
 
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <array>
 #include <chrono>
@@ -190,8 +190,11 @@ nlohmann::json maximaJson(const SphericalGrid& grid, const std::vector<float>& v
   const double vmax = v[s.maxima.front()];
   for (int k = 0; k < std::min<int>(top, s.maxima.size()); ++k) {
     const int m = s.maxima[k];
-    out.push_back({{"index", m}, {"lon_deg", grid.node(m).lon * kDeg}, {"lat_deg", grid.node(m).lat * kDeg},
-                   {"value", v[m]}, {"relative", vmax != 0 ? v[m] / vmax : 0.0},
+    out.push_back({{"index", m},
+                   {"lon_deg", grid.node(m).lon * kDeg},
+                   {"lat_deg", grid.node(m).lat * kDeg},
+                   {"value", v[m]},
+                   {"relative", vmax != 0 ? v[m] / vmax : 0.0},
                    {"basin_share", s.basin_area.count(m) ? s.basin_area.at(m) / s.total_area : 0.0}});
   }
   return out;
@@ -230,7 +233,8 @@ int main(int argc, char** argv) {
   app.add_option("--miss-value", miss_value, "relative shortfall of C_key that counts as a miss");
   app.add_option("--miss-angle-deg", miss_angle_deg, "distance from the exhaustive argmax that counts as a miss");
   app.add_flag("--survey", survey, "only the exhaustive slices and their local maxima");
-  app.add_option("--fine-n", fine_n, "also search a finer grid pi/2^fine_n as a reference for the continuous maximum (0: off)");
+  app.add_option("--fine-n", fine_n,
+                 "also search a finer grid pi/2^fine_n as a reference for the continuous maximum (0: off)");
   app.add_option("--profiles", profiles, "write fine profiles through the exhaustive argmax (1/0)");
   app.add_option("--tag", tag, "suffix of the output file names (for variants of the settings)");
   CLI11_PARSE(app, argc, argv);
@@ -272,21 +276,32 @@ int main(int argc, char** argv) {
       }
       term_ranges[k == 0 ? "local" : (k == 1 ? "shadow" : "aerial")] = {lo, hi};
     }
-    nlohmann::json summary = {
-        {"volume", name},
-        {"grid", {{"n", n}, {"lon_count", grid.lon_count}, {"lat_count", grid.lat_count}, {"nodes", grid.size()},
-                  {"step_deg", grid.step * kDeg}}},
-        {"exhaustive", {{"argmax", dirJson(best)}, {"value", vmax}, {"min", *lo_it}, {"seconds", slice.seconds},
-                        {"evaluations", grid.size()}, {"terms_at_max", {{"local", slice.terms[slice.best].local},
-                                                                        {"shadow", slice.terms[slice.best].shadow},
-                                                                        {"aerial", slice.terms[slice.best].aerial}}},
-                        {"term_ranges", term_ranges}}},
-        {"grid_local_maxima", {{"count", st.maxima.size()}, {"within_10pct", near_maxima},
-                               {"global_basin_share", st.basin_area.at(st.maxima.front()) / st.total_area},
-                               {"top", maximaJson(grid, slice.value, st, 12)}}},
-        {"prepare_s", seconds(t0, t1)},
-        {"evaluator_prepare_s", seconds(t2, t3)},
-        {"threads", threads}};
+    nlohmann::json summary = {{"volume", name},
+                              {"grid",
+                               {{"n", n},
+                                {"lon_count", grid.lon_count},
+                                {"lat_count", grid.lat_count},
+                                {"nodes", grid.size()},
+                                {"step_deg", grid.step * kDeg}}},
+                              {"exhaustive",
+                               {{"argmax", dirJson(best)},
+                                {"value", vmax},
+                                {"min", *lo_it},
+                                {"seconds", slice.seconds},
+                                {"evaluations", grid.size()},
+                                {"terms_at_max",
+                                 {{"local", slice.terms[slice.best].local},
+                                  {"shadow", slice.terms[slice.best].shadow},
+                                  {"aerial", slice.terms[slice.best].aerial}}},
+                                {"term_ranges", term_ranges}}},
+                              {"grid_local_maxima",
+                               {{"count", st.maxima.size()},
+                                {"within_10pct", near_maxima},
+                                {"global_basin_share", st.basin_area.at(st.maxima.front()) / st.total_area},
+                                {"top", maximaJson(grid, slice.value, st, 12)}}},
+                              {"prepare_s", seconds(t0, t1)},
+                              {"evaluator_prepare_s", seconds(t2, t3)},
+                              {"threads", threads}};
     // Consistency: the per-direction evaluator gives the slice's values at the nodes.
     double max_node_diff = 0.0;
     for (int i = 0; i < grid.size(); i += 97)
@@ -311,8 +326,8 @@ int main(int argc, char** argv) {
     // Multi-start ascent.
     std::vector<Ascent> runs(starts);
     const auto t4 = Clock::now();
-    tbb::parallel_for(0, starts, [&](int k) { runs[k] = climb(ev, dom, as, randomStart(seed, k, dom)); },
-                      tbb::simple_partitioner());
+    tbb::parallel_for(
+        0, starts, [&](int k) { runs[k] = climb(ev, dom, as, randomStart(seed, k, dom)); }, tbb::simple_partitioner());
     const auto t5 = Clock::now();
     const double ascent_s = seconds(t4, t5);
 
@@ -366,14 +381,14 @@ int main(int argc, char** argv) {
       ++stops[r.stop];
       const auto [m, md] = nearestMax(r.end);
       // Which discrete basin the start lies in (nearest node).
-      const int si = grid.index(static_cast<int>(std::lround((r.start.lon - grid.lon_min) / grid.step)),
-                                std::min(grid.lat_count - 1, static_cast<int>(std::lround((r.start.lat - grid.lat_min) / grid.step))));
+      const int si = grid.index(
+          static_cast<int>(std::lround((r.start.lon - grid.lon_min) / grid.step)),
+          std::min(grid.lat_count - 1, static_cast<int>(std::lround((r.start.lat - grid.lat_min) / grid.step))));
       fs_starts << k << "," << r.start.lon * kDeg << "," << r.start.lat * kDeg << "," << r.start_value << ","
                 << r.end.lon * kDeg << "," << r.end.lat * kDeg << "," << r.end_value << ","
-                << (vmax != 0 ? r.end_value / vmax : 0.0) << "," << dist << "," << r.evaluations << ","
-                << r.iterations << "," << r.stop << "," << mv << "," << ma << "," << cluster[k] << ","
-                << grid.node(m).lon * kDeg << "," << grid.node(m).lat * kDeg << "," << md * kDeg << ","
-                << (st.basin[si] == st.maxima.front()) << "\n";
+                << (vmax != 0 ? r.end_value / vmax : 0.0) << "," << dist << "," << r.evaluations << "," << r.iterations
+                << "," << r.stop << "," << mv << "," << ma << "," << cluster[k] << "," << grid.node(m).lon * kDeg << ","
+                << grid.node(m).lat * kDeg << "," << md * kDeg << "," << (st.basin[si] == st.maxima.front()) << "\n";
     }
     {
       std::ofstream f(out / ("multistart_" + name + tag + "_tracks.csv"));
@@ -393,8 +408,9 @@ int main(int argc, char** argv) {
       on_lat30 += std::abs(la - 30.0) < near;
       on_lon_ring += std::abs(lo - 60.0) < near || std::abs(lo - 120.0) < near;
       on_edge += la < near || la > dom.lat1 * kDeg - near || lo < near || lo > 180.0 - near;
-      const int si = grid.index(static_cast<int>(std::lround((runs[k].start.lon - grid.lon_min) / grid.step)),
-                                std::min(grid.lat_count - 1, static_cast<int>(std::lround((runs[k].start.lat - grid.lat_min) / grid.step))));
+      const int si = grid.index(
+          static_cast<int>(std::lround((runs[k].start.lon - grid.lon_min) / grid.step)),
+          std::min(grid.lat_count - 1, static_cast<int>(std::lround((runs[k].start.lat - grid.lat_min) / grid.step))));
       const bool gb = st.basin[si] == st.maxima.front();
       in_global_basin += gb;
       hits_from_global_basin += gb && runs[k].end_value >= (1.0 - miss_value) * vmax;
@@ -406,9 +422,13 @@ int main(int argc, char** argv) {
       for (int k = 0; k < starts; ++k) count += cluster[k] == static_cast<int>(c);
       const Ascent& r = runs[centre[c]];
       const auto [m, md] = nearestMax(r.end);
-      clusters.push_back({{"centre", dirJson(r.end)}, {"value", r.end_value}, {"relative", r.end_value / vmax},
-                          {"starts", count}, {"dist_to_global_deg", angleBetween(r.end, best) * kDeg},
-                          {"nearest_grid_max", dirJson(grid.node(m))}, {"nearest_grid_max_dist_deg", md * kDeg}});
+      clusters.push_back({{"centre", dirJson(r.end)},
+                          {"value", r.end_value},
+                          {"relative", r.end_value / vmax},
+                          {"starts", count},
+                          {"dist_to_global_deg", angleBetween(r.end, best) * kDeg},
+                          {"nearest_grid_max", dirJson(grid.node(m))},
+                          {"nearest_grid_max_dist_deg", md * kDeg}});
     }
     const int hits = starts - miss_v;
     // Reference for the continuous maximum: the same search on a finer grid.
@@ -424,8 +444,11 @@ int main(int argc, char** argv) {
         within += r.end_value >= (1.0 - miss_value) * fine_max;
         within_angle += angleBetween(r.end, fine_best) * kDeg <= miss_angle_deg;
       }
-      summary["fine_reference"] = {{"n", fine_n}, {"nodes", fine.size()}, {"argmax", dirJson(fine_best)},
-                                   {"value", fine_max}, {"seconds", fs_slice.seconds},
+      summary["fine_reference"] = {{"n", fine_n},
+                                   {"nodes", fine.size()},
+                                   {"argmax", dirJson(fine_best)},
+                                   {"value", fine_max},
+                                   {"seconds", fs_slice.seconds},
                                    {"coarse_max_relative", vmax / fine_max},
                                    {"coarse_argmax_dist_deg", angleBetween(best, fine_best) * kDeg},
                                    {"ascent_ends_within_value", within},
@@ -446,27 +469,44 @@ int main(int argc, char** argv) {
         ev_k += runs[k].evaluations;
         if (runs[k].end_value > runs[bk].end_value) bk = k;
       }
-      best_of.push_back({{"K", K}, {"p_hit", 1.0 - p_none}, {"evaluations_mean", K * double(total_evals) / starts},
-                         {"first_K", {{"evaluations", ev_k}, {"best_relative", runs[bk].end_value / vmax},
-                                      {"best_end", dirJson(runs[bk].end)},
-                                      {"best_dist_to_global_deg", angleBetween(runs[bk].end, best) * kDeg}}}});
+      best_of.push_back({{"K", K},
+                         {"p_hit", 1.0 - p_none},
+                         {"evaluations_mean", K * double(total_evals) / starts},
+                         {"first_K",
+                          {{"evaluations", ev_k},
+                           {"best_relative", runs[bk].end_value / vmax},
+                           {"best_end", dirJson(runs[bk].end)},
+                           {"best_dist_to_global_deg", angleBetween(runs[bk].end, best) * kDeg}}}});
     }
     summary["ascent"] = {
-        {"starts", starts}, {"seed", seed},
-        {"settings", {{"fd_step_deg", as.h * kDeg}, {"initial_step_deg", as.initial_step * kDeg},
-                      {"max_step_deg", as.max_step * kDeg}, {"tol_deg", as.tol * kDeg}, {"armijo", as.armijo},
-                      {"max_iter", as.max_iter}}},
+        {"starts", starts},
+        {"seed", seed},
+        {"settings",
+         {{"fd_step_deg", as.h * kDeg},
+          {"initial_step_deg", as.initial_step * kDeg},
+          {"max_step_deg", as.max_step * kDeg},
+          {"tol_deg", as.tol * kDeg},
+          {"armijo", as.armijo},
+          {"max_iter", as.max_iter}}},
         {"miss_definition", {{"value", miss_value}, {"angle_deg", miss_angle_deg}}},
-        {"miss_value", miss_v}, {"miss_angle", miss_a}, {"miss_either", miss_either}, {"miss_both", miss_both},
-        {"miss_value_share", double(miss_v) / starts}, {"miss_angle_share", double(miss_a) / starts},
+        {"miss_value", miss_v},
+        {"miss_angle", miss_a},
+        {"miss_either", miss_either},
+        {"miss_both", miss_both},
+        {"miss_value_share", double(miss_v) / starts},
+        {"miss_angle_share", double(miss_a) / starts},
         {"miss_either_share", double(miss_either) / starts},
         {"ends_above_grid_max", above_grid},
         {"ends_near", {{"lat_30", on_lat30}, {"lon_60_or_120", on_lon_ring}, {"domain_edge", on_edge}}},
         {"starts_in_discrete_global_basin", in_global_basin},
         {"hits_from_discrete_global_basin", hits_from_global_basin},
-        {"evaluations", {{"mean", double(total_evals) / starts}, {"median", evals[evals.size() / 2]},
-                         {"min", evals.front()}, {"max", evals.back()}, {"total", total_evals},
-                         {"per_value_hit", hits ? double(total_evals) / hits : -1.0}}},
+        {"evaluations",
+         {{"mean", double(total_evals) / starts},
+          {"median", evals[evals.size() / 2]},
+          {"min", evals.front()},
+          {"max", evals.back()},
+          {"total", total_evals},
+          {"per_value_hit", hits ? double(total_evals) / hits : -1.0}}},
         {"stops", stops},
         {"seconds", ascent_s},
         {"seconds_per_start_mean_wall", ascent_s / starts},
@@ -488,15 +528,18 @@ int main(int argc, char** argv) {
       });
       auto count = [](const std::vector<std::pair<double, double>>& p) {
         int c = 0;
-        for (std::size_t i = 1; i + 1 < p.size(); ++i) c += p[i].second > p[i - 1].second && p[i].second > p[i + 1].second;
+        for (std::size_t i = 1; i + 1 < p.size(); ++i)
+          c += p[i].second > p[i - 1].second && p[i].second > p[i + 1].second;
         return c;
       };
       std::ofstream f(out / ("multistart_" + name + tag + "_profiles.csv"));
       f << "axis,lon_deg,lat_deg,key\n";
       for (const auto& [la, v] : lat_prof) f << "lat," << best.lon * kDeg << "," << la << "," << v << "\n";
       for (const auto& [lo, v] : lon_prof) f << "lon," << lo << "," << best.lat * kDeg << "," << v << "\n";
-      summary["profiles"] = {{"lat_profile_local_maxima", count(lat_prof)}, {"lat_profile_points", lat_prof.size()},
-                             {"lon_profile_local_maxima", count(lon_prof)}, {"lon_profile_points", lon_prof.size()}};
+      summary["profiles"] = {{"lat_profile_local_maxima", count(lat_prof)},
+                             {"lat_profile_points", lat_prof.size()},
+                             {"lon_profile_local_maxima", count(lon_prof)},
+                             {"lon_profile_points", lon_prof.size()}};
       // Figure: the two profiles with the n = 7 nodes marked.
       Figure fig(1000, 560);
       auto panel = [&](int row, const std::vector<std::pair<double, double>>& p, double x1, bool along_lat) {
@@ -509,7 +552,8 @@ int main(int argc, char** argv) {
         for (const auto& [x, v] : p) xs.push_back(x), ys.push_back(v);
         polyline(fig.cr, a, xs, ys, 0.1, 0.3, 0.8, 1.2);
         for (int i = 0; i < (along_lat ? grid.lat_count : grid.lon_count); ++i) {
-          const int idx = along_lat ? grid.index(grid.lonIndex(slice.best), i) : grid.index(i, grid.latIndex(slice.best));
+          const int idx =
+              along_lat ? grid.index(grid.lonIndex(slice.best), i) : grid.index(i, grid.latIndex(slice.best));
           const LonLat d = grid.node(idx);
           marker(fig.cr, a.px((along_lat ? d.lat : d.lon) * kDeg), a.py(slice.value[idx]), 2.5, 0.9, 0.3, 0.1, false);
         }
@@ -563,11 +607,12 @@ int main(int argc, char** argv) {
         for (const auto& p : runs[k].track) xs.push_back(p.lon * kDeg), ys.push_back(p.lat * kDeg);
         polyline(fig.cr, a, xs, ys, 1, 1, 1, 1.1, 0.75);
       }
-      for (int k = 0; k < starts; ++k) marker(fig.cr, a.px(runs[k].start.lon * kDeg), a.py(runs[k].start.lat * kDeg), 2.0, 1, 1, 1, false);
+      for (int k = 0; k < starts; ++k)
+        marker(fig.cr, a.px(runs[k].start.lon * kDeg), a.py(runs[k].start.lat * kDeg), 2.0, 1, 1, 1, false);
       for (int k = 0; k < starts; ++k) {
         const bool mv = runs[k].end_value < (1.0 - miss_value) * vmax;
-        marker(fig.cr, a.px(runs[k].end.lon * kDeg), a.py(runs[k].end.lat * kDeg), 4.0, mv ? 0.9 : 0.2, mv ? 0.15 : 0.85,
-               mv ? 0.1 : 0.3);
+        marker(fig.cr, a.px(runs[k].end.lon * kDeg), a.py(runs[k].end.lat * kDeg), 4.0, mv ? 0.9 : 0.2,
+               mv ? 0.15 : 0.85, mv ? 0.1 : 0.3);
       }
       star(fig.cr, a.px(best.lon * kDeg), a.py(best.lat * kDeg), 11.0, 1.0, 0.2, 0.9);
       if (fine_n > 0) {

@@ -34,9 +34,9 @@
 
 #include <keylight/dp/path_solver.h>
 
+#include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
 
 #include <chrono>
 #include <fstream>
@@ -81,9 +81,7 @@ float valueAt(const ClassifiedVolume& cv, const glm::vec3& p) {
   const glm::dvec3 u = glm::clamp((glm::dvec3(p) - cv.origin) / cv.spacing, glm::dvec3(0.0), glm::dvec3(cv.dims - 1));
   const glm::ivec3 i0 = glm::min(glm::ivec3(glm::floor(u)), cv.dims - 2);
   const glm::dvec3 f = u - glm::dvec3(i0);
-  auto at = [&](int x, int y, int z) {
-    return static_cast<double>(cv.volume.at(x, y, z));
-  };
+  auto at = [&](int x, int y, int z) { return static_cast<double>(cv.volume.at(x, y, z)); };
   double v = 0.0;
   for (int dz = 0; dz < 2; ++dz)
     for (int dy = 0; dy < 2; ++dy)
@@ -120,13 +118,15 @@ nlohmann::json layerReport(const ViewContext& view, const ClassifiedVolume& cv, 
   }
   nlohmann::json out = nlohmann::json::array();
   for (int i = 0; i + 1 < k; ++i)
-    out.push_back({{"from", tf.opacity[i].x}, {"to", tf.opacity[i + 1].x},
+    out.push_back({{"from", tf.opacity[i].x},
+                   {"to", tf.opacity[i + 1].x},
                    {"opacity", {tf.opacity[i].opacity, tf.opacity[i + 1].opacity}},
                    {"first_hit_pixel_share", pixels > 0 ? first[i] / pixels : 0.0},
                    {"visible_weight_share", all_w > 0 ? weight[i] / all_w : 0.0},
                    {"translucent_weight_share", tw > 0 ? translucent[i] / tw : 0.0},
                    {"opaque_surface_pixel_share", sw > 0 ? surface[i] / sw : 0.0}});
-  return {{"intervals", out}, {"foreground_pixels", pixels},
+  return {{"intervals", out},
+          {"foreground_pixels", pixels},
           {"translucent_share_of_visible_weight", all_w > 0 ? tw / all_w : 0.0},
           {"pixels_with_opaque_surface", sw}};
 }
@@ -183,10 +183,14 @@ int main(int argc, char** argv) {
   KeyObjectiveOptions no_aerial = options;
   no_aerial.alpha = 1.0;
 
-  nlohmann::json summary = {{"volume", name}, {"layer", {{"min", layer_min}, {"max", layer_max},
-                                                         {"preset_max_opacity", preset_layer_opacity}}},
-                            {"steps", steps}, {"scale_max", scale_max}, {"n", n}, {"threads", threads},
-                            {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}}};
+  nlohmann::json summary = {
+      {"volume", name},
+      {"layer", {{"min", layer_min}, {"max", layer_max}, {"preset_max_opacity", preset_layer_opacity}}},
+      {"steps", steps},
+      {"scale_max", scale_max},
+      {"n", n},
+      {"threads", threads},
+      {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}}};
   nlohmann::json nodes = nlohmann::json::array();
   for (int i : layer_nodes) nodes.push_back({{"x", preset.opacity[i].x}, {"opacity", preset.opacity[i].opacity}});
   summary["layer"]["nodes"] = nodes;
@@ -194,8 +198,11 @@ int main(int argc, char** argv) {
   std::vector<double> scales;
   std::vector<Choice> chosen, chosen_na;
   std::vector<int> aerial_pixels_any;
-  nlohmann::json slices = {{"volume", name}, {"lon_count", grid.lon_count}, {"lat_count", grid.lat_count},
-                           {"step_deg", grid.step * kDeg}, {"layout", "value[lat_index * lon_count + lon_index]"},
+  nlohmann::json slices = {{"volume", name},
+                           {"lon_count", grid.lon_count},
+                           {"lat_count", grid.lat_count},
+                           {"step_deg", grid.step * kDeg},
+                           {"layout", "value[lat_index * lon_count + lon_index]"},
                            {"steps", nlohmann::json::array()}};
   double search_s = 0.0;
   bool preset_in_sweep = false;
@@ -227,18 +234,20 @@ int main(int argc, char** argv) {
       slices["steps"].back()["key_no_aerial"] = sn.value;
     }
     const Choice& c = chosen.back();
-    std::fprintf(stderr, "step %2d scale %.3f opacity %.4f: key (%.1f, %.1f) C_key %.4f aerial %.3f shadow %.3f%s\n", k, s,
-                 preset_layer_opacity * s, grid.node(c.best).lon * kDeg, grid.node(c.best).lat * kDeg, c.value,
+    std::fprintf(stderr, "step %2d scale %.3f opacity %.4f: key (%.1f, %.1f) C_key %.4f aerial %.3f shadow %.3f%s\n", k,
+                 s, preset_layer_opacity * s, grid.node(c.best).lon * kDeg, grid.node(c.best).lat * kDeg, c.value,
                  c.terms.aerial, c.terms.shadow,
-                 no_aerial_too ? fmt("; no aerial (%.1f,", grid.node(chosen_na.back().best).lon * kDeg).append(
-                                     fmt(" %.1f)", grid.node(chosen_na.back().best).lat * kDeg)).c_str()
+                 no_aerial_too ? fmt("; no aerial (%.1f,", grid.node(chosen_na.back().best).lon * kDeg)
+                                     .append(fmt(" %.1f)", grid.node(chosen_na.back().best).lat * kDeg))
+                                     .c_str()
                                : "");
   }
 
   // Per-step table and jumps.
   auto jumps = [&](const std::vector<Choice>& cs) {
     std::vector<double> j(cs.size(), 0.0);
-    for (std::size_t k = 1; k < cs.size(); ++k) j[k] = angleBetween(grid.node(cs[k].best), grid.node(cs[k - 1].best)) * kDeg;
+    for (std::size_t k = 1; k < cs.size(); ++k)
+      j[k] = angleBetween(grid.node(cs[k].best), grid.node(cs[k - 1].best)) * kDeg;
     return j;
   };
   const std::vector<double> jump = jumps(chosen);
@@ -260,8 +269,10 @@ int main(int argc, char** argv) {
       worst = std::min(worst, chosen[k].slice[dp_node[k]] / chosen[k].value);
       if (k > 0) largest = std::max(largest, angleBetween(grid.node(dp_node[k]), grid.node(dp_node[k - 1])) * kDeg);
     }
-    dp_summary = {{"step_bound_deg", dp_step_deg}, {"largest_step_deg", largest},
-                  {"kept_share_of_step_maxima", kept / best_sum}, {"worst_step_relative", worst}};
+    dp_summary = {{"step_bound_deg", dp_step_deg},
+                  {"largest_step_deg", largest},
+                  {"kept_share_of_step_maxima", kept / best_sum},
+                  {"worst_step_relative", worst}};
   }
   {
     std::ofstream f(out / ("sweep_" + name + ".csv"));
@@ -297,20 +308,24 @@ int main(int argc, char** argv) {
   };
   const auto [largest, big, total] = jumpStats(jump);
   auto sideJson = [&](const Choice& c, double s) {
-    return nlohmann::json{{"scale", s}, {"layer_opacity", preset_layer_opacity * s},
-                          {"choice", {{"lon_deg", grid.node(c.best).lon * kDeg}, {"lat_deg", grid.node(c.best).lat * kDeg}}},
-                          {"value", c.value}, {"terms", {{"local", c.terms.local}, {"shadow", c.terms.shadow},
-                                                          {"aerial", c.terms.aerial}}},
-                          {"runner_up", c.runner_up >= 0 ? nlohmann::json{{"lon_deg", grid.node(c.runner_up).lon * kDeg},
-                                                                          {"lat_deg", grid.node(c.runner_up).lat * kDeg},
-                                                                          {"relative", c.runner_up_value / c.value}}
-                                                         : nlohmann::json()}};
+    return nlohmann::json{
+        {"scale", s},
+        {"layer_opacity", preset_layer_opacity * s},
+        {"choice", {{"lon_deg", grid.node(c.best).lon * kDeg}, {"lat_deg", grid.node(c.best).lat * kDeg}}},
+        {"value", c.value},
+        {"terms", {{"local", c.terms.local}, {"shadow", c.terms.shadow}, {"aerial", c.terms.aerial}}},
+        {"runner_up", c.runner_up >= 0 ? nlohmann::json{{"lon_deg", grid.node(c.runner_up).lon * kDeg},
+                                                        {"lat_deg", grid.node(c.runner_up).lat * kDeg},
+                                                        {"relative", c.runner_up_value / c.value}}
+                                       : nlohmann::json()}};
   };
   // Value at the other side's choice, in each side's slice: how close to a tie the two optima are.
   const Choice& A = chosen[largest - 1];
   const Choice& B = chosen[largest];
-  summary["largest_jump"] = {{"deg", jump[largest]}, {"between_steps", {largest - 1, largest}},
-                             {"before", sideJson(A, scales[largest - 1])}, {"after", sideJson(B, scales[largest])},
+  summary["largest_jump"] = {{"deg", jump[largest]},
+                             {"between_steps", {largest - 1, largest}},
+                             {"before", sideJson(A, scales[largest - 1])},
+                             {"after", sideJson(B, scales[largest])},
                              {"before_slice_at_after_choice_relative", A.slice[B.best] / A.value},
                              {"after_slice_at_before_choice_relative", B.slice[A.best] / B.value}};
   // Every jump over the threshold, with each side's value at the other side's choice; the
@@ -322,10 +337,15 @@ int main(int argc, char** argv) {
     if (jump[k] <= jump_deg) continue;
     const double ab = chosen[k - 1].slice[chosen[k].best] / chosen[k - 1].value;
     const double ba = chosen[k].slice[chosen[k - 1].best] / chosen[k].value;
-    jump_list.push_back({{"between_steps", {k - 1, k}}, {"deg", jump[k]},
-                         {"from", {{"lon_deg", grid.node(chosen[k - 1].best).lon * kDeg}, {"lat_deg", grid.node(chosen[k - 1].best).lat * kDeg}}},
-                         {"to", {{"lon_deg", grid.node(chosen[k].best).lon * kDeg}, {"lat_deg", grid.node(chosen[k].best).lat * kDeg}}},
-                         {"before_slice_at_after_choice_relative", ab}, {"after_slice_at_before_choice_relative", ba}});
+    jump_list.push_back(
+        {{"between_steps", {k - 1, k}},
+         {"deg", jump[k]},
+         {"from",
+          {{"lon_deg", grid.node(chosen[k - 1].best).lon * kDeg},
+           {"lat_deg", grid.node(chosen[k - 1].best).lat * kDeg}}},
+         {"to", {{"lon_deg", grid.node(chosen[k].best).lon * kDeg}, {"lat_deg", grid.node(chosen[k].best).lat * kDeg}}},
+         {"before_slice_at_after_choice_relative", ab},
+         {"after_slice_at_before_choice_relative", ba}});
     if (std::min(ab, ba) > tie_score) tie_score = std::min(ab, ba), tie_like = k;
   }
   summary["jumps"] = jump_list;
@@ -345,14 +365,16 @@ int main(int argc, char** argv) {
     for (int k = 0; k < steps; ++k) {
       double v = -1e300;
       for (int i = 0; i < grid.size(); ++i)
-        if (angleBetween(grid.node(i), grid.node(centres[m])) <= track_deg / kDeg) v = std::max(v, double(chosen[k].slice[i]));
+        if (angleBetween(grid.node(i), grid.node(centres[m])) <= track_deg / kDeg)
+          v = std::max(v, double(chosen[k].slice[i]));
       tracked[m][k] = v / chosen[k].value;
       times += angleBetween(grid.node(chosen[k].best), grid.node(centres[m])) <= jump_deg / kDeg;
     }
-    tracked_json.push_back({{"centre", {{"lon_deg", grid.node(centres[m]).lon * kDeg}, {"lat_deg", grid.node(centres[m]).lat * kDeg}}},
-                            {"steps_chosen", times},
-                            {"relative_min", *std::min_element(tracked[m].begin(), tracked[m].end())},
-                            {"relative", tracked[m]}});
+    tracked_json.push_back(
+        {{"centre", {{"lon_deg", grid.node(centres[m]).lon * kDeg}, {"lat_deg", grid.node(centres[m]).lat * kDeg}}},
+         {"steps_chosen", times},
+         {"relative_min", *std::min_element(tracked[m].begin(), tracked[m].end())},
+         {"relative", tracked[m]}});
   }
   summary["visited_optima"] = tracked_json;
   summary["most_tie_like_jump_step"] = tie_like;
@@ -365,8 +387,10 @@ int main(int argc, char** argv) {
                                    {"max", *std::max_element(rel.begin(), rel.end())}};
   if (no_aerial_too) {
     const auto [l2, b2, t2] = jumpStats(jump_na);
-    summary["no_aerial"] = {{"largest_jump_deg", jump_na[l2]}, {"between_steps", {l2 - 1, l2}},
-                            {"jumps_over_threshold", b2}, {"path_length_deg", t2}};
+    summary["no_aerial"] = {{"largest_jump_deg", jump_na[l2]},
+                            {"between_steps", {l2 - 1, l2}},
+                            {"jumps_over_threshold", b2},
+                            {"path_length_deg", t2}};
   }
   if (!dp_summary.is_null()) summary["dp_path"] = dp_summary;
   summary["search_seconds_total"] = search_s;
@@ -387,8 +411,8 @@ int main(int argc, char** argv) {
     for (int k = 0; k <= 8; ++k) xt.push_back(x1 * k / 8.0);
     text(fig.cr, 90, 28,
          "Key light of " + name + " vs the outer layer's opacity (nodes " + fmt("%g", layer_min) + "-" +
-             fmt("%g", layer_max) + "; preset " + fmt("%g", preset_layer_opacity) + "), simplified, n = " +
-             std::to_string(n),
+             fmt("%g", layer_max) + "; preset " + fmt("%g", preset_layer_opacity) +
+             "), simplified, n = " + std::to_string(n),
          14, 0, 0, true);
     auto series = [&](int panel, const std::string& label, const std::vector<double>& ys,
                       const std::vector<double>& ys2, double y0, double y1, const std::vector<double>& yt,
@@ -406,7 +430,8 @@ int main(int argc, char** argv) {
       cairo_set_dash(fig.cr, nullptr, 0, 0);
       if (!ys2.empty()) {
         polyline(fig.cr, a, xs, ys2, 0.85, 0.45, 0.1, 1.5, 0.9);
-        for (std::size_t k = 0; k < xs.size(); ++k) marker(fig.cr, a.px(xs[k]), a.py(ys2[k]), 2.5, 0.85, 0.45, 0.1, false);
+        for (std::size_t k = 0; k < xs.size(); ++k)
+          marker(fig.cr, a.px(xs[k]), a.py(ys2[k]), 2.5, 0.85, 0.45, 0.1, false);
       }
       polyline(fig.cr, a, xs, ys, 0.1, 0.3, 0.8, 1.8);
       for (std::size_t k = 0; k < xs.size(); ++k) marker(fig.cr, a.px(xs[k]), a.py(ys[k]), 3.0, 0.1, 0.3, 0.8, false);
@@ -455,17 +480,21 @@ int main(int argc, char** argv) {
     {
       const Rect r{90, static_cast<double>(top + 3 * (panel_h + gap)), 760, static_cast<double>(panel_h)};
       const Axes a{r, x0, x1, rlo, 1.0, false};
-      const double colours[6][3] = {{0.85, 0.1, 0.1}, {0.1, 0.6, 0.2}, {0.6, 0.2, 0.7}, {0.55, 0.35, 0.1}, {0.2, 0.7, 0.8}, {0.5, 0.5, 0.5}};
+      const double colours[6][3] = {{0.85, 0.1, 0.1},  {0.1, 0.6, 0.2}, {0.6, 0.2, 0.7},
+                                    {0.55, 0.35, 0.1}, {0.2, 0.7, 0.8}, {0.5, 0.5, 0.5}};
       for (std::size_t m = 0; m < std::min<std::size_t>(6, tracked.size()); ++m) {
         polyline(fig.cr, a, xs, tracked[m], colours[m][0], colours[m][1], colours[m][2], 1.3, 0.9);
         const double ly2 = r.y + 8 + 17 * m;
         marker(fig.cr, 870, ly2, 3, colours[m][0], colours[m][1], colours[m][2], false);
-        text(fig.cr, 880, ly2, "(" + fmt("%.0f", grid.node(centres[m]).lon * kDeg) + ", " +
-                                   fmt("%.0f", grid.node(centres[m]).lat * kDeg) + ")", 11, 0, 0.35);
+        text(fig.cr, 880, ly2,
+             "(" + fmt("%.0f", grid.node(centres[m]).lon * kDeg) + ", " +
+                 fmt("%.0f", grid.node(centres[m]).lat * kDeg) + ")",
+             11, 0, 0.35);
       }
       text(fig.cr, 865, r.y - 8, "visited optima:", 11, 0, 0.35);
       text(fig.cr, 865, r.y + 17 * std::min<std::size_t>(6, tracked.size()) + 14, "blue: runner-up", 11, 0, 0.35);
-      text(fig.cr, 865, r.y + 17 * std::min<std::size_t>(6, tracked.size()) + 30, "(clipped below " + fmt("%.2f", rlo) + ")", 11, 0, 0.35);
+      text(fig.cr, 865, r.y + 17 * std::min<std::size_t>(6, tracked.size()) + 30,
+           "(clipped below " + fmt("%.2f", rlo) + ")", 11, 0, 0.35);
     }
     // legend
     const double lx = 870, ly = top + 10;
@@ -502,11 +531,12 @@ int main(int argc, char** argv) {
       const double s = scales[side ? k : k - 1];
       const auto [lo, hi] = std::minmax_element(c.slice.begin(), c.slice.end());
       const Rect r{80, 45 + side * (chh + 85), cw, chh};
-      const Axes a = drawLandscape(fig.cr, r, grid, c.slice, *lo, *hi,
-                                   "opacity " + fmt("%.4g", preset_layer_opacity * s) + " (scale " + fmt("%.3g", s) +
-                                       "): choice (" + fmt("%.1f", grid.node(c.best).lon * kDeg) + ", " +
-                                       fmt("%.1f", grid.node(c.best).lat * kDeg) + ") C_key " + fmt("%.4g", c.value) +
-                                       "; other side's choice here: " + fmt("%.3f", c.slice[o.best] / c.value) + " of it");
+      const Axes a =
+          drawLandscape(fig.cr, r, grid, c.slice, *lo, *hi,
+                        "opacity " + fmt("%.4g", preset_layer_opacity * s) + " (scale " + fmt("%.3g", s) +
+                            "): choice (" + fmt("%.1f", grid.node(c.best).lon * kDeg) + ", " +
+                            fmt("%.1f", grid.node(c.best).lat * kDeg) + ") C_key " + fmt("%.4g", c.value) +
+                            "; other side's choice here: " + fmt("%.3f", c.slice[o.best] / c.value) + " of it");
       drawColourBar(fig.cr, {r.x + r.w + 22, r.y, 16, r.h}, *lo, *hi, "C_key");
       const LonLat cb = grid.node(c.best), ob = grid.node(o.best);
       marker(fig.cr, a.px(ob.lon * kDeg), a.py(ob.lat * kDeg), 6, 1, 1, 1);

@@ -129,22 +129,28 @@ int main(int argc, char** argv) {
               dp.max_flicker);
   std::printf("%-22s %12.3f %12.3f %12.5f %12.5f\n", "per-frame optimum", independent.max_step_deg,
               independent.mean_step_deg, independent.flicker, independent.max_flicker);
-  std::printf("flicker ratio (per-frame / DP): %.2f; objective kept by the DP: %.2f%% of the per-frame optima; %.0f s\n",
-              dp.flicker > 0 ? independent.flicker / dp.flicker : INFINITY,
-              100.0 * path.total_value / path.independent_total_value, seconds);
+  std::printf(
+      "flicker ratio (per-frame / DP): %.2f; objective kept by the DP: %.2f%% of the per-frame optima; %.0f s\n",
+      dp.flicker > 0 ? independent.flicker / dp.flicker : INFINITY,
+      100.0 * path.total_value / path.independent_total_value, seconds);
   if (!json_out.empty()) {
     nlohmann::json j = {{"lightpath", path_file},
                         {"frames", n},
                         {"fps", path.fps},
                         {"bound_deg_s", path.max_speed_deg_s},
                         {"render_size", size},
-                        {"dp", {{"max_step_deg", dp.max_step_deg}, {"mean_step_deg", dp.mean_step_deg},
-                                {"flicker", dp.flicker}, {"max_flicker", dp.max_flicker}, {"per_frame", dp_flicker}}},
-                        {"independent", {{"max_step_deg", independent.max_step_deg},
-                                         {"mean_step_deg", independent.mean_step_deg},
-                                         {"flicker", independent.flicker},
-                                         {"max_flicker", independent.max_flicker},
-                                         {"per_frame", ind_flicker}}},
+                        {"dp",
+                         {{"max_step_deg", dp.max_step_deg},
+                          {"mean_step_deg", dp.mean_step_deg},
+                          {"flicker", dp.flicker},
+                          {"max_flicker", dp.max_flicker},
+                          {"per_frame", dp_flicker}}},
+                        {"independent",
+                         {{"max_step_deg", independent.max_step_deg},
+                          {"mean_step_deg", independent.mean_step_deg},
+                          {"flicker", independent.flicker},
+                          {"max_flicker", independent.max_flicker},
+                          {"per_frame", ind_flicker}}},
                         {"objective_ratio", path.total_value / path.independent_total_value}};
     std::ofstream(json_out) << j.dump(1) << "\n";
   }

@@ -4,12 +4,12 @@
 
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
-#include <keylight/planner/view_phases.h>
 #include <keylight/planner/scene_budget.h>
+#include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
+#include <keylight/planner/view_phases.h>
 #include <keylight/planner/view_plan.h>
-#include <keylight/planner/simplified_evaluator.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
 #include <keylight/render/volume_io.h>
@@ -17,10 +17,10 @@
 #include "bench_support.h"
 #include "reference_planner.h"  // tests/support: the straightforward evaluation --check compares with
 
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -54,7 +54,8 @@ nlohmann::json checkSlice(const ViewContext& view, const BasisIlluminance& basis
                           const KeySlice& slice) {
   const SimplifiedEvaluator evaluator(view, basis, options);
   std::vector<KeyLightTerms> ref(slice.grid.size());
-  tbb::parallel_for(0, slice.grid.size(), [&](int i) { ref[i] = evaluateSimplifiedReference(evaluator, slice.grid.node(i)); });
+  tbb::parallel_for(0, slice.grid.size(),
+                    [&](int i) { ref[i] = evaluateSimplifiedReference(evaluator, slice.grid.node(i)); });
   std::vector<float> ref_value(ref.size());
   double d_key = 0.0, d_local = 0.0, d_shadow = 0.0, d_aerial = 0.0;
   int differing = 0, pair_count_differing = 0;
@@ -71,9 +72,9 @@ nlohmann::json checkSlice(const ViewContext& view, const BasisIlluminance& basis
     if (a.shadow_pairs != b.shadow_pairs || a.aerial_pixels != b.aerial_pixels) ++pair_count_differing;
   }
   const int ref_best = argmax(ref_value).index;
-  return {{"max_rel_key", d_key}, {"max_rel_local", d_local}, {"max_rel_shadow", d_shadow},
+  return {{"max_rel_key", d_key},       {"max_rel_local", d_local},     {"max_rel_shadow", d_shadow},
           {"max_rel_aerial", d_aerial}, {"nodes_differing", differing}, {"nodes_count_differing", pair_count_differing},
-          {"best", slice.best}, {"reference_best", ref_best}, {"same_best", ref_best == slice.best}};
+          {"best", slice.best},         {"reference_best", ref_best},   {"same_best", ref_best == slice.best}};
 }
 }  // namespace
 
@@ -81,8 +82,8 @@ int main(int argc, char** argv) {
   CLI::App app{"Keylight planning speed (Table 1)"};
   std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
   std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain"};
-  int repeats = 3, threads = 2, key_n = PlanSettings::defaults().key_n, accessory_n = PlanSettings::defaults().accessory_n,
-      view_size = PlanSettings::defaults().view_size, image = 512;
+  int repeats = 3, threads = 2, key_n = PlanSettings::defaults().key_n,
+      accessory_n = PlanSettings::defaults().accessory_n, view_size = PlanSettings::defaults().view_size, image = 512;
   int coarse_n = -1;  // keylight plan's default key search (0: every node; -1: the mode's default)
   app.add_option("--data", data_dir);
   app.add_option("--volumes", names)->delimiter(',');
@@ -103,22 +104,26 @@ int main(int argc, char** argv) {
   int accurate_check = PlanSettings::defaults().accurate_check;  // as keylight plan
   bool accurate_climb = PlanSettings::defaults().accurate_climb;
   int check_rounds = -1;  // -1: as keylight plan, checkCorrectionRoundsFor the search
-  app.add_option("--check-rounds", check_rounds, "simplified: corrected rounds after the check (keylight plan --check-rounds)");
+  app.add_option("--check-rounds", check_rounds,
+                 "simplified: corrected rounds after the check (keylight plan --check-rounds)");
   app.add_option("--accurate-check", accurate_check,
                  "simplified: re-rank the best K key maxima by the accurate objective (0: off), as keylight plan")
       ->check(CLI::Range(0, 64));
   app.add_flag("--accurate-climb,!--no-accurate-climb", accurate_climb, "simplified: then climb (default on)");
   std::string basis_layout = basisLayoutName(PlanSettings::defaults().basis_layout);
-  app.add_option("--basis", basis_layout, "simplified planner's basis layout")->check(CLI::IsMember({"paper-mean", "two-rings"}));
+  app.add_option("--basis", basis_layout, "simplified planner's basis layout")
+      ->check(CLI::IsMember({"paper-mean", "two-rings"}));
   app.add_flag("--accurate", accurate,
                "the accurate planner as keylight plan --accurate runs it (a light volume per candidate, key and "
                "accessories; the key search coarse-to-fine unless --coarse-n 0)");
   double check_separation_deg = 0.0;
   app.add_option("--check-separation", check_separation_deg, "simplified: the checked maxima this far apart, deg");
   int phases = 1;
-  app.add_option("--phases", phases, "the key on the mean objective over M x M sub-pixel phases (keylight plan --phases)")
+  app.add_option("--phases", phases,
+                 "the key on the mean objective over M x M sub-pixel phases (keylight plan --phases)")
       ->check(CLI::Range(1, 8));
-  app.add_flag("--check", check, "compare the key slice with the straightforward simplified evaluation (tests/support)");
+  app.add_flag("--check", check,
+               "compare the key slice with the straightforward simplified evaluation (tests/support)");
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
@@ -165,10 +170,10 @@ int main(int argc, char** argv) {
       if (check && r == 0 && !accurate) {  // not timed: the view and basis planView used, rebuilt
         const LightingModel model{&planner.extinction(planner_resolution), scene.lighting.cone_aperture,
                                   scene.render.lookup_offset_cells, settings.basis_aperture};
-        const ViewContext view = makeViewContext(
-            cv, camera, ViewContextSettings{view_size, view_size, scene.render.sample_step, 1.5});
-        check_result = checkSlice(view, basisIlluminance(view, model, settings.basis_layout), settings.objectiveOptions(),
-                                  plan.slice);
+        const ViewContext view =
+            makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, scene.render.sample_step, 1.5});
+        check_result = checkSlice(view, basisIlluminance(view, model, settings.basis_layout),
+                                  settings.objectiveOptions(), plan.slice);
       }
       RayCastSettings rs = scene.render;
       rs.width = rs.height = image;
@@ -177,16 +182,36 @@ int main(int argc, char** argv) {
       render_s.push_back(since(t));
     }
     const nlohmann::json row = {
-        {"volume", name}, {"mode", accurate ? "accurate" : "simplified"}, {"basis", accurate ? "" : basis_layout},
-        {"repeats", repeats}, {"threads", threads}, {"key_n", key_n}, {"coarse_n", coarse_n}, {"accessory_n", accessory_n},
-        {"view_size", view_size}, {"phases", phases}, {"check_separation_deg", check_separation_deg}, {"light_volume", planner_resolution},
-        {"check_light_volume", check_at_planner_resolution ? planner_resolution : scene.lighting.light_volume_resolution}, {"accurate_check", accurate ? 0 : accurate_check},
-        {"accurate_climb", !accurate && accurate_climb}, {"check_rounds", accurate ? 0 : rounds_used}, {"view_s", median(view_s)}, {"basis_s", median(basis_s)},
-        {"key_s", median(key_s)}, {"key_check_s", median(check_s)}, {"accurate_checked", checked.empty() ? 0 : checked.front()},
-        {"fill_s", median(fill_s)}, {"detail_s", median(detail_s)}, {"plan_total_s", median(total_s)},
-        {"render_512_s", median(render_s)}, {"lights", rig.size()},
-        {"key", {{"lon_deg", rig.front().direction.lon * 180.0 / std::numbers::pi},
-                 {"lat_deg", rig.front().direction.lat * 180.0 / std::numbers::pi}}}};
+        {"volume", name},
+        {"mode", accurate ? "accurate" : "simplified"},
+        {"basis", accurate ? "" : basis_layout},
+        {"repeats", repeats},
+        {"threads", threads},
+        {"key_n", key_n},
+        {"coarse_n", coarse_n},
+        {"accessory_n", accessory_n},
+        {"view_size", view_size},
+        {"phases", phases},
+        {"check_separation_deg", check_separation_deg},
+        {"light_volume", planner_resolution},
+        {"check_light_volume",
+         check_at_planner_resolution ? planner_resolution : scene.lighting.light_volume_resolution},
+        {"accurate_check", accurate ? 0 : accurate_check},
+        {"accurate_climb", !accurate && accurate_climb},
+        {"check_rounds", accurate ? 0 : rounds_used},
+        {"view_s", median(view_s)},
+        {"basis_s", median(basis_s)},
+        {"key_s", median(key_s)},
+        {"key_check_s", median(check_s)},
+        {"accurate_checked", checked.empty() ? 0 : checked.front()},
+        {"fill_s", median(fill_s)},
+        {"detail_s", median(detail_s)},
+        {"plan_total_s", median(total_s)},
+        {"render_512_s", median(render_s)},
+        {"lights", rig.size()},
+        {"key",
+         {{"lon_deg", rig.front().direction.lon * 180.0 / std::numbers::pi},
+          {"lat_deg", rig.front().direction.lat * 180.0 / std::numbers::pi}}}};
     nlohmann::json out = row;
     if (check) out["check"] = check_result;
     std::cout << out.dump() << std::endl;

@@ -30,10 +30,10 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
-#include <keylight/planner/view_phases.h>
 #include <keylight/planner/scene_budget.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
+#include <keylight/planner/view_phases.h>
 #include <keylight/planner/view_plan.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/image_io.h>
@@ -47,9 +47,9 @@
 
 #include "bench_support.h"
 
+#include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <array>
@@ -109,7 +109,8 @@ nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Ca
       ++fg_n;
       luma_sum += y8[p];
       const double ref = linY(full.rgba[p]);
-      if (ref <= 0.0) ++black_reference;
+      if (ref <= 0.0)
+        ++black_reference;
       else if (linY(r.rgba[p]) < 0.1 * ref) {
         ++dark_n;
         dark_low_ratio += r.ratio[p] < 0.1f;
@@ -136,8 +137,12 @@ nlohmann::json proxies(const RenderResult& r, const RenderResult& full, const Ca
 }
 
 nlohmann::json termsJson(const KeyLightTerms& t) {
-  return {{"local", t.local}, {"shadow", t.shadow}, {"aerial", t.aerial}, {"key", t.key},
-          {"shadow_pairs", t.shadow_pairs}, {"aerial_pixels", t.aerial_pixels}};
+  return {{"local", t.local},
+          {"shadow", t.shadow},
+          {"aerial", t.aerial},
+          {"key", t.key},
+          {"shadow_pairs", t.shadow_pairs},
+          {"aerial_pixels", t.aerial_pixels}};
 }
 
 nlohmann::json lonLatJson(LonLat d) { return {{"lon_deg", d.lon * kDeg}, {"lat_deg", d.lat * kDeg}}; }
@@ -155,20 +160,32 @@ int nearestNode(const SphericalGrid& grid, LonLat d) {
 nlohmann::json rigJson(const Light& key, const AccessoryResult& acc) {
   nlohmann::json fills = nlohmann::json::array(), details = nlohmann::json::array();
   for (const auto& f : acc.fills)
-    fills.push_back({{"dir", lonLatJson(f.light.direction)}, {"intensity", f.light.intensity},
-                     {"S", f.terms.strength}, {"P", f.terms.perceptibility}, {"C", f.terms.value}});
+    fills.push_back({{"dir", lonLatJson(f.light.direction)},
+                     {"intensity", f.light.intensity},
+                     {"S", f.terms.strength},
+                     {"P", f.terms.perceptibility},
+                     {"C", f.terms.value}});
   for (const auto& d : acc.details)
-    details.push_back({{"dir", lonLatJson(d.light.direction)}, {"intensity", d.light.intensity},
-                       {"S", d.terms.strength}, {"P", d.terms.perceptibility}, {"C", d.terms.value}});
+    details.push_back({{"dir", lonLatJson(d.light.direction)},
+                       {"intensity", d.light.intensity},
+                       {"S", d.terms.strength},
+                       {"P", d.terms.perceptibility},
+                       {"C", d.terms.value}});
   const auto& rj = acc.fill_rejected;
   nlohmann::json rejected = nullptr;
   if (rj.terms.value >= 0.0)
-    rejected = {{"dir", lonLatJson(rj.light.direction)}, {"intensity", rj.light.intensity},
-                {"S", rj.terms.strength}, {"P", rj.terms.perceptibility}, {"C", rj.terms.value}};
-  return {{"key", lonLatJson(key.direction)}, {"fills", fills}, {"details", details},
-          {"fill_without", {{"S", acc.fill_without.strength}, {"P", acc.fill_without.perceptibility},
-                            {"C", acc.fill_without.value}}},
-          {"fill_stop", accessoryStopName(acc.fill_stop)}, {"fill_rejected", rejected}};
+    rejected = {{"dir", lonLatJson(rj.light.direction)},
+                {"intensity", rj.light.intensity},
+                {"S", rj.terms.strength},
+                {"P", rj.terms.perceptibility},
+                {"C", rj.terms.value}};
+  return {{"key", lonLatJson(key.direction)},
+          {"fills", fills},
+          {"details", details},
+          {"fill_without",
+           {{"S", acc.fill_without.strength}, {"P", acc.fill_without.perceptibility}, {"C", acc.fill_without.value}}},
+          {"fill_stop", accessoryStopName(acc.fill_stop)},
+          {"fill_rejected", rejected}};
 }
 
 // The contact sheets, from the full-size renders in `out` (see the header comment). Every
@@ -202,10 +219,18 @@ void writeSliceJson(const fs::path& file, const KeySlice& slice) {
   std::vector<int> pairs;
   for (const auto& t : slice.terms)
     local.push_back(t.local), shadow.push_back(t.shadow), aerial.push_back(t.aerial), pairs.push_back(t.shadow_pairs);
-  const nlohmann::json j = {{"layout", "value[lat_index * lon_count + lon_index]"}, {"lon_count", g.lon_count},
-                            {"lat_count", g.lat_count}, {"lon_min_deg", g.lon_min * kDeg}, {"lat_min_deg", g.lat_min * kDeg},
-                            {"step_deg", g.step * kDeg}, {"best", slice.best}, {"key", slice.value},
-                            {"local", local}, {"shadow", shadow}, {"aerial", aerial}, {"shadow_pairs", pairs}};
+  const nlohmann::json j = {{"layout", "value[lat_index * lon_count + lon_index]"},
+                            {"lon_count", g.lon_count},
+                            {"lat_count", g.lat_count},
+                            {"lon_min_deg", g.lon_min * kDeg},
+                            {"lat_min_deg", g.lat_min * kDeg},
+                            {"step_deg", g.step * kDeg},
+                            {"best", slice.best},
+                            {"key", slice.value},
+                            {"local", local},
+                            {"shadow", shadow},
+                            {"aerial", aerial},
+                            {"shadow_pairs", pairs}};
   std::ofstream(file) << j.dump() << "\n";
 }
 
@@ -225,34 +250,50 @@ struct Plan {
 nlohmann::json stepsJson(const std::vector<AccessoryStep>& steps) {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& s : steps)
-    a.push_back({{"lon", s.light.direction.lon}, {"lat", s.light.direction.lat}, {"intensity", s.light.intensity},
-                 {"role", lightRoleName(s.light.role)}, {"S", s.terms.strength}, {"P", s.terms.perceptibility},
+    a.push_back({{"lon", s.light.direction.lon},
+                 {"lat", s.light.direction.lat},
+                 {"intensity", s.light.intensity},
+                 {"role", lightRoleName(s.light.role)},
+                 {"S", s.terms.strength},
+                 {"P", s.terms.perceptibility},
                  {"C", s.terms.value}});
   return a;
 }
 std::vector<AccessoryStep> stepsFromJson(const nlohmann::json& a) {
   std::vector<AccessoryStep> steps;
   for (const auto& s : a)
-    steps.push_back({Light{{s["lon"].get<double>(), s["lat"].get<double>()}, s["intensity"].get<double>(),
+    steps.push_back({Light{{s["lon"].get<double>(), s["lat"].get<double>()},
+                           s["intensity"].get<double>(),
                            lightRoleFromName(s["role"].get<std::string>())},
                      {s["S"].get<double>(), s["P"].get<double>(), s["C"].get<double>()}});
   return steps;
 }
 nlohmann::json termsJson(const AccessoryTerms& t) { return {t.strength, t.perceptibility, t.value}; }
-AccessoryTerms termsFromJson(const nlohmann::json& j) { return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()}; }
+AccessoryTerms termsFromJson(const nlohmann::json& j) {
+  return {j[0].get<double>(), j[1].get<double>(), j[2].get<double>()};
+}
 
 void writeAccurateCache(const fs::path& file, const std::string& tag, const Plan& p) {
   nlohmann::json terms = nlohmann::json::array();
-  for (const auto& t : p.slice.terms) terms.push_back({t.local, t.shadow, t.aerial, t.key, t.shadow_pairs, t.aerial_pixels});
+  for (const auto& t : p.slice.terms)
+    terms.push_back({t.local, t.shadow, t.aerial, t.key, t.shadow_pairs, t.aerial_pixels});
   const AccessoryResult& a = p.accessories;
   const nlohmann::json j = {
-      {"tag", tag}, {"best", p.slice.best}, {"value", p.slice.value}, {"terms", terms},
-      {"evaluations", p.slice.evaluations}, {"key_s", p.key_s}, {"fills", stepsJson(a.fills)},
-      {"details", stepsJson(a.details)}, {"fill_without", termsJson(a.fill_without)},
-      {"detail_without", termsJson(a.detail_without)}, {"fill_stop", static_cast<int>(a.fill_stop)},
+      {"tag", tag},
+      {"best", p.slice.best},
+      {"value", p.slice.value},
+      {"terms", terms},
+      {"evaluations", p.slice.evaluations},
+      {"key_s", p.key_s},
+      {"fills", stepsJson(a.fills)},
+      {"details", stepsJson(a.details)},
+      {"fill_without", termsJson(a.fill_without)},
+      {"detail_without", termsJson(a.detail_without)},
+      {"fill_stop", static_cast<int>(a.fill_stop)},
       {"fill_rejected", stepsJson(a.fill_rejected.terms.value >= 0.0 ? std::vector<AccessoryStep>{a.fill_rejected}
                                                                      : std::vector<AccessoryStep>{})},
-      {"fill_seconds", a.fill_seconds}, {"detail_seconds", a.detail_seconds}};
+      {"fill_seconds", a.fill_seconds},
+      {"detail_seconds", a.detail_seconds}};
   fs::create_directories(file.parent_path());
   const fs::path tmp = file.string() + ".part";
   std::ofstream(tmp) << j.dump() << "\n";
@@ -292,8 +333,11 @@ bool readAccurateCache(const fs::path& file, const std::string& tag, const Spher
 }
 
 nlohmann::json timesJson(const Plan& p) {
-  return {{"basis", p.basis_s}, {"key", p.key_s}, {"fill", p.accessories.fill_seconds},
-          {"detail", p.accessories.detail_seconds}, {"total", p.total()}};
+  return {{"basis", p.basis_s},
+          {"key", p.key_s},
+          {"fill", p.accessories.fill_seconds},
+          {"detail", p.accessories.detail_seconds},
+          {"total", p.total()}};
 }
 
 }  // namespace
@@ -301,9 +345,10 @@ nlohmann::json timesJson(const Plan& p) {
 int run(int argc, char** argv) {
   CLI::App app{"Planner accuracy: simplified vs accurate planner, and baseline rigs with objective-free proxies"};
   std::string data_dir = dataDir();
-  std::vector<std::string> names = {"neghip", "engine", "cthead", "boston_teapot",
+  std::vector<std::string> names = {"neghip",   "engine",        "cthead",  "boston_teapot",
                                     "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
-  int key_n = PlanSettings::defaults().key_n, accessory_n = PlanSettings::defaults().accessory_n, accurate_key_n = -1, accurate_accessory_n = -1, threads = 0;
+  int key_n = PlanSettings::defaults().key_n, accessory_n = PlanSettings::defaults().accessory_n, accurate_key_n = -1,
+      accurate_accessory_n = -1, threads = 0;
   int view_size = 128, render_size = 512;
   std::string out_dir = "bench-out/planner", json_file, code_version;
   int sheet_cell = 200, overall_cell = 72, sheet_step = 4, overall_step = 6;  // PNGs < 150 KB
@@ -314,14 +359,15 @@ int run(int argc, char** argv) {
   std::string caster_search, shadow_amount, fisher_guard;
   std::string basis_layout = basisLayoutName(PlanSettings::defaults().basis_layout);
   double basis_aperture_deg = PlanSettings::defaults().basis_aperture * 180.0 / std::numbers::pi;
-  int simplified_light_volume = 0;  // 0: from the scene, as keylight plan (plannerLightVolumeResolution)
+  int simplified_light_volume = 0;           // 0: from the scene, as keylight plan (plannerLightVolumeResolution)
   bool check_at_planner_resolution = false;  // the accurate check on the simplified side's light volumes
   int accurate_check = PlanSettings::defaults().accurate_check;  // as `keylight plan`
   bool accurate_climb = PlanSettings::defaults().accurate_climb;
-  int check_rounds = kDefaultCheckCorrectionRounds;  // as keylight plan on the whole slice (this side searches every node)
+  int check_rounds =
+      kDefaultCheckCorrectionRounds;  // as keylight plan on the whole slice (this side searches every node)
   std::string accurate_cache;
-  int phases = 1;             // both sides plan the key on the mean objective over phases^2 sub-pixel offsets
-  int accurate_coarse_n = 0;  // 0: the accurate side searches every node
+  int phases = 1;                   // both sides plan the key on the mean objective over phases^2 sub-pixel offsets
+  int accurate_coarse_n = 0;        // 0: the accurate side searches every node
   std::string fill_scope = "view";  // Eq. 13's sum (accessory_lights.h), both sides
   const std::map<std::string, CasterSearch> caster_names = {{"volume", CasterSearch::VolumeMarch},
                                                             {"depth", CasterSearch::DepthBuffer}};
@@ -330,14 +376,18 @@ int run(int argc, char** argv) {
                                                             {"effective", ShadowAmount::EffectivePairCount}};
   app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
   app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
-  app.add_option("--key-n", key_n, "key grid step pi/2^n (both sides unless --accurate-key-n)")->check(CLI::Range(1, 9));
+  app.add_option("--key-n", key_n, "key grid step pi/2^n (both sides unless --accurate-key-n)")
+      ->check(CLI::Range(1, 9));
   app.add_option("--accessory-n", accessory_n, "accessory grid step pi/2^n")->check(CLI::Range(1, 8));
-  app.add_option("--accurate-key-n", accurate_key_n, "key grid of the accurate side (default --key-n)")->check(CLI::Range(1, 9));
-  app.add_option("--accurate-accessory-n", accurate_accessory_n, "accessory grid of the accurate side (default --accessory-n)")
+  app.add_option("--accurate-key-n", accurate_key_n, "key grid of the accurate side (default --key-n)")
+      ->check(CLI::Range(1, 9));
+  app.add_option("--accurate-accessory-n", accurate_accessory_n,
+                 "accessory grid of the accurate side (default --accessory-n)")
       ->check(CLI::Range(1, 8));
   app.add_option("--basis", basis_layout, "simplified side's basis layout (global_effects.h)")
       ->check(CLI::IsMember({"paper-mean", "two-rings"}));
-  app.add_option("--basis-aperture", basis_aperture_deg, "simplified side's basis cone aperture, deg (global_effects.h)")
+  app.add_option("--basis-aperture", basis_aperture_deg,
+                 "simplified side's basis cone aperture, deg (global_effects.h)")
       ->check(CLI::Range(1.0, 150.0));
   app.add_option("--accurate-check", accurate_check,
                  "simplified side: re-rank its best K maxima by the accurate objective (key_search.h; 0: off)")
@@ -362,13 +412,15 @@ int run(int argc, char** argv) {
                  "(keylight plan --phases; view_phases.h)")
       ->check(CLI::Range(1, 8));
   double check_separation_deg = 0.0;
-  app.add_option("--check-separation", check_separation_deg,
-                 "simplified side: the checked maxima at least this far apart, deg (KeySearchSettings::check_separation)");
+  app.add_option(
+      "--check-separation", check_separation_deg,
+      "simplified side: the checked maxima at least this far apart, deg (KeySearchSettings::check_separation)");
   app.add_option("--fill-scope", fill_scope,
                  "both sides: P_fill (Eq. 13) over every visible sample (view) or over Eq. 12's scope (shadowed)")
       ->check(CLI::IsMember({"view", "shadowed"}));
-  app.add_option("--accurate-coarse-n", accurate_coarse_n,
-                 "the accurate side's key search coarse-to-fine from pi/2^n, as keylight plan --accurate (0: every node)")
+  app.add_option(
+         "--accurate-coarse-n", accurate_coarse_n,
+         "the accurate side's key search coarse-to-fine from pi/2^n, as keylight plan --accurate (0: every node)")
       ->check(CLI::Range(0, 8));
   app.add_option("--accurate-cache", accurate_cache,
                  "folder of cached accurate sides (one JSON per volume and setting; computed when missing)");
@@ -379,7 +431,8 @@ int run(int argc, char** argv) {
   app.add_option("--sheet-step", sheet_step, "round sheet pixels to multiples of this (1: exact)");
   app.add_option("--overall-step", overall_step, "the same for the overall sheet");
   app.add_flag("--sheets-only", sheets_only, "only rebuild the sheets from the renders already in --out");
-  app.add_option("--caster-search", caster_search, "accurate evaluator's caster rule: volume | depth (default: defaults())")
+  app.add_option("--caster-search", caster_search,
+                 "accurate evaluator's caster rule: volume | depth (default: defaults())")
       ->check(CLI::IsMember({"volume", "depth"}));
   app.add_option("--shadow-amount", shadow_amount, "shadow-amount factor F: none (gate) | pairs | effective")
       ->check(CLI::IsMember({"none", "pairs", "effective"}));
@@ -475,8 +528,8 @@ int run(int argc, char** argv) {
       finishRig(simp);
     }
     std::fprintf(stderr, "%s: simplified plan %.2f s (key at %.1f, %.1f; %zu fills, %zu details)\n", name.c_str(),
-                 simp.total(), simp.key.direction.lon * kDeg, simp.key.direction.lat * kDeg, simp.accessories.fills.size(),
-                 simp.accessories.details.size());
+                 simp.total(), simp.key.direction.lon * kDeg, simp.key.direction.lat * kDeg,
+                 simp.accessories.fills.size(), simp.accessories.details.size());
 
     // Accurate planner: a light volume per candidate.
     PlanSettings acc_settings = PlanSettings::defaults();
@@ -487,26 +540,29 @@ int run(int argc, char** argv) {
     acc_settings.objective = options, acc_settings.accessory_options = accessory_options;
     Plan acc;
     // Everything the accurate side depends on besides the code.
-    const std::string acc_tag = name + " acc_key_n " + std::to_string(accurate_key_n) + " acc_accessory_n " +
-                                std::to_string(accurate_accessory_n) + " view " + std::to_string(view_size) +
-                                " reading " + shadow_reading.dump() + " revision " + std::to_string(kKeyObjectiveRevision) +
-                               (phases > 1 ? " phases " + std::to_string(phases) : std::string()) +
-                               (accurate_coarse_n > 0 ? " coarse_n " + std::to_string(accurate_coarse_n) : std::string());
-    const fs::path acc_file = accurate_cache.empty()
-                                  ? fs::path()
-                                  : fs::path(accurate_cache) / (name + "_acc" + std::to_string(accurate_key_n) + "_" +
-                                                                std::to_string(accurate_accessory_n) +
-                                                                (phases > 1 ? "_phases" + std::to_string(phases) : "") +
-                                                                (accurate_coarse_n > 0 ? "_c" + std::to_string(accurate_coarse_n) : "") +
-                                                                ".json");
+    const std::string acc_tag =
+        name + " acc_key_n " + std::to_string(accurate_key_n) + " acc_accessory_n " +
+        std::to_string(accurate_accessory_n) + " view " + std::to_string(view_size) + " reading " +
+        shadow_reading.dump() + " revision " + std::to_string(kKeyObjectiveRevision) +
+        (phases > 1 ? " phases " + std::to_string(phases) : std::string()) +
+        (accurate_coarse_n > 0 ? " coarse_n " + std::to_string(accurate_coarse_n) : std::string());
+    const fs::path acc_file =
+        accurate_cache.empty()
+            ? fs::path()
+            : fs::path(accurate_cache) /
+                  (name + "_acc" + std::to_string(accurate_key_n) + "_" + std::to_string(accurate_accessory_n) +
+                   (phases > 1 ? "_phases" + std::to_string(phases) : "") +
+                   (accurate_coarse_n > 0 ? "_c" + std::to_string(accurate_coarse_n) : "") + ".json");
     // Another fill reading changes only the accessories: the key comes from the default
     // reading's cache when it is there, and the accessories are planned again.
     const bool fill_default = fill_scope == "view";
     const std::string fill_suffix = fill_default ? "" : "_fill" + fill_scope;
-    const fs::path acc_fill_file =
-        acc_file.empty() || fill_default ? acc_file : acc_file.parent_path() / (acc_file.stem().string() + fill_suffix + ".json");
+    const fs::path acc_fill_file = acc_file.empty() || fill_default
+                                       ? acc_file
+                                       : acc_file.parent_path() / (acc_file.stem().string() + fill_suffix + ".json");
     const std::string acc_fill_tag = acc_tag + (fill_default ? "" : " fill " + fill_scope);
-    bool cached = !acc_fill_file.empty() && readAccurateCache(acc_fill_file, acc_fill_tag, keyLightGrid(accurate_key_n), &acc);
+    bool cached =
+        !acc_fill_file.empty() && readAccurateCache(acc_fill_file, acc_fill_tag, keyLightGrid(accurate_key_n), &acc);
     if (!cached && !fill_default && !acc_file.empty() &&
         readAccurateCache(acc_file, acc_tag, keyLightGrid(accurate_key_n), &acc)) {
       acc.accessories = planAccessoriesForKey(planner, camera, acc.key, acc_settings);
@@ -532,8 +588,8 @@ int run(int argc, char** argv) {
       finishRig(acc);
       if (!acc_fill_file.empty()) writeAccurateCache(acc_fill_file, acc_fill_tag, acc);
     }
-    std::fprintf(stderr, "%s: accurate plan %.1f s (key %.1f s at %.1f, %.1f; fill %.1f s, detail %.1f s)\n", name.c_str(),
-                 acc.total(), acc.key_s, acc.key.direction.lon * kDeg, acc.key.direction.lat * kDeg,
+    std::fprintf(stderr, "%s: accurate plan %.1f s (key %.1f s at %.1f, %.1f; fill %.1f s, detail %.1f s)\n",
+                 name.c_str(), acc.total(), acc.key_s, acc.key.direction.lon * kDeg, acc.key.direction.lat * kDeg,
                  acc.accessories.fill_seconds, acc.accessories.detail_seconds);
 
     // Key comparison under the accurate objective.
@@ -543,7 +599,9 @@ int run(int argc, char** argv) {
     const double regret_node = acc_max != 0.0 ? 1.0 - acc.slice.value[simp_node] / acc_max : 0.0;
     // Every key scored by the accurate objective of the planners' views (all phases).
     const StackedSamples stacked = views.size() > 1 ? stackSamples(views) : StackedSamples{};
-    auto accurateTerms = [&](LonLat d) { return evaluateAccurateKeyLight(views, model, toWorld(d), options, &stacked); };
+    auto accurateTerms = [&](LonLat d) {
+      return evaluateAccurateKeyLight(views, model, toWorld(d), options, &stacked);
+    };
     const KeyLightTerms simp_exact = accurateTerms(simp.key.direction);
     const double regret_exact = acc_max != 0.0 ? 1.0 - simp_exact.key / acc_max : 0.0;
     const double key_angle = angleDeg(simp.key.direction, acc.key.direction);
@@ -562,7 +620,8 @@ int run(int argc, char** argv) {
     const auto t3 = Clock::now();
     RayCastSettings rs_full = rs;
     rs_full.ambient = 1.0;
-    const RenderResult full = renderVolume(cv, camera, {LitLight{Light{{0.0, 0.0}, 1.0, LightRole::Key}, nullptr}}, rs_full);
+    const RenderResult full =
+        renderVolume(cv, camera, {LitLight{Light{{0.0, 0.0}, 1.0, LightRole::Key}, nullptr}}, rs_full);
     const RenderResult img_simp = renderFrame(cv, extinction, camera, simp.rig, rs, lighting);
     const RenderResult img_acc = renderFrame(cv, extinction, camera, acc.rig, rs, lighting);
     const Picture pic_simp = pictureOf(img_simp), pic_acc = pictureOf(img_acc);
@@ -616,51 +675,73 @@ int run(int argc, char** argv) {
     const nlohmann::json line = {
         {"volume", name},
         {"code_version", code_version},
-        {"settings", {{"key_n", key_n}, {"accurate_key_n", accurate_key_n}, {"accessory_n", accessory_n},
-                      {"accurate_accessory_n", accurate_accessory_n}, {"view", view_size}, {"render", render_size},
-                      {"light_volume", scene.lighting.light_volume_resolution},
-                      {"simplified_light_volume", simp_resolution},
-                      {"check_light_volume",
-                       check_at_planner_resolution ? simp_resolution : scene.lighting.light_volume_resolution},
-                      {"aperture_deg", scene.lighting.cone_aperture * kDeg},
-                      {"lookup_offset_cells", scene.render.lookup_offset_cells},
-                      {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
-                      {"threads", threads}, {"shadow_reading", shadow_reading}, {"basis_layout", basis_layout},
-                      {"basis_aperture_deg", basis_aperture_deg}, {"accurate_check", accurate_check},
-                      {"accurate_climb", accurate_climb}, {"check_rounds", check_rounds}, {"phases", phases},
-                      {"accurate_coarse_n", accurate_coarse_n}, {"fill_scope", fill_scope},
-                      {"check_separation_deg", check_separation_deg}}},
+        {"settings",
+         {{"key_n", key_n},
+          {"accurate_key_n", accurate_key_n},
+          {"accessory_n", accessory_n},
+          {"accurate_accessory_n", accurate_accessory_n},
+          {"view", view_size},
+          {"render", render_size},
+          {"light_volume", scene.lighting.light_volume_resolution},
+          {"simplified_light_volume", simp_resolution},
+          {"check_light_volume",
+           check_at_planner_resolution ? simp_resolution : scene.lighting.light_volume_resolution},
+          {"aperture_deg", scene.lighting.cone_aperture * kDeg},
+          {"lookup_offset_cells", scene.render.lookup_offset_cells},
+          {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
+          {"threads", threads},
+          {"shadow_reading", shadow_reading},
+          {"basis_layout", basis_layout},
+          {"basis_aperture_deg", basis_aperture_deg},
+          {"accurate_check", accurate_check},
+          {"accurate_climb", accurate_climb},
+          {"check_rounds", check_rounds},
+          {"phases", phases},
+          {"accurate_coarse_n", accurate_coarse_n},
+          {"fill_scope", fill_scope},
+          {"check_separation_deg", check_separation_deg}}},
         {"samples", view.samples.samples.size()},
-        {"foreground_pixels", std::count_if(view.surface_sample.begin(), view.surface_sample.end(),
-                                            [](int s) { return s >= 0; })},
-        {"simplified", {{"rig", rigJson(simp.key, simp.accessories)}, {"time_s", timesJson(simp)},
-                        {"key_terms_simplified_evaluator", termsJson(simp.slice.terms[simp.slice.best])},
-                        {"key_terms_accurate_evaluator", termsJson(simp_exact)},
-                        {"accurate_checked", simp.slice.accurate_checked.size()}}},
-        {"accurate", {{"rig", rigJson(acc.key, acc.accessories)}, {"time_s", timesJson(acc)},
-                      {"key_terms", termsJson(acc.slice.terms[acc.slice.best])}}},
-        {"comparison", {{"key_angle_deg", key_angle},
-                        {"simplified_key_node", lonLatJson(agrid.node(simp_node))},
-                        {"key_angle_node_deg", key_angle_node},
-                        {"accurate_max", acc_max},
-                        {"accurate_at_simplified_node", acc.slice.value[simp_node]},
-                        {"regret", regret_node},
-                        {"accurate_at_simplified_exact", simp_exact.key},
-                        {"regret_exact", regret_exact},
-                        {"simplified_max", simp_max},
-                        {"simplified_at_accurate_node", simp.slice.value[acc_node]},
-                        {"simplified_regret_of_accurate_key", simp_regret_of_acc},
-                        {"simplified_terms_at_accurate_node", termsJson(simp.slice.terms[acc_node])},
-                        {"mean_abs_diff_srgb", mad},
-                        {"ssim", ssim_value},
-                        {"ssim_keys_only", ssim_keys_only},
-                        {"targets", {{"angle_le_5", key_angle <= 5.0}, {"regret_le_2pct", regret_node <= 0.02},
-                                     {"ssim_ge_0_98", ssim_value >= 0.98}}}}},
+        {"foreground_pixels",
+         std::count_if(view.surface_sample.begin(), view.surface_sample.end(), [](int s) { return s >= 0; })},
+        {"simplified",
+         {{"rig", rigJson(simp.key, simp.accessories)},
+          {"time_s", timesJson(simp)},
+          {"key_terms_simplified_evaluator", termsJson(simp.slice.terms[simp.slice.best])},
+          {"key_terms_accurate_evaluator", termsJson(simp_exact)},
+          {"accurate_checked", simp.slice.accurate_checked.size()}}},
+        {"accurate",
+         {{"rig", rigJson(acc.key, acc.accessories)},
+          {"time_s", timesJson(acc)},
+          {"key_terms", termsJson(acc.slice.terms[acc.slice.best])}}},
+        {"comparison",
+         {{"key_angle_deg", key_angle},
+          {"simplified_key_node", lonLatJson(agrid.node(simp_node))},
+          {"key_angle_node_deg", key_angle_node},
+          {"accurate_max", acc_max},
+          {"accurate_at_simplified_node", acc.slice.value[simp_node]},
+          {"regret", regret_node},
+          {"accurate_at_simplified_exact", simp_exact.key},
+          {"regret_exact", regret_exact},
+          {"simplified_max", simp_max},
+          {"simplified_at_accurate_node", simp.slice.value[acc_node]},
+          {"simplified_regret_of_accurate_key", simp_regret_of_acc},
+          {"simplified_terms_at_accurate_node", termsJson(simp.slice.terms[acc_node])},
+          {"mean_abs_diff_srgb", mad},
+          {"ssim", ssim_value},
+          {"ssim_keys_only", ssim_keys_only},
+          {"targets",
+           {{"angle_le_5", key_angle <= 5.0},
+            {"regret_le_2pct", regret_node <= 0.02},
+            {"ssim_ge_0_98", ssim_value >= 0.98}}}}},
         {"baselines", baselines},
         {"baseline_targets", {{"relief_above_headlight", relief_ok}, {"dark_not_above_lightkit", dark_ok}}},
         {"ssim_unit_check", ssim_check},
-        {"time_s", {{"prepare", seconds(t0, t1)}, {"view_context", seconds(t1, t2)}, {"plans", seconds(t2, t3)},
-                    {"renders", seconds(t3, t4)}, {"total", seconds(t0, t4)}}}};
+        {"time_s",
+         {{"prepare", seconds(t0, t1)},
+          {"view_context", seconds(t1, t2)},
+          {"plans", seconds(t2, t3)},
+          {"renders", seconds(t3, t4)},
+          {"total", seconds(t0, t4)}}}};
     std::cout << line.dump() << std::endl;
     json_out << line.dump() << std::endl;
   }

@@ -4,18 +4,18 @@
 // JSON object per volume (and the camera it used, so the VTK peer can use the same).
 
 #include <keylight/render/classified_volume.h>
+#include <keylight/render/image_io.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/ray_caster.h>
-#include <keylight/render/image_io.h>
 #include <keylight/render/scene.h>
 #include <keylight/render/transfer_function.h>
 #include <keylight/render/volume_io.h>
 
 #include "bench_support.h"
 
+#include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <chrono>
@@ -88,12 +88,20 @@ int main(int argc, char** argv) {
       bool shadows;
     };
     const std::vector<Case> cases = {
-        {"key_shadowed", {{135.0 * std::numbers::pi / 180.0, 45.0 * std::numbers::pi / 180.0}, 1.0, LightRole::Key}, true},
+        {"key_shadowed",
+         {{135.0 * std::numbers::pi / 180.0, 45.0 * std::numbers::pi / 180.0}, 1.0, LightRole::Key},
+         true},
         {"headlight_shadowed", lightPreset("headlight")[0], true},
         {"headlight_unshadowed", lightPreset("headlight")[0], false}};
-    nlohmann::json result = {{"volume", name}, {"size", size}, {"threads", threads}, {"step", step},
-                             {"light_volume", grid.dims.x}, {"aperture_deg", aperture_deg}, {"repeats", repeats},
-                             {"read_s", seconds(t0, t1)}, {"classify_s", seconds(t1, t2)},
+    nlohmann::json result = {{"volume", name},
+                             {"size", size},
+                             {"threads", threads},
+                             {"step", step},
+                             {"light_volume", grid.dims.x},
+                             {"aperture_deg", aperture_deg},
+                             {"repeats", repeats},
+                             {"read_s", seconds(t0, t1)},
+                             {"classify_s", seconds(t1, t2)},
                              {"extinction_grid_s", seconds(t2, t3)}};
     for (const auto& c : cases) {
       std::vector<double> lv_times, cast_times;
@@ -109,7 +117,8 @@ int main(int argc, char** argv) {
         cast_times.push_back(seconds(b, e));
       }
       writePng(fs::path(out_dir) / (name + "-" + c.label + ".png"), image, glm::dvec3(0.0));
-      result[c.label] = {{"light_volume_median_s", median(lv_times)}, {"ray_cast_median_s", median(cast_times)},
+      result[c.label] = {{"light_volume_median_s", median(lv_times)},
+                         {"ray_cast_median_s", median(cast_times)},
                          {"total_median_s", median(lv_times) + median(cast_times)}};
     }
     std::cout << result.dump() << std::endl;

@@ -29,25 +29,26 @@
 #include <keylight/planner/view_plan.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
-#include <keylight/render/volume_level.h>
 #include <keylight/render/lights.h>
 #include <keylight/render/ray_caster.h>
 #include <keylight/render/renderer.h>
 #include <keylight/render/scene.h>
 #include <keylight/render/transfer_function.h>
 #include <keylight/render/volume_io.h>
+#include <keylight/render/volume_level.h>
 
 #include "bench_support.h"
 
-#include <CLI/CLI.hpp>
 #include <keylight/plot/canvas.h>
+#include <CLI/CLI.hpp>
 
 #include <cairo-svg.h>
 #include <cairo.h>
-#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -59,10 +60,9 @@
 #include <numbers>
 #include <optional>
 #include <set>
-#include <stdexcept>
 #include <sstream>
+#include <stdexcept>
 #include <string>
-#include <array>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -84,9 +84,9 @@ double since(Clock::time_point a) { return std::chrono::duration<double>(Clock::
 // Settings.
 
 struct Setting {
-  std::string series;  // the parameter varied ("default" for the defaults)
-  double value = 0.0;  // its value
-  bool accurate = false;       // accurate key search (accessories: simplified, see below)
+  std::string series;     // the parameter varied ("default" for the defaults)
+  double value = 0.0;     // its value
+  bool accurate = false;  // accurate key search (accessories: simplified, see below)
   // light_volume 0: the planner's light volume from the scene (plannerLightVolumeResolution,
   // scene_budget.h: at most 64 and the renderer's 128), `keylight plan`'s default.
   int key_n = PlanSettings::defaults().key_n, accessory_n = PlanSettings::defaults().accessory_n,
@@ -103,7 +103,9 @@ struct Setting {
   // accurate_climb), as `keylight plan` runs it.
   int accurate_check = PlanSettings::defaults().accurate_check;
   bool accurate_climb = PlanSettings::defaults().accurate_climb;
-  int check_rounds = PlanSettings::defaults().keySearchSettings().check_correction_rounds;  // corrected rounds after the check, as keylight plan
+  int check_rounds = PlanSettings::defaults()
+                         .keySearchSettings()
+                         .check_correction_rounds;  // corrected rounds after the check, as keylight plan
   // The check on the planner's own light volumes instead of the renderer's 128, which
   // `keylight plan` uses.
   bool check_at_planner_resolution = false;
@@ -146,7 +148,8 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
   for (int t : {32, 128}) add("normal_table", t, [&](Setting& s) { s.normal_table = t; });
   for (int v : {32, 64, 256}) add("view", v, [&](Setting& s) { s.view = v; });
   for (int a : {45, 60, 75, 90, 120})
-    if (a != static_cast<int>(std::lround(base.aperture_deg))) add("aperture", a, [&](Setting& s) { s.aperture_deg = a; });
+    if (a != static_cast<int>(std::lround(base.aperture_deg)))
+      add("aperture", a, [&](Setting& s) { s.aperture_deg = a; });
   for (int n : {4, 5, 6}) add("accurate_key_n", n, [&](Setting& s) { s.accurate = true, s.key_n = n, s.coarse_n = 0; });
   // 0: the exhaustive search of every node (the paper's section 5.3, the default before).
   for (int c : {0, 4, 5})
@@ -158,7 +161,8 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
   // K maxima, then the climb (0: no check, section 5's search alone); and without the climb.
   for (int k : {0, 3, 12})
     if (k != base.accurate_check) add("accurate_check", k, [&](Setting& s) { s.accurate_check = k; });
-  for (int k : {3, 6}) add("accurate_check_no_climb", k, [&](Setting& s) { s.accurate_check = k, s.accurate_climb = false; });
+  for (int k : {3, 6})
+    add("accurate_check_no_climb", k, [&](Setting& s) { s.accurate_check = k, s.accurate_climb = false; });
   // The corrected rounds after the check (KeySearchSettings::check_correction_rounds).
   for (int k : {0, 4})
     if (k != base.check_rounds) add("check_rounds", k, [&](Setting& s) { s.check_rounds = k; });
@@ -169,7 +173,8 @@ std::vector<Setting> sweep(const std::set<std::string>& only) {
   // The planner on a coarser level of the volume: what a 512-class volume's plan reads is
   // what the 256-class level gives, measured here as the 256-class volumes' 128 and 64.
   for (int n : {128, 64}) add("volume_level", n, [&](Setting& s) { s.volume_level = n; });
-  for (int n : {128}) add("volume_level_volume_step", n, [&](Setting& s) { s.volume_level = n, s.level_at_volume_step = true; });
+  for (int n : {128})
+    add("volume_level_volume_step", n, [&](Setting& s) { s.volume_level = n, s.level_at_volume_step = true; });
   return out;
 }
 
@@ -202,7 +207,8 @@ struct BenchScene {
   const ClassifiedVolume& planVolume(int level) {
     if (level <= 0) return cv;
     auto it = levels.find(level);
-    if (it == levels.end()) it = levels.emplace(level, classifyVolume(volumeLevel(volume, level), scene.transfer_function)).first;
+    if (it == levels.end())
+      it = levels.emplace(level, classifyVolume(volumeLevel(volume, level), scene.transfer_function)).first;
     return it->second;
   }
   const PlannerScene& planner(int level) {
@@ -241,7 +247,8 @@ PlanSettings planSettingsOf(const Setting& s, BenchScene& scene) {
   p.accurate_check = s.accurate_check, p.accurate_climb = s.accurate_climb, p.check_rounds = s.check_rounds;
   p.check_on_basis_grid = s.check_at_planner_resolution;
   if (s.level_at_volume_step)
-    p.view_sample_step = scene.scene.render.sample_step * scene.cv.minSpacing() / scene.planVolume(s.volume_level).minSpacing();
+    p.view_sample_step =
+        scene.scene.render.sample_step * scene.cv.minSpacing() / scene.planVolume(s.volume_level).minSpacing();
   return p;
 }
 
@@ -275,9 +282,15 @@ struct Reference {
 nlohmann::json toJson(const Reference& r) {
   nlohmann::json lights = nlohmann::json::array();
   for (const auto& l : r.rig)
-    lights.push_back({{"lon", l.direction.lon}, {"lat", l.direction.lat}, {"intensity", l.intensity},
+    lights.push_back({{"lon", l.direction.lon},
+                      {"lat", l.direction.lat},
+                      {"intensity", l.intensity},
                       {"role", lightRoleName(l.role)}});
-  return {{"rig", lights}, {"best", r.best}, {"key_s", r.key_s}, {"fill_s", r.fill_s}, {"detail_s", r.detail_s},
+  return {{"rig", lights},
+          {"best", r.best},
+          {"key_s", r.key_s},
+          {"fill_s", r.fill_s},
+          {"detail_s", r.detail_s},
           {"view_s", r.view_s},
           {"settings", "accurate key n 7, accessory n 5, light volume 128, aperture 60 deg, view 128"}};
 }
@@ -285,7 +298,8 @@ nlohmann::json toJson(const Reference& r) {
 Reference fromJson(const nlohmann::json& j) {
   Reference r;
   for (const auto& l : j["rig"])
-    r.rig.push_back(Light{{l["lon"].get<double>(), l["lat"].get<double>()}, l["intensity"].get<double>(),
+    r.rig.push_back(Light{{l["lon"].get<double>(), l["lat"].get<double>()},
+                          l["intensity"].get<double>(),
                           lightRoleFromName(l["role"].get<std::string>())});
   r.best = j["best"], r.key_s = j["key_s"], r.fill_s = j["fill_s"], r.detail_s = j["detail_s"], r.view_s = j["view_s"];
   return r;
@@ -337,10 +351,10 @@ std::string csvLine(const Row& r) {
                 "%s,%g,%s,%g,%d,%d,%d,%d,%d,%d,%d,%g,%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%d,%.3f,%.3f,%zu,%.3f,%.5f,%.4f,"
                 "%.5f,%.4f,%.4f,%d",
                 r.volume.c_str(), r.azimuth, s.series.c_str(), s.value, s.isDefault() ? 1 : 0, s.accurate ? 1 : 0,
-                s.key_n, s.accessory_n, p.light_volume, s.normal_table, s.view, s.aperture_deg, s.coarse_n,
-                p.total(), p.view_s, p.basis_s, p.key_s, p.fill_s, p.detail_s, p.key_evaluations,
-                p.key.direction.lon * kDeg, p.key.direction.lat * kDeg, p.rig.size(), r.key_angle, r.regret, r.mad,
-                r.ssim, p.total_min, p.total_max, p.repeats);
+                s.key_n, s.accessory_n, p.light_volume, s.normal_table, s.view, s.aperture_deg, s.coarse_n, p.total(),
+                p.view_s, p.basis_s, p.key_s, p.fill_s, p.detail_s, p.key_evaluations, p.key.direction.lon * kDeg,
+                p.key.direction.lat * kDeg, p.rig.size(), r.key_angle, r.regret, r.mad, r.ssim, p.total_min,
+                p.total_max, p.repeats);
   return b;
 }
 
@@ -444,7 +458,9 @@ double signTestTail(int k, int n) {
 // both ran.
 struct PerViewRecord {
   std::array<int, 4> better{}, worse{};
-  bool significantlyBetter(std::size_t i) const { return signTestTail(better[i], better[i] + worse[i]) < kSignTestAlpha; }
+  bool significantlyBetter(std::size_t i) const {
+    return signTestTail(better[i], better[i] + worse[i]) < kSignTestAlpha;
+  }
   bool significantlyWorse(std::size_t i) const { return signTestTail(worse[i], better[i] + worse[i]) < kSignTestAlpha; }
 };
 using SettingKey = std::pair<std::string, double>;
@@ -458,8 +474,10 @@ PerViewRecord perViewRecord(const ErrorsByView& o, const ErrorsByView& p) {
     if (it == p.end()) continue;
     for (std::size_t i = 0; i < 4; ++i) {
       const double d = eo[i] - it->second[i];
-      if (d < -kErrorTie[i]) ++r.better[i];
-      else if (d > kErrorTie[i]) ++r.worse[i];
+      if (d < -kErrorTie[i])
+        ++r.better[i];
+      else if (d > kErrorTie[i])
+        ++r.worse[i];
     }
   }
   return r;
@@ -560,17 +578,23 @@ Front paretoFront(const std::vector<Row>& rows) {
 // the median time ratio.
 void printAgainstDefaults(const std::vector<Row>& rows) {
   const std::vector<SettingSummary> summary = summarize(rows);
-  const auto def = std::find_if(summary.begin(), summary.end(), [](const SettingSummary& s) { return s.key.first == "default"; });
+  const auto def =
+      std::find_if(summary.begin(), summary.end(), [](const SettingSummary& s) { return s.key.first == "default"; });
   if (def == summary.end()) return;
-  std::fprintf(stderr, "against the defaults, views better/worse (* sign test p < %.2f): median over views of the time ratio to the defaults, key angle, regret, "
-               "MAD, 1 - SSIM\n", kSignTestAlpha);
+  std::fprintf(stderr,
+               "against the defaults, views better/worse (* sign test p < %.2f): median over views of the time ratio "
+               "to the defaults, key angle, regret, "
+               "MAD, 1 - SSIM\n",
+               kSignTestAlpha);
   for (const SettingSummary& s : summary) {
     if (s.key == def->key) continue;
     const PerViewRecord r = perViewRecord(s.by_view, def->by_view);
     std::fprintf(stderr, "  %-24s %6g  %6.3fx", s.key.first.c_str(), s.key.second, timeRatio(s, *def));
     for (std::size_t i = 0; i < 4; ++i)
       std::fprintf(stderr, "  %2d/%-2d%s", r.better[i], r.worse[i],
-                   r.significantlyBetter(i) ? "*+" : r.significantlyWorse(i) ? "*-" : "  ");
+                   r.significantlyBetter(i)  ? "*+"
+                   : r.significantlyWorse(i) ? "*-"
+                                             : "  ");
     std::fprintf(stderr, "\n");
   }
 }
@@ -587,8 +611,8 @@ std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, doub
   std::vector<Point> out;
   for (const auto& [k, v] : by) {
     const FrontEntry& f = front.at(k);
-    out.push_back({k.first, k.second, median(v.first), quantile(v.second, q), k.first == "default", f.on_front,
-                   f.beaten_by});
+    out.push_back(
+        {k.first, k.second, median(v.first), quantile(v.second, q), k.first == "default", f.on_front, f.beaten_by});
   }
   return out;
 }
@@ -601,7 +625,6 @@ void label(cairo_t* cr, double x, double y, const std::string& s, double size, d
   cairo_show_text(cr, s.c_str());
 }
 
-
 // Plan time (log x) against one error (linear y); one polyline per series through its
 // values in order, the defaults' point on every series, the front as a dashed step line.
 void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, const std::string& ylabel,
@@ -612,8 +635,9 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
   const double L = 80, R = 250, T = 40, B = 60;
   const double pw = W - L - R, ph = H - T - B;
   double tmin = 1e300, tmax = 0, emin = 0, emax = 0;
-  for (const auto& p : pts) tmin = std::min(tmin, p.time), tmax = std::max(tmax, p.time), emin = std::min(emin, p.error),
-                            emax = std::max(emax, p.error);
+  for (const auto& p : pts)
+    tmin = std::min(tmin, p.time), tmax = std::max(tmax, p.time), emin = std::min(emin, p.error),
+    emax = std::max(emax, p.error);
   if (!(tmin > 0)) tmin = 1e-3;
   double lx0 = std::floor(std::log10(tmin) * 4) / 4 - 0.05, lx1 = std::ceil(std::log10(tmax) * 4) / 4 + 0.05;
   if (lx1 - lx0 < 0.5) lx1 = lx0 + 0.5;
@@ -667,8 +691,10 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
   // Through the front's points in time order (a front over four errors need not be
   // monotone in one of them, so no step line), each point outlined by a square.
   for (std::size_t i = 0; i < front.size(); ++i) {
-    if (i == 0) cairo_move_to(cr, px(front[i].time), py(front[i].error));
-    else cairo_line_to(cr, px(front[i].time), py(front[i].error));
+    if (i == 0)
+      cairo_move_to(cr, px(front[i].time), py(front[i].error));
+    else
+      cairo_line_to(cr, px(front[i].time), py(front[i].error));
   }
   cairo_stroke(cr);
   cairo_set_dash(cr, nullptr, 0, 0);
@@ -693,18 +719,20 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
     // The defaults' point belongs to the parameter series (not to the shortcut ones).
     // Nor to light_volume: the default's light volume follows the scene (at most 64).
     const bool parameter = series[k] != "coarse_to_fine" && series[k] != "light_volume_from_scene" &&
-                           series[k] != "light_volume" &&
-                           series[k] != "accurate_coarse_to_fine" && series[k] != "accurate_key_n" &&
-                           series[k] != "accurate_check_no_climb" && series[k] != "check_light_volume" &&
-                           series[k] != "volume_level" && series[k] != "volume_level_volume_step";
+                           series[k] != "light_volume" && series[k] != "accurate_coarse_to_fine" &&
+                           series[k] != "accurate_key_n" && series[k] != "accurate_check_no_climb" &&
+                           series[k] != "check_light_volume" && series[k] != "volume_level" &&
+                           series[k] != "volume_level_volume_step";
     if (def && parameter) {
       Point d = *def;
       const Setting base;
-      d.value = series[k] == "key_n" ? base.key_n : series[k] == "accessory_n" ? base.accessory_n
-                : series[k] == "normal_table" ? base.normal_table
-                : series[k] == "view" ? base.view
-                : series[k] == "basis" ? (base.basis == BasisLayout::TwoRings ? 1 : 0)
-                : series[k] == "accurate_check" ? base.accurate_check : base.aperture_deg;
+      d.value = series[k] == "key_n"            ? base.key_n
+                : series[k] == "accessory_n"    ? base.accessory_n
+                : series[k] == "normal_table"   ? base.normal_table
+                : series[k] == "view"           ? base.view
+                : series[k] == "basis"          ? (base.basis == BasisLayout::TwoRings ? 1 : 0)
+                : series[k] == "accurate_check" ? base.accurate_check
+                                                : base.aperture_deg;
       s.push_back(d);
     }
     std::sort(s.begin(), s.end(), [](const Point& a, const Point& b) { return a.value < b.value; });
@@ -712,8 +740,10 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
     cairo_set_line_width(cr, 1.5);
     cairo_new_path(cr);
     for (std::size_t i = 0; i < s.size(); ++i) {
-      if (i == 0) cairo_move_to(cr, px(s[i].time), py(s[i].error));
-      else cairo_line_to(cr, px(s[i].time), py(s[i].error));
+      if (i == 0)
+        cairo_move_to(cr, px(s[i].time), py(s[i].error));
+      else
+        cairo_line_to(cr, px(s[i].time), py(s[i].error));
     }
     cairo_stroke(cr);
     for (const auto& p : s) {
@@ -805,8 +835,7 @@ void forEachView(const std::string& data_dir, const std::vector<std::string>& na
     for (const double azimuth : frames) {
       scene.auto_camera->azimuth_deg = azimuth;
       fn(name, azimuth, scene, cv, grid,
-         makeViewContext(cv, sceneCamera(scene, volume),
-                         ViewContextSettings{128, 128, scene.render.sample_step, 1.5}));
+         makeViewContext(cv, sceneCamera(scene, volume), ViewContextSettings{128, 128, scene.render.sample_step, 1.5}));
     }
   }
 }
@@ -815,33 +844,37 @@ void forEachView(const std::string& data_dir, const std::vector<std::string>& na
 // against the exhaustive one on the same grid (n = 7), for coarse n = 4 and 5: the same
 // node? how many evaluations? (The accurate counterpart is the sweep's
 // accurate_coarse_to_fine row: key angle 0 to the exhaustive reference.)
-int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& names, const std::vector<double>& frames) {
+int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& names,
+                   const std::vector<double>& frames) {
   int mismatches = 0;
-  std::printf("volume,azimuth,coarse_n,exhaustive_best,exhaustive_value,exhaustive_evaluations,c2f_best,c2f_value,"
-              "c2f_evaluations,same_node,exhaustive_s,c2f_s\n");
-  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const Scene& scene,
-                                         const ClassifiedVolume& cv, const ExtinctionGrid&, const ViewContext& view) {
-    // The simplified slice as `keylight plan` computes it: the basis on the planner's light
-    // volumes (plannerLightVolumeResolution, 64^3 here).
-    const ExtinctionGrid planner_grid =
-        buildExtinctionGrid(cv, plannerLightVolumeResolution(cv, view.camera, 128, kRenderLightVolume));
-    const LightingModel model{&planner_grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
-    const BasisIlluminance basis = basisIlluminance(view, model);
-    const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
-    const KeySlice full = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, {}, &basis);
-    for (int coarse_n : {4, 5}) {
-      KeySearchSettings ks;
-      ks.coarse_n = coarse_n;
-      const KeySlice c2f =
-          searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, ks, {}, &basis);
-      const bool same = c2f.best == full.best;
-      mismatches += same ? 0 : 1;
-      std::printf("%s,%g,%d,%d,%.6f,%d,%d,%.6f,%d,%d,%.4f,%.4f\n", name.c_str(), azimuth, coarse_n, full.best,
-                  full.value[full.best], full.evaluations, c2f.best, c2f.value[c2f.best], c2f.evaluations,
-                  same ? 1 : 0, full.seconds, c2f.seconds);
-      std::fflush(stdout);
-    }
-  });
+  std::printf(
+      "volume,azimuth,coarse_n,exhaustive_best,exhaustive_value,exhaustive_evaluations,c2f_best,c2f_value,"
+      "c2f_evaluations,same_node,exhaustive_s,c2f_s\n");
+  forEachView(
+      data_dir, names, frames,
+      [&](const std::string& name, double azimuth, const Scene& scene, const ClassifiedVolume& cv,
+          const ExtinctionGrid&, const ViewContext& view) {
+        // The simplified slice as `keylight plan` computes it: the basis on the planner's light
+        // volumes (plannerLightVolumeResolution, 64^3 here).
+        const ExtinctionGrid planner_grid =
+            buildExtinctionGrid(cv, plannerLightVolumeResolution(cv, view.camera, 128, kRenderLightVolume));
+        const LightingModel model{&planner_grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
+        const BasisIlluminance basis = basisIlluminance(view, model);
+        const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+        const KeySlice full = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, {}, &basis);
+        for (int coarse_n : {4, 5}) {
+          KeySearchSettings ks;
+          ks.coarse_n = coarse_n;
+          const KeySlice c2f =
+              searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, ks, {}, &basis);
+          const bool same = c2f.best == full.best;
+          mismatches += same ? 0 : 1;
+          std::printf("%s,%g,%d,%d,%.6f,%d,%d,%.6f,%d,%d,%.4f,%.4f\n", name.c_str(), azimuth, coarse_n, full.best,
+                      full.value[full.best], full.evaluations, c2f.best, c2f.value[c2f.best], c2f.evaluations,
+                      same ? 1 : 0, full.seconds, c2f.seconds);
+          std::fflush(stdout);
+        }
+      });
   std::fprintf(stderr, "landscape check: %d mismatch(es)\n", mismatches);
   return mismatches == 0 ? 0 : 2;
 }
@@ -860,45 +893,46 @@ int interpolationCheck(const std::string& data_dir, const std::vector<std::strin
   const std::vector<int> apertures = {45, 60, 75, 90, 120};
   std::printf("volume,azimuth,grid,aperture_deg,directions,median_abs_err,p90_abs_err,mean_ill\n");
   std::map<std::pair<std::string, int>, std::vector<double>> medians;  // (grid, aperture) -> per view
-  forEachView(data_dir, names, frames, [&](const std::string& name, double azimuth, const Scene& scene,
-                                         const ClassifiedVolume&, const ExtinctionGrid& grid, const ViewContext& view) {
-    const std::vector<ViewSample>& samples = view.samples.samples;
-    std::vector<BasisIlluminance> bases;
-    for (const int a : apertures)
-      bases.push_back(basisIlluminance(
-          view, LightingModel{&grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells, a / kDeg}));
-    const LightingModel render_model{&grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
-    for (const std::string grid_name : {"key", "accessory"}) {
-      const SphericalGrid g = grid_name == "key" ? keyLightGrid(4) : accessoryLightGrid(3);
-      std::vector<std::vector<double>> err(apertures.size());
-      double ill_sum = 0.0, w_sum = 0.0;
-      for (int i = 0; i < g.size(); ++i) {
-        const LonLat d = g.node(i);
-        if (grid_name == "key" && d.lat == 0.0 && i > 0) continue;  // the pole, once
-        const std::vector<float> rendered =
-            accurateIlluminance(view, render_model, worldFromEye(view.frame, eyeVectorFromLonLat(d)));
-        for (std::size_t a = 0; a < apertures.size(); ++a) {
-          const std::vector<float> interp = interpolatedIlluminance(bases[a], d);
-          double e = 0.0, w = 0.0;
-          for (std::size_t k = 0; k < samples.size(); ++k) {
-            e += samples[k].visibility * std::abs(double(interp[k]) - rendered[k]);
-            w += samples[k].visibility;
-            if (a == 0) ill_sum += samples[k].visibility * rendered[k], w_sum += samples[k].visibility;
-          }
-          err[a].push_back(w > 0.0 ? e / w : 0.0);
-        }
-      }
-      for (std::size_t a = 0; a < apertures.size(); ++a) {
-        std::vector<double> v = err[a];
-        std::sort(v.begin(), v.end());
-        const double med = v[v.size() / 2], p90 = v[std::min(v.size() - 1, v.size() * 9 / 10)];
-        medians[{grid_name, apertures[a]}].push_back(med);
-        std::printf("%s,%g,%s,%d,%zu,%.5f,%.5f,%.4f\n", name.c_str(), azimuth, grid_name.c_str(), apertures[a],
-                    v.size(), med, p90, w_sum > 0.0 ? ill_sum / w_sum : 0.0);
-      }
-      std::fflush(stdout);
-    }
-  });
+  forEachView(data_dir, names, frames,
+              [&](const std::string& name, double azimuth, const Scene& scene, const ClassifiedVolume&,
+                  const ExtinctionGrid& grid, const ViewContext& view) {
+                const std::vector<ViewSample>& samples = view.samples.samples;
+                std::vector<BasisIlluminance> bases;
+                for (const int a : apertures)
+                  bases.push_back(basisIlluminance(view, LightingModel{&grid, scene.lighting.cone_aperture,
+                                                                       scene.render.lookup_offset_cells, a / kDeg}));
+                const LightingModel render_model{&grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
+                for (const std::string grid_name : {"key", "accessory"}) {
+                  const SphericalGrid g = grid_name == "key" ? keyLightGrid(4) : accessoryLightGrid(3);
+                  std::vector<std::vector<double>> err(apertures.size());
+                  double ill_sum = 0.0, w_sum = 0.0;
+                  for (int i = 0; i < g.size(); ++i) {
+                    const LonLat d = g.node(i);
+                    if (grid_name == "key" && d.lat == 0.0 && i > 0) continue;  // the pole, once
+                    const std::vector<float> rendered =
+                        accurateIlluminance(view, render_model, worldFromEye(view.frame, eyeVectorFromLonLat(d)));
+                    for (std::size_t a = 0; a < apertures.size(); ++a) {
+                      const std::vector<float> interp = interpolatedIlluminance(bases[a], d);
+                      double e = 0.0, w = 0.0;
+                      for (std::size_t k = 0; k < samples.size(); ++k) {
+                        e += samples[k].visibility * std::abs(double(interp[k]) - rendered[k]);
+                        w += samples[k].visibility;
+                        if (a == 0) ill_sum += samples[k].visibility * rendered[k], w_sum += samples[k].visibility;
+                      }
+                      err[a].push_back(w > 0.0 ? e / w : 0.0);
+                    }
+                  }
+                  for (std::size_t a = 0; a < apertures.size(); ++a) {
+                    std::vector<double> v = err[a];
+                    std::sort(v.begin(), v.end());
+                    const double med = v[v.size() / 2], p90 = v[std::min(v.size() - 1, v.size() * 9 / 10)];
+                    medians[{grid_name, apertures[a]}].push_back(med);
+                    std::printf("%s,%g,%s,%d,%zu,%.5f,%.5f,%.4f\n", name.c_str(), azimuth, grid_name.c_str(),
+                                apertures[a], v.size(), med, p90, w_sum > 0.0 ? ill_sum / w_sum : 0.0);
+                  }
+                  std::fflush(stdout);
+                }
+              });
   std::fprintf(stderr, "interpolation check: median over views of the per-view median |Ill_interp - Ill_rendered|\n");
   for (auto& [key, v] : medians) {
     std::sort(v.begin(), v.end());
@@ -912,7 +946,7 @@ int interpolationCheck(const std::string& data_dir, const std::vector<std::strin
 int main(int argc, char** argv) {
   CLI::App app{"Planner speed against accuracy: simplification settings and shortcuts vs the accurate planner"};
   std::string data_dir = dataDir();
-  std::vector<std::string> names = {"neghip", "engine", "cthead", "boston_teapot",
+  std::vector<std::string> names = {"neghip",   "engine",        "cthead",  "boston_teapot",
                                     "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
   std::vector<double> frames = {30.0, 120.0};
   std::vector<std::string> series_only;
@@ -922,7 +956,8 @@ int main(int argc, char** argv) {
   bool charts_only = false, landscape_check = false, references_only = false, interpolation_check = false;
   app.add_option("--data", data_dir, "shared data folder (env KEYLIGHT_DATA_DIR)");
   app.add_option("--volumes", names, "volume names (comma-separated)")->delimiter(',');
-  app.add_option("--frames", frames, "camera azimuths, deg (the scene's automatic camera at elevation 20)")->delimiter(',');
+  app.add_option("--frames", frames, "camera azimuths, deg (the scene's automatic camera at elevation 20)")
+      ->delimiter(',');
   app.add_option("--series", series_only,
                  "only these series (comma-separated; the defaults always run): key_n, accessory_n, light_volume, "
                  "normal_table, view, aperture, accurate_key_n, coarse_to_fine, accurate_coarse_to_fine, "
@@ -1022,7 +1057,8 @@ int main(int argc, char** argv) {
         r.setting.key_n = 7, r.setting.accessory_n = 5, r.setting.aperture_deg = 60.0, r.setting.coarse_n = 0;
         r.setting.accurate_check = 0, r.setting.accurate_climb = false;
         r.plan.rig = ref.rig, r.plan.key = ref.rig[0], r.plan.light_volume = 128;
-        r.plan.view_s = ref.view_s, r.plan.key_s = ref.key_s, r.plan.fill_s = ref.fill_s, r.plan.detail_s = ref.detail_s;
+        r.plan.view_s = ref.view_s, r.plan.key_s = ref.key_s, r.plan.fill_s = ref.fill_s,
+        r.plan.detail_s = ref.detail_s;
         csv << csvLine(r) << "\n";
       }
       // Repeats round-robin over the settings, so that a change of the machine's load
@@ -1055,7 +1091,8 @@ int main(int argc, char** argv) {
         r.mad = meanAbsDiff(pic, ref_pic);
         r.ssim = bench::ssim(luma8(pic), ref_luma, 512, 512);
         csv << csvLine(r) << "\n" << std::flush;
-        std::fprintf(stderr, "%s az %g %-24s %5g: plan %.3f s, key %.2f deg, regret %.4f, MAD %.2f, SSIM %.4f (%.0f s)\n",
+        std::fprintf(stderr,
+                     "%s az %g %-24s %5g: plan %.3f s, key %.2f deg, regret %.4f, MAD %.2f, SSIM %.4f (%.0f s)\n",
                      name.c_str(), azimuth, s.series.c_str(), s.value, r.plan.total(), r.key_angle, r.regret, r.mad,
                      r.ssim, since(start));
         rows.push_back(r);

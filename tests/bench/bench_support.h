@@ -74,7 +74,6 @@ inline double angleDeg(LonLat a, LonLat b) {
   return std::acos(std::clamp(c, -1.0, 1.0)) * (180.0 / std::numbers::pi);
 }
 
-
 // ---------------------------------------------------------------------------------------
 // 8-bit pictures, luminance, SSIM.
 
@@ -133,8 +132,7 @@ inline double ssim(const std::vector<double>& a, const std::vector<double>& b, i
   double sum = 0.0;
   for (std::size_t i = 0; i < ma.size(); ++i) {
     const double va = maa[i] - ma[i] * ma[i], vb = mbb[i] - mb[i] * mb[i], cov = mab[i] - ma[i] * mb[i];
-    sum += ((2.0 * ma[i] * mb[i] + C1) * (2.0 * cov + C2)) /
-           ((ma[i] * ma[i] + mb[i] * mb[i] + C1) * (va + vb + C2));
+    sum += ((2.0 * ma[i] * mb[i] + C1) * (2.0 * cov + C2)) / ((ma[i] * ma[i] + mb[i] * mb[i] + C1) * (va + vb + C2));
   }
   return sum / static_cast<double>(ma.size());
 }
@@ -193,7 +191,8 @@ inline Picture shrink(const Picture& p, int size, int step = 1) {
       for (int c = 0; c < 3; ++c) {
         int s = 0, n = 0;
         for (int j = y0; j < std::min(y1, p.height); ++j)
-          for (int i = x0; i < std::min(x1, p.width); ++i) s += p.rgb[(static_cast<std::size_t>(j) * p.width + i) * 3 + c], ++n;
+          for (int i = x0; i < std::min(x1, p.width); ++i)
+            s += p.rgb[(static_cast<std::size_t>(j) * p.width + i) * 3 + c], ++n;
         int v = n ? (s + n / 2) / n : 0;
         if (step > 1) v = std::min(255, (v + step / 2) / step * step);
         q.rgb[(static_cast<std::size_t>(y) * size + x) * 3 + c] = static_cast<std::uint8_t>(v);
@@ -223,7 +222,6 @@ inline void writeSheet(const fs::path& file, const std::vector<Picture>& cells, 
   writeImage8(file, W, H, 3, out);
 }
 
-
 inline Picture readPicture(const fs::path& file) {
   const ImageData img = readImage(file);
   const int nc = static_cast<int>(img.channels.size());
@@ -246,7 +244,8 @@ inline Box foregroundBox(const Picture& p) {
   for (int y = 0; y < p.height; ++y)
     for (int x = 0; x < p.width; ++x) {
       const std::uint8_t* c = &p.rgb[(static_cast<std::size_t>(y) * p.width + x) * 3];
-      if (std::max({c[0], c[1], c[2]}) > 8) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+      if (std::max({c[0], c[1], c[2]}) > 8)
+        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
     }
   const int full = std::min(p.width, p.height);
   if (x1 < 0) return {0, 0, full};
@@ -262,6 +261,5 @@ inline Picture crop(const Picture& p, const Box& b) {
                 &q.rgb[static_cast<std::size_t>(y) * b.size * 3]);
   return q;
 }
-
 
 }  // namespace keylight::bench

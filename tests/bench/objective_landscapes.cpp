@@ -27,9 +27,9 @@
 // NAME_slices.json beside the pictures holds every term's whole slice per reading.
 
 #include <keylight/planner/key_search.h>
-#include <keylight/plot/landscape_image.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
+#include <keylight/plot/landscape_image.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/image_io.h>
 #include <keylight/render/light_volume.h>
@@ -42,10 +42,10 @@
 
 #include "bench_support.h"
 
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
@@ -76,10 +76,14 @@ double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::d
 
 double termOf(const KeyLightTerms& t, int k) {
   switch (k) {
-    case 0: return t.local;
-    case 1: return t.shadow;
-    case 2: return t.aerial;
-    default: return t.key;
+    case 0:
+      return t.local;
+    case 1:
+      return t.shadow;
+    case 2:
+      return t.aerial;
+    default:
+      return t.key;
   }
 }
 
@@ -102,13 +106,17 @@ nlohmann::json quantiles(const SphericalGrid& grid, const std::vector<float>& v)
     if (!(grid.lat_min == 0.0 && grid.latIndex(i) == 0 && grid.lonIndex(i) > 0)) d.push_back(v[i]);
   std::sort(d.begin(), d.end());
   auto q = [&](double f) { return d[static_cast<std::size_t>(std::lround(f * (d.size() - 1)))]; };
-  return {{"p05", q(0.05)}, {"p25", q(0.25)}, {"p50", q(0.5)}, {"p75", q(0.75)}, {"p95", q(0.95)},
-          {"directions", d.size()}};
+  return {{"p05", q(0.05)}, {"p25", q(0.25)}, {"p50", q(0.5)},
+          {"p75", q(0.75)}, {"p95", q(0.95)}, {"directions", d.size()}};
 }
 
 nlohmann::json termsJson(const KeyLightTerms& t) {
-  return {{"local", t.local}, {"shadow", t.shadow}, {"aerial", t.aerial}, {"key", t.key},
-          {"shadow_pairs", t.shadow_pairs}, {"aerial_pixels", t.aerial_pixels}};
+  return {{"local", t.local},
+          {"shadow", t.shadow},
+          {"aerial", t.aerial},
+          {"key", t.key},
+          {"shadow_pairs", t.shadow_pairs},
+          {"aerial_pixels", t.aerial_pixels}};
 }
 
 // Two proxies of docs/objectives.md, "Objective-free proxies" that do not use the objective, on a rendered frame:
@@ -153,7 +161,7 @@ nlohmann::json proxies(const RenderResult& r, const Camera& camera) {
 int main(int argc, char** argv) {
   CLI::App app{"Key-light objective landscapes, literal vs default readings"};
   std::string data_dir = bench::dataDir();
-  std::vector<std::string> names = {"neghip", "engine", "cthead", "boston_teapot",
+  std::vector<std::string> names = {"neghip",   "engine",        "cthead",  "boston_teapot",
                                     "aneurism", "chest_ct_lidc", "mrbrain", "mri_head_ch2"};
   int n = 5, threads = 2, view_size = 128, render_size = 256, cell = 6;
   bool accurate = false;
@@ -210,7 +218,8 @@ int main(int argc, char** argv) {
     if (evaluator == "simplified") {
       // The library's search as the planner runs it; one basis (13 light volumes) for both.
       const BasisIlluminance basis = basisIlluminance(view, model, basisLayoutFromName(basis_layout));
-      for (auto& r : readings) r.slice = searchKeyLight(view, model, grid, r.options, SearchMode::Simplified, {}, &basis);
+      for (auto& r : readings)
+        r.slice = searchKeyLight(view, model, grid, r.options, SearchMode::Simplified, {}, &basis);
     } else {
       // evaluateKeyLight per node (key_objective.cpp), with Ill interpolated from the basis
       // or from one light volume per node (searchKeyLight's Accurate branch), computed once
@@ -238,8 +247,11 @@ int main(int argc, char** argv) {
       }
     }
     nlohmann::json jr = nlohmann::json::object();
-    nlohmann::json slices = {{"volume", name}, {"mode", evaluator}, {"lon_count", grid.lon_count},
-                             {"lat_count", grid.lat_count}, {"step_deg", grid.step * kDeg},
+    nlohmann::json slices = {{"volume", name},
+                             {"mode", evaluator},
+                             {"lon_count", grid.lon_count},
+                             {"lat_count", grid.lat_count},
+                             {"step_deg", grid.step * kDeg},
                              {"layout", "value[lat_index * lon_count + lon_index]"}};
     std::vector<Picture> landscape_cells;
     for (auto& r : readings) {
@@ -256,13 +268,16 @@ int main(int argc, char** argv) {
         landscape_cells.push_back(readPicture(png));
         const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
         const double scale = std::max(std::abs(*lo), std::abs(*hi));
-        terms[kTerms[k]] = {{"min", *lo}, {"max", *hi}, {"range", *hi - *lo},
+        terms[kTerms[k]] = {{"min", *lo},
+                            {"max", *hi},
+                            {"range", *hi - *lo},
                             {"range_share", scale > 0.0 ? (*hi - *lo) / scale : 0.0},
                             {"quantiles", quantiles(grid, v)},
                             {"argmax", direction(grid, am.index)}};
       }
       int pairs_min = r.slice.terms[0].shadow_pairs, pairs_max = pairs_min;
-      for (const auto& t : r.slice.terms) pairs_min = std::min(pairs_min, t.shadow_pairs), pairs_max = std::max(pairs_max, t.shadow_pairs);
+      for (const auto& t : r.slice.terms)
+        pairs_min = std::min(pairs_min, t.shadow_pairs), pairs_max = std::max(pairs_max, t.shadow_pairs);
       jr[r.name] = {{"optimum", direction(grid, r.slice.best)},
                     {"shadow_pairs", {{"min", pairs_min}, {"max", pairs_max}}},
                     {"at_optimum", termsJson(r.slice.terms[r.slice.best])},
@@ -304,14 +319,19 @@ int main(int argc, char** argv) {
 
     const nlohmann::json line = {
         {"volume", name},
-        {"grid", {{"n", n}, {"lon_count", grid.lon_count}, {"lat_count", grid.lat_count}, {"step_deg", grid.step * kDeg}}},
+        {"grid",
+         {{"n", n}, {"lon_count", grid.lon_count}, {"lat_count", grid.lat_count}, {"step_deg", grid.step * kDeg}}},
         {"mode", evaluator},
         {"view", view_size},
         {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
         {"readings", jr},
         {"render_proxies", jp},
-        {"time_s", {{"prepare", seconds(t0, t1)}, {"view_context", seconds(t1, t2)}, {"searches", seconds(t2, t3)},
-                    {"renders", seconds(t3, t4)}, {"total", seconds(t0, t4)}}},
+        {"time_s",
+         {{"prepare", seconds(t0, t1)},
+          {"view_context", seconds(t1, t2)},
+          {"searches", seconds(t2, t3)},
+          {"renders", seconds(t3, t4)},
+          {"total", seconds(t0, t4)}}},
         {"threads", threads}};
     std::cout << line.dump() << std::endl;
   }

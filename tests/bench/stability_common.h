@@ -7,10 +7,10 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
-#include <keylight/plot/canvas.h>
-#include <keylight/plot/landscape_image.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
+#include <keylight/plot/canvas.h>
+#include <keylight/plot/landscape_image.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/scene.h>
@@ -117,7 +117,10 @@ inline std::vector<int> localMaxima(const SliceGraph& g, const std::vector<float
   for (int i : g.nodes()) {
     bool top = true;
     for (int j : g.neighbours(i))
-      if (!above(v, i, j)) { top = false; break; }
+      if (!above(v, i, j)) {
+        top = false;
+        break;
+      }
     if (top) out.push_back(i);
   }
   std::sort(out.begin(), out.end(), [&](int a, int b) { return above(v, a, b); });
@@ -160,7 +163,8 @@ inline void prepareView(PreparedView& p, const keylight::Volume& volume, const k
   p.classified = keylight::classifyVolume(volume, tf);
   p.extinction = keylight::buildExtinctionGrid(p.classified, 128);
   p.camera = camera;
-  p.view = keylight::makeViewContext(p.classified, camera, keylight::ViewContextSettings{view_size, view_size, 0.5, 1.5});
+  p.view =
+      keylight::makeViewContext(p.classified, camera, keylight::ViewContextSettings{view_size, view_size, 0.5, 1.5});
   p.model = keylight::LightingModel{&p.extinction, keylight::kDefaultConeAperture, keylight::kDefaultLookupOffsetCells};
   p.basis = keylight::basisIlluminance(p.view, p.model);
 }
@@ -230,8 +234,8 @@ struct Axes {
 };
 
 inline void drawAxes(cairo_t* cr, const Axes& a, const std::vector<double>& xt, const std::vector<double>& yt,
-                     const std::string& xlabel, const std::string& ylabel, const char* xf = "%g",
-                     const char* yf = "%g", double font = 13.0) {
+                     const std::string& xlabel, const std::string& ylabel, const char* xf = "%g", const char* yf = "%g",
+                     double font = 13.0) {
   cairo_save(cr);
   setColour(cr, kInk);
   cairo_set_line_width(cr, 1.0);
@@ -262,12 +266,15 @@ inline void setViridis(cairo_t* cr, double t) {
 // Heat map of a key-light slice: longitude to the right, latitude downward (as the
 // project's landscape PNGs), each node a cell centred on its direction. Returns the axes
 // (degrees) for overlays.
-inline Axes drawLandscape(cairo_t* cr, const Rect& r, const keylight::SphericalGrid& grid,
-                          const std::vector<float>& v, double vmin, double vmax, const std::string& title,
-                          double font = 13.0) {
+inline Axes drawLandscape(cairo_t* cr, const Rect& r, const keylight::SphericalGrid& grid, const std::vector<float>& v,
+                          double vmin, double vmax, const std::string& title, double font = 13.0) {
   const double h = grid.step * kDeg;
-  Axes a{r, grid.lon_min * kDeg - h / 2, (grid.lon_min + (grid.lon_count - 1) * grid.step) * kDeg + h / 2,
-         grid.lat_min * kDeg - h / 2, (grid.lat_min + (grid.lat_count - 1) * grid.step) * kDeg + h / 2, true};
+  Axes a{r,
+         grid.lon_min * kDeg - h / 2,
+         (grid.lon_min + (grid.lon_count - 1) * grid.step) * kDeg + h / 2,
+         grid.lat_min * kDeg - h / 2,
+         (grid.lat_min + (grid.lat_count - 1) * grid.step) * kDeg + h / 2,
+         true};
   for (int i = 0; i < grid.size(); ++i) {
     const keylight::LonLat d = grid.node(i);
     const double t = vmax > vmin ? (v[i] - vmin) / (vmax - vmin) : 0.5;
@@ -311,8 +318,7 @@ inline void drawColourBar(cairo_t* cr, const Rect& rin, double vmin, double vmax
   if (!label.empty()) text(cr, r.x + r.w / 2, r.y - 0.7 * font, label, font, 0.5);
 }
 
-inline void marker(cairo_t* cr, double x, double y, double radius, double r, double g, double b,
-                   bool outline = true) {
+inline void marker(cairo_t* cr, double x, double y, double radius, double r, double g, double b, bool outline = true) {
   cairo_new_path(cr);
   cairo_arc(cr, x, y, radius, 0, 2 * kPi);
   cairo_set_source_rgb(cr, r, g, b);
@@ -344,8 +350,8 @@ inline void star(cairo_t* cr, double x, double y, double radius, double r, doubl
   cairo_stroke(cr);
 }
 
-inline void polyline(cairo_t* cr, const Axes& a, const std::vector<double>& xs, const std::vector<double>& ys,
-                     double r, double g, double b, double width, double alpha = 1.0) {
+inline void polyline(cairo_t* cr, const Axes& a, const std::vector<double>& xs, const std::vector<double>& ys, double r,
+                     double g, double b, double width, double alpha = 1.0) {
   if (xs.empty()) return;
   cairo_save(cr);
   cairo_rectangle(cr, a.r.x, a.r.y, a.r.w, a.r.h);

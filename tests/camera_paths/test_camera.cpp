@@ -26,9 +26,7 @@ Camera makeCamera(glm::dvec3 position, glm::dvec3 focal, glm::dvec3 up, double a
   return c;
 }
 
-bool isFinite(const glm::dvec3& v) {
-  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-}
+bool isFinite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 void expectNear(const glm::dvec3& a, const glm::dvec3& b, double tol) {
   EXPECT_NEAR(a.x, b.x, tol);
@@ -103,8 +101,7 @@ TEST(EyeFrame, OrthonormalRightHandedForRandomCameras) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-100.0, 100.0);
   for (int n = 0; n < 500; ++n) {
-    const Camera c =
-        makeCamera({u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)});
+    const Camera c = makeCamera({u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)}, {u(rng), u(rng), u(rng)});
     const EyeFrame f = eyeFrame(c);
     expectOrthonormalRightHanded(f);
     expectNear(f.back, glm::normalize(c.position - c.focal_point), 1e-12);
@@ -128,8 +125,7 @@ TEST(NormalizedCamera, OrthogonalisesAndKeepsOtherFields) {
 TEST(NormalizedCamera, ParallelViewUpFallsBackToLeastAlignedAxis) {
   const glm::dvec3 position{0, 0, 10}, focal{1, 2, 0};  // view dir mostly -z, least along x
   const glm::dvec3 dir = glm::normalize(focal - position);
-  const std::vector<glm::dvec3> bad_ups = {dir, -dir, 5.0 * dir, glm::dvec3(0.0),
-                                           dir + glm::dvec3(1e-13, 0, 0)};
+  const std::vector<glm::dvec3> bad_ups = {dir, -dir, 5.0 * dir, glm::dvec3(0.0), dir + glm::dvec3(1e-13, 0, 0)};
   for (const glm::dvec3& up : bad_ups) {
     const Camera n = normalizedCamera(makeCamera(position, focal, up));
     ASSERT_TRUE(isFinite(n.view_up));
@@ -162,14 +158,10 @@ TEST(NormalizedCamera, RejectsInvalidCameras) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   const std::vector<Camera> bad = {
-      makeCamera({nan, 0, 1}, {0, 0, 0}, {0, 1, 0}),
-      makeCamera({0, 0, 1}, {0, inf, 0}, {0, 1, 0}),
-      makeCamera({0, 0, 1}, {0, 0, 0}, {0, -inf, 0}),
-      makeCamera({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, nan),
-      makeCamera({3, 4, 5}, {3, 4, 5}, {0, 1, 0}),
-      makeCamera({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, 0.0),
-      makeCamera({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, 180.0),
-      makeCamera({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, -10.0),
+      makeCamera({nan, 0, 1}, {0, 0, 0}, {0, 1, 0}),      makeCamera({0, 0, 1}, {0, inf, 0}, {0, 1, 0}),
+      makeCamera({0, 0, 1}, {0, 0, 0}, {0, -inf, 0}),     makeCamera({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, nan),
+      makeCamera({3, 4, 5}, {3, 4, 5}, {0, 1, 0}),        makeCamera({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, 0.0),
+      makeCamera({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, 180.0), makeCamera({0, 0, 1}, {0, 0, 0}, {0, 1, 0}, -10.0),
   };
   for (const Camera& c : bad) {
     EXPECT_THROW(normalizedCamera(c), std::invalid_argument);
@@ -189,8 +181,7 @@ TEST(EyeFrame, WorldEyeRoundTripAndHeadlight) {
   expectNear(worldFromEye(f, eyeFromWorld(f, w)), w, 1e-12);
   expectNear(eyeFromWorld(f, worldFromEye(f, w)), w, 1e-12);
   // Latitude 0 points at the eye; latitude pi/2, longitude pi/2 along the image up.
-  expectNear(worldFromEye(f, eyeVectorFromLonLat({0.0, 0.0})),
-             glm::normalize(c.position - c.focal_point), 1e-12);
+  expectNear(worldFromEye(f, eyeVectorFromLonLat({0.0, 0.0})), glm::normalize(c.position - c.focal_point), 1e-12);
   expectNear(worldFromEye(f, eyeVectorFromLonLat({kPi / 2, kPi / 2})), f.up, 1e-12);
 }
 

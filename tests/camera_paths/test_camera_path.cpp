@@ -26,8 +26,7 @@ using nlohmann::json;
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-CameraKeyframe key(double time, glm::dvec3 position, glm::dvec3 focal, glm::dvec3 up = {0, 0, 1},
-                   double angle = 30.0) {
+CameraKeyframe key(double time, glm::dvec3 position, glm::dvec3 focal, glm::dvec3 up = {0, 0, 1}, double angle = 30.0) {
   CameraKeyframe k;
   k.time = time;
   k.camera.position = position;
@@ -39,8 +38,7 @@ CameraKeyframe key(double time, glm::dvec3 position, glm::dvec3 focal, glm::dvec
 
 // Non-uniform times, moving focal point, rolling view-up, changing view angle.
 std::vector<CameraKeyframe> sampleKeys() {
-  return {key(0.0, {0, -400, 0}, {0, 0, 0}, {0, 0, 1}, 30),
-          key(0.7, {300, -250, 80}, {10, 5, 0}, {0.1, 0, 1}, 35),
+  return {key(0.0, {0, -400, 0}, {0, 0, 0}, {0, 0, 1}, 30), key(0.7, {300, -250, 80}, {10, 5, 0}, {0.1, 0, 1}, 35),
           key(2.5, {350, 200, 150}, {20, 0, 10}, {0, 0.3, 1}, 25),
           key(3.0, {-100, 380, 40}, {0, 0, 0}, {-0.2, 0, 2}, 40),
           key(5.2, {-390, -50, -60}, {-5, 0, 5}, {0, 0, 1}, 30)};
@@ -120,12 +118,10 @@ TEST(Keyframes, CatmullRomTangentsForNonUniformTimes) {
   const auto keys = sampleKeys();
   const CameraPath path = CameraPath::fromKeyframes(keys);
   const double h = 1e-6;
-  auto derivative = [&](double t) {
-    return (path.sample(t + h).position - path.sample(t - h).position) / (2 * h);
-  };
+  auto derivative = [&](double t) { return (path.sample(t + h).position - path.sample(t - h).position) / (2 * h); };
   for (size_t i = 1; i + 1 < keys.size(); ++i) {
-    const glm::dvec3 expected = (keys[i + 1].camera.position - keys[i - 1].camera.position) /
-                                (keys[i + 1].time - keys[i - 1].time);
+    const glm::dvec3 expected =
+        (keys[i + 1].camera.position - keys[i - 1].camera.position) / (keys[i + 1].time - keys[i - 1].time);
     expectNear(derivative(keys[i].time), expected, 1e-4 * glm::length(expected));
   }
   // One-sided at the ends.
@@ -136,8 +132,7 @@ TEST(Keyframes, CatmullRomTangentsForNonUniformTimes) {
 
 TEST(Keyframes, TwoKeysInterpolateLinearly) {
   // Both one-sided tangents equal the chord, so the cubic degenerates to a line.
-  const CameraPath path =
-      CameraPath::fromKeyframes({key(1, {0, -10, 0}, {0, 0, 0}), key(3, {20, -10, 4}, {0, 0, 0})});
+  const CameraPath path = CameraPath::fromKeyframes({key(1, {0, -10, 0}, {0, 0, 0}), key(3, {20, -10, 4}, {0, 0, 0})});
   expectNear(path.sample(2.0).position, {10, -10, 2}, 1e-12);
   expectNear(path.sample(1.5).position, {5, -10, 1}, 1e-12);
 }
@@ -169,11 +164,9 @@ TEST(Keyframes, DuplicateTimesThrowNamingTheTime) {
 TEST(Keyframes, RejectsInvalidInput) {
   EXPECT_THROW(CameraPath::fromKeyframes({}), std::invalid_argument);
   EXPECT_THROW(CameraPath::fromKeyframes({key(kNan, {0, 0, 1}, {0, 0, 0})}), std::invalid_argument);
-  EXPECT_THROW(
-      CameraPath::fromKeyframes({key(0, {0, 0, 1}, {0, 0, 0}), key(1, {2, 2, 2}, {2, 2, 2})}),
-      std::invalid_argument);
-  EXPECT_THROW(CameraPath::fromKeyframes({key(0, {0, 0, 1}, {0, 0, 0}, {0, 1, 0}, 180.0)}),
+  EXPECT_THROW(CameraPath::fromKeyframes({key(0, {0, 0, 1}, {0, 0, 0}), key(1, {2, 2, 2}, {2, 2, 2})}),
                std::invalid_argument);
+  EXPECT_THROW(CameraPath::fromKeyframes({key(0, {0, 0, 1}, {0, 0, 0}, {0, 1, 0}, 180.0)}), std::invalid_argument);
   const CameraPath path = CameraPath::fromKeyframes(sampleKeys());
   EXPECT_THROW(path.sample(kNan), std::invalid_argument);
 }
@@ -193,9 +186,8 @@ TEST(Keyframes, SingleKeyframeIsStill) {
 
 TEST(Keyframes, CoincidentPositionsKeepTheCameraStill) {
   // Same eye at three times: the eye must not wander between them (tangents are zero).
-  const CameraPath path =
-      CameraPath::fromKeyframes({key(0, {5, -50, 5}, {0, 0, 0}), key(1, {5, -50, 5}, {10, 0, 0}),
-                                 key(3, {5, -50, 5}, {0, 0, 10})});
+  const CameraPath path = CameraPath::fromKeyframes(
+      {key(0, {5, -50, 5}, {0, 0, 0}), key(1, {5, -50, 5}, {10, 0, 0}), key(3, {5, -50, 5}, {0, 0, 10})});
   for (double t = 0; t <= 3.0; t += 0.05) expectNear(path.sample(t).position, {5, -50, 5}, 1e-12);
 }
 
@@ -209,8 +201,7 @@ TEST(Keyframes, SamplesClampAndStayValid) {
 
 TEST(Keyframes, EyeCrossingFocalPointStaysValid) {
   // Linear swap of eye and focal point: they coincide exactly at t = 0.5.
-  const CameraPath path =
-      CameraPath::fromKeyframes({key(0, {-1, 0, 0}, {1, 0, 0}), key(1, {1, 0, 0}, {-1, 0, 0})});
+  const CameraPath path = CameraPath::fromKeyframes({key(0, {-1, 0, 0}, {1, 0, 0}), key(1, {1, 0, 0}, {-1, 0, 0})});
   ASSERT_EQ(path.sample(0.5).position, glm::dvec3(0.0));
   expectValidNormalized(path.sample(0.5));
 }
@@ -304,16 +295,11 @@ TEST(Orbit, RejectsInvalidSpecs) {
     return spec;
   };
   const std::vector<OrbitSpec> bad = {
-      with([](OrbitSpec& s) { s.distance = 0; }),
-      with([](OrbitSpec& s) { s.distance = -5; }),
-      with([](OrbitSpec& s) { s.distance = kNan; }),
-      with([](OrbitSpec& s) { s.duration_s = 0; }),
-      with([](OrbitSpec& s) { s.duration_s = -1; }),
-      with([](OrbitSpec& s) { s.duration_s = kInf; }),
-      with([](OrbitSpec& s) { s.axis = glm::dvec3(0); }),
-      with([](OrbitSpec& s) { s.elevation_deg = kNan; }),
-      with([](OrbitSpec& s) { s.focal_point.x = kInf; }),
-      with([](OrbitSpec& s) { s.view_angle_deg = 0; }),
+      with([](OrbitSpec& s) { s.distance = 0; }),         with([](OrbitSpec& s) { s.distance = -5; }),
+      with([](OrbitSpec& s) { s.distance = kNan; }),      with([](OrbitSpec& s) { s.duration_s = 0; }),
+      with([](OrbitSpec& s) { s.duration_s = -1; }),      with([](OrbitSpec& s) { s.duration_s = kInf; }),
+      with([](OrbitSpec& s) { s.axis = glm::dvec3(0); }), with([](OrbitSpec& s) { s.elevation_deg = kNan; }),
+      with([](OrbitSpec& s) { s.focal_point.x = kInf; }), with([](OrbitSpec& s) { s.view_angle_deg = 0; }),
   };
   for (const OrbitSpec& spec : bad) EXPECT_THROW(CameraPath::orbit(spec), std::invalid_argument);
 }
@@ -326,8 +312,8 @@ TEST(SampleFrames, CountIsFloorOfDurationTimesFpsPlusOne) {
     double duration, fps;
     size_t count;
   };
-  for (const Case& c : {Case{8, 30, 241}, Case{1, 24, 25}, Case{2.5, 3, 8}, Case{0.7, 10, 8},
-                        Case{0.3, 0.5, 1}, Case{1.0 / 3.0, 3, 2}}) {
+  for (const Case& c : {Case{8, 30, 241}, Case{1, 24, 25}, Case{2.5, 3, 8}, Case{0.7, 10, 8}, Case{0.3, 0.5, 1},
+                        Case{1.0 / 3.0, 3, 2}}) {
     spec.duration_s = c.duration;
     const CameraPath path = CameraPath::orbit(spec);
     const auto times = path.frameTimes(c.fps);
@@ -416,9 +402,7 @@ TEST(CameraPathJson, ReadsDocumentedExamplesWithDefaults) {
   EXPECT_EQ(keys.keyframes()[1].camera.view_angle_deg, 30.0);
 
   const CameraPath orbit = cameraPathFromJson(
-      json::parse(
-          R"({"type": "orbit", "FocalPoint": [128,128,64], "Distance": 500, "Duration": 8})"),
-      "doc.json");
+      json::parse(R"({"type": "orbit", "FocalPoint": [128,128,64], "Distance": 500, "Duration": 8})"), "doc.json");
   ASSERT_TRUE(orbit.isOrbit());
   const OrbitSpec& s = orbit.orbitSpec();
   EXPECT_EQ(s.focal_point, glm::dvec3(128, 128, 64));
@@ -449,8 +433,7 @@ TEST(CameraPathJson, CameraReadsWritesAndValidates) {
   c.view_up = {0, 1, 1};
   c.view_angle_deg = 12.5;
   expectSameCamera(cameraFromJson(json::parse(cameraToJson(c).dump()), "scene.json"), c);
-  const Camera d =
-      cameraFromJson(json::parse(R"({"Position": [0,-1,0], "FocalPoint": [0,0,0]})"), "scene.json");
+  const Camera d = cameraFromJson(json::parse(R"({"Position": [0,-1,0], "FocalPoint": [0,0,0]})"), "scene.json");
   EXPECT_EQ(d.view_up, glm::dvec3(0, 0, 1));
   EXPECT_EQ(d.view_angle_deg, 30.0);
   for (const char* bad : {R"({"Position": [0,0,0], "FocalPoint": [0,0,0]})",
@@ -480,10 +463,8 @@ TEST(CameraPathJson, EachErrorNamesTheSource) {
       {R"({"type": "keyframes", "keyframes": {}})", "keyframes"},
       {R"({"type": "keyframes", "keyframes": []})", "no keyframes"},
       {R"({"type": "keyframes", "keyframes": [7]})", "keyframes[0]"},
-      {R"({"type": "keyframes", "keyframes": [{"Position": [0,1,0], "FocalPoint": [0,0,0]}]})",
-       "KeyTime"},
-      {R"({"type": "keyframes", "keyframes": [{"KeyTime": 0, "FocalPoint": [0,0,0]}]})",
-       "Position"},
+      {R"({"type": "keyframes", "keyframes": [{"Position": [0,1,0], "FocalPoint": [0,0,0]}]})", "KeyTime"},
+      {R"({"type": "keyframes", "keyframes": [{"KeyTime": 0, "FocalPoint": [0,0,0]}]})", "Position"},
       {R"({"type": "keyframes", "keyframes": [{"KeyTime": 0, "Position": [0,1], "FocalPoint": [0,0,0]}]})",
        "keyframes[0].Position"},
       {R"({"type": "keyframes", "keyframes": [{"KeyTime": 0, "Position": [0,"a",0], "FocalPoint": [0,0,0]}]})",
@@ -502,12 +483,9 @@ TEST(CameraPathJson, EachErrorNamesTheSource) {
       {R"({"type": "orbit", "FocalPoint": [0,0,0], "Distance": 5})", "Duration"},
       {R"({"type": "orbit", "FocalPoint": [0,0,0], "Distance": 0, "Duration": 8})", "distance"},
       {R"({"type": "orbit", "FocalPoint": [0,0,0], "Distance": 5, "Duration": -1})", "duration"},
-      {R"({"type": "orbit", "FocalPoint": [0,0,0], "Distance": 5, "Duration": 8, "Axis": [0,0,0,1]})",
-       "Axis"},
-      {R"({"type": "orbit", "FocalPoint": [0,0,0], "Distance": 5, "Duration": 8, "Axis": [0,0,0]})",
-       "axis"},
-      {R"({"type": "orbit", "FocalPoint": [0,0,0], "Distance": 5, "Duration": 8, "ViewAngle": 200})",
-       "view angle"},
+      {R"({"type": "orbit", "FocalPoint": [0,0,0], "Distance": 5, "Duration": 8, "Axis": [0,0,0,1]})", "Axis"},
+      {R"({"type": "orbit", "FocalPoint": [0,0,0], "Distance": 5, "Duration": 8, "Axis": [0,0,0]})", "axis"},
+      {R"({"type": "orbit", "FocalPoint": [0,0,0], "Distance": 5, "Duration": 8, "ViewAngle": 200})", "view angle"},
   };
   for (const BadJson& c : cases) {
     try {
@@ -529,8 +507,7 @@ TEST(CameraPathJson, EachErrorNamesTheSource) {
 class CameraPathFile : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::path(::testing::TempDir()) /
-           ("keylight_camera_path_" + std::to_string(::getpid()));
+    dir_ = std::filesystem::path(::testing::TempDir()) / ("keylight_camera_path_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
   }
   void TearDown() override { std::filesystem::remove_all(dir_); }

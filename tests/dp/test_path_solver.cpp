@@ -5,14 +5,14 @@
 #include <keylight/dp/neighbours.h>
 #include <keylight/dp/path_solver.h>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include <glm/geometric.hpp>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <limits>
 #include <numbers>

@@ -36,7 +36,8 @@ struct Scene {
     view = makeViewContext(classified, camera, ViewContextSettings{48, 48, 0.5, 1.5});
   }
   IlluminanceSource source() const {
-    return [this](LonLat d) { return accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(d))); };
+    return
+        [this](LonLat d) { return accurateIlluminance(view, model, worldFromEye(view.frame, eyeVectorFromLonLat(d))); };
   }
   std::vector<float> keyIll() const { return source()(key.direction); }
 };
@@ -110,8 +111,10 @@ TEST(AccessoryLights, FillPerceptibilityAveragesOverTheChosenScope) {
     const double x8 = perceivedLuminance8(key_ill[k]);
     const double p = vis * x8 / justNoticeableDifference(x8);
     num_view += p, den_view += vis;
-    if (key_ill[k] < 0.2f) num_scope += p, den_scope += vis, ++in_scope;
-    else ++outside;
+    if (key_ill[k] < 0.2f)
+      num_scope += p, den_scope += vis, ++in_scope;
+    else
+      ++outside;
   }
   ASSERT_GT(in_scope, 20) << "the sphere must cast a shadow on the plane";
   ASSERT_GT(outside, 20);
@@ -122,8 +125,7 @@ TEST(AccessoryLights, FillPerceptibilityAveragesOverTheChosenScope) {
     options.max_detail_lights = 0;
     const AccessoryResult r =
         planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), accessoryLightGrid(2), options);
-    const double expected =
-        scope == FillPerceptibilityScope::View ? num_view / den_view : num_scope / den_scope;
+    const double expected = scope == FillPerceptibilityScope::View ? num_view / den_view : num_scope / den_scope;
     EXPECT_NEAR(r.fill_without.perceptibility, expected, 4e-4 * expected) << fillPerceptibilityScopeName(scope);
     EXPECT_EQ(r.fill_without.strength, 1.0);  // Ill_after = Ill_key: a perfect correlation
   }
@@ -167,7 +169,8 @@ TEST(AccessoryLights, SameRigWhateverTheThreadCount) {
   std::vector<AccessoryResult> results;
   for (int threads : {1, 2}) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-    results.push_back(planAccessoryLightsSimplified(scene.view, basis, scene.key, accessoryLightGrid(3), AccessoryOptions{}));
+    results.push_back(
+        planAccessoryLightsSimplified(scene.view, basis, scene.key, accessoryLightGrid(3), AccessoryOptions{}));
   }
   ASSERT_EQ(results[0].fills.size(), results[1].fills.size());
   ASSERT_EQ(results[0].details.size(), results[1].details.size());
@@ -255,8 +258,9 @@ TEST(AccessoryLights, NoStageUsesOneDirectionTwice) {
   options.shadow_threshold = 0.9;  // Eq. 12 over most elements, so S_fill is defined
   const SphericalGrid grid = accessoryLightGrid(2);
   for (bool reference : {false, true}) {
-    const AccessoryResult r = reference ? planAccessoryLightsSimplifiedReference(scene.view, basis, scene.key, grid, options)
-                                        : planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, options);
+    const AccessoryResult r = reference
+                                  ? planAccessoryLightsSimplifiedReference(scene.view, basis, scene.key, grid, options)
+                                  : planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, options);
     for (const auto* stage : {&r.fills, &r.details}) {
       EXPECT_EQ(stage->size(), 6u);
       for (std::size_t a = 0; a < stage->size(); ++a)

@@ -7,9 +7,9 @@
 #include <keylight/render/volume_io.h>
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdlib>
@@ -68,7 +68,10 @@ class AnimateCli : public ::testing::Test {
     std::string cmd = quoted(test::cliPath().string());
     // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on " " + std::string&&.
     for (const auto& a : args) cmd.append(" ").append(quoted(a));
-    cmd.append(" >").append(quoted((dir / "stdout.txt").string())).append(" 2>").append(quoted((dir / "stderr.txt").string()));
+    cmd.append(" >")
+        .append(quoted((dir / "stdout.txt").string()))
+        .append(" 2>")
+        .append(quoted((dir / "stderr.txt").string()));
     const int raw = std::system(cmd.c_str());
     CliResult r;
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -77,9 +80,22 @@ class AnimateCli : public ::testing::Test {
     return r;
   }
   std::vector<std::string> animateArgs(std::vector<std::string> extra = {}) const {
-    std::vector<std::string> a = {"animate", (dir / "scene.json").string(), "--path", (dir / "orbit.json").string(),
-                                  "-o", out.string(), "--fps", "6", "--key-n", "4", "--accessory-n", "3",
-                                  "--view-size", "24", "--no-video", "-q"};
+    std::vector<std::string> a = {"animate",
+                                  (dir / "scene.json").string(),
+                                  "--path",
+                                  (dir / "orbit.json").string(),
+                                  "-o",
+                                  out.string(),
+                                  "--fps",
+                                  "6",
+                                  "--key-n",
+                                  "4",
+                                  "--accessory-n",
+                                  "3",
+                                  "--view-size",
+                                  "24",
+                                  "--no-video",
+                                  "-q"};
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   }
@@ -140,9 +156,19 @@ TEST_F(AnimateCli, WritesPathFramesPlotAndReproducesAfterAKill) {
 // `plan` picks for that frame's camera, accurate check and coarse-to-fine search included.
 TEST_F(AnimateCli, FreePathKeysAreThePlanCommandsKeys) {
   const std::vector<std::string> planner_flags = {"--key-n", "6", "--coarse-n", "3", "--view-size", "24"};
-  std::vector<std::string> args = {"animate", (dir / "scene.json").string(), "--path", (dir / "orbit.json").string(),
-                                   "-o", out.string(), "--fps", "3", "--max-speed", "100000", "--no-accessories",
-                                   "--no-render", "-q"};
+  std::vector<std::string> args = {"animate",
+                                   (dir / "scene.json").string(),
+                                   "--path",
+                                   (dir / "orbit.json").string(),
+                                   "-o",
+                                   out.string(),
+                                   "--fps",
+                                   "3",
+                                   "--max-speed",
+                                   "100000",
+                                   "--no-accessories",
+                                   "--no-render",
+                                   "-q"};
   args.insert(args.end(), planner_flags.begin(), planner_flags.end());
   const CliResult a = run(args);
   ASSERT_EQ(a.status, 0) << a.err;
@@ -216,8 +242,8 @@ TEST_F(AnimateCli, BadInputFailsCleanly) {
   expectCleanFailure(run(animateArgs({"--basis", "mean"})), "mean");
   expectCleanFailure(run(animateArgs({"--basis-aperture", "200"})), "--basis-aperture");
   std::ofstream(dir / "bad.json") << R"({"type": "orbit", "Distance": 90})";
-  const auto args = std::vector<std::string>{"animate", (dir / "scene.json").string(), "--path",
-                                             (dir / "bad.json").string(), "-o", out.string(), "-q"};
+  const auto args = std::vector<std::string>{
+      "animate", (dir / "scene.json").string(), "--path", (dir / "bad.json").string(), "-o", out.string(), "-q"};
   expectCleanFailure(run(args), "bad.json");
   // The scene has no camera path of its own.
   expectCleanFailure(run({"animate", (dir / "scene.json").string(), "-o", out.string(), "-q"}), "camera path");

@@ -7,8 +7,8 @@
 #include <keylight/render/volume_io.h>
 
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 #include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include <cmath>
 #include <fstream>
@@ -123,7 +123,9 @@ TEST(SliceKeyframes, SpacingBoundsTheCameraTurnBetweenKeyframes) {
     const int stride = static_cast<int>(spacing_deg / 9.0);
     for (std::size_t q = 1; q < keys.size(); ++q) {
       EXPECT_LE(eyeRotationAngle(frames[keys[q - 1]].camera, frames[keys[q]].camera), spacing_deg / kDeg + 1e-9);
-      if (q + 1 < keys.size()) { EXPECT_EQ(keys[q] - keys[q - 1], stride) << spacing_deg; }  // greedy: as far as allowed
+      if (q + 1 < keys.size()) {
+        EXPECT_EQ(keys[q] - keys[q - 1], stride) << spacing_deg;
+      }  // greedy: as far as allowed
     }
   }
   // A camera that does not turn needs only its two ends.
@@ -240,7 +242,8 @@ TEST_F(AnimationScene, PlanHoldsTheBoundAndTheCacheReproducesIt) {
   double total = 0.0, independent = 0.0;
   for (std::size_t k = 0; k < path.frames.size(); ++k) {
     const LightPathFrame& f = path.frames[k];
-    const std::vector<float> slice(volume.slice(static_cast<int>(k)), volume.slice(static_cast<int>(k)) + volume.grid.size());
+    const std::vector<float> slice(volume.slice(static_cast<int>(k)),
+                                   volume.slice(static_cast<int>(k)) + volume.grid.size());
     EXPECT_EQ(f.key_value, slice[f.key_node]);
     EXPECT_EQ(f.optimum_node, argmax(slice).index);
     EXPECT_GE(f.optimum_value, f.key_value);

@@ -34,7 +34,9 @@ TEST(BasisWeights, AreAConvexCombinationOfAtMostThreeOrFourBases) {
         int nonzero = 0;
         for (int k = 0; k < kMaxBasisCount; ++k) {
           ASSERT_GE(b.w[k], 0.0f);
-          if (k >= count) { ASSERT_EQ(b.w[k], 0.0f) << basisLayoutName(layout) << " basis " << k; }
+          if (k >= count) {
+            ASSERT_EQ(b.w[k], 0.0f) << basisLayoutName(layout) << " basis " << k;
+          }
           sum += b.w[k];
           nonzero += b.w[k] != 0.0f;
         }

@@ -21,9 +21,9 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <stdexcept>
 #include <utility>
 #include <vector>
-#include <stdexcept>
 
 #include "analytic_scenes.h"
 #include "planner_scenes.h"
@@ -156,7 +156,9 @@ TEST(KeySearch, TheAccurateCheckPicksTheAccuratelyBestOfTheSimplifiedMaxima) {
 TEST(KeySearch, TheCheckedMaximaKeepTheirSeparation) {
   const KeySlice plain = scene().search(6, KeySearchSettings{});
   const SphericalGrid& g = plain.grid;
-  auto angleOf = [&](int a, int b) { return std::acos(std::clamp(glm::dot(g.eyeVector(a), g.eyeVector(b)), -1.0, 1.0)); };
+  auto angleOf = [&](int a, int b) {
+    return std::acos(std::clamp(glm::dot(g.eyeVector(a), g.eyeVector(b)), -1.0, 1.0));
+  };
   auto closestPair = [&](const KeySlice& k) {
     double closest = 10.0;
     for (std::size_t a = 0; a < k.accurate_checked.size(); ++a)
@@ -247,7 +249,8 @@ TEST(KeySearch, TheAccurateCheckEvaluatesItsOwnModel) {
   bool differs = false;
   for (const auto& [node, terms] : checked.accurate_checked) {
     const glm::dvec3 l = worldFromEye(scene().view.frame, eyeVectorFromLonLat(checked.grid.node(node)));
-    const double own = evaluateKeyLight(scene().view, accurateIlluminance(scene().view, check_model, l), l, options).key;
+    const double own =
+        evaluateKeyLight(scene().view, accurateIlluminance(scene().view, check_model, l), l, options).key;
     const double search_model =
         evaluateKeyLight(scene().view, accurateIlluminance(scene().view, scene().model, l), l, options).key;
     EXPECT_DOUBLE_EQ(terms.key, own) << node;

@@ -113,7 +113,8 @@ TEST(Objectives, LocalShapeIsNearZeroUnderAHeadlightAndGrowsWithLatitude) {
   for (const JndReading jnd : {JndReading::PerPixel, JndReading::PerSample}) {
     for (const LocalShapeReading& reading : {LocalShapeReading{}, LocalShapeReading{false, false, 0.05}}) {
       std::vector<double> c;
-      for (double lat_deg : {0.0, 15.0, 30.0, 45.0}) c.push_back(scene.localShape(0.3, lat_deg * kPi / 180.0, jnd, reading));
+      for (double lat_deg : {0.0, 15.0, 30.0, 45.0})
+        c.push_back(scene.localShape(0.3, lat_deg * kPi / 180.0, jnd, reading));
       EXPECT_LT(c[0], 0.35 * c[3]);
       for (std::size_t i = 1; i < c.size(); ++i) EXPECT_GT(c[i], c[i - 1]) << "latitude step " << i;
     }
@@ -123,9 +124,9 @@ TEST(Objectives, LocalShapeIsNearZeroUnderAHeadlightAndGrowsWithLatitude) {
 TEST(Objectives, LocalShapeRejectsMismatchedInputs) {
   const BumpyScene scene;
   std::vector<float> too_short(3, 1.0f);
-  EXPECT_THROW(localShapePerception(*scene.view.samples, too_short, {0, 0, 1}, scene.camera.position,
-                                    JndReading::PerPixel, {}),
-               std::invalid_argument);
+  EXPECT_THROW(
+      localShapePerception(*scene.view.samples, too_short, {0, 0, 1}, scene.camera.position, JndReading::PerPixel, {}),
+      std::invalid_argument);
 }
 
 }  // namespace
@@ -179,7 +180,10 @@ TEST(Objectives, AerialTermIsZeroForAnOpaqueSceneAndPositiveBehindATranslucentSl
     return (p.z >= 18.0 && p.z <= top) ? 0.3f : 0.0f;
   });
   TransferFunction tf = test::stepTransferFunction(0.95);
-  tf.opacity = {{0.0, 0.0, 0.5, 0.0}, {0.25, 0.0, 0.5, 0.0}, {0.3, 0.04, 0.5, 0.0}, {0.35, 0.04, 0.5, 0.0},
+  tf.opacity = {{0.0, 0.0, 0.5, 0.0},
+                {0.25, 0.0, 0.5, 0.0},
+                {0.3, 0.04, 0.5, 0.0},
+                {0.35, 0.04, 0.5, 0.0},
                 {0.9, 0.95, 0.5, 0.0}};
   const ClassifiedVolume cv = classifyVolume(v, tf);
   Camera camera;
@@ -205,7 +209,8 @@ TEST(Objectives, AerialTermIsZeroForAnOpaqueSceneAndPositiveBehindATranslucentSl
     KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
     options.aerial_translucent_only = translucent_only;
     int stored_pixels = 0, bare_pixels = 0;
-    EXPECT_EQ(aerialPerception(view, ill, l, options, &stored_pixels), aerialPerception(bare, ill, l, options, &bare_pixels))
+    EXPECT_EQ(aerialPerception(view, ill, l, options, &stored_pixels),
+              aerialPerception(bare, ill, l, options, &bare_pixels))
         << translucent_only;
     EXPECT_EQ(stored_pixels, bare_pixels);
   }
@@ -233,7 +238,8 @@ namespace {
 TEST(KeySearch, ShadowOptimumOfASphereOverAPlaneIsAwayFromTheHeadlight) {
   const ShadowScene scene;
   const LightingModel model{&scene.grid, kPi / 3, 2.0};
-  const KeySlice slice = searchKeyLight(scene.view, model, keyLightGrid(3), KeyObjectiveOptions::defaults(), SearchMode::Accurate);
+  const KeySlice slice =
+      searchKeyLight(scene.view, model, keyLightGrid(3), KeyObjectiveOptions::defaults(), SearchMode::Accurate);
   int best_shadow = 0;
   for (int i = 0; i < slice.grid.size(); ++i)
     if (slice.terms[i].shadow > slice.terms[best_shadow].shadow) best_shadow = i;
@@ -247,16 +253,20 @@ TEST(KeySearch, SimplifiedAgreesWithAccurateOnAnAnalyticScene) {
   const ShadowScene scene;
   const LightingModel model{&scene.grid, kPi / 3, 2.0};
   const SphericalGrid grid = keyLightGrid(3);
-  const KeySlice accurate = searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Accurate);
-  const KeySlice simplified = searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Simplified);
+  const KeySlice accurate =
+      searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Accurate);
+  const KeySlice simplified =
+      searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Simplified);
   const double regret = 1.0 - accurate.value[simplified.best] / accurate.value[accurate.best];
   EXPECT_LT(regret, 0.05);  // measured 0.0006 (grid n = 3)
   // Same inputs, same slice, whatever the thread count.
   for (int threads : {1, 2}) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
-    const KeySlice again = searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Simplified);
+    const KeySlice again =
+        searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Simplified);
     EXPECT_EQ(again.value, simplified.value) << threads << " threads";
-    const KeySlice again_accurate = searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Accurate);
+    const KeySlice again_accurate =
+        searchKeyLight(scene.view, model, grid, KeyObjectiveOptions::defaults(), SearchMode::Accurate);
     EXPECT_EQ(again_accurate.value, accurate.value) << threads << " threads";
   }
 }
@@ -296,7 +306,8 @@ TEST(KeySearch, FastSimplifiedEvaluationEqualsTheReferenceBitForBit) {
   // The search's slice is the evaluator's, node by node (copies of the pole row included).
   const KeySlice slice = searchKeyLight(scene.view, model, grid, options, SearchMode::Simplified);
   evaluator.setVectorMarch(true);
-  for (int i = 0; i < grid.size(); ++i) EXPECT_EQ(slice.terms[i].key, evaluateSimplifiedReference(evaluator, grid.node(i)).key);
+  for (int i = 0; i < grid.size(); ++i)
+    EXPECT_EQ(slice.terms[i].key, evaluateSimplifiedReference(evaluator, grid.node(i)).key);
 }
 
 }  // namespace
@@ -346,12 +357,20 @@ TEST(Objectives, ShadowTermOfPairsIsGradedInsteadOfAGate) {
     dv.push_back(0.5 * n + 0.01 * ((n * 7) % 3));
     w.push_back(1.0);
     const double g = shadowTermOfPairs(ds, dv, w, foreground, graded);
-    if (n >= 2) { EXPECT_GT(g, previous) << n; }
+    if (n >= 2) {
+      EXPECT_GT(g, previous) << n;
+    }
     EXPECT_LE(g, shadowAmountFactor(n, foreground, graded) + 1e-12);
     previous = g;
-    if (n == 3) { EXPECT_EQ(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.0); }
-    if (n == 8) { EXPECT_GT(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.9); }  // the gate is open
-    if (n == 8) { EXPECT_LT(g, 0.4); }                                                // graded: still small
+    if (n == 3) {
+      EXPECT_EQ(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.0);
+    }
+    if (n == 8) {
+      EXPECT_GT(shadowTermOfPairs(ds, dv, w, foreground, gate), 0.9);
+    }  // the gate is open
+    if (n == 8) {
+      EXPECT_LT(g, 0.4);
+    }  // graded: still small
   }
   // No pairs: 0, never NaN.
   EXPECT_EQ(shadowTermOfPairs({}, {}, {}, foreground, graded), 0.0);
@@ -400,7 +419,9 @@ TEST(Objectives, AerialGuardShrinksSmallSamplesAndKeepsLargeOnes) {
     EXPECT_GE(g, 0.0) << n;
     EXPECT_LT(r - g, previous_gap) << n;  // the bound tightens as the sample grows
     previous_gap = r - g;
-    if (n == 4) { EXPECT_EQ(g, 0.0); }  // n_eff = 4: atanh(0.71) - 1.645 < 0
+    if (n == 4) {
+      EXPECT_EQ(g, 0.0);
+    }  // n_eff = 4: atanh(0.71) - 1.645 < 0
   }
   EXPECT_LT(previous_gap, 0.06);  // 1024 pixels: close to the plain correlation
   relation(256, true, dep, logc, w);
@@ -411,7 +432,8 @@ TEST(Objectives, AerialGuardShrinksSmallSamplesAndKeepsLargeOnes) {
   signed_plain.aerial_clamp = signed_guarded.aerial_clamp = false;
   relation(256, false, dep, logc, w);
   for (double& x : logc) x = -x;
-  const double rn = aerialTermOfPixels(dep, logc, w, signed_plain), gn = aerialTermOfPixels(dep, logc, w, signed_guarded);
+  const double rn = aerialTermOfPixels(dep, logc, w, signed_plain),
+               gn = aerialTermOfPixels(dep, logc, w, signed_guarded);
   EXPECT_LT(rn, 0.0);
   EXPECT_LT(gn, 0.0);
   EXPECT_GT(gn, rn);

@@ -126,8 +126,7 @@ TEST(SphericalGrid, MakeGridRejectsBadArguments) {
   EXPECT_THROW(makeGrid(0, kPi, 0, 4.0, 5, false), std::invalid_argument);
   EXPECT_THROW(makeGrid(0, kPi, 1.0, 0.5, 5, false), std::invalid_argument);
   EXPECT_THROW(makeGrid(0, kPi, 0, kPi / 3, 5, true), std::invalid_argument);  // not a turn
-  EXPECT_THROW(makeGrid(0, std::numeric_limits<double>::quiet_NaN(), 0, 1, 5, false),
-               std::invalid_argument);
+  EXPECT_THROW(makeGrid(0, std::numeric_limits<double>::quiet_NaN(), 0, 1, 5, false), std::invalid_argument);
   // A whole turn starting elsewhere is fine.
   const SphericalGrid g = makeGrid(0, 2 * kPi, 0, kPi / 2, 3, true);
   EXPECT_EQ(g.lon_count, 16);
@@ -216,10 +215,8 @@ TEST(SphericalGridBilinear, ClampsLatitudeAndNonWrappingLongitude) {
   const std::vector<float> slice = randomSlice(grid, 11);
   const int last_row = grid.lat_count - 1;
   // Above the last latitude node (pi/3 itself, and beyond): the last row.
-  EXPECT_EQ(grid.bilinear(slice, {grid.node(grid.index(5, 0)).lon, kPi / 3}),
-            double(slice[grid.index(5, last_row)]));
-  EXPECT_EQ(grid.bilinear(slice, {grid.node(grid.index(5, 0)).lon, 2.0}),
-            double(slice[grid.index(5, last_row)]));
+  EXPECT_EQ(grid.bilinear(slice, {grid.node(grid.index(5, 0)).lon, kPi / 3}), double(slice[grid.index(5, last_row)]));
+  EXPECT_EQ(grid.bilinear(slice, {grid.node(grid.index(5, 0)).lon, 2.0}), double(slice[grid.index(5, last_row)]));
   // Longitude outside [0, pi] is clamped on the key grid (no wrap).
   EXPECT_EQ(grid.bilinear(slice, {-0.5, 0.0}), double(slice[grid.index(0, 0)]));
   EXPECT_EQ(grid.bilinear(slice, {4.0, 0.0}), double(slice[grid.index(grid.lon_count - 1, 0)]));
@@ -248,8 +245,7 @@ TEST(SphericalGridBilinear, RejectsBadInput) {
   std::vector<float> slice(static_cast<std::size_t>(grid.size()) + 1, 0.0f);
   EXPECT_THROW(grid.bilinear(slice, {0.1, 0.1}), std::invalid_argument);
   slice.pop_back();
-  EXPECT_THROW(grid.bilinear(slice, {std::numeric_limits<double>::quiet_NaN(), 0.1}),
-               std::invalid_argument);
+  EXPECT_THROW(grid.bilinear(slice, {std::numeric_limits<double>::quiet_NaN(), 0.1}), std::invalid_argument);
   // A NaN node with zero weight does not leak into an exact node read.
   slice[grid.index(1, 0)] = std::numeric_limits<float>::quiet_NaN();
   EXPECT_EQ(grid.bilinear(slice, grid.node(grid.index(0, 0))), 0.0);

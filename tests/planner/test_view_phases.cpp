@@ -26,7 +26,8 @@ constexpr int kViewSize = 64;
 struct PhaseScene : test::ObliqueShadowScene {
   PhaseScene() : test::ObliqueShadowScene(kViewSize) {}
   std::vector<ViewContext> phases(int m) const {
-    return makePhaseViews(classified, test::obliqueShadowSceneCamera(), ViewContextSettings{kViewSize, kViewSize, 0.5, 1.5}, m);
+    return makePhaseViews(classified, test::obliqueShadowSceneCamera(),
+                          ViewContextSettings{kViewSize, kViewSize, 0.5, 1.5}, m);
   }
 };
 
@@ -166,7 +167,8 @@ TEST(ViewPhases, ThePhaseSliceIsTheMeanOfThePhaseSlices) {
     SCOPED_TRACE(mode == SearchMode::Accurate ? "accurate" : "simplified");
     const KeySlice mean = searchKeyLight(views, scene().model, grid, options, mode, KeySearchSettings{});
     std::vector<KeySlice> single;
-    for (const ViewContext& v : views) single.push_back(searchKeyLight(v, scene().model, grid, options, mode, KeySearchSettings{}));
+    for (const ViewContext& v : views)
+      single.push_back(searchKeyLight(v, scene().model, grid, options, mode, KeySearchSettings{}));
     bool differ = false;
     for (int i = 0; i < grid.size(); ++i) {
       double sum = 0.0;
@@ -188,12 +190,12 @@ TEST(ViewPhases, TheSearchRejectsViewsOfAnotherEyeFrame) {
   const std::vector<ViewContext> views = {
       scene().view, makeViewContext(scene().classified, turned, ViewContextSettings{kViewSize, kViewSize, 0.5, 1.5})};
   EXPECT_FALSE(shareEyeFrame(views));
-  EXPECT_THROW(searchKeyLight(views, scene().model, keyLightGrid(2), KeyObjectiveOptions::defaults(), SearchMode::Accurate,
-                              KeySearchSettings{}),
+  EXPECT_THROW(searchKeyLight(views, scene().model, keyLightGrid(2), KeyObjectiveOptions::defaults(),
+                              SearchMode::Accurate, KeySearchSettings{}),
                std::invalid_argument);
   EXPECT_THROW(basisIlluminance(views, scene().model), std::invalid_argument);
-  EXPECT_THROW(searchKeyLight(std::span<const ViewContext>(), scene().model, keyLightGrid(2), KeyObjectiveOptions::defaults(),
-                              SearchMode::Accurate, KeySearchSettings{}),
+  EXPECT_THROW(searchKeyLight(std::span<const ViewContext>(), scene().model, keyLightGrid(2),
+                              KeyObjectiveOptions::defaults(), SearchMode::Accurate, KeySearchSettings{}),
                std::invalid_argument);
 }
 

@@ -120,7 +120,7 @@ TEST(WeightedPearson, ZeroWeightPointsAreIgnored) {
 TEST(WeightedPearson, DegenerateInputGivesZero) {
   EXPECT_EQ(weightedPearson(Vec{}, Vec{}, Vec{}), 0.0);
   EXPECT_EQ(weightedPearson(Vec{1, 2, 3}, Vec{3, 1, 2}, Vec{0, 0, 0}), 0.0);
-  EXPECT_EQ(weightedPearson(Vec{5}, Vec{2}, Vec{1}), 0.0);                  // one point
+  EXPECT_EQ(weightedPearson(Vec{5}, Vec{2}, Vec{1}), 0.0);  // one point
   EXPECT_EQ(weightedPearson(Vec{2, 2, 2, 2}, Vec{1, 2, 3, 4}, Vec{1, 2, 3, 4}), 0.0);
   EXPECT_EQ(weightedPearson(Vec{1, 2, 3, 4}, Vec{7, 7, 7, 7}, Vec{1, 2, 3, 4}), 0.0);
   // 0.1 is not representable: the computed mean is off by an ulp, which must still

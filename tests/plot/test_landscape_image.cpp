@@ -1,7 +1,7 @@
 // Landscape pictures of objective slices (viridis map, optimum cross, colour bar).
 
-#include <keylight/plot/landscape_image.h>
 #include <keylight/planner/spherical_grid.h>
+#include <keylight/plot/landscape_image.h>
 #include <keylight/render/image_io.h>
 
 #include <test_data.h>
@@ -36,7 +36,8 @@ class LandscapeImage : public ::testing::Test {
   Rgb pixel(int x, int y) const {
     Rgb c{};
     for (int k = 0; k < 3; ++k)
-      c[k] = static_cast<int>(std::lround(255.0f * image_.pixels[(static_cast<std::size_t>(y) * image_.width + x) * 3 + k]));
+      c[k] = static_cast<int>(
+          std::lround(255.0f * image_.pixels[(static_cast<std::size_t>(y) * image_.width + x) * 3 + k]));
     return c;
   }
 

@@ -1,8 +1,8 @@
 // The light-path figure (docs/plotting.md): files, sizes, where the key light is drawn,
 // the layout helpers, and the failure behaviour.
 
-#include <keylight/plot/light_path_plot.h>
 #include <keylight/planner/spherical_grid.h>
+#include <keylight/plot/light_path_plot.h>
 #include <keylight/render/image_io.h>
 
 #include <test_data.h>
@@ -253,8 +253,10 @@ TEST_F(LightPathPlot, NullVolumeStillPlotsWithoutHeatMaps) {
   const auto layout = detail::lightPathPlotLayout({}, 0);
   EXPECT_TRUE(layout.slice_plots.empty());
   int coloured = 0;
-  for (int y = static_cast<int>(layout.sampled_slices.y + 70); y < static_cast<int>(layout.sampled_slices.y + layout.sampled_slices.h) - 2; ++y)
-    for (int x = static_cast<int>(layout.sampled_slices.x + 2); x < static_cast<int>(layout.sampled_slices.x + layout.sampled_slices.w) - 2; ++x) {
+  for (int y = static_cast<int>(layout.sampled_slices.y + 70);
+       y < static_cast<int>(layout.sampled_slices.y + layout.sampled_slices.h) - 2; ++y)
+    for (int x = static_cast<int>(layout.sampled_slices.x + 2);
+         x < static_cast<int>(layout.sampled_slices.x + layout.sampled_slices.w) - 2; ++x) {
       const Px q = pixel(x, y);
       if (std::max({q.r, q.g, q.b}) - std::min({q.r, q.g, q.b}) > 0.05) ++coloured;
     }
@@ -263,8 +265,10 @@ TEST_F(LightPathPlot, NullVolumeStillPlotsWithoutHeatMaps) {
   writeLightPathPlot(s.path, &s.volume, png, {});
   load(png);
   coloured = 0;
-  for (int y = static_cast<int>(layout.sampled_slices.y + 70); y < static_cast<int>(layout.sampled_slices.y + layout.sampled_slices.h) - 2; ++y)
-    for (int x = static_cast<int>(layout.sampled_slices.x + 2); x < static_cast<int>(layout.sampled_slices.x + layout.sampled_slices.w) - 2; ++x) {
+  for (int y = static_cast<int>(layout.sampled_slices.y + 70);
+       y < static_cast<int>(layout.sampled_slices.y + layout.sampled_slices.h) - 2; ++y)
+    for (int x = static_cast<int>(layout.sampled_slices.x + 2);
+         x < static_cast<int>(layout.sampled_slices.x + layout.sampled_slices.w) - 2; ++x) {
       const Px q = pixel(x, y);
       if (std::max({q.r, q.g, q.b}) - std::min({q.r, q.g, q.b}) > 0.05) ++coloured;
     }
@@ -284,7 +288,8 @@ TEST_F(LightPathPlot, MissingFolderThrowsAndLeavesNoFile) {
 
   // The second file's "folder" is a regular file: the first one is not left behind.
   { std::ofstream(dir_ / "not-a-folder") << "x"; }
-  EXPECT_THROW(writeLightPathPlot(s.path, &s.volume, dir_ / "a.png", dir_ / "not-a-folder" / "a.svg"), std::runtime_error);
+  EXPECT_THROW(writeLightPathPlot(s.path, &s.volume, dir_ / "a.png", dir_ / "not-a-folder" / "a.svg"),
+               std::runtime_error);
   EXPECT_FALSE(fs::exists(dir_ / "a.png"));
   EXPECT_EQ(fileCount(dir_), 1u);
 }

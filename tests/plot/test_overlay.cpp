@@ -22,7 +22,8 @@ std::vector<std::uint8_t> testImage() {
   std::vector<std::uint8_t> img(static_cast<std::size_t>(kW) * kH * 3);
   for (int y = 0; y < kH; ++y)
     for (int x = 0; x < kW; ++x)
-      for (int c = 0; c < 3; ++c) img[(static_cast<std::size_t>(y) * kW + x) * 3 + c] = static_cast<std::uint8_t>(40 + (x + 3 * y + 7 * c) % 23);
+      for (int c = 0; c < 3; ++c)
+        img[(static_cast<std::size_t>(y) * kW + x) * 3 + c] = static_cast<std::uint8_t>(40 + (x + 3 * y + 7 * c) % 23);
   return img;
 }
 
@@ -93,11 +94,10 @@ TEST(Overlay, LightBehindAndDetailColours) {
 TEST(Overlay, ImageAwayFromTheGizmoIsUnchanged) {
   const auto before = testImage();
   auto img = before;
-  const std::vector<Light> lights{Light{{10.0 * kDeg, 50.0 * kDeg}, 0.75, LightRole::Key},
-                                  Light{{-90.0 * kDeg, 75.0 * kDeg}, 0.25, LightRole::Fill},
-                                  Light{{0.0, 110.0 * kDeg}, 0.21, LightRole::Detail},
-                                  Light{{180.0 * kDeg, 110.0 * kDeg}, 0.21, LightRole::Detail},
-                                  Light{{0.0, 0.0}, 0.25, LightRole::Key}};
+  const std::vector<Light> lights{
+      Light{{10.0 * kDeg, 50.0 * kDeg}, 0.75, LightRole::Key},
+      Light{{-90.0 * kDeg, 75.0 * kDeg}, 0.25, LightRole::Fill}, Light{{0.0, 110.0 * kDeg}, 0.21, LightRole::Detail},
+      Light{{180.0 * kDeg, 110.0 * kDeg}, 0.21, LightRole::Detail}, Light{{0.0, 0.0}, 0.25, LightRole::Key}};
   OverlayOptions opt;
   opt.show_key_grid = opt.show_accessory_grid = true;
   drawLightOverlay(img, kW, kH, lights, opt);

@@ -29,8 +29,10 @@ namespace fs = std::filesystem;
 std::string quoted(const std::string& s) {
   std::string out = "'";
   for (char c : s) {
-    if (c == '\'') out += "'\\''";
-    else out += c;
+    if (c == '\'')
+      out += "'\\''";
+    else
+      out += c;
   }
   out += '\'';
   return out;
@@ -59,8 +61,8 @@ class CliTest : public ::testing::Test {
   void SetUp() override {
     // Named by test and process: scratchDir's unseeded rand() alone repeats across the
     // one-process-per-test runs of ctest -j.
-    dir = test::scratchDir(std::string("cli-") + ::testing::UnitTest::GetInstance()->current_test_info()->name() +
-                           "-" + std::to_string(::getpid()));
+    dir = test::scratchDir(std::string("cli-") + ::testing::UnitTest::GetInstance()->current_test_info()->name() + "-" +
+                           std::to_string(::getpid()));
     in = dir / "in";
     out = dir / "out";
     fs::create_directories(in);
@@ -103,8 +105,7 @@ class CliTest : public ::testing::Test {
                  const std::string& extra = R"("image": {"width": 40, "height": 30})") const {
     const fs::path file = in / "scene.json";
     writeText(file, "{\"volume\": \"" + volume + "\", \"transfer_function\": \"" + tf +
-                        "\", \"light_volume\": {\"resolution\": 16}" + (extra.empty() ? "" : ", " + extra) +
-                        "}\n");
+                        "\", \"light_volume\": {\"resolution\": 16}" + (extra.empty() ? "" : ", " + extra) + "}\n");
     return file;
   }
 
@@ -218,8 +219,7 @@ TEST_F(CliTest, OutputWithUnsupportedExtension) {
   expectCleanFailure(run({"render", scene().string(), "-o", jpg.string(), "-q"}), "image.jpg");
   EXPECT_FALSE(fs::exists(jpg));
   // The EXR option is held to its own extension.
-  expectCleanFailure(run({"render", scene().string(), "-o", png.string(), "--exr", (out / "x.tif").string()}),
-                     "x.tif");
+  expectCleanFailure(run({"render", scene().string(), "-o", png.string(), "--exr", (out / "x.tif").string()}), "x.tif");
 }
 
 TEST_F(CliTest, UnknownPreset) { expectCleanFailure(render(scene(), {"--preset", "studio"}), "studio"); }
@@ -306,8 +306,8 @@ TEST_F(CliTest, PlanTakesEitherBasisLayoutAndRejectsOthers) {
 
 TEST_F(CliTest, PlanRunsTheAccurateCheckByDefaultAndNotWithZero) {
   const fs::path rig = out / "rig.json";
-  const std::vector<std::string> base = {"plan", scene().string(), "-o", rig.string(), "--key-n", "3",
-                                         "--accessory-n", "2", "--view-size", "24", "-q"};
+  const std::vector<std::string> base = {"plan", scene().string(), "-o", rig.string(), "--key-n", "3", "--accessory-n",
+                                         "2",    "--view-size",    "24", "-q"};
   const CliResult checked = run(base);
   ASSERT_EQ(checked.status, 0) << checked.err;
   EXPECT_NE(checked.out.find("accurate check"), std::string::npos) << checked.out;
@@ -325,8 +325,8 @@ TEST_F(CliTest, PlanRunsTheAccurateCheckByDefaultAndNotWithZero) {
 TEST_F(CliTest, PlanAveragesTheKeyObjectiveOverSubpixelPhasesWhenAsked) {
   const fs::path rig = out / "rig.json";
   for (const bool accurate : {false, true}) {
-    std::vector<std::string> args = {"plan", scene().string(), "-o", rig.string(), "--key-n", "2", "--accessory-n", "2",
-                                     "--view-size", "24", "--phases", "2", "-q"};
+    std::vector<std::string> args = {"plan", scene().string(), "-o", rig.string(), "--key-n", "2", "--accessory-n",
+                                     "2",    "--view-size",    "24", "--phases",   "2",       "-q"};
     if (accurate) args.push_back("--accurate");
     const CliResult r = run(args);
     ASSERT_EQ(r.status, 0) << r.err;
@@ -334,8 +334,8 @@ TEST_F(CliTest, PlanAveragesTheKeyObjectiveOverSubpixelPhasesWhenAsked) {
     EXPECT_TRUE(fs::exists(rig));
     fs::remove(rig);
   }
-  const CliResult one = run({"plan", scene().string(), "-o", rig.string(), "--key-n", "2", "--accessory-n", "2",
-                             "--view-size", "24", "-q"});
+  const CliResult one = run(
+      {"plan", scene().string(), "-o", rig.string(), "--key-n", "2", "--accessory-n", "2", "--view-size", "24", "-q"});
   ASSERT_EQ(one.status, 0) << one.err;
   EXPECT_EQ(one.out.find("sub-pixel phases"), std::string::npos) << one.out;
   fs::remove(rig);
@@ -346,8 +346,9 @@ TEST_F(CliTest, PlanAveragesTheKeyObjectiveOverSubpixelPhasesWhenAsked) {
   }
   // The separation of the checked maxima (KeySearchSettings::check_separation): with
   // --phases its default is kPhaseCheckSeparationDeg, the same plan as given explicitly.
-  const std::vector<std::string> phased = {"plan", scene().string(), "-o", rig.string(), "--key-n", "3",
-                                           "--accessory-n", "2", "--view-size", "24", "--phases", "2", "-q"};
+  const std::vector<std::string> phased = {
+      "plan", scene().string(), "-o", rig.string(), "--key-n", "3", "--accessory-n",
+      "2",    "--view-size",    "24", "--phases",   "2",       "-q"};
   std::vector<std::string> explicit_separation = phased;
   explicit_separation.insert(explicit_separation.end(), {"--check-separation", "11.25"});
   const CliResult apart = run(explicit_separation);
@@ -373,8 +374,8 @@ TEST_F(CliTest, PlanSizesItsLightVolumesByTheSceneUnlessTold) {
                             "image": {"width": 40, "height": 30}})");
   const fs::path rig = out / "rig.json";
   auto resolution = [&](std::vector<std::string> extra) {
-    std::vector<std::string> args = {"plan", scene_file.string(), "-o", rig.string(), "--key-n", "2",
-                                     "--accessory-n", "2", "--view-size", "24", "-q"};
+    std::vector<std::string> args = {"plan", scene_file.string(), "-o", rig.string(), "--key-n", "2", "--accessory-n",
+                                     "2",    "--view-size",       "24", "-q"};
     args.insert(args.end(), extra.begin(), extra.end());
     const CliResult r = run(args);
     EXPECT_EQ(r.status, 0) << r.err;
@@ -437,8 +438,8 @@ TEST_F(CliTest, ACommandThatCannotFitInMemoryIsRefusedBeforeItStarts) {
 // and says so; the rig is written either way.
 TEST_F(CliTest, PlanReadsALevelOfTheVolumeNoFinerThanItsView) {
   const fs::path rig = out / "rig.json";
-  const std::vector<std::string> base = {"plan", scene().string(), "-o", rig.string(), "--key-n", "2",
-                                         "--accessory-n", "2", "--view-size", "16"};
+  const std::vector<std::string> base = {"plan", scene().string(), "-o", rig.string(),  "--key-n",
+                                         "2",    "--accessory-n",  "2",  "--view-size", "16"};
   const CliResult own = run(base);
   ASSERT_EQ(own.status, 0) << own.err;
   EXPECT_EQ(own.out.find("planner volume"), std::string::npos) << own.out;

@@ -14,11 +14,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <utility>
-#include <vector>
 #include <filesystem>
 #include <memory>
 #include <numbers>
+#include <utility>
+#include <vector>
 
 #include "test_data.h"
 
@@ -160,8 +160,8 @@ std::pair<double, double> meanProjection(const RenderResult& r, double lon) {
 // light, not the engine's shape). Measured (shadowed, lit): upper left (-11.4, +5.9),
 // lower right (-5.8, +14.2).
 TEST_F(EndToEnd, ShadowsFallOnTheFarSideFromTheLight) {
-  for (const auto& [frame, lon] : {std::pair{&frames_->oblique, kLightLon},
-                                   std::pair{&frames_->mirrored, kLightLon - std::numbers::pi}}) {
+  for (const auto& [frame, lon] :
+       {std::pair{&frames_->oblique, kLightLon}, std::pair{&frames_->mirrored, kLightLon - std::numbers::pi}}) {
     const auto [dark, lit] = meanProjection(*frame, lon);
     EXPECT_LT(dark, lit - 5.0) << "light longitude " << lon / kDeg << " deg";
   }

@@ -24,8 +24,9 @@ namespace fs = std::filesystem;
 struct TempDir {
   fs::path path;
   TempDir() {
-    path = fs::temp_directory_path() / ("keylight_image_io_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-                                        "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    path = fs::temp_directory_path() /
+           ("keylight_image_io_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(path);
     fs::create_directories(path);
   }
@@ -104,9 +105,10 @@ TEST(ImageIo, ExrKeepsEveryChannelForBothReaders) {
     ASSERT_EQ(img.channels.size(), 11u);
     for (std::size_t i = 0; i < n; ++i) {
       const std::map<std::string, float> expected = {
-          {"R", r.rgba[i].r}, {"G", r.rgba[i].g}, {"B", r.rgba[i].b}, {"A", r.rgba[i].a},
-          {"Z", r.depth[i]}, {"illuminance", r.illuminance[i]}, {"ratio", r.ratio[i]},
-          {"N.X", r.normal[i].x}, {"N.Y", r.normal[i].y}, {"N.Z", r.normal[i].z}, {"opacity", r.opacity[i]}};
+          {"R", r.rgba[i].r},     {"G", r.rgba[i].g},       {"B", r.rgba[i].b},
+          {"A", r.rgba[i].a},     {"Z", r.depth[i]},        {"illuminance", r.illuminance[i]},
+          {"ratio", r.ratio[i]},  {"N.X", r.normal[i].x},   {"N.Y", r.normal[i].y},
+          {"N.Z", r.normal[i].z}, {"opacity", r.opacity[i]}};
       for (const auto& [name, value] : expected) EXPECT_EQ(channel(img, name, i), value) << name << " at " << i;
     }
   }

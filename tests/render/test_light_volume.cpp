@@ -146,8 +146,8 @@ TEST(LightVolume, SoftShadowStillDarkensTheCentre) {
 TEST(LightVolume, CoarserGridKeepsOpticalDepth) {
   // A thin dense sheet, finer than the light grid: the tent filter keeps its optical
   // depth, so the light below it is attenuated as through the full-resolution sheet.
-  const Volume v = test::makeVolume({64, 64, 64}, glm::dvec3(1.0),
-                                    [](const glm::dvec3& p) { return p.z == 33.0 ? 1.0f : 0.0f; });
+  const Volume v =
+      test::makeVolume({64, 64, 64}, glm::dvec3(1.0), [](const glm::dvec3& p) { return p.z == 33.0 ? 1.0f : 0.0f; });
   const double opacity = 0.5;
   const ClassifiedVolume cv = classifyVolume(v, test::stepTransferFunction(opacity));
   const LightVolume fine = buildLightVolume(buildExtinctionGrid(cv, 64), {0, 0, 1}, 0.0);
@@ -186,9 +186,9 @@ TEST(LightVolume, TheSweptLookupEqualsTheStoredVolumesBitForBit) {
     s.position = glm::vec3(glm::mix(v.boundsMin(), v.boundsMax(), glm::dvec3(i & 1, (i >> 1) & 1, 0.5 * (i >> 2))));
     samples.push_back(s);
   }
-  const std::vector<glm::dvec3> directions = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},         {0, -1, 0},
-                                              {0, 0, 1}, {0, 0, -1}, {0.4, -0.3, 1.0},  {-0.7, 0.5, 0.2},
-                                              {0.3, 0.9, -0.4}};
+  const std::vector<glm::dvec3> directions = {{1, 0, 0},        {-1, 0, 0},       {0, 1, 0},
+                                              {0, -1, 0},       {0, 0, 1},        {0, 0, -1},
+                                              {0.4, -0.3, 1.0}, {-0.7, 0.5, 0.2}, {0.3, 0.9, -0.4}};
   for (const glm::dvec3& l : directions)
     for (double aperture : {0.0, kPi / 3, kPi / 2}) {
       const LightVolume lv = buildLightVolume(grid, l, aperture);

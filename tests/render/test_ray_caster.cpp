@@ -77,8 +77,8 @@ TEST(RayCaster, OutputIsIdenticalWithOneAndTwoThreads) {
   rs.width = 96;
   rs.height = 80;
   rs.collect_samples = true;
-  const std::vector<Light> rig = {{{2.0, 0.8}, 1.0, LightRole::Key}, {{-1.0, 0.5}, 0.4, LightRole::Fill},
-                                  {{0.5, 1.2}, 0.3, LightRole::Detail}};
+  const std::vector<Light> rig = {
+      {{2.0, 0.8}, 1.0, LightRole::Key}, {{-1.0, 0.5}, 0.4, LightRole::Fill}, {{0.5, 1.2}, 0.3, LightRole::Detail}};
   auto renderWith = [&](int threads) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
     return renderFrame(f.classified, f.grid, f.camera, rig, rs, LightingSettings{});

@@ -66,8 +66,8 @@ std::vector<float> valuesOf(const Volume& volume) {
 }
 
 // A volume of `type` holding `values` (each exactly representable in the type).
-Volume volumeOf(glm::ivec3 dims, ScalarType type, const std::vector<float>& values, glm::dvec3 spacing = glm::dvec3(1.0),
-                glm::dvec3 origin = glm::dvec3(0.0)) {
+Volume volumeOf(glm::ivec3 dims, ScalarType type, const std::vector<float>& values,
+                glm::dvec3 spacing = glm::dvec3(1.0), glm::dvec3 origin = glm::dvec3(0.0)) {
   Volume volume = allocateVolume(dims, type, spacing, origin);
   dispatchScalarType(type, [&](auto tag) {
     using T = decltype(tag);
@@ -85,7 +85,8 @@ std::size_t countValue(const Volume& volume, float value) {
 
 Volume makeVolume(ScalarType type, glm::dvec3 origin) {
   std::vector<float> v(5 * 4 * 3);
-  for (std::size_t i = 0; i < v.size(); ++i) v[i] = type == ScalarType::Float32 ? float(i) * 0.1f - 2.0f : float(i % 100);
+  for (std::size_t i = 0; i < v.size(); ++i)
+    v[i] = type == ScalarType::Float32 ? float(i) * 0.1f - 2.0f : float(i % 100);
   // Extremes of each type, where the conversions would overflow or lose the sign.
   switch (type) {
     case ScalarType::UInt8:
@@ -121,8 +122,7 @@ Volume makeVolume(ScalarType type, glm::dvec3 origin) {
 const ScalarType kTypes[] = {ScalarType::UInt8, ScalarType::Int8, ScalarType::UInt16, ScalarType::Int16,
                              ScalarType::Float32};
 
-void roundTrip(const std::string& name,
-               const std::function<void(const fs::path&, const Volume&, ScalarType)>& write) {
+void roundTrip(const std::string& name, const std::function<void(const fs::path&, const Volume&, ScalarType)>& write) {
   const fs::path dir = test::scratchDir("volume-io-" + name);
   int index = 0;
   for (const ScalarType type : kTypes) {
@@ -433,15 +433,13 @@ TEST(VolumeIoWriters, LeaveNoFileWhenTheyFail) {
   const fs::path dir = test::scratchDir("volume-io-fail");
   Volume volume = makeVolume(ScalarType::Float32, glm::dvec3(0.0));
   volume.writableSamples<float>()[7] = 255.6f;  // rounds to 256: out of range for uint8
-  EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Gzip),
-               std::invalid_argument);
+  EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Gzip), std::invalid_argument);
   EXPECT_THROW(writeMetaImage(dir / "a.mha", volume, ScalarType::UInt8, false), std::invalid_argument);
   EXPECT_THROW(writeMetaImage(dir / "a.mhd", volume, ScalarType::UInt8, true), std::invalid_argument);
   volume.writableSamples<float>()[7] = -129.0f;
   EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::Int8, NrrdEncoding::Raw), std::invalid_argument);
   volume.writableSamples<float>()[7] = std::nanf("");
-  EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::Float32, NrrdEncoding::Raw),
-               std::invalid_argument);
+  EXPECT_THROW(writeNrrd(dir / "a.nrrd", volume, ScalarType::Float32, NrrdEncoding::Raw), std::invalid_argument);
   EXPECT_EQ(fileCount(dir), 0u);
 
   // A failed write leaves an existing file as it was.
@@ -449,22 +447,19 @@ TEST(VolumeIoWriters, LeaveNoFileWhenTheyFail) {
   writeNrrd(dir / "keep.nrrd", volume, ScalarType::Float32, NrrdEncoding::Raw);
   const std::string before = readText(dir / "keep.nrrd");
   volume.writableSamples<float>()[7] = 70000.0f;
-  EXPECT_THROW(writeNrrd(dir / "keep.nrrd", volume, ScalarType::UInt16, NrrdEncoding::Raw),
-               std::invalid_argument);
+  EXPECT_THROW(writeNrrd(dir / "keep.nrrd", volume, ScalarType::UInt16, NrrdEncoding::Raw), std::invalid_argument);
   EXPECT_EQ(readText(dir / "keep.nrrd"), before);
   EXPECT_EQ(fileCount(dir), 1u);
 
   volume = makeVolume(ScalarType::UInt8, glm::dvec3(0.0));
   const fs::path missing = dir / "no-such-folder";
-  EXPECT_THROW(writeNrrd(missing / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Raw),
-               std::runtime_error);
+  EXPECT_THROW(writeNrrd(missing / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Raw), std::runtime_error);
   EXPECT_THROW(writeMetaImage(missing / "a.mhd", volume, ScalarType::UInt8, false), std::runtime_error);
   EXPECT_FALSE(fs::exists(missing));
   if (::geteuid() != 0) {  // root writes anywhere, so only an ordinary user can test this
     fs::create_directories(dir / "locked");
     fs::permissions(dir / "locked", fs::perms::owner_read | fs::perms::owner_exec);
-    EXPECT_THROW(writeMetaImage(dir / "locked" / "a.mhd", volume, ScalarType::UInt8, false),
-                 std::runtime_error);
+    EXPECT_THROW(writeMetaImage(dir / "locked" / "a.mhd", volume, ScalarType::UInt8, false), std::runtime_error);
     EXPECT_THROW(writeNrrd(dir / "locked" / "a.nrrd", volume, ScalarType::UInt8, NrrdEncoding::Gzip),
                  std::runtime_error);
     EXPECT_EQ(fileCount(dir / "locked"), 0u);
@@ -544,8 +539,7 @@ TEST(VolumeIoRealData, ReadsEverySharedNrrd) {
       EXPECT_LE(v.max_value, 254.0f);
     }
     if (zero_share.count(key)) {
-      const double zeros =
-          double(countValue(v, 0.0f)) / double(v.voxelCount());
+      const double zeros = double(countValue(v, 0.0f)) / double(v.voxelCount());
       EXPECT_NEAR(zeros, zero_share.at(key), 0.0006);
     }
   }

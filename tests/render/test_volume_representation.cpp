@@ -238,8 +238,9 @@ TEST(MemoryBudget, EstimatesMatchTheAllocations) {
   rs.width = 30;
   rs.height = 20;
   const RenderResult r = renderVolume(cv, frameVolume(v), {{lightPreset("headlight")[0], nullptr}}, rs);
-  const std::size_t buffers = r.rgba.size() * sizeof(glm::vec4) + r.normal.size() * sizeof(glm::vec3) +
-                              (r.depth.size() + r.illuminance.size() + r.ratio.size() + r.opacity.size()) * sizeof(float);
+  const std::size_t buffers =
+      r.rgba.size() * sizeof(glm::vec4) + r.normal.size() * sizeof(glm::vec3) +
+      (r.depth.size() + r.illuminance.size() + r.ratio.size() + r.opacity.size()) * sizeof(float);
   EXPECT_GE(frameBufferBytes(30, 20), buffers);
   EXPECT_LE(frameBufferBytes(30, 20), buffers + 30 * 20 * 6);  // plus the 8-bit image and its encoder's copy
 }
@@ -248,11 +249,13 @@ TEST(MemoryBudget, ARefusalNamesTheNeedTheLimitAndTheHint) {
   MemoryEstimate need;
   need.add("volume samples", std::size_t{3} << 30).add("light volumes", std::size_t{64} << 20).add("image", 1000);
   try {
-    checkMemory("scene.json", need, "lower the light-volume resolution", MemoryLimit{std::size_t{1} << 30, "MemAvailable"});
+    checkMemory("scene.json", need, "lower the light-volume resolution",
+                MemoryLimit{std::size_t{1} << 30, "MemAvailable"});
     FAIL() << "no refusal";
   } catch (const std::runtime_error& e) {
     const std::string m = e.what();
-    EXPECT_EQ(m.rfind("scene.json: needs 3.06 GiB of memory (volume samples 3.00 GiB, light volumes 64.0 MiB", 0), 0u) << m;
+    EXPECT_EQ(m.rfind("scene.json: needs 3.06 GiB of memory (volume samples 3.00 GiB, light volumes 64.0 MiB", 0), 0u)
+        << m;
     EXPECT_NE(m.find("MemAvailable allows 1.00 GiB"), std::string::npos) << m;
     EXPECT_NE(m.find("lower the light-volume resolution"), std::string::npos) << m;
     EXPECT_EQ(m.find('\n'), std::string::npos);

@@ -12,8 +12,7 @@
 namespace keylight::test {
 
 // A volume whose voxel (i, j, k) holds f(world position of its centre).
-inline Volume makeVolume(glm::ivec3 dims, glm::dvec3 spacing,
-                         const std::function<float(const glm::dvec3&)>& f) {
+inline Volume makeVolume(glm::ivec3 dims, glm::dvec3 spacing, const std::function<float(const glm::dvec3&)>& f) {
   Volume v = allocateVolume(dims, ScalarType::Float32, spacing);
   const std::span<float> values = v.writableSamples<float>();
   for (int z = 0; z < dims.z; ++z)

@@ -24,7 +24,8 @@ struct ObliqueShadowScene {
   LightingModel model{&grid};
   ViewContext view;
   explicit ObliqueShadowScene(int view_size)
-      : view(makeViewContext(classified, obliqueShadowSceneCamera(), ViewContextSettings{view_size, view_size, 0.5, 1.5})) {}
+      : view(makeViewContext(classified, obliqueShadowSceneCamera(),
+                             ViewContextSettings{view_size, view_size, 0.5, 1.5})) {}
 };
 
 // Two searches made the same accurate check: the same directions, in the same order, with

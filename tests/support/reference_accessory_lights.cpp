@@ -39,7 +39,9 @@ FillOutcome referenceFills(const FillProblem& fp, const ElementIlluminance& sour
           return step;
         });
       },
-      [&](const AccessoryStep& best) { state.add(source(best.light.direction), best.light.intensity / key_intensity); });
+      [&](const AccessoryStep& best) {
+        state.add(source(best.light.direction), best.light.intensity / key_intensity);
+      });
   out.fills = rounds.placed;
   out.stop = rounds.stop;
   out.rejected = rounds.rejected;
@@ -50,8 +52,8 @@ FillOutcome referenceFills(const FillProblem& fp, const ElementIlluminance& sour
 // A candidate detail light over the problem's elements, computed afresh: its ratio per
 // element of Eq. 15's scope and its unit-intensity Eq. 16 vector per element.
 struct Candidate {
-  std::vector<float> ratio;      // per attached element
-  std::vector<glm::dvec2> vec;   // per element
+  std::vector<float> ratio;     // per attached element
+  std::vector<glm::dvec2> vec;  // per element
 };
 Candidate candidateOf(const DetailState& state, const ViewContext& view, LonLat dir, const LocalShapeReading& reading) {
   const DetailProblem& dp = state.dp;
@@ -70,9 +72,9 @@ AccessoryTerms detailTerms(const DetailState& state, const Candidate* c, double 
   AccessoryTerms t;
   const double total = kernels::rigIntensity(state.detail_intensity, intensity);
   const std::vector<double> y = state.ratioAfter(c ? c->ratio.data() : nullptr, intensity, total);
-  t.strength = weightedPearson(state.strengthX(), y, state.strengthWeights());        // Eq. 15
+  t.strength = weightedPearson(state.strengthX(), y, state.strengthWeights());             // Eq. 15
   t.perceptibility = state.perceptibility(c ? c->vec.data() : nullptr, intensity, total);  // Eq. 16 with w_detail
-  t.value = kernels::detailObjective(t.strength, t.perceptibility);                   // Eq. 14
+  t.value = kernels::detailObjective(t.strength, t.perceptibility);                        // Eq. 14
   return t;
 }
 

@@ -52,7 +52,8 @@ double SimplifiedEvaluatorReference::localTerm(const SimplifiedEvaluator& e, con
     }
   } else {
     for (std::size_t b = 0; b < bins; ++b) {
-      const double w = localShapeWeightViewAxis(glm::dvec3(e.bin_nx_[b], e.bin_ny_[b], e.bin_nz_[b]), le, options.local);
+      const double w =
+          localShapeWeightViewAxis(glm::dvec3(e.bin_nx_[b], e.bin_ny_[b], e.bin_nz_[b]), le, options.local);
       if (w == 0.0) continue;
       double sum = 0.0;
       for (int j = 0; j < n_used; ++j) sum += beta.w[used[j]] * e.bin_sum_[used[j]][b];
@@ -127,7 +128,8 @@ double SimplifiedEvaluatorReference::aerialTerm(const SimplifiedEvaluator& e, co
       surface_ill += beta.w[used[j]] * a.surface_ill[used[j]];
     }
     dep.push_back(a.dep);
-    logc.push_back(kernels::aerialLogContrast(veil, surface_ill, kernels::diffuseRatio(a.surface_normal, lf), a.transmittance));
+    logc.push_back(
+        kernels::aerialLogContrast(veil, surface_ill, kernels::diffuseRatio(a.surface_normal, lf), a.transmittance));
     wa.push_back(a.weight);
   }
   *pixels = static_cast<int>(dep.size());

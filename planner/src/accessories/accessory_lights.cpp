@@ -13,8 +13,8 @@
 #include <limits>
 #include <numbers>
 #include <optional>
-#include <stdexcept>
 #include <span>
+#include <stdexcept>
 
 namespace keylight {
 using namespace accessory;
@@ -51,8 +51,7 @@ KEYLIGHT_LANE_CLONES void detailPerceptibilityLanes(const double* pw, const doub
 // largest |y|, then the spread about the mean, then the sums of squares and products.
 KEYLIGHT_LANE_CLONES void pearsonPassesLanes(const double* y, const std::uint32_t* index, const double* wi,
                                              const double* wdx, std::size_t m, double* sw_out, double* swy,
-                                             double* max_y, double* dy_max, double* syy, double* sxy,
-                                             bool* finite) {
+                                             double* max_y, double* dy_max, double* syy, double* sxy, bool* finite) {
   constexpr int L = kIntensityLanes;
   double sw = 0.0, s1[L] = {}, mx[L] = {}, my[L], dm[L] = {}, s2[L] = {}, s3[L] = {};
   bool ok[L];
@@ -240,9 +239,12 @@ FillPerceptibilityScope fillPerceptibilityScopeFromName(const std::string& name)
 
 const char* accessoryStopName(AccessoryStop stop) {
   switch (stop) {
-    case AccessoryStop::MaxLights: return "max_lights";
-    case AccessoryStop::Strength: return "strength";
-    case AccessoryStop::Gain: return "gain";
+    case AccessoryStop::MaxLights:
+      return "max_lights";
+    case AccessoryStop::Strength:
+      return "strength";
+    case AccessoryStop::Gain:
+      return "gain";
   }
   return "?";
 }
@@ -319,7 +321,9 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
           return bestFillIntensity(state, fill_strength, dir, source(dir), options, key_intensity);
         });
       },
-      [&](const AccessoryStep& best) { state.add(source(best.light.direction), best.light.intensity / key_intensity); });
+      [&](const AccessoryStep& best) {
+        state.add(source(best.light.direction), best.light.intensity / key_intensity);
+      });
   out.fills = rounds.placed;
   out.stop = rounds.stop;
   out.rejected = rounds.rejected;
@@ -331,8 +335,8 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
 // Eq. 16 vector per element (detailCandidateElement), from the eye's part of each
 // element's tangent angles (`eyes`, computed once per stage).
 struct DetailCandidate {
-  std::vector<float> ratio;      // per attached element
-  std::vector<glm::dvec2> vec;   // per element, unit intensity
+  std::vector<float> ratio;     // per attached element
+  std::vector<glm::dvec2> vec;  // per element, unit intensity
 };
 DetailCandidate detailCandidate(const DetailState& state, const std::vector<TangentEye>& eyes, const ViewContext& view,
                                 LonLat dir, const LocalShapeReading& reading) {
@@ -361,7 +365,8 @@ DetailRound detailRound(const DetailState& state, const std::vector<double>& int
   r.base_vec.resize(state.dp.normal.size());
   for (std::size_t i = 0; i < r.base_vec.size(); ++i) r.base_vec[i] = state.vectorBefore(i);
   r.total.resize(intensities.size());
-  for (std::size_t k = 0; k < r.total.size(); ++k) r.total[k] = kernels::rigIntensity(state.detail_intensity, intensities[k]);
+  for (std::size_t k = 0; k < r.total.size(); ++k)
+    r.total[k] = kernels::rigIntensity(state.detail_intensity, intensities[k]);
   return r;
 }
 
@@ -392,7 +397,7 @@ AccessoryStep bestDetailIntensity(const DetailState& state, const PearsonAgainst
     for (std::size_t j = 0; j < na; ++j)
       for (int l = 0; l < L; ++l)
         y[j * L + l] = kernels::detailRatioAfter(round.base[j], I[l], c.ratio[j], tk[l]);  // ratio_after
-    strength.lanes(y.data(), strength_of);  // Eq. 15
+    strength.lanes(y.data(), strength_of);                                                 // Eq. 15
     for (int l = 0; l < L && g + l < ni; ++l) {
       AccessoryTerms t;
       t.strength = strength_of[l];
@@ -410,7 +415,7 @@ AccessoryTerms detailTermsWithout(const DetailState& state, const PearsonAgainst
   AccessoryTerms t;
   const double total = kernels::rigIntensity(state.detail_intensity, 0.0);
   t.strength = strength(state.ratioAfter(nullptr, 0.0, total).data());  // Eq. 15
-  t.perceptibility = state.perceptibility(nullptr, 0.0, total);        // Eq. 16
+  t.perceptibility = state.perceptibility(nullptr, 0.0, total);         // Eq. 16
   t.value = kernels::detailObjective(t.strength, t.perceptibility);     // Eq. 14
   return t;
 }
@@ -432,7 +437,8 @@ std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewCo
   for (std::size_t i = 0; i < eyes.size(); ++i) eyes[i] = tangentEye(dp.normal[i], dp.to_eye[i]);
   std::vector<std::optional<DetailCandidate>> cache(grid.size());
   auto cached = [&](int d) -> const DetailCandidate& {
-    if (!cache[d]) cache[d] = detailCandidate(state, eyes, view, grid.node(d), options.local);  // one task per d: no race
+    if (!cache[d])
+      cache[d] = detailCandidate(state, eyes, view, grid.node(d), options.local);  // one task per d: no race
     return *cache[d];
   };
   *without = detailTermsWithout(state, strength);
@@ -450,8 +456,9 @@ std::vector<AccessoryStep> planDetailsFast(const DetailProblem& dp, const ViewCo
             if (grid.node(d).lon == best.light.direction.lon && grid.node(d).lat == best.light.direction.lat) return d;
           return -1;
         }();
-        const DetailCandidate c = best_index >= 0 ? cached(best_index)
-                                                  : detailCandidate(state, eyes, view, best.light.direction, options.local);
+        const DetailCandidate c = best_index >= 0
+                                      ? cached(best_index)
+                                      : detailCandidate(state, eyes, view, best.light.direction, options.local);
         // The reference adds I * ratio to every element; only attached ones are ever read.
         state.add(c.ratio.data(), c.vec, best.light.intensity / key_intensity);
       });
@@ -613,7 +620,8 @@ AccessoryResult accessory::planAccessoryLightsWith(const StageSearches& searches
   for (std::size_t p = 0; p < view.samples.pixels.size(); ++p) {
     const PixelComposite& px = view.samples.pixels[p];
     for (std::uint32_t k = px.first_sample; k < px.first_sample + px.sample_count; ++k)
-      if (view.samples.samples[k].visibility >= 1e-4f) index.push_back(k), pixel_of.push_back(static_cast<std::uint32_t>(p));
+      if (view.samples.samples[k].visibility >= 1e-4f)
+        index.push_back(k), pixel_of.push_back(static_cast<std::uint32_t>(p));
   }
   const std::size_t n = index.size();
 
@@ -623,12 +631,15 @@ AccessoryResult accessory::planAccessoryLightsWith(const StageSearches& searches
     fp.vis[i] = view.samples.samples[index[i]].visibility;
     fp.ill_key[i] = key_ill[index[i]];
   }
-  const FillOutcome fills = searches.fills(fp, [&](LonLat d) {
-    const std::vector<float> full = illuminance(d);
-    std::vector<float> out(n);
-    for (std::size_t i = 0; i < n; ++i) out[i] = full[index[i]];
-    return out;
-  }, grid, options, key_intensity);
+  const FillOutcome fills = searches.fills(
+      fp,
+      [&](LonLat d) {
+        const std::vector<float> full = illuminance(d);
+        std::vector<float> out(n);
+        for (std::size_t i = 0; i < n; ++i) out[i] = full[index[i]];
+        return out;
+      },
+      grid, options, key_intensity);
   storeFillOutcome(fills, t0, result);
 
   const auto t1 = Clock::now();
@@ -650,8 +661,9 @@ AccessoryResult accessory::planAccessoryLightsWith(const StageSearches& searches
     dp.normal.push_back(normal);
     dp.to_eye.push_back(v);
     dp.ratio_key.push_back(ratioOf(normal, l));
-    dp.detail_key.push_back(glm::dot(normal, normal) > 0.0 ? detailVector(tangentAngles(normal, l, v), 1.0, options.local)
-                                                           : glm::dvec2(0.0));
+    dp.detail_key.push_back(glm::dot(normal, normal) > 0.0
+                                ? detailVector(tangentAngles(normal, l, v), 1.0, options.local)
+                                : glm::dvec2(0.0));
   }
   result.details = searches.details(dp, view, grid, options, key_intensity, &result.detail_without);
   result.detail_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
@@ -690,7 +702,8 @@ AccessoryResult accessory::planAccessoryLightsSimplifiedWith(const StageSearches
   // The normal table: bins of the eye-frame normal, each with the weights of Eqs. 15 and
   // 16 summed over its samples (Ill_after and dL of the sample's pixel).
   const auto t1 = Clock::now();
-  const DetailProblem dp = simplifiedDetailProblem(view, foreground, fills.ill_after, l, normal_table_size, options.local);
+  const DetailProblem dp =
+      simplifiedDetailProblem(view, foreground, fills.ill_after, l, normal_table_size, options.local);
   result.details = searches.details(dp, view, grid, options, key_intensity, &result.detail_without);
   result.detail_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
   return result;

@@ -163,8 +163,8 @@ struct FillState {
       num += kernels::fillPerceptibilityTerm(fp.vis[i], after(i));
       den += fp.vis[i];
     }
-    t.perceptibility = kernels::fillPerceptibility(num, den);          // Eq. 13
-    t.value = kernels::fillObjective(t.strength, t.perceptibility);   // Eq. 11
+    t.perceptibility = kernels::fillPerceptibility(num, den);        // Eq. 13
+    t.value = kernels::fillObjective(t.strength, t.perceptibility);  // Eq. 11
     return t;
   }
 

@@ -10,9 +10,9 @@
 #include <keylight/render/renderer.h>
 #include <keylight/render/volume_io.h>
 
+#include <tbb/parallel_for.h>
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <chrono>
@@ -124,7 +124,10 @@ void addPlanSettings(Fingerprint& f, const PlanSettings& p) {
   f.add(static_cast<int>(p.accessory_mode.value_or(p.mode)));
   const KeyObjectiveOptions o = p.objectiveOptions();
   f.add(o.alpha).add(static_cast<int>(o.jnd)).add(o.local.gate_attached_shadow).add(o.local.tangent_plane);
-  f.add(o.local.silhouette_min_cos).add(o.contour_min_contrast).add(o.min_shadow_length_px).add(o.require_visible_caster);
+  f.add(o.local.silhouette_min_cos)
+      .add(o.contour_min_contrast)
+      .add(o.min_shadow_length_px)
+      .add(o.require_visible_caster);
   f.add(o.caster_depth_tolerance_voxels).add(o.caster_thickness_voxels).add(static_cast<int>(o.caster_search));
   f.add(o.fisher_guard).add(static_cast<int>(o.shadow_amount)).add(o.shadow_amount_n0_per_sqrt_px);
   f.add(o.aerial_clamp).add(o.aerial_translucent_only).add(o.aerial_fisher_guard);
@@ -263,7 +266,11 @@ SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_f
   Fingerprint f;
   const Volume& v = data.volume;
   f.add(level.dims);
-  f.add(v.dims).add(v.spacing).add(v.origin).add(static_cast<int>(v.source_type)).largeBytes(v.samples.data(), v.samples.size());
+  f.add(v.dims)
+      .add(v.spacing)
+      .add(v.origin)
+      .add(static_cast<int>(v.source_type))
+      .largeBytes(v.samples.data(), v.samples.size());
   const TransferFunction& tf = data.scene.transfer_function;
   f.add(static_cast<int>(tf.color_space)).add(tf.opacity_unit_distance).add(tf.color.size()).add(tf.opacity.size());
   for (const auto& c : tf.color) f.add(c.x).add(c.rgb);
@@ -335,8 +342,7 @@ std::vector<int> sliceKeyframes(const std::vector<AnimationFrame>& frames, doubl
   keys.push_back(0);
   for (int k = 1; k < count; ++k) {
     const bool last = k == count - 1;
-    const bool next_too_far =
-        !last && eyeRotationAngle(frames[keys.back()].camera, frames[k + 1].camera) > spacing_rad;
+    const bool next_too_far = !last && eyeRotationAngle(frames[keys.back()].camera, frames[k + 1].camera) > spacing_rad;
     if (spacing_rad <= 0.0 || last || next_too_far) keys.push_back(k);
   }
   return keys;
@@ -428,9 +434,9 @@ using ReportFn = std::function<void(const char* stage, int done, int total, int 
 // keyframes (all frames unless slice_spacing_deg > 0), the others interpolated linearly by
 // frame between the two keyframes around them: the eye-frame landscape changes with the
 // camera's rotation, so a slowly turning camera needs few. Sets slice_exact per frame.
-SearchVolume searchVolumeOf(const SceneData& data, const std::vector<AnimationFrame>& frames, const AnimationSettings& s,
-                            const fs::path& cache_dir, const ReportFn& report, AnimationRunStats& st,
-                            std::vector<bool>& slice_exact) {
+SearchVolume searchVolumeOf(const SceneData& data, const std::vector<AnimationFrame>& frames,
+                            const AnimationSettings& s, const fs::path& cache_dir, const ReportFn& report,
+                            AnimationRunStats& st, std::vector<bool>& slice_exact) {
   const int count = static_cast<int>(frames.size());
   const SphericalGrid grid = keyLightGrid(s.plan.key_n);
   SearchVolume volume;
@@ -447,7 +453,8 @@ SearchVolume searchVolumeOf(const SceneData& data, const std::vector<AnimationFr
   for (int q = 0; q < key_count; ++q) {
     const int k = keyframes[q];
     std::optional<std::vector<float>> values;
-    if (!slice_dir.empty()) values = loadCachedSlice(slice_dir, frames[k].frame, slice_key, frames[k].camera, grid.size());
+    if (!slice_dir.empty())
+      values = loadCachedSlice(slice_dir, frames[k].frame, slice_key, frames[k].camera, grid.size());
     if (values) {
       ++st.slices_reused;
     } else {
@@ -532,7 +539,8 @@ LightPath keyPathOf(const SceneData& data, const std::vector<AnimationFrame>& fr
 }
 
 // One frame's accessory fit from the cache when its key and camera match.
-std::optional<AccessoryResult> cachedAccessories(const fs::path& file, const std::string& key_text, const Camera& camera) {
+std::optional<AccessoryResult> cachedAccessories(const fs::path& file, const std::string& key_text,
+                                                 const Camera& camera) {
   if (file.empty()) return std::nullopt;
   const auto cached = readJsonQuietly(file);
   if (!cached || cached->value("key", std::string()) != key_text || !cached->contains("camera") ||
@@ -579,9 +587,9 @@ void fitPathAccessories(const SceneData& data, const AnimationSettings& s, const
 
 }  // namespace
 
-LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>& frames,
-                        const AnimationSettings& s, const fs::path& cache_dir, const AnimationProgress& progress,
-                        SearchVolume* volume_out, AnimationRunStats* stats) {
+LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>& frames, const AnimationSettings& s,
+                        const fs::path& cache_dir, const AnimationProgress& progress, SearchVolume* volume_out,
+                        AnimationRunStats* stats) {
   if (frames.empty()) throw std::invalid_argument("planAnimation: no frames");
   AnimationRunStats local_stats;
   AnimationRunStats& st = stats ? *stats : local_stats;
@@ -617,7 +625,8 @@ void renderAnimationFrames(const SceneData& data, LightPath& path, const fs::pat
     Fingerprint fp;
     fp.add(std::string("keylight-frame-v1")).add(data.fingerprint).add(r.width).add(r.height).add(r.background);
     fp.add(r.ambient).add(write_exr).add(cameraToJson(f.camera).dump());
-    for (const Light& l : rig) fp.add(l.direction.lon).add(l.direction.lat).add(l.intensity).add(static_cast<int>(l.role));
+    for (const Light& l : rig)
+      fp.add(l.direction.lon).add(l.direction.lat).add(l.intensity).add(static_cast<int>(l.role));
     const std::string stamp = hex(fp.value());
     const fs::path png = frame_dir / (frameName(f.frame) + ".png");
     const fs::path exr = frame_dir / (frameName(f.frame) + ".exr");

@@ -26,10 +26,14 @@ int gridLevel(const SphericalGrid& grid) {
 }
 
 nlohmann::json gridToJson(const SphericalGrid& grid) {
-  return {{"lon_min_deg", grid.lon_min * kDeg}, {"lon_max_deg", grid.lon_max * kDeg},
-          {"lat_min_deg", grid.lat_min * kDeg}, {"lat_max_deg", grid.lat_max * kDeg},
-          {"n", gridLevel(grid)},               {"step_deg", grid.step * kDeg},
-          {"lon_wraps", grid.lon_wraps},        {"lon_count", grid.lon_count},
+  return {{"lon_min_deg", grid.lon_min * kDeg},
+          {"lon_max_deg", grid.lon_max * kDeg},
+          {"lat_min_deg", grid.lat_min * kDeg},
+          {"lat_max_deg", grid.lat_max * kDeg},
+          {"n", gridLevel(grid)},
+          {"step_deg", grid.step * kDeg},
+          {"lon_wraps", grid.lon_wraps},
+          {"lon_count", grid.lon_count},
           {"lat_count", grid.lat_count},
           {"layout", "value[lat_index * lon_count + lon_index]"}};
 }
@@ -43,7 +47,8 @@ SphericalGrid gridFromJson(const nlohmann::json& j, const std::string& source) {
   } catch (const std::exception& e) {
     fail(source, std::string("bad grid: ") + e.what());
   }
-  if (j.contains("lon_count") && (j["lon_count"].get<int>() != grid.lon_count || j["lat_count"].get<int>() != grid.lat_count))
+  if (j.contains("lon_count") &&
+      (j["lon_count"].get<int>() != grid.lon_count || j["lat_count"].get<int>() != grid.lat_count))
     fail(source, "grid counts do not match its bounds and level");
   return grid;
 }
@@ -140,7 +145,8 @@ SearchVolume readSearchVolume(const fs::path& header_file) {
   const std::size_t got = std::fread(volume.value.data(), sizeof(float), count, f);
   const bool extra = std::fgetc(f) != EOF;
   std::fclose(f);
-  if (got != count) fail(raw.string(), "truncated: " + std::to_string(got) + " of " + std::to_string(count) + " floats");
+  if (got != count)
+    fail(raw.string(), "truncated: " + std::to_string(got) + " of " + std::to_string(count) + " floats");
   if (extra) fail(raw.string(), "longer than its header says (" + std::to_string(count) + " floats)");
   return volume;
 }

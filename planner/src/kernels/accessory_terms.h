@@ -64,7 +64,9 @@ inline double illuminancePerceptibility(double ill) {
 }
 
 // Eq. 13's term of one element of visibility vis: vis contrast_ill(Ill_after) / dIll.
-inline double fillPerceptibilityTerm(double vis, double ill_after) { return vis * illuminancePerceptibility(ill_after); }
+inline double fillPerceptibilityTerm(double vis, double ill_after) {
+  return vis * illuminancePerceptibility(ill_after);
+}
 
 // Eq. 13: P_fill = sum vis contrast_ill / dIll over sum vis (0 over no visible element):
 // the visibility-weighted mean perceptibility of the image as rendered.

@@ -25,21 +25,20 @@
 namespace keylight::kernels {
 
 // The march of one contour pixel toward the light (Eqs. 8-9; docs/objectives.md,
-// reading 4 (perceived shadow pairs)), in eye coordinates (right, up, depth): from e, `steps` steps of de, each projected onto the
-// depth buffer (W x H, +inf where the ray meets nothing; sx, sy the projection's scales).
-// The ray must first leave the receiving surface (be in front of the depth buffer by
-// `tolerance`); then the first step at or just behind the visible surface (within
-// [seen - tolerance, seen + thickness]) is the caster, returned in *q as (pixel x,
-// pixel y, seen depth). False when the ray leaves the image, the box (`steps`) or the
-// eye's side of the image plane first.
+// reading 4 (perceived shadow pairs)), in eye coordinates (right, up, depth): from e, `steps` steps of de, each
+// projected onto the depth buffer (W x H, +inf where the ray meets nothing; sx, sy the projection's scales). The ray
+// must first leave the receiving surface (be in front of the depth buffer by `tolerance`); then the first step at or
+// just behind the visible surface (within [seen - tolerance, seen + thickness]) is the caster, returned in *q as (pixel
+// x, pixel y, seen depth). False when the ray leaves the image, the box (`steps`) or the eye's side of the image plane
+// first.
 //
 // wedge_min (may be null): wedgeMinDepth() of the octant of the march's image-space
 // direction. With it the march stops as soon as the ray (whose depth only falls, de.z
 // < 0) is in front of every depth ahead of it by the tolerance: no later step can then
 // meet a caster, so the result is the same as without it, bit for bit.
 inline bool shadowMarch(glm::dvec3 e, const glm::dvec3& de, int steps, const float* depth_buffer,
-                        const float* wedge_min, int W, int H, double sx, double sy, double tolerance,
-                        double thickness, glm::dvec3* q) {
+                        const float* wedge_min, int W, int H, double sx, double sy, double tolerance, double thickness,
+                        glm::dvec3* q) {
   bool left_surface = false;
   if (!(de.z < 0.0)) wedge_min = nullptr;  // the bound needs a falling depth
   for (int k = 0; k < steps; ++k, e += de) {
@@ -75,8 +74,10 @@ inline int stepsInsideBox(const glm::dvec3& start, const glm::dvec3& dir, double
                           const glm::dvec3& hi) {
   double t_exit = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {
-    if (dir[a] > 1e-12) t_exit = std::min(t_exit, (hi[a] - start[a]) / dir[a]);
-    else if (dir[a] < -1e-12) t_exit = std::min(t_exit, (lo[a] - start[a]) / dir[a]);
+    if (dir[a] > 1e-12)
+      t_exit = std::min(t_exit, (hi[a] - start[a]) / dir[a]);
+    else if (dir[a] < -1e-12)
+      t_exit = std::min(t_exit, (lo[a] - start[a]) / dir[a]);
   }
   return std::isfinite(t_exit) ? std::max(0, static_cast<int>(t_exit / step) + 1) : 0;
 }

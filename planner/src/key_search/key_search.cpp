@@ -52,7 +52,8 @@ struct AccurateOverViews {
   std::span<const ViewContext> views;
   const StackedSamples* stacked = nullptr;  // the views' samples, when there are several
 
-  KeyLightTerms operator()(const LightingModel& model, const glm::dvec3& to_light, const KeyObjectiveOptions& options) const {
+  KeyLightTerms operator()(const LightingModel& model, const glm::dvec3& to_light,
+                           const KeyObjectiveOptions& options) const {
     return evaluateAccurateKeyLight(views, model, to_light, options, stacked);
   }
 };
@@ -66,18 +67,26 @@ class NodeEvaluator {
   NodeEvaluator(const AccurateOverViews& accurate, const LightingModel& model, const SphericalGrid& grid,
                 const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
                 std::span<const BasisIlluminance> prebuilt_bases, const ProgressCallback& progress, KeySlice& slice)
-      : accurate_(accurate), frame_(accurate.views[0].frame), model_(model), grid_(grid), options_(options), mode_(mode),
-        progress_(progress), slice_(slice) {
+      : accurate_(accurate),
+        frame_(accurate.views[0].frame),
+        model_(model),
+        grid_(grid),
+        options_(options),
+        mode_(mode),
+        progress_(progress),
+        slice_(slice) {
     if (mode == SearchMode::Simplified) {
       const std::span<const ViewContext> views = accurate.views;
-      if (prebuilt_bases.empty()) own_bases_ = basisIlluminance(views, model);
+      if (prebuilt_bases.empty())
+        own_bases_ = basisIlluminance(views, model);
       else if (prebuilt_bases.size() != views.size())
         throw std::invalid_argument("searchKeyLight: one basis per view");
-      const std::span<const BasisIlluminance> bases = prebuilt_bases.empty() ? std::span<const BasisIlluminance>(own_bases_)
-                                                                             : prebuilt_bases;
+      const std::span<const BasisIlluminance> bases =
+          prebuilt_bases.empty() ? std::span<const BasisIlluminance>(own_bases_) : prebuilt_bases;
       layout_ = bases[0].layout;
       simplified_.reserve(views.size());
-      for (std::size_t v = 0; v < views.size(); ++v) simplified_.emplace_back(views[v], bases[v], options, settings.simplified);
+      for (std::size_t v = 0; v < views.size(); ++v)
+        simplified_.emplace_back(views[v], bases[v], options, settings.simplified);
     }
   }
 
@@ -90,8 +99,10 @@ class NodeEvaluator {
     for (const int i : nodes) {
       if (done(i) || queued_.count(i)) continue;
       const auto [it, inserted] = first_.emplace(nodeKey(grid_, i, mode_, layout_), i);
-      if (inserted) unique.push_back(i);
-      else copies.emplace_back(i, it->second);
+      if (inserted)
+        unique.push_back(i);
+      else
+        copies.emplace_back(i, it->second);
       queued_.insert(i);
     }
     const int planned = done_count_ + static_cast<int>(unique.size() + copies.size());
@@ -136,7 +147,7 @@ class NodeEvaluator {
   std::vector<BasisIlluminance> own_bases_;
   BasisLayout layout_ = BasisLayout::PaperMean;
   std::vector<SimplifiedEvaluator> simplified_;  // one per view (simplified mode)
-  std::map<NodeKey, int> first_;  // direction -> the node that holds its evaluation
+  std::map<NodeKey, int> first_;                 // direction -> the node that holds its evaluation
   std::set<int> queued_;
   int done_count_ = 0;
   std::atomic<int> progress_done_{0};
@@ -168,8 +179,10 @@ std::vector<int> gridNeighbours(const SphericalGrid& g, int i, int j) {
       int ni = i + di;
       const int nj = j + dj;
       if (nj < 0 || nj >= g.lat_count) continue;
-      if (g.lon_wraps) ni = (ni + g.lon_count) % g.lon_count;
-      else if (ni < 0 || ni >= g.lon_count) continue;
+      if (g.lon_wraps)
+        ni = (ni + g.lon_count) % g.lon_count;
+      else if (ni < 0 || ni >= g.lon_count)
+        continue;
       out.push_back(g.index(ni, nj));
     }
   return out;
@@ -199,7 +212,8 @@ struct Window {
 std::vector<int> windowNodes(const SphericalGrid& g, const Window& w) {
   std::vector<int> nodes;
   for (int j = w.lat_lo; j <= w.lat_hi; ++j)
-    for (int u = w.lon_lo; u <= w.lon_hi; ++u) nodes.push_back(g.index(((u % g.lon_count) + g.lon_count) % g.lon_count, j));
+    for (int u = w.lon_lo; u <= w.lon_hi; ++u)
+      nodes.push_back(g.index(((u % g.lon_count) + g.lon_count) % g.lon_count, j));
   return nodes;
 }
 
@@ -437,7 +451,8 @@ void checkAccurately(const AccurateOverViews& accurate, const LightingModel& mod
     for (int i = 0; i < g.size(); ++i) {
       if (std::isnan(exact[i])) continue;
       const glm::dvec3 e = g.eyeVector(i);
-      corrected[i] = static_cast<float>(exact[i] * std::exp((*fit)[0] + (*fit)[1] * e.x + (*fit)[2] * e.y + (*fit)[3] * e.z));
+      corrected[i] =
+          static_cast<float>(exact[i] * std::exp((*fit)[0] + (*fit)[1] * e.x + (*fit)[2] * e.y + (*fit)[3] * e.z));
     }
     std::vector<int> fresh;
     for (const int m : localMaximaBestFirst(g, corrected)) {
@@ -461,12 +476,14 @@ KeyLightTerms evaluateAccurateKeyLight(std::span<const ViewContext> views, const
                                        const glm::dvec3& to_light, const KeyObjectiveOptions& options,
                                        const StackedSamples* stacked) {
   if (views.empty()) throw std::invalid_argument("evaluateAccurateKeyLight: no view");
-  if (views.size() == 1) return evaluateKeyLight(views[0], accurateIlluminance(views[0], model, to_light), to_light, options);
+  if (views.size() == 1)
+    return evaluateKeyLight(views[0], accurateIlluminance(views[0], model, to_light), to_light, options);
   StackedSamples own;
   if (!stacked || stacked->viewCount() != views.size()) own = stackSamples(views), stacked = &own;
   const std::vector<float> ill = accurateIlluminance(*stacked, model, to_light);
   std::vector<KeyLightTerms> terms(views.size());
-  for (std::size_t v = 0; v < views.size(); ++v) terms[v] = evaluateKeyLight(views[v], stacked->part(ill, v), to_light, options);
+  for (std::size_t v = 0; v < views.size(); ++v)
+    terms[v] = evaluateKeyLight(views[v], stacked->part(ill, v), to_light, options);
   return meanKeyLightTerms(terms);
 }
 
@@ -479,9 +496,9 @@ KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, con
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
                         const KeyObjectiveOptions& options, SearchMode mode, const KeySearchSettings& settings,
                         const ProgressCallback& progress, const BasisIlluminance* prebuilt_basis) {
-  return searchKeyLight(std::span<const ViewContext>(&view, 1), model, grid, options, mode, settings, progress,
-                        prebuilt_basis ? std::span<const BasisIlluminance>(prebuilt_basis, 1)
-                                       : std::span<const BasisIlluminance>());
+  return searchKeyLight(
+      std::span<const ViewContext>(&view, 1), model, grid, options, mode, settings, progress,
+      prebuilt_basis ? std::span<const BasisIlluminance>(prebuilt_basis, 1) : std::span<const BasisIlluminance>());
 }
 
 KeySlice searchKeyLight(std::span<const ViewContext> views, const LightingModel& model, const SphericalGrid& grid,
@@ -516,7 +533,8 @@ KeySlice searchKeyLight(std::span<const ViewContext> views, const LightingModel&
     const auto check_start = std::chrono::steady_clock::now();
     checkAccurately(accurate, settings.accurate_check_model ? *settings.accurate_check_model : model, options, settings,
                     exact, slice);
-    slice.accurate_check_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - check_start).count();
+    slice.accurate_check_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - check_start).count();
   }
   slice.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // The coarse-to-fine search ends before its count reaches the grid's: say it is done.

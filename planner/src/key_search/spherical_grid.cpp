@@ -33,13 +33,11 @@ double mix(double a, double b, double f) {
 
 }  // namespace
 
-SphericalGrid makeGrid(double lon_min, double lon_max, double lat_min, double lat_max, int n,
-                       bool lon_wraps) {
+SphericalGrid makeGrid(double lon_min, double lon_max, double lat_min, double lat_max, int n, bool lon_wraps) {
   if (n < 0 || n > kMaxLevel)
     throw std::invalid_argument("makeGrid: level n = " + std::to_string(n) + " outside [0, " +
                                 std::to_string(kMaxLevel) + "]");
-  if (!std::isfinite(lon_min) || !std::isfinite(lon_max) || !std::isfinite(lat_min) ||
-      !std::isfinite(lat_max))
+  if (!std::isfinite(lon_min) || !std::isfinite(lon_max) || !std::isfinite(lat_min) || !std::isfinite(lat_max))
     throw std::invalid_argument("makeGrid: non-finite bound");
   if (lon_max < lon_min) throw std::invalid_argument("makeGrid: lon_max < lon_min");
   // Latitude is an angle from the eye vector, so [0, pi] (docs/objectives.md,
@@ -75,8 +73,8 @@ SphericalGrid accessoryLightGrid(int n) { return makeGrid(-kPi, kPi, 0.0, kPi / 
 
 int SphericalGrid::index(int lon_index, int lat_index) const {
   if (lon_index < 0 || lon_index >= lon_count || lat_index < 0 || lat_index >= lat_count)
-    throw std::out_of_range("SphericalGrid::index: (" + std::to_string(lon_index) + ", " +
-                            std::to_string(lat_index) + ") outside the grid");
+    throw std::out_of_range("SphericalGrid::index: (" + std::to_string(lon_index) + ", " + std::to_string(lat_index) +
+                            ") outside the grid");
   return lat_index * lon_count + lon_index;
 }
 
@@ -105,8 +103,8 @@ glm::dvec3 SphericalGrid::worldVector(int flat, const EyeFrame& frame) const {
 
 double SphericalGrid::bilinear(const std::vector<float>& values, LonLat at) const {
   if (values.size() != static_cast<std::size_t>(size()))
-    throw std::invalid_argument("SphericalGrid::bilinear: slice has " + std::to_string(values.size()) +
-                                " values for " + std::to_string(size()) + " nodes");
+    throw std::invalid_argument("SphericalGrid::bilinear: slice has " + std::to_string(values.size()) + " values for " +
+                                std::to_string(size()) + " nodes");
   if (!std::isfinite(at.lon) || !std::isfinite(at.lat))
     throw std::invalid_argument("SphericalGrid::bilinear: non-finite direction");
 

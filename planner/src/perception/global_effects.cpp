@@ -20,7 +20,8 @@ std::vector<float> basisVolumeIlluminance(const ViewContext& view, const Lightin
 
 }  // namespace
 
-std::vector<float> accurateIlluminance(const ViewContext& view, const LightingModel& model, const glm::dvec3& to_light) {
+std::vector<float> accurateIlluminance(const ViewContext& view, const LightingModel& model,
+                                       const glm::dvec3& to_light) {
   if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
   return sweepShadingIlluminance(*model.extinction, to_light, model.cone_aperture, model.lookup_offset_cells,
                                  view.samples.samples);
@@ -28,9 +29,7 @@ std::vector<float> accurateIlluminance(const ViewContext& view, const LightingMo
 
 int basisCount(BasisLayout layout) { return layout == BasisLayout::TwoRings ? 13 : 8; }
 
-const char* basisLayoutName(BasisLayout layout) {
-  return layout == BasisLayout::TwoRings ? "two-rings" : "paper-mean";
-}
+const char* basisLayoutName(BasisLayout layout) { return layout == BasisLayout::TwoRings ? "two-rings" : "paper-mean"; }
 
 BasisLayout basisLayoutFromName(const std::string& name) {
   if (name == "paper-mean") return BasisLayout::PaperMean;
@@ -81,9 +80,8 @@ BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& 
   if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
   const std::vector<LonLat> directions = ringDirections();
   std::vector<std::vector<float>> ill(directions.size());
-  tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
-    ill[i] = basisVolumeIlluminance(view, model, directions[i]);
-  });
+  tbb::parallel_for(std::size_t{0}, directions.size(),
+                    [&](std::size_t i) { ill[i] = basisVolumeIlluminance(view, model, directions[i]); });
   return basisFromRings(std::move(ill), layout);
 }
 
@@ -100,7 +98,8 @@ StackedSamples stackSamples(std::span<const ViewContext> views) {
 std::vector<float> accurateIlluminance(const StackedSamples& samples, const LightingModel& model,
                                        const glm::dvec3& to_light) {
   if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  return sweepShadingIlluminance(*model.extinction, to_light, model.cone_aperture, model.lookup_offset_cells, samples.samples);
+  return sweepShadingIlluminance(*model.extinction, to_light, model.cone_aperture, model.lookup_offset_cells,
+                                 samples.samples);
 }
 
 std::vector<BasisIlluminance> basisIlluminance(std::span<const ViewContext> views, const LightingModel& model,
@@ -112,8 +111,9 @@ std::vector<BasisIlluminance> basisIlluminance(std::span<const ViewContext> view
   const std::vector<LonLat> directions = ringDirections();
   std::vector<std::vector<float>> ill(directions.size());
   tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
-    ill[i] = sweepShadingIlluminance(*model.extinction, worldFromEye(views[0].frame, eyeVectorFromLonLat(directions[i])),
-                                     model.basis_aperture, model.lookup_offset_cells, stacked.samples);
+    ill[i] =
+        sweepShadingIlluminance(*model.extinction, worldFromEye(views[0].frame, eyeVectorFromLonLat(directions[i])),
+                                model.basis_aperture, model.lookup_offset_cells, stacked.samples);
   });
   std::vector<BasisIlluminance> bases;
   for (std::size_t v = 0; v < views.size(); ++v) {

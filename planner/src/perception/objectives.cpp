@@ -63,9 +63,8 @@ double localShapePerception(const ViewSamples& view, std::span<const float> ill,
       const std::size_t p = static_cast<std::size_t>(y) * view.width + x;
       const PixelComposite& px = view.pixels[p];
       if (px.sample_count == 0) continue;
-      const double pixel_jnd = jnd == JndReading::PerPixel
-                                   ? justNoticeableDifference(perceivedLuminance8(pixel_luminance[p]))
-                                   : 0.0;
+      const double pixel_jnd =
+          jnd == JndReading::PerPixel ? justNoticeableDifference(perceivedLuminance8(pixel_luminance[p])) : 0.0;
       for (std::uint32_t k = px.first_sample; k < px.first_sample + px.sample_count; ++k) {
         const ViewSample& s = view.samples[k];
         if (glm::dot(s.normal, s.normal) == 0.0f) continue;  // no surface, no diffuse gradient

@@ -6,8 +6,8 @@
 #pragma clang fp contract(off)
 #endif
 
-#include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/perception.h>
+#include <keylight/planner/simplified_evaluator.h>
 #include <keylight/planner/weighted_stats.h>
 
 #include "kernels/key_terms.h"
@@ -124,9 +124,11 @@ __attribute__((target("avx512f,avx2,bmi2"), always_inline)) inline bool marchLan
   return true;
 }
 
-__attribute__((target("avx512f,avx2,bmi2"))) void shadowMarchRaysAvx512(
-    const kernels::MarchRays& rays, const float* depth_buffer, const float* wedge_min, int W, int H, double sx,
-    double sy, double tolerance, double thickness, kernels::MarchHits* hits) {
+__attribute__((target("avx512f,avx2,bmi2"))) void shadowMarchRaysAvx512(const kernels::MarchRays& rays,
+                                                                        const float* depth_buffer,
+                                                                        const float* wedge_min, int W, int H, double sx,
+                                                                        double sy, double tolerance, double thickness,
+                                                                        kernels::MarchHits* hits) {
   MarchConstants c;
   c.one = _mm512_set1_pd(1.0), c.half = _mm512_set1_pd(0.5), c.zero = _mm512_setzero_pd();
   c.vw = _mm512_set1_pd(static_cast<double>(W)), c.vh = _mm512_set1_pd(static_cast<double>(H));
@@ -137,7 +139,8 @@ __attribute__((target("avx512f,avx2,bmi2"))) void shadowMarchRaysAvx512(
   const int n = static_cast<int>(rays.size());
   MarchLanes g[G];
   for (int i = 0; i < G; ++i) {
-    g[i].ex = g[i].ey = g[i].ez = g[i].dx = g[i].dy = g[i].dz = g[i].k = g[i].steps = g[i].wedge_offset = g[i].id = c.zero;
+    g[i].ex = g[i].ey = g[i].ez = g[i].dx = g[i].dy = g[i].dz = g[i].k = g[i].steps = g[i].wedge_offset = g[i].id =
+        c.zero;
     g[i].next = static_cast<int>(static_cast<long>(n) * i / G);
     g[i].end = static_cast<int>(static_cast<long>(n) * (i + 1) / G);
   }
@@ -182,7 +185,8 @@ struct SimplifiedEvaluator::BasisRatios {
   BasisRatios(const ViewContext& view, BasisLayout layout, int K) {
     const auto dirs = basisDirections(layout);
     for (int k = 0; k < K; ++k)
-      for (const LonLat& d : dirs[k]) to_light[k].push_back(glm::vec3(worldFromEye(view.frame, eyeVectorFromLonLat(d))));
+      for (const LonLat& d : dirs[k])
+        to_light[k].push_back(glm::vec3(worldFromEye(view.frame, eyeVectorFromLonLat(d))));
   }
   float operator()(const ViewSample& s, int k) const {
     float r = 0.0f;
@@ -207,7 +211,8 @@ void SimplifiedEvaluator::prepare(const BasisIlluminance& basis, const Simplifie
   surface_world_.assign(pixels_, glm::vec3(0.0f));
   depth_buffer_.assign(pixels_, std::numeric_limits<float>::infinity());
   const int S = settings.normal_table_size;
-  std::vector<std::array<double, kMaxBasisCount>> table(static_cast<std::size_t>(S) * S, std::array<double, kMaxBasisCount>{});
+  std::vector<std::array<double, kMaxBasisCount>> table(static_cast<std::size_t>(S) * S,
+                                                        std::array<double, kMaxBasisCount>{});
   std::vector<glm::dvec3> table_normal(table.size(), glm::dvec3(0.0));
   preparePixels(basis, ratio, S, &table, &table_normal);
   prepareAerial(basis, ratio);
@@ -264,8 +269,8 @@ void SimplifiedEvaluator::preparePixels(const BasisIlluminance& basis, const Bas
   // and summed bin by bin in slot order after it: the sums of a serial pass in scan
   // order, bit for bit, for any thread count.
   struct BinTerm {
-    glm::dvec3 normal;                           // visibility x normal
-    std::array<double, kMaxBasisCount> local;    // visibility x Ill_k / dL_k
+    glm::dvec3 normal;                         // visibility x normal
+    std::array<double, kMaxBasisCount> local;  // visibility x Ill_k / dL_k
   };
   std::vector<BinTerm> bin_terms(bin_begin.back());
   const bool per_pixel_jnd = options_.jnd == JndReading::PerPixel;
@@ -298,9 +303,9 @@ void SimplifiedEvaluator::preparePixels(const BasisIlluminance& basis, const Bas
       BinTerm& t = bin_terms[slot[i]];
       t.normal = static_cast<double>(s.visibility) * glm::dvec3(s.normal);
       for (int k = 0; k < K; ++k) {
-        const double dl = per_pixel_jnd
-                              ? pixel_jnd[k]
-                              : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * ratio(s, k)));
+        const double dl =
+            per_pixel_jnd ? pixel_jnd[k]
+                          : justNoticeableDifference(perceivedLuminance8(s.visibility * basis.ill[k][i] * ratio(s, k)));
         t.local[k] = static_cast<double>(s.visibility) * basis.ill[k][i] / dl;
       }
     }
@@ -423,11 +428,13 @@ double SimplifiedEvaluator::localTerm(const BasisWeights& beta, const int* used,
     const float* nx = bin_nx_.data();
     const float* ny = bin_ny_.data();
     const float* nzs = bin_nz_.data();
-    for (std::size_t b = 0; b < bins; ++b) wb[b] = kernels::viewAxisTangentWeight(nx[b], ny[b], nzs[b], lx, ly, lz, gate);
+    for (std::size_t b = 0; b < bins; ++b)
+      wb[b] = kernels::viewAxisTangentWeight(nx[b], ny[b], nzs[b], lx, ly, lz, gate);
     float total[kMaxBasisCount] = {};
     int j = 0;
     for (; j + 3 <= n_used; j += 3) {
-      const float *s0 = bin_sum_[used[j]].data(), *s1 = bin_sum_[used[j + 1]].data(), *s2 = bin_sum_[used[j + 2]].data();
+      const float *s0 = bin_sum_[used[j]].data(), *s1 = bin_sum_[used[j + 1]].data(),
+                  *s2 = bin_sum_[used[j + 2]].data();
       float t0 = 0.0f, t1 = 0.0f, t2 = 0.0f;
       for (std::size_t b = 0; b < bins; ++b) {
         t0 += wb[b] * s0[b];
@@ -479,7 +486,8 @@ double SimplifiedEvaluator::aerialTerm(const BasisWeights& beta, const int* used
       surface_ill += beta.w[used[j]] * a.surface_ill[used[j]];
     }
     dep.push_back(a.dep);
-    logc.push_back(kernels::aerialLogContrast(veil, surface_ill, kernels::diffuseRatio(a.surface_normal, lf), a.transmittance));
+    logc.push_back(
+        kernels::aerialLogContrast(veil, surface_ill, kernels::diffuseRatio(a.surface_normal, lf), a.transmittance));
     wa.push_back(a.weight);
   }
   *pixels = static_cast<int>(dep.size());
@@ -555,7 +563,8 @@ double SimplifiedEvaluator::shadowTerm(const BasisWeights& beta, const int* used
     const std::size_t i = ray_pixel[r];
     const int p = fg_pixel_[i];
     kernels::ShadowPair pair;
-    if (!kernels::shadowPairAt(hits.q[r], p % W, p / W, depth_buffer_[p], options_.min_shadow_length_px, &pair)) continue;
+    if (!kernels::shadowPairAt(hits.q[r], p % W, p / W, depth_buffer_[p], options_.min_shadow_length_px, &pair))
+      continue;
     const double gx = grad_x[i], gy = grad_y[i];
     const double contrast = std::sqrt(gx * gx + gy * gy);
     double lum = 0.0;

@@ -21,7 +21,8 @@ glm::dvec3 ViewContext::project(const glm::dvec3& world) const {
   return {(sx + 1.0) * 0.5 * width, (1.0 - sy) * 0.5 * height, depth};
 }
 
-ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera_in, const ViewContextSettings& settings) {
+ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera_in,
+                            const ViewContextSettings& settings) {
   ViewContext view;
   view.camera = normalizedCamera(camera_in);
   view.frame = eyeFrame(view.camera);
@@ -82,7 +83,8 @@ ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera
     }
     if (surface < 0) {
       surface = dominant;
-      before_surface = view.samples.samples[dominant].visibility / std::max(1e-12f, view.samples.samples[dominant].alpha);
+      before_surface =
+          view.samples.samples[dominant].visibility / std::max(1e-12f, view.samples.samples[dominant].alpha);
     }
     view.surface_sample[p] = surface;
     view.surface_transmittance[p] = before_surface;

@@ -30,8 +30,8 @@ std::vector<ViewContext> makePhaseViews(const ClassifiedVolume& volume, const Ca
                                         const ViewContextSettings& settings, int m) {
   std::vector<ViewContext> views;
   for (const glm::dvec2& phase : subpixelPhases(m))
-    views.push_back(makeViewContext(volume, phase == glm::dvec2(0.0) ? camera : pannedCamera(camera, phase, settings.height),
-                                    settings));
+    views.push_back(makeViewContext(
+        volume, phase == glm::dvec2(0.0) ? camera : pannedCamera(camera, phase, settings.height), settings));
   return views;
 }
 

@@ -44,8 +44,7 @@ void checkValue(T value, const char* what) {
 // Returns false when no weight is positive. Points with weight 0 are skipped entirely, so
 // appending them changes nothing, bit for bit.
 template <typename T>
-bool meanOf(std::span<const T> x, std::span<const T> w, double scale, double& mean, double& max_abs,
-            const char* what) {
+bool meanOf(std::span<const T> x, std::span<const T> w, double scale, double& mean, double& max_abs, const char* what) {
   double sw = 0.0, swx = 0.0;
   max_abs = 0.0;
   for (std::size_t i = 0; i < x.size(); ++i) {

@@ -46,7 +46,8 @@ int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camer
 
 int plannerLightVolumeResolution(const ClassifiedVolume& volume, const Camera& camera, int view_size,
                                  int scene_resolution) {
-  return lightVolumeResolutionFor(volume, camera, view_size, view_size, std::min(scene_resolution, kMaxBasisLightVolume));
+  return lightVolumeResolutionFor(volume, camera, view_size, view_size,
+                                  std::min(scene_resolution, kMaxBasisLightVolume));
 }
 
 int plannerVolumeMaxVoxels(int view_size, int max_voxels_per_axis) {
@@ -57,8 +58,8 @@ Volume plannerVolumeLevel(const Volume& volume, int view_size, int max_voxels_pe
   return volumeLevel(volume, plannerVolumeMaxVoxels(view_size, max_voxels_per_axis));
 }
 
-MemoryEstimate planMemoryEstimate(const Volume& volume, const Volume& level, int light_volume_resolution,
-                                  int view_size, int phases) {
+MemoryEstimate planMemoryEstimate(const Volume& volume, const Volume& level, int light_volume_resolution, int view_size,
+                                  int phases) {
   // Visible samples the ray caster keeps per pixel of the planner's view: a generous
   // bound for translucent scenes (opaque ones keep a few).
   constexpr std::size_t kSamplesPerPixel = 64;
@@ -71,6 +72,8 @@ MemoryEstimate planMemoryEstimate(const Volume& volume, const Volume& level, int
   return need;
 }
 
-int plannerImageSizeFor(int output_image_size, int max_size) { return std::max(1, std::min(output_image_size, max_size)); }
+int plannerImageSizeFor(int output_image_size, int max_size) {
+  return std::max(1, std::min(output_image_size, max_size));
+}
 
 }  // namespace keylight

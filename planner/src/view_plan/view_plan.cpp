@@ -59,7 +59,9 @@ AccessoryResult planAccessories(const ViewContext& view, const LightingModel& mo
 }  // namespace
 
 int PlanSettings::resolvedCoarseN() const {
-  const int coarse = coarse_n >= 0 ? coarse_n : mode == SearchMode::Accurate ? kDefaultAccurateCoarseN : kDefaultCoarseN;
+  const int coarse = coarse_n >= 0                  ? coarse_n
+                     : mode == SearchMode::Accurate ? kDefaultAccurateCoarseN
+                                                    : kDefaultCoarseN;
   return whole_slice || coarse >= key_n ? 0 : coarse;
 }
 
@@ -85,14 +87,16 @@ KeyObjectiveOptions PlanSettings::objectiveOptions() const {
 void validatePlanSettings(const PlanSettings& s) {
   auto fail = [](const std::string& what) { throw std::invalid_argument("plan settings: " + what); };
   if (s.key_n < 1 || s.key_n > 9) fail("key_n must be in [1, 9], got " + std::to_string(s.key_n));
-  if (s.accessory_n < 1 || s.accessory_n > 8) fail("accessory_n must be in [1, 8], got " + std::to_string(s.accessory_n));
+  if (s.accessory_n < 1 || s.accessory_n > 8)
+    fail("accessory_n must be in [1, 8], got " + std::to_string(s.accessory_n));
   if (s.coarse_n < -1 || s.coarse_n > 9) fail("coarse_n must be -1 (default), 0 (every node) or in [1, 9]");
   if (!(s.basis_aperture > 0.0 && s.basis_aperture <= std::numbers::pi))
     fail("basis_aperture must be in (0, 180] degrees");
   if (s.accurate_check < 0) fail("accurate_check must be >= 0");
   if (!(s.check_separation < 0.0 || (std::isfinite(s.check_separation) && s.check_separation <= std::numbers::pi)))
     fail("check_separation must be in [0, 180] degrees (or negative for the default)");
-  if (s.view_size < 16 || s.view_size > 1024) fail("view_size must be in [16, 1024], got " + std::to_string(s.view_size));
+  if (s.view_size < 16 || s.view_size > 1024)
+    fail("view_size must be in [16, 1024], got " + std::to_string(s.view_size));
   if (s.phases < 1 || s.phases > 16) fail("phases must be in [1, 16], got " + std::to_string(s.phases));
   if (s.light_volume < 0 || s.light_volume == 1 || s.light_volume > 1024)
     fail("light_volume must be 0 (from the scene) or in [2, 1024]");
@@ -137,7 +141,8 @@ int planLightVolumeResolution(const PlannerScene& scene, const Camera& camera, c
   return plannerLightVolumeResolution(scene.volume(), camera, s.view_size, scene_resolution);
 }
 
-ViewPlan planView(const PlannerScene& scene, const Camera& camera, const PlanSettings& s, const ProgressCallback& progress) {
+ViewPlan planView(const PlannerScene& scene, const Camera& camera, const PlanSettings& s,
+                  const ProgressCallback& progress) {
   validatePlanSettings(s);
   ViewPlan plan;
   plan.light_volume = planLightVolumeResolution(scene, camera, s);
@@ -205,7 +210,8 @@ std::vector<float> checkedLandscape(const KeySlice& slice) {
     }
   }
   float best_checked = -std::numeric_limits<float>::infinity();
-  for (const auto& [node, terms] : slice.accurate_checked) best_checked = std::max(best_checked, static_cast<float>(terms.key));
+  for (const auto& [node, terms] : slice.accurate_checked)
+    best_checked = std::max(best_checked, static_cast<float>(terms.key));
   // Strictly below the best checked value, so that the maximum is the check's choice.
   const float cap = std::nextafter(best_checked, -std::numeric_limits<float>::infinity());
   std::vector<std::uint8_t> checked(out.size(), 0);

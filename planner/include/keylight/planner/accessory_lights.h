@@ -22,7 +22,7 @@ namespace keylight {
 // (Ill_key below shadow_threshold): the samples whose perceptibility a fill is there to
 // restore (section 4.2: "the fill light softens and fills the shadows").
 enum class FillPerceptibilityScope { View, Shadowed };
-const char* fillPerceptibilityScopeName(FillPerceptibilityScope scope);  // "view", "shadowed"
+const char* fillPerceptibilityScopeName(FillPerceptibilityScope scope);            // "view", "shadowed"
 FillPerceptibilityScope fillPerceptibilityScopeFromName(const std::string& name);  // throws std::invalid_argument
 
 struct AccessoryOptions {
@@ -32,14 +32,14 @@ struct AccessoryOptions {
   // what bounds it.
   std::vector<double> fill_intensities{0.125, 0.25, 0.375, 0.5};
   std::vector<double> detail_intensities{0.125, 0.25, 0.375, 0.5};
-  double min_gain = 0.001;      // stop when C improves by less than this (relative)
-  double min_strength = 0.4;    // stop when S_fill / S_detail falls below this
+  double min_gain = 0.001;    // stop when C improves by less than this (relative)
+  double min_strength = 0.4;  // stop when S_fill / S_detail falls below this
   int max_fill_lights = 3;
   int max_detail_lights = 3;
   double shadow_threshold = 0.2;  // S_fill over samples with Ill_key below this (Eq. 12)
   double ratio_threshold = 0.2;   // S_detail over samples with ratio_key below this (Eq. 15)
   FillPerceptibilityScope fill_perceptibility_scope = FillPerceptibilityScope::View;  // Eq. 13's sum
-  LocalShapeReading local;        // readings for w_detail (as Eq. 6)
+  LocalShapeReading local;  // readings for w_detail (as Eq. 6)
   // The straightforward search of each stage, which the tests hold these searches to (same
   // lights, same terms bit for bit), is a test oracle, not an option:
   // tests/support/reference_planner.h.
@@ -62,10 +62,10 @@ enum class AccessoryStop { MaxLights, Strength, Gain };
 const char* accessoryStopName(AccessoryStop stop);  // "max_lights", "strength", "gain"
 
 struct AccessoryResult {
-  std::vector<AccessoryStep> fills;    // in the order they were added
+  std::vector<AccessoryStep> fills;  // in the order they were added
   std::vector<AccessoryStep> details;
-  AccessoryTerms fill_without;         // C_fill with the key light alone
-  AccessoryTerms detail_without;       // C_detail with no detail light
+  AccessoryTerms fill_without;    // C_fill with the key light alone
+  AccessoryTerms detail_without;  // C_detail with no detail light
   // Why the fill stage stopped, and the candidate it turned down then (the best of the
   // last round; none when it stopped at max_fill_lights): what says why a rig has no fill.
   AccessoryStop fill_stop = AccessoryStop::MaxLights;

@@ -21,8 +21,8 @@
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_plan.h>
 #include <keylight/render/classified_volume.h>
-#include <keylight/render/memory_budget.h>
 #include <keylight/render/light_volume.h>
+#include <keylight/render/memory_budget.h>
 #include <keylight/render/scene.h>
 #include <keylight/render/volume.h>
 
@@ -171,8 +171,8 @@ LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>
 // Renders every frame of the path to out_dir/frames/NNNN.png (and .exr when asked), each
 // written atomically; a frame whose image exists with a stamp matching its camera, rig
 // and render settings is kept. Sets LightPathFrame::image.
-void renderAnimationFrames(const SceneData& data, LightPath& path, const std::filesystem::path& out_dir,
-                           bool write_exr, const AnimationProgress& progress = {}, AnimationRunStats* stats = nullptr);
+void renderAnimationFrames(const SceneData& data, LightPath& path, const std::filesystem::path& out_dir, bool write_exr,
+                           const AnimationProgress& progress = {}, AnimationRunStats* stats = nullptr);
 
 // The lights of one frame of a path as a rig (key, fills, details).
 std::vector<Light> frameRig(const LightPathFrame& frame);

@@ -27,12 +27,11 @@ namespace keylight {
 inline constexpr double kDefaultBasisAperture = 1.5707963267948966;  // pi / 2
 
 // How light volumes are built for the planner. `cone_aperture` and `lookup_offset_cells`
-// are the renderer's settings (LightingSettings, RayCastSettings), so that the accurate planner scores what is rendered;
-// `basis_aperture` is the simplified planner's own (above) and only its 13 basis light
-// volumes read it.
+// are the renderer's settings (LightingSettings, RayCastSettings), so that the accurate planner scores what is
+// rendered; `basis_aperture` is the simplified planner's own (above) and only its 13 basis light volumes read it.
 struct LightingModel {
   const ExtinctionGrid* extinction = nullptr;
-  double cone_aperture = kDefaultConeAperture;          // full cone angle, radians
+  double cone_aperture = kDefaultConeAperture;             // full cone angle, radians
   double lookup_offset_cells = kDefaultLookupOffsetCells;  // light-grid cells toward the light
   double basis_aperture = kDefaultBasisAperture;
 };
@@ -74,8 +73,8 @@ std::vector<float> accurateIlluminance(const StackedSamples& samples, const Ligh
 enum class BasisLayout { PaperMean, TwoRings };
 inline constexpr BasisLayout kDefaultBasisLayout = BasisLayout::TwoRings;
 inline constexpr int kMaxBasisCount = 13;
-int basisCount(BasisLayout layout);  // 8 or 13
-const char* basisLayoutName(BasisLayout layout);  // "paper-mean", "two-rings"
+int basisCount(BasisLayout layout);                        // 8 or 13
+const char* basisLayoutName(BasisLayout layout);           // "paper-mean", "two-rings"
 BasisLayout basisLayoutFromName(const std::string& name);  // throws std::invalid_argument
 
 // The eye-frame directions each basis stands for (one, or the six of the mean), in the

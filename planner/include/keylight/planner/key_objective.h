@@ -44,13 +44,13 @@ enum class ShadowAmount {
 // the paper", readings 1-7). literal() is the paper read word for word; defaults() are
 // the readings chosen by measurement.
 struct KeyObjectiveOptions {
-  double alpha = 0.5;                       // section 5.3 weight of C_shadow against C_aerial
-  JndReading jnd = JndReading::PerPixel;    // reading 1
-  LocalShapeReading local;                  // readings 2, 3
+  double alpha = 0.5;                     // section 5.3 weight of C_shadow against C_aerial
+  JndReading jnd = JndReading::PerPixel;  // reading 1
+  LocalShapeReading local;                // readings 2, 3
   // Shadow (Eqs. 8, 9), reading 4.
-  double contour_min_contrast = 0.02;       // |grad Ill| per pixel below which a pixel is no contour
-  double min_shadow_length_px = 2.0;        // shorter shadows are slivers, not perceived
-  bool require_visible_caster = true;       // VolumeMarch: the caster is the visible surface at its projection
+  double contour_min_contrast = 0.02;  // |grad Ill| per pixel below which a pixel is no contour
+  double min_shadow_length_px = 2.0;   // shorter shadows are slivers, not perceived
+  bool require_visible_caster = true;  // VolumeMarch: the caster is the visible surface at its projection
   double caster_depth_tolerance_voxels = 2.0;
   // CasterSearch::DepthBuffer: how far behind the depth buffer's surface a light ray
   // still counts as inside the caster (the depth buffer has no back faces).
@@ -60,15 +60,15 @@ struct KeyObjectiveOptions {
   // numbers of pairs at the same direction (docs/objectives.md, reading 6 (caster on the
   // depth buffer)).
   CasterSearch caster_search = CasterSearch::DepthBuffer;
-  bool fisher_guard = true;                 // lower confidence bound of |corr| (small samples)
+  bool fisher_guard = true;  // lower confidence bound of |corr| (small samples)
   // The amount factor F and its scale: PairCount with 0.25 meets the agreement targets on
   // the four trial volumes where the gate (None) and the other readings tried do not
   // (docs/objectives.md, reading 7 (amount of perceivable shadow)).
   ShadowAmount shadow_amount = ShadowAmount::PairCount;
   double shadow_amount_n0_per_sqrt_px = 0.25;  // n0 / sqrt(foreground pixels)
   // Aerial (Eq. 10), reading 5.
-  bool aerial_clamp = true;                 // C_aerial >= 0
-  bool aerial_translucent_only = true;      // only behind translucent layers (else every sample in front)
+  bool aerial_clamp = true;             // C_aerial >= 0
+  bool aerial_translucent_only = true;  // only behind translucent layers (else every sample in front)
   // Reading 4's small-sample guard applied to Eq. 10 as well: C_aerial = the Fisher lower
   // bound of the correlation for Kish's effective number of pixels (w_aerial is 1 / a
   // variance, so a few nearly uniform layers can carry almost all the weight). Meant to
@@ -89,18 +89,18 @@ struct KeyObjectiveOptions {
 inline constexpr int kKeyObjectiveRevision = 2;
 
 struct KeyLightTerms {
-  double local = 0.0;   // C_local, Eq. 7
-  double shadow = 0.0;  // C_shadow, Eq. 9
-  double aerial = 0.0;  // C_aerial, Eq. 10
-  double key = 0.0;     // C_key, Eq. 3
-  int shadow_pairs = 0;    // contour points that entered Eq. 9
-  int aerial_pixels = 0;   // pixels that entered Eq. 10
+  double local = 0.0;     // C_local, Eq. 7
+  double shadow = 0.0;    // C_shadow, Eq. 9
+  double aerial = 0.0;    // C_aerial, Eq. 10
+  double key = 0.0;       // C_key, Eq. 3
+  int shadow_pairs = 0;   // contour points that entered Eq. 9
+  int aerial_pixels = 0;  // pixels that entered Eq. 10
 };
 
 // Per-pixel quantities of one candidate light, shared by the terms.
 struct CandidateImage {
-  std::vector<float> luminance;     // Eq. 1 composite per pixel
-  std::vector<float> illuminance;   // visibility-weighted Ill per pixel
+  std::vector<float> luminance;    // Eq. 1 composite per pixel
+  std::vector<float> illuminance;  // visibility-weighted Ill per pixel
 };
 CandidateImage candidateImage(const ViewContext& view, std::span<const float> ill, const glm::dvec3& to_light);
 

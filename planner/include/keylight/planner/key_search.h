@@ -147,8 +147,8 @@ inline constexpr int kDefaultAccurateCoarseN = 4;
 
 // basis: the view's 13-volume basis for the simplified mode (built here when null).
 KeySlice searchKeyLight(const ViewContext& view, const LightingModel& model, const SphericalGrid& grid,
-                        const KeyObjectiveOptions& options, SearchMode mode,
-                        const ProgressCallback& progress = {}, const BasisIlluminance* basis = nullptr);
+                        const KeyObjectiveOptions& options, SearchMode mode, const ProgressCallback& progress = {},
+                        const BasisIlluminance* basis = nullptr);
 
 // The same with search settings (the signature above is KeySearchSettings{}: exhaustive,
 // default tables). The slice is the same for any thread count. Throws

@@ -37,14 +37,14 @@ void writeSearchVolume(const std::filesystem::path& prefix, const SearchVolume& 
 SearchVolume readSearchVolume(const std::filesystem::path& header_file);
 
 struct PlannedLight {
-  Light light;             // eye frame of its frame, radians
-  double strength = 0.0;   // S_fill or S_detail (Eqs. 12, 15); 0 for the key light
+  Light light;                  // eye frame of its frame, radians
+  double strength = 0.0;        // S_fill or S_detail (Eqs. 12, 15); 0 for the key light
   double perceptibility = 0.0;  // P_fill or P_detail (Eqs. 13, 16)
 };
 
 struct LightPathFrame {
-  int frame = 0;         // animation frame number
-  double time_s = 0.0;   // camera path time
+  int frame = 0;        // animation frame number
+  double time_s = 0.0;  // camera path time
   Camera camera;
   // The key light on the planned (smoothed) path: eye-frame direction and world vector.
   LonLat key{};
@@ -68,26 +68,26 @@ struct LightPathFrame {
 };
 
 struct LightPath {
-  std::string scene;           // the scene file as given
+  std::string scene;  // the scene file as given
   double fps = 30.0;
-  std::string continuity = "c1";   // "c1" or "c2"
+  std::string continuity = "c1";      // "c1" or "c2"
   std::string bound_frame = "world";  // "world" or "eye": where the bounds apply
-  double max_speed_deg_s = 0.0;    // the speed bound used (deg/s)
-  double max_accel_deg_s2 = 0.0;   // C2 only (0 otherwise)
-  std::string bound_source;        // "user", "default" or "relaxed" (see docs/animation.md)
+  double max_speed_deg_s = 0.0;       // the speed bound used (deg/s)
+  double max_accel_deg_s2 = 0.0;      // C2 only (0 otherwise)
+  std::string bound_source;           // "user", "default" or "relaxed" (see docs/animation.md)
   double slowest_feasible_speed_deg_s = 0.0;
   std::string search_mode = "simplified";  // "simplified" or "accurate"
-  double slice_spacing_deg = 0.0;  // keyframe spacing of the exact slices (0: every frame)
-  SphericalGrid grid;              // the key-light grid of every slice
-  std::string search_volume;       // header file of the search volume, relative
-  double total_value = 0.0;        // DP objective: sum of key_value over frames
-  double independent_total_value = 0.0;  // sum of optimum_value
+  double slice_spacing_deg = 0.0;          // keyframe spacing of the exact slices (0: every frame)
+  SphericalGrid grid;                      // the key-light grid of every slice
+  std::string search_volume;               // header file of the search volume, relative
+  double total_value = 0.0;                // DP objective: sum of key_value over frames
+  double independent_total_value = 0.0;    // sum of optimum_value
   std::vector<LightPathFrame> frames;
 };
 
 nlohmann::json lightPathToJson(const LightPath& path);
 LightPath lightPathFromJson(const nlohmann::json& json, const std::string& source);
 void writeLightPath(const std::filesystem::path& file, const LightPath& path);  // atomic
-LightPath readLightPath(const std::filesystem::path& file);  // throws "FILE: problem"
+LightPath readLightPath(const std::filesystem::path& file);                     // throws "FILE: problem"
 
 }  // namespace keylight

@@ -47,15 +47,15 @@ struct TangentAngles {
 // What tangentAngles() takes from the normal n and the eye v alone, so that a caller
 // that tries many lights at one sample (the detail-light search) computes it once.
 struct TangentEye {
-  double cos_vn = 0.0;    // |cos a_vn| = |n . v|
-  glm::dvec3 eu{0.0};     // the eye ray projected on the tangent plane, normalised (0 if degenerate)
-  bool degenerate = true; // eye along the normal: theta_l undefined
+  double cos_vn = 0.0;     // |cos a_vn| = |n . v|
+  glm::dvec3 eu{0.0};      // the eye ray projected on the tangent plane, normalised (0 if degenerate)
+  bool degenerate = true;  // eye along the normal: theta_l undefined
 };
 
 inline TangentEye tangentEye(const glm::dvec3& n, const glm::dvec3& v) {
   TangentEye e;
   e.cos_vn = std::abs(glm::dot(n, v));
-  const glm::dvec3 es = v - glm::dot(n, v) * n;       // eye ray projected on the tangent plane
+  const glm::dvec3 es = v - glm::dot(n, v) * n;  // eye ray projected on the tangent plane
   const double le = glm::length(es);
   e.degenerate = le < 1e-12;
   e.eu = e.degenerate ? glm::dvec3(0.0) : es / le;
@@ -67,7 +67,7 @@ inline TangentAngles tangentAngles(const glm::dvec3& n, const glm::dvec3& l, con
   a.cos_ln = glm::dot(n, l);
   a.sin_ln = std::sqrt(std::max(0.0, 1.0 - a.cos_ln * a.cos_ln));
   a.cos_vn = e.cos_vn;
-  const glm::dvec3 ls = l - a.cos_ln * n;             // light projected on the tangent plane
+  const glm::dvec3 ls = l - a.cos_ln * n;  // light projected on the tangent plane
   const double ll = glm::length(ls);
   if (ll < 1e-12 || e.degenerate) {
     // Light or eye along the normal: theta_l is undefined; take theta_l = 0 (the

@@ -57,8 +57,8 @@ Volume plannerVolumeLevel(const Volume& volume, int view_size, int max_voxels_pe
 // What planning one view holds at its peak: the volume's samples, its level (when it is
 // not the volume itself), the basis and the check's extinction grids at no more than the
 // scene's light-volume resolution, and the planner's view samples of every sub-pixel phase.
-MemoryEstimate planMemoryEstimate(const Volume& volume, const Volume& level, int light_volume_resolution,
-                                  int view_size, int phases);
+MemoryEstimate planMemoryEstimate(const Volume& volume, const Volume& level, int light_volume_resolution, int view_size,
+                                  int phases);
 
 // The planner's image (the shadow term's depth buffer, section 5) no larger than the
 // image it plans for: a shadow contour finer than the output's pixels is not seen.

@@ -58,8 +58,7 @@ struct SphericalGrid {
 // Throws std::invalid_argument for n out of range, non-finite bounds, lon_max < lon_min,
 // latitudes outside [0, pi] or lat_max < lat_min, or lon_wraps with a longitude range
 // other than 2 pi.
-SphericalGrid makeGrid(double lon_min, double lon_max, double lat_min, double lat_max, int n,
-                       bool lon_wraps);
+SphericalGrid makeGrid(double lon_min, double lon_max, double lat_min, double lat_max, int n, bool lon_wraps);
 
 // The planner's default grids. The key grid is the paper's (section 5.3, n = 7). The
 // accessory grid is one step coarser than the paper's n = 5: on the speed-accuracy chart

@@ -29,8 +29,8 @@ struct ViewContext {
   Camera camera;
   EyeFrame frame;
   int width = 0, height = 0;
-  double tan_half = 0.0;                 // tan(view angle / 2)
-  double step_world = 1.0;               // ray step of the samples, world units
+  double tan_half = 0.0;    // tan(view angle / 2)
+  double step_world = 1.0;  // ray step of the samples, world units
   const ClassifiedVolume* volume = nullptr;
   ViewSamples samples;
   // Per pixel: the sample where accumulated opacity first reaches 0.5 (else the one with
@@ -60,8 +60,8 @@ struct ViewContext {
 };
 
 struct ViewContextSettings {
-  int width = 128, height = 128;   // the planner's image (the paper's depth buffer is 128^2)
-  double sample_step = 0.5;        // voxels
+  int width = 128, height = 128;           // the planner's image (the paper's depth buffer is 128^2)
+  double sample_step = 0.5;                // voxels
   double translucent_margin_voxels = 1.5;  // docs/objectives.md, reading 5 (translucent margin)
 };
 

@@ -28,7 +28,7 @@ namespace keylight {
 // (x + c/2, y + c/2) of its cell and clipped to the map; -1 draws no cross. No text.
 // Written through writeImage8 (RGB, atomically). Throws std::invalid_argument for a slice of the wrong size, an
 // optimum_index outside [-1, size), or cell_pixels outside [1, 64].
-void writeLandscapePng(const std::filesystem::path& file, const SphericalGrid& grid,
-                       const std::vector<float>& slice, int optimum_index, int cell_pixels = 4);
+void writeLandscapePng(const std::filesystem::path& file, const SphericalGrid& grid, const std::vector<float>& slice,
+                       int optimum_index, int cell_pixels = 4);
 
 }  // namespace keylight

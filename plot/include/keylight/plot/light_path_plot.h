@@ -23,7 +23,7 @@
 namespace keylight {
 
 struct LightPathPlotOptions {
-  int width = 1500;   // pixels of the PNG; the SVG has the same size in px
+  int width = 1500;  // pixels of the PNG; the SVG has the same size in px
   int height = 1100;
   int slice_count = 6;  // sampled frames in panel 2 (1 to 12; fewer if the volume has fewer)
   // Panel 3's viewing direction (world, toward the viewer); zero = automatic: from the
@@ -51,11 +51,11 @@ struct PlotRect {
 };
 
 struct LightPathPlotLayout {
-  PlotRect title;                            // title and subtitle band
+  PlotRect title;                                                // title and subtitle band
   PlotRect key_per_frame, sampled_slices, sphere_path;           // eye-frame plots, objective slices, sphere
-  PlotRect lon_plot, lat_plot, speed_plot;   // panel 1's plotting areas
-  std::vector<PlotRect> slice_plots;         // panel 2, one per sampled frame (whole pixels)
-  PlotRect colour_bar;                       // panel 2
+  PlotRect lon_plot, lat_plot, speed_plot;                       // panel 1's plotting areas
+  std::vector<PlotRect> slice_plots;                             // panel 2, one per sampled frame (whole pixels)
+  PlotRect colour_bar;                                           // panel 2
   double sphere_cx = 0.0, sphere_cy = 0.0, sphere_radius = 0.0;  // panel 3's disc
 };
 LightPathPlotLayout lightPathPlotLayout(const LightPathPlotOptions& options, int slice_count);

@@ -23,13 +23,13 @@ inline constexpr Colour kDetailColour = colour255(110, 190, 255);
 Colour roleColour(LightRole role);
 
 // Ink and paper.
-inline constexpr Colour kInk = colour255(25, 25, 30);          // text and axes
-inline constexpr Colour kMuted = colour255(95, 95, 105);       // secondary text
+inline constexpr Colour kInk = colour255(25, 25, 30);           // text and axes
+inline constexpr Colour kMuted = colour255(95, 95, 105);        // secondary text
 inline constexpr Colour kFrameLine = colour255(175, 175, 185);  // panel frames
 inline constexpr Colour kGridLine = colour255(228, 228, 234);   // grid lines behind data
 inline constexpr Colour kOutline = colour255(15, 15, 20);       // the dark rim under marks drawn over images
 inline constexpr Colour kPaper = colour255(255, 255, 255);
-inline constexpr Colour kMissing = colour255(128, 128, 128);    // NaN cells, forbidden nodes
+inline constexpr Colour kMissing = colour255(128, 128, 128);  // NaN cells, forbidden nodes
 
 // matplotlib's viridis at t in [0, 1] (clamped; NaN reads as 0): perceptually uniform,
 // readable in grey scale and by colour-blind viewers, so that the eye reads landscape

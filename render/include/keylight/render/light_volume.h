@@ -64,7 +64,7 @@ ExtinctionGrid buildExtinctionGrid(const ClassifiedVolume& volume, int resolutio
 struct LightVolumeView {
   const float* ill = nullptr;
   glm::ivec3 dims{0};
-  int axis = 2;                            // propagation axis a; b = a+1, c = a+2 (mod 3)
+  int axis = 2;                             // propagation axis a; b = a+1, c = a+2 (mod 3)
   const glm::vec2* slice_offset = nullptr;  // per slice, in (b, c) grid units
 };
 
@@ -123,7 +123,9 @@ struct LightVolumeAllocator {
     ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
   }
   template <class U>
-  bool operator==(const LightVolumeAllocator<U>&) const { return true; }
+  bool operator==(const LightVolumeAllocator<U>&) const {
+    return true;
+  }
 };
 using LightVolumeStorage = std::vector<float, LightVolumeAllocator<float>>;
 
@@ -132,10 +134,10 @@ struct LightVolume {
   glm::ivec3 dims{0};
   glm::dvec3 origin{0.0};
   glm::dvec3 spacing{1.0};
-  glm::dvec3 to_light{0.0, 0.0, 1.0};  // world unit vector toward the light
+  glm::dvec3 to_light{0.0, 0.0, 1.0};   // world unit vector toward the light
   double aperture = 0.0;                // full cone angle, radians
-  LightVolumeStorage ill;  // slice-major along `axis` (LightVolumeView)
-  int axis = 2;                          // the propagation axis
+  LightVolumeStorage ill;               // slice-major along `axis` (LightVolumeView)
+  int axis = 2;                         // the propagation axis
   std::vector<glm::vec2> slice_offset;  // per slice along axis (LightVolumeView)
 
   LightVolumeView view() const { return {ill.data(), dims, axis, slice_offset.data()}; }
@@ -161,8 +163,7 @@ struct LightVolume {
 // rule). Aperture 0 is a Beer-Lambert march toward the light (a hard shadow). Because the
 // spread is applied slice after slice, the penumbra grows like a diffusion with the
 // distance to the occluder, monotonically with the aperture. Threads: rows of a slice.
-LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3& to_light,
-                             double aperture);
+LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3& to_light, double aperture);
 
 // The same sweep, read at the samples instead of stored: for every sample, the value of
 // buildLightVolume(extinction, to_light, aperture).shadingIlluminanceAt(position,

@@ -45,10 +45,10 @@ struct MemoryEstimate {
 };
 
 // Bytes of the estimate's parts, for the commands.
-std::size_t lightVolumeBytes(const glm::ivec3& volume_dims, int resolution);      // one LightVolume
+std::size_t lightVolumeBytes(const glm::ivec3& volume_dims, int resolution);  // one LightVolume
 // One ExtinctionGrid with `copies` of tau (ExtinctionGrid::tau_by_axis).
 std::size_t extinctionGridBytes(const glm::ivec3& volume_dims, int resolution, int copies = 3);
-std::size_t frameBufferBytes(int width, int height);                              // RenderResult + 8-bit copy
+std::size_t frameBufferBytes(int width, int height);  // RenderResult + 8-bit copy
 
 // "1.23 GiB", "45.6 MiB", "789 KiB".
 std::string formatBytes(std::size_t bytes);

@@ -21,14 +21,14 @@ namespace keylight {
 struct RayCastSettings {
   int width = 512;
   int height = 512;
-  double sample_step = 0.5;          // in units of the smallest voxel spacing
+  double sample_step = 0.5;         // in units of the smallest voxel spacing
   double early_termination = 0.02;  // stop when visibility_acc falls below this
   double ambient = 0.0;
   // Illuminance is looked up this many light-grid cells toward the light (against
   // self-shadowing of surfaces by their own voxels).
   double lookup_offset_cells = kDefaultLookupOffsetCells;
   glm::dvec3 background{0.0};
-  bool collect_samples = false;      // fill RenderResult::samples
+  bool collect_samples = false;         // fill RenderResult::samples
   float min_sample_visibility = 1e-4f;  // samples kept in ViewSamples
 };
 
@@ -42,13 +42,13 @@ struct LitLight {
 struct RenderResult {
   int width = 0;
   int height = 0;
-  std::vector<glm::vec4> rgba;             // linear, premultiplied by opacity, no background
-  std::vector<float> depth;                // PixelComposite::depth
-  std::vector<float> illuminance;          // visibility-weighted mean Ill_after
-  std::vector<float> ratio;                // visibility-weighted mean ratio_after
-  std::vector<glm::vec3> normal;           // dominant sample's normal
-  std::vector<float> opacity;              // accumulated opacity
-  std::optional<ViewSamples> samples;      // when RayCastSettings::collect_samples
+  std::vector<glm::vec4> rgba;         // linear, premultiplied by opacity, no background
+  std::vector<float> depth;            // PixelComposite::depth
+  std::vector<float> illuminance;      // visibility-weighted mean Ill_after
+  std::vector<float> ratio;            // visibility-weighted mean ratio_after
+  std::vector<glm::vec3> normal;       // dominant sample's normal
+  std::vector<float> opacity;          // accumulated opacity
+  std::optional<ViewSamples> samples;  // when RayCastSettings::collect_samples
 
   // Composited over a background colour, linear RGB.
   glm::vec3 over(std::size_t pixel, const glm::dvec3& background) const;
@@ -57,8 +57,8 @@ struct RenderResult {
 // World direction toward each light from its eye-frame longitude/latitude.
 glm::dvec3 worldLightDirection(const Camera& camera, const LonLat& direction);
 
-RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera,
-                          const std::vector<LitLight>& lights, const RayCastSettings& settings);
+RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera, const std::vector<LitLight>& lights,
+                          const RayCastSettings& settings);
 
 // Ray through the centre of pixel (x, y): origin at the eye, unit direction.
 struct Ray {

@@ -17,10 +17,9 @@ struct FrameTimings {
 };
 
 // Builds one light volume per light (lights sharing a direction share one) and renders.
-RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& extinction,
-                         const Camera& camera, const std::vector<Light>& lights,
-                         const RayCastSettings& settings, const LightingSettings& lighting,
-                         FrameTimings* timings = nullptr);
+RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& extinction, const Camera& camera,
+                         const std::vector<Light>& lights, const RayCastSettings& settings,
+                         const LightingSettings& lighting, FrameTimings* timings = nullptr);
 
 // What rendering frames of `scene` holds at its peak: the samples, the classification's
 // tables and macrocells, the extinction grid, one light volume per distinct light

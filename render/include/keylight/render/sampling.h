@@ -4,8 +4,8 @@
 
 #include <glm/glm.hpp>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 
@@ -18,8 +18,7 @@ struct GridView {
   glm::ivec3 dims{0};
 
   std::size_t index(int x, int y, int z) const {
-    return (static_cast<std::size_t>(z) * dims.y + static_cast<std::size_t>(y)) * dims.x +
-           static_cast<std::size_t>(x);
+    return (static_cast<std::size_t>(z) * dims.y + static_cast<std::size_t>(y)) * dims.x + static_cast<std::size_t>(x);
   }
 };
 

@@ -18,7 +18,7 @@
 namespace keylight {
 
 struct LightingSettings {
-  int light_volume_resolution = 128;  // per axis, capped by the volume's own size
+  int light_volume_resolution = 128;            // per axis, capped by the volume's own size
   double cone_aperture = kDefaultConeAperture;  // full angle, radians (JSON aperture_deg)
 };
 
@@ -34,7 +34,7 @@ struct Scene {
   std::filesystem::path file;  // the scene file itself ("" for scenes built in code)
   std::filesystem::path volume_path;
   TransferFunction transfer_function;
-  std::optional<Camera> camera;          // absent: frameVolume(volume) (or the path's start)
+  std::optional<Camera> camera;  // absent: frameVolume(volume) (or the path's start)
   struct AutoCamera {
     double azimuth_deg = 0.0, elevation_deg = 0.0, view_angle_deg = 30.0;
     glm::dvec3 view_up{0.0, 0.0, 1.0};
@@ -51,8 +51,7 @@ struct Scene {
 // scene's "data_dir" (relative to the scene file) when it is unset. Throws
 // std::runtime_error "FILE: problem".
 Scene loadScene(const std::filesystem::path& file);
-Scene sceneFromJson(const nlohmann::json& json, const std::filesystem::path& base_dir,
-                    const std::string& source);
+Scene sceneFromJson(const nlohmann::json& json, const std::filesystem::path& base_dir, const std::string& source);
 
 // The camera the scene asks for, given its volume.
 Camera sceneCamera(const Scene& scene, const Volume& volume);

@@ -10,9 +10,7 @@ namespace keylight {
 // Diffuse ratio of one light: max(0, n . l) for unit normal n and unit vector l toward
 // the light; samples without a usable gradient (homogeneous material) count as facing
 // every light (ratio 1), which keeps translucent interiors lit rather than black.
-inline float diffuseRatio(float n_dot_l, bool has_normal) {
-  return has_normal ? std::max(0.0f, n_dot_l) : 1.0f;
-}
+inline float diffuseRatio(float n_dot_l, bool has_normal) { return has_normal ? std::max(0.0f, n_dot_l) : 1.0f; }
 
 // Intensity-weighted mean of the accessory lights' effects, accumulated per sample.
 // fill_* over fill lights' Ill, detail_* over detail lights' ratio.

@@ -55,15 +55,14 @@ nlohmann::json transferFunctionToJson(const TransferFunction& tf);
 struct TransferTable {
   double x_min = 0.0;
   double x_max = 1.0;
-  double inv_bin = 1.0;             // (entries - 1) / (x_max - x_min)
+  double inv_bin = 1.0;            // (entries - 1) / (x_max - x_min)
   std::vector<glm::vec4> entries;  // rgb, tau
   // Sparse table of tau maxima: level k holds max over entries [i, i + 2^k), for the
   // empty-space test of a value range in O(1).
   std::vector<std::vector<float>> range_max_tau;
 };
 
-TransferTable buildTransferTable(const TransferFunction& tf, double x_min, double x_max,
-                                 int entries = 4096);
+TransferTable buildTransferTable(const TransferFunction& tf, double x_min, double x_max, int entries = 4096);
 
 // The largest extinction the table assigns to any value in [lo, hi] (conservative: the
 // bins that straddle the ends are included). 0 means the range is invisible.

@@ -24,12 +24,12 @@ struct ViewSample {
 
 // Per-pixel composites of the same pass.
 struct PixelComposite {
-  float opacity = 0.0f;        // accumulated opacity, 1 - visibility_acc at the ray's end
-  float depth = 0.0f;          // eye-space depth where opacity first reaches 0.5, else of the
-                               // dominant sample; +inf for an empty pixel
+  float opacity = 0.0f;             // accumulated opacity, 1 - visibility_acc at the ray's end
+  float depth = 0.0f;               // eye-space depth where opacity first reaches 0.5, else of the
+                                    // dominant sample; +inf for an empty pixel
   glm::vec3 dominant_normal{0.0f};  // normal of the sample with the largest visibility
   float dominant_visibility = 0.0f;
-  std::uint32_t first_sample = 0;   // range [first_sample, first_sample + sample_count)
+  std::uint32_t first_sample = 0;  // range [first_sample, first_sample + sample_count)
   std::uint32_t sample_count = 0;
 };
 

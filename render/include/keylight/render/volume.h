@@ -22,10 +22,14 @@ std::size_t scalarTypeSize(ScalarType type);
 
 template <class T>
 constexpr ScalarType scalarTypeOf() {
-  if constexpr (std::is_same_v<T, std::uint8_t>) return ScalarType::UInt8;
-  else if constexpr (std::is_same_v<T, std::int8_t>) return ScalarType::Int8;
-  else if constexpr (std::is_same_v<T, std::uint16_t>) return ScalarType::UInt16;
-  else if constexpr (std::is_same_v<T, std::int16_t>) return ScalarType::Int16;
+  if constexpr (std::is_same_v<T, std::uint8_t>)
+    return ScalarType::UInt8;
+  else if constexpr (std::is_same_v<T, std::int8_t>)
+    return ScalarType::Int8;
+  else if constexpr (std::is_same_v<T, std::uint16_t>)
+    return ScalarType::UInt16;
+  else if constexpr (std::is_same_v<T, std::int16_t>)
+    return ScalarType::Int16;
   else {
     static_assert(std::is_same_v<T, float>, "unsupported sample type");
     return ScalarType::Float32;
@@ -37,11 +41,16 @@ constexpr ScalarType scalarTypeOf() {
 template <class F>
 decltype(auto) dispatchScalarType(ScalarType type, F&& f) {
   switch (type) {
-    case ScalarType::UInt8: return f(std::uint8_t{});
-    case ScalarType::Int8: return f(std::int8_t{});
-    case ScalarType::UInt16: return f(std::uint16_t{});
-    case ScalarType::Int16: return f(std::int16_t{});
-    case ScalarType::Float32: break;
+    case ScalarType::UInt8:
+      return f(std::uint8_t{});
+    case ScalarType::Int8:
+      return f(std::int8_t{});
+    case ScalarType::UInt16:
+      return f(std::uint16_t{});
+    case ScalarType::Int16:
+      return f(std::int16_t{});
+    case ScalarType::Float32:
+      break;
   }
   return f(float{});
 }
@@ -83,12 +92,11 @@ struct Volume {
   float max_value = 0.0f;
 
   std::size_t voxelCount() const {
-    return static_cast<std::size_t>(dims.x) * static_cast<std::size_t>(dims.y) *
-           static_cast<std::size_t>(dims.z);
+    return static_cast<std::size_t>(dims.x) * static_cast<std::size_t>(dims.y) * static_cast<std::size_t>(dims.z);
   }
   std::size_t index(int x, int y, int z) const {
-    return (static_cast<std::size_t>(z) * static_cast<std::size_t>(dims.y) +
-            static_cast<std::size_t>(y)) * static_cast<std::size_t>(dims.x) +
+    return (static_cast<std::size_t>(z) * static_cast<std::size_t>(dims.y) + static_cast<std::size_t>(y)) *
+               static_cast<std::size_t>(dims.x) +
            static_cast<std::size_t>(x);
   }
   // The samples as T, which must be the volume's type (std::logic_error otherwise).

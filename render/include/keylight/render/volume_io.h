@@ -18,11 +18,9 @@ Volume readMetaImage(const std::filesystem::path& file);
 
 enum class NrrdEncoding { Raw, Gzip };
 // Single-file NRRD with the data attached after the header.
-void writeNrrd(const std::filesystem::path& file, const Volume& volume, ScalarType type,
-               NrrdEncoding encoding);
+void writeNrrd(const std::filesystem::path& file, const Volume& volume, ScalarType type, NrrdEncoding encoding);
 // .mha writes one file; .mhd writes the header and a .raw (or .zraw if compressed) beside it.
-void writeMetaImage(const std::filesystem::path& file, const Volume& volume, ScalarType type,
-                    bool compressed);
+void writeMetaImage(const std::filesystem::path& file, const Volume& volume, ScalarType type, bool compressed);
 
 // Human-readable summary for `keylight info`: dimensions, type, spacing, extent, value
 // range, and a histogram with `bins` bins (counts and percentages, one bar per line).
