@@ -184,7 +184,13 @@ int runAnimate(const AnimateOptions& opt) {
       [&](const std::string& stage, int done, int total, int reused) { printer(stage, done, total, reused); }};
   AnimationRunStats stats;
   SearchVolume volume;
-  LightPath path = planAnimation(data, frames, s, out_dir / "cache", progress, &volume, &stats);
+  LightPath path;
+  try {
+    path = planAnimation(data, frames, s, out_dir / "cache", progress, &volume, &stats);
+  } catch (const InfeasibleSpeedBound& e) {
+    throw std::runtime_error(std::string("--max-speed: ") + e.what() +
+                             "; raise --max-speed, use --bound-frame eye, or pass --relax");
+  }
   path.scene = opt.scene;
   writeSearchVolume(out_dir / "search_volume", volume);
   path.search_volume = "search_volume.json";

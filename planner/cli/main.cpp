@@ -216,19 +216,28 @@ int runPlan(const PlanOptions& opt) {
       opt.scene,
       planMemoryEstimate(volume, level, scene.lighting.light_volume_resolution, settings.view_size, settings.phases),
       "lower the scene's light_volume.resolution or --view-size");
-  ClassifiedVolume classified;
+  const bool own_level = level.dims != volume.dims;
+  ClassifiedVolume classified, classified_volume;
   try {
     classified = classifyVolume(level, scene.transfer_function);
+    if (own_level) classified_volume = classifyVolume(volume, scene.transfer_function);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(scene.volume_path.string() + ": " + e.what());
   }
   const Camera camera = sceneCamera(scene, volume);
-  const PlannerScene planner_scene(scene, classified);
-  // The extinction grids are the renderer's set-up too; they are built before the clock starts.
-  const int light_volume = planLightVolumeResolution(planner_scene, camera, settings);
-  planner_scene.extinction(light_volume);
-  if (settings.mode == SearchMode::Simplified && settings.accurate_check > 0)
-    planner_scene.extinction(scene.lighting.light_volume_resolution);
+  PlannerScene planner_scene(scene, classified);
+  // The extinction grids are the renderer's set-up too; they are built before the clock
+  // starts. The scene's own light volumes (the accurate objective's, which the check and
+  // --accurate read) come from the volume itself, as the renderer's and `animate`'s do.
+  const int scene_resolution = scene.lighting.light_volume_resolution;
+  const bool reads_scene_grid = settings.mode == SearchMode::Accurate || settings.accurate_check > 0;
+  ExtinctionGrid scene_grid;
+  if (own_level && reads_scene_grid) {
+    scene_grid = buildExtinctionGrid(classified_volume, scene_resolution);
+    planner_scene.shareExtinction(scene_resolution, scene_grid);
+  }
+  planner_scene.extinction(planLightVolumeResolution(planner_scene, camera, settings));
+  if (reads_scene_grid) planner_scene.extinction(scene_resolution);
 
   const auto t0 = Clock::now();
   auto last_report = std::make_shared<std::atomic<long long>>(0);
@@ -342,8 +351,10 @@ int main(int argc, char** argv) {
   animate_cmd->add_option("--continuity", animate.continuity, "c1 (speed bound) or c2 (also acceleration)");
   animate_cmd->add_option("--bound-frame", animate.bound_frame, "world (default: shadows stay still) or eye");
   animate_cmd->add_option("--max-speed", animate.max_speed,
-                          "key-light angular speed bound, deg/s (default: docs/animation.md)");
-  animate_cmd->add_option("--max-accel", animate.max_accel, "C2 angular acceleration bound, deg/s^2");
+                          "key-light angular speed bound, deg/s (default: docs/animation.md)")
+      ->check(CLI::PositiveNumber);
+  animate_cmd->add_option("--max-accel", animate.max_accel, "C2 angular acceleration bound, deg/s^2")
+      ->check(CLI::PositiveNumber);
   animate_cmd->add_flag("--relax", animate.relax, "raise an infeasible --max-speed to the slowest feasible one");
   animate_cmd->add_option("--frame", animate.frames, "frame range A, A-B or A- (from 0)");
   addPlanFlags(*animate_cmd, animate.plan);

@@ -229,8 +229,7 @@ std::string continuityName(Continuity c) { return c == Continuity::C1 ? "c1" : "
 
 PlannerScene SceneData::planner() const {
   PlannerScene p(scene, plannerVolume(), planner_grids);
-  if (!planner_level && !extinction.tau_by_axis[0].empty())
-    p.shareExtinction(scene.lighting.light_volume_resolution, extinction);
+  p.shareExtinction(scene.lighting.light_volume_resolution, extinction);
   return p;
 }
 
@@ -244,20 +243,17 @@ SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_f
   const bool own_level = level.dims != data.volume.dims;
   MemoryEstimate need;
   need.add("volume samples", data.volume.sampleBytes()).add("planner level", own_level ? level.sampleBytes() : 0);
-  if (render_frames || !own_level) need.add("extinction grid", extinctionGridBytes(data.volume.dims, resolution));
-  // The planner's own grids: the basis (at most kMaxBasisLightVolume) and, for a level,
-  // the check's at the scene's resolution.
-  need.add("planner extinction grids", extinctionGridBytes(level.dims, std::min(resolution, kMaxBasisLightVolume)) +
-                                           (own_level ? extinctionGridBytes(level.dims, resolution) : 0));
+  // The scene's extinction grid: the frames' and the planner's check's (the accurate
+  // objective reads the scene's own light volumes), and the planner's basis grid.
+  need.add("extinction grid", extinctionGridBytes(data.volume.dims, resolution));
+  need.add("planner basis grid", extinctionGridBytes(level.dims, std::min(resolution, kMaxBasisLightVolume)));
   if (render_frames)
     need.add("frame light volumes", 3 * lightVolumeBytes(data.volume.dims, resolution))
         .add("frame buffers", frameBufferBytes(data.scene.render.width, data.scene.render.height));
   checkMemory(scene_file.string(), need, "lower the scene's light_volume.resolution or image size");
   try {
-    if (render_frames || !own_level) {
-      data.classified = classifyVolume(data.volume, data.scene.transfer_function);
-      data.extinction = buildExtinctionGrid(data.classified, resolution);
-    }
+    data.classified = classifyVolume(data.volume, data.scene.transfer_function);
+    data.extinction = buildExtinctionGrid(data.classified, resolution);
     if (own_level) data.planner_level = classifyVolume(level, data.scene.transfer_function);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(data.scene.volume_path.string() + ": " + e.what());
@@ -348,6 +344,27 @@ std::vector<int> sliceKeyframes(const std::vector<AnimationFrame>& frames, doubl
   return keys;
 }
 
+namespace {
+
+std::string infeasibleSpeedText(double speed, double slowest, double camera_speed, BoundFrame frame) {
+  char msg[512];
+  std::snprintf(msg, sizeof msg,
+                "a speed bound of %.6g deg/s leaves no feasible key-light path in the %s frame: the slowest "
+                "feasible speed is %.6g deg/s (the camera turns up to %.4g deg/s; the key light must stay in the "
+                "eye-frame search region)",
+                speed, frame == BoundFrame::World ? "world" : "eye", slowest, camera_speed);
+  return msg;
+}
+
+}  // namespace
+
+InfeasibleSpeedBound::InfeasibleSpeedBound(double speed, double slowest, double camera_speed, BoundFrame frame)
+    : std::runtime_error(infeasibleSpeedText(speed, slowest, camera_speed, frame)),
+      speed_deg_s(speed),
+      slowest_feasible_deg_s(slowest),
+      camera_speed_deg_s(camera_speed),
+      bound_frame(frame) {}
+
 ChosenBounds chooseBounds(const PathProblem& problem, const std::vector<AnimationFrame>& frames,
                           const SphericalGrid& grid, const AnimationSettings& s) {
   ChosenBounds b;
@@ -358,21 +375,13 @@ ChosenBounds chooseBounds(const PathProblem& problem, const std::vector<Animatio
   if (s.max_speed_deg_s) {
     const double speed = *s.max_speed_deg_s;
     if (!std::isfinite(speed) || speed <= 0.0)
-      throw std::invalid_argument("--max-speed must be a positive number of deg/s");
+      throw std::invalid_argument("max_speed_deg_s must be a positive number of deg/s");
     b.max_step_rad = speed / kDeg / fps;
     b.source = "user";
     if (b.max_step_rad < b.slowest_feasible_step_rad) {
       const double slowest = b.slowest_feasible_step_rad * kDeg * fps;
-      if (!s.relax_infeasible) {
-        char msg[512];
-        std::snprintf(msg, sizeof msg,
-                      "--max-speed %.6g deg/s leaves no feasible key-light path in the %s frame: the slowest "
-                      "feasible speed is %.6g deg/s (the camera turns up to %.4g deg/s; the key light must stay in "
-                      "the eye-frame search region); raise --max-speed, use --bound-frame eye, or pass --relax",
-                      speed, s.bound_frame == BoundFrame::World ? "world" : "eye", slowest,
-                      cameraPeakStep(frames) * kDeg * fps);
-        throw std::runtime_error(msg);
-      }
+      if (!s.relax_infeasible)
+        throw InfeasibleSpeedBound(speed, slowest, cameraPeakStep(frames) * kDeg * fps, s.bound_frame);
       b.max_step_rad = b.slowest_feasible_step_rad;
       b.source = "relaxed";
     }
@@ -385,7 +394,7 @@ ChosenBounds chooseBounds(const PathProblem& problem, const std::vector<Animatio
     if (s.max_accel_deg_s2) {
       const double accel = *s.max_accel_deg_s2;
       if (!std::isfinite(accel) || accel <= 0.0)
-        throw std::invalid_argument("--max-accel must be a positive number of deg/s^2");
+        throw std::invalid_argument("max_accel_deg_s2 must be a positive number of deg/s^2");
       b.max_turn_rad = accel / kDeg / (fps * fps);
     } else {
       b.max_turn_rad = grid.step;

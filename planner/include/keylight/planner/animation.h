@@ -31,6 +31,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -64,7 +65,8 @@ struct AnimationSettings {
 };
 
 // What every frame shares: the scene, its volume classified and the extinction grid the
-// light volumes are swept through (what the frames are rendered from), the planner's level
+// light volumes are swept through (what the frames are rendered from, and what the
+// planner's accurate check reads: the scene's own light volumes), the planner's level
 // of the volume (plannerVolumeLevel; built once, used by every frame's view) with the
 // planner's extinction grids (built from the level once per resolution), and a
 // fingerprint of everything that changes an objective slice apart from the camera and the
@@ -73,7 +75,7 @@ struct SceneData {
   Scene scene;
   std::filesystem::path scene_file;
   Volume volume;
-  ClassifiedVolume classified;  // empty when no frame is rendered and the planner reads a level
+  ClassifiedVolume classified;
   ExtinctionGrid extinction;
   // Absent when the level is the volume itself.
   std::optional<ClassifiedVolume> planner_level;
@@ -85,9 +87,8 @@ struct SceneData {
   PlannerScene planner() const;
 };
 // view_size: the planner's view (PlanSettings::view_size), which sets its level.
-// render_frames: false when no frame will be rendered, so that the volume itself is
-// classified only if the planner uses it. Checks the memory it will need first
-// (animationMemoryEstimate).
+// render_frames: false when no frame will be rendered (no frame light volumes or image
+// buffers are counted then). Checks the memory it will need first.
 SceneData loadSceneData(const std::filesystem::path& scene_file, int view_size = 128, bool render_frames = true);
 
 struct AnimationFrame {
@@ -122,6 +123,13 @@ double eyeRotationAngle(const Camera& a, const Camera& b);
 // frame apart where a single frame turns further). spacing_rad <= 0: every frame.
 std::vector<int> sliceKeyframes(const std::vector<AnimationFrame>& frames, double spacing_rad);
 
+// A user speed bound below the slowest feasible one (the message says both, in deg/s).
+struct InfeasibleSpeedBound : std::runtime_error {
+  InfeasibleSpeedBound(double speed_deg_s, double slowest_feasible_deg_s, double camera_speed_deg_s, BoundFrame frame);
+  double speed_deg_s, slowest_feasible_deg_s, camera_speed_deg_s;
+  BoundFrame bound_frame;
+};
+
 struct ChosenBounds {
   double max_step_rad = 0.0;
   std::optional<double> max_turn_rad;
@@ -133,8 +141,7 @@ struct ChosenBounds {
 // frame, a step of sqrt(2) grid steps (any of the 8 grid neighbours) plus, in the world
 // frame, the camera's peak step (so a light held still in the eye frame is always
 // allowed: the defaults are always feasible), and a turn of one grid step. Throws
-// std::runtime_error naming the slowest feasible speed when a user bound is infeasible
-// and relax_infeasible is off.
+// InfeasibleSpeedBound when a user bound is infeasible and relax_infeasible is off.
 ChosenBounds chooseBounds(const PathProblem& problem, const std::vector<AnimationFrame>& frames,
                           const SphericalGrid& grid, const AnimationSettings& settings);
 
