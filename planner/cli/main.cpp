@@ -216,28 +216,18 @@ int runPlan(const PlanOptions& opt) {
       opt.scene,
       planMemoryEstimate(volume, level, scene.lighting.light_volume_resolution, settings.view_size, settings.phases),
       "lower the scene's light_volume.resolution or --view-size");
-  const bool own_level = level.dims != volume.dims;
-  ClassifiedVolume classified, classified_volume;
+  ClassifiedVolume classified;
   try {
     classified = classifyVolume(level, scene.transfer_function);
-    if (own_level) classified_volume = classifyVolume(volume, scene.transfer_function);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(scene.volume_path.string() + ": " + e.what());
   }
   const Camera camera = sceneCamera(scene, volume);
-  PlannerScene planner_scene(scene, classified);
-  // The extinction grids are the renderer's set-up too; they are built before the clock
-  // starts. The scene's own light volumes (the accurate objective's, which the check and
-  // --accurate read) come from the volume itself, as the renderer's and `animate`'s do.
-  const int scene_resolution = scene.lighting.light_volume_resolution;
-  const bool reads_scene_grid = settings.mode == SearchMode::Accurate || settings.accurate_check > 0;
-  ExtinctionGrid scene_grid;
-  if (own_level && reads_scene_grid) {
-    scene_grid = buildExtinctionGrid(classified_volume, scene_resolution);
-    planner_scene.shareExtinction(scene_resolution, scene_grid);
-  }
+  const PlannerScene planner_scene(scene, classified);
+  // The extinction grids are the renderer's set-up too; they are built before the clock starts.
   planner_scene.extinction(planLightVolumeResolution(planner_scene, camera, settings));
-  if (reads_scene_grid) planner_scene.extinction(scene_resolution);
+  if (settings.mode == SearchMode::Simplified && settings.accurate_check > 0)
+    planner_scene.extinction(checkLightVolumeResolution(scene.lighting.light_volume_resolution));
 
   const auto t0 = Clock::now();
   auto last_report = std::make_shared<std::atomic<long long>>(0);

@@ -229,7 +229,8 @@ std::string continuityName(Continuity c) { return c == Continuity::C1 ? "c1" : "
 
 PlannerScene SceneData::planner() const {
   PlannerScene p(scene, plannerVolume(), planner_grids);
-  p.shareExtinction(scene.lighting.light_volume_resolution, extinction);
+  if (!planner_level && !extinction.tau_by_axis[0].empty())
+    p.shareExtinction(scene.lighting.light_volume_resolution, extinction);
   return p;
 }
 
@@ -243,17 +244,20 @@ SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_f
   const bool own_level = level.dims != data.volume.dims;
   MemoryEstimate need;
   need.add("volume samples", data.volume.sampleBytes()).add("planner level", own_level ? level.sampleBytes() : 0);
-  // The scene's extinction grid: the frames' and the planner's check's (the accurate
-  // objective reads the scene's own light volumes), and the planner's basis grid.
-  need.add("extinction grid", extinctionGridBytes(data.volume.dims, resolution));
-  need.add("planner basis grid", extinctionGridBytes(level.dims, std::min(resolution, kMaxBasisLightVolume)));
+  if (render_frames || !own_level) need.add("extinction grid", extinctionGridBytes(data.volume.dims, resolution));
+  // The planner's own grids from its level: the basis and, for a level, the check's.
+  need.add("planner extinction grids",
+           extinctionGridBytes(level.dims, std::min(resolution, kMaxBasisLightVolume)) +
+               (own_level ? extinctionGridBytes(level.dims, checkLightVolumeResolution(resolution)) : 0));
   if (render_frames)
     need.add("frame light volumes", 3 * lightVolumeBytes(data.volume.dims, resolution))
         .add("frame buffers", frameBufferBytes(data.scene.render.width, data.scene.render.height));
   checkMemory(scene_file.string(), need, "lower the scene's light_volume.resolution or image size");
   try {
-    data.classified = classifyVolume(data.volume, data.scene.transfer_function);
-    data.extinction = buildExtinctionGrid(data.classified, resolution);
+    if (render_frames || !own_level) {
+      data.classified = classifyVolume(data.volume, data.scene.transfer_function);
+      data.extinction = buildExtinctionGrid(data.classified, resolution);
+    }
     if (own_level) data.planner_level = classifyVolume(level, data.scene.transfer_function);
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(data.scene.volume_path.string() + ": " + e.what());

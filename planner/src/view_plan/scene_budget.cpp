@@ -67,8 +67,7 @@ MemoryEstimate planMemoryEstimate(const Volume& volume, const Volume& level, int
   MemoryEstimate need;
   need.add("volume samples", volume.sampleBytes())
       .add("planner level", level.dims != volume.dims ? level.sampleBytes() : 0)
-      .add("extinction grids", extinctionGridBytes(volume.dims, light_volume_resolution) +
-                                   extinctionGridBytes(level.dims, light_volume_resolution))
+      .add("extinction grids", 2 * extinctionGridBytes(level.dims, light_volume_resolution))
       .add("planner view", view_pixels * kSamplesPerPixel * sizeof(ViewSample));
   return need;
 }

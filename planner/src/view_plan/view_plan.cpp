@@ -158,12 +158,13 @@ ViewPlan planView(const PlannerScene& scene, const Camera& camera, const PlanSet
 
   KeySearchSettings search = s.keySearchSettings();
   // The check evaluates the objective the accurate planner maximizes: on the scene's own
-  // light volumes, which the basis may be coarser than (docs/speed-accuracy.md).
-  const int scene_resolution = scene.scene().lighting.light_volume_resolution;
+  // light volumes (no finer than kMaxCheckLightVolume), which the basis may be coarser
+  // than (docs/speed-accuracy.md).
+  const int check_resolution = checkLightVolumeResolution(scene.scene().lighting.light_volume_resolution);
   LightingModel check_model = model;
   if (s.mode == SearchMode::Simplified && s.accurate_check > 0 && !s.check_on_basis_grid &&
-      plan.light_volume != scene_resolution) {
-    check_model = lightingModel(scene, s, scene_resolution);
+      plan.light_volume != check_resolution) {
+    check_model = lightingModel(scene, s, check_resolution);
     search.accurate_check_model = &check_model;
   }
   const SphericalGrid grid = keyLightGrid(s.key_n);

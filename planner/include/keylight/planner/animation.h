@@ -65,8 +65,7 @@ struct AnimationSettings {
 };
 
 // What every frame shares: the scene, its volume classified and the extinction grid the
-// light volumes are swept through (what the frames are rendered from, and what the
-// planner's accurate check reads: the scene's own light volumes), the planner's level
+// light volumes are swept through (what the frames are rendered from), the planner's level
 // of the volume (plannerVolumeLevel; built once, used by every frame's view) with the
 // planner's extinction grids (built from the level once per resolution), and a
 // fingerprint of everything that changes an objective slice apart from the camera and the
@@ -75,7 +74,7 @@ struct SceneData {
   Scene scene;
   std::filesystem::path scene_file;
   Volume volume;
-  ClassifiedVolume classified;
+  ClassifiedVolume classified;  // empty when no frame is rendered and the planner reads a level
   ExtinctionGrid extinction;
   // Absent when the level is the volume itself.
   std::optional<ClassifiedVolume> planner_level;
@@ -87,8 +86,8 @@ struct SceneData {
   PlannerScene planner() const;
 };
 // view_size: the planner's view (PlanSettings::view_size), which sets its level.
-// render_frames: false when no frame will be rendered (no frame light volumes or image
-// buffers are counted then). Checks the memory it will need first.
+// render_frames: false when no frame will be rendered, so that the volume itself is
+// classified only if the planner uses it. Checks the memory it will need first.
 SceneData loadSceneData(const std::filesystem::path& scene_file, int view_size = 128, bool render_frames = true);
 
 struct AnimationFrame {

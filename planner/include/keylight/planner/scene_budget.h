@@ -37,6 +37,15 @@ int lightVolumeResolutionFor(const ClassifiedVolume& volume, const Camera& camer
 // as well as 96^3 or 128^3 in less time; 32^3 does not, its key worse on 7 of 16 views).
 inline constexpr int kMaxBasisLightVolume = 64;
 
+// The accurate check's light volumes are the scene's own, no finer than this: the
+// resolution the chart measured the check at (the shared scenes' 128^3,
+// docs/speed-accuracy.md). A finer scene grid (256^3 for a 1024^2 frame of a 512-class
+// volume) would cost the check eight times the sweep for a planner view of 128^2.
+inline constexpr int kMaxCheckLightVolume = 128;
+constexpr int checkLightVolumeResolution(int scene_resolution) {
+  return scene_resolution < kMaxCheckLightVolume ? scene_resolution : kMaxCheckLightVolume;
+}
+
 // The simplified planner's light-volume resolution (the 13 basis volumes), `keylight
 // plan`'s default: the footprint rule above at the planner's square image of view_size^2,
 // no finer than the volume, than the scene's own light volumes (scene_resolution, the

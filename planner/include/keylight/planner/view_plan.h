@@ -111,10 +111,8 @@ class PlannerScene {
   const ClassifiedVolume& volume() const { return *volume_; }
   // The extinction grid of the level at `resolution` (buildExtinctionGrid), built on first use.
   const ExtinctionGrid& extinction(int resolution) const;
-  // Uses `grid` at `resolution` instead of building one from the level: a grid with every
-  // sweep axis over the same world box, built from this level or from the volume it was
-  // made from (the scene's own light volumes, which the accurate objective reads, come
-  // from the volume itself in `plan` and `animate`). It must outlive this object (the
+  // Uses `grid` (buildExtinctionGrid of this level at `resolution` with every sweep axis,
+  // e.g. the frames' own) instead of building another; it must outlive this object (the
   // cache does not keep it).
   void shareExtinction(int resolution, const ExtinctionGrid& grid);
 
