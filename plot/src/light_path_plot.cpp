@@ -735,6 +735,16 @@ void paintPixels(const Ctx& c, const PlotRect& r, const std::function<Rgb(int, i
   cairo_surface_destroy(img);
 }
 
+// Why panel 2 has no slices to show.
+std::string missingSlicesText(const LightPath& path, const SearchVolume* volume) {
+  if (!volume)
+    return "search volume not available" +
+           (path.search_volume.empty() ? std::string() : " (" + path.search_volume + ")");
+  if (!volumeConsistent(volume)) return "search volume not available: its values do not match its grid and frame count";
+  return "search volume not available for these frames: it holds frames " + std::to_string(volume->first_frame) + "-" +
+         std::to_string(volume->first_frame + volume->frame_count - 1);
+}
+
 void drawSampledSlicesPanel(const Ctx& c, const LightPathPlotLayout& L, const LightPath& path,
                             const SearchVolume* volume, const std::vector<std::size_t>& sampled) {
   panelFrame(c, L.sampled_slices, "2", "Objective slices C_key(longitude, latitude) of sampled frames (eye frame)");
@@ -744,15 +754,7 @@ void drawSampledSlicesPanel(const Ctx& c, const LightPathPlotLayout& L, const Li
           {Swatch::WhiteRing, kWhite, "per-frame optimum"},
           {Swatch::GreySquare, kNan, "forbidden node (NaN)"}});
   if (sampled.empty()) {
-    std::string why;
-    if (!volume)
-      why = "search volume not available" +
-            (path.search_volume.empty() ? std::string() : " (" + path.search_volume + ")");
-    else if (!volumeConsistent(volume))
-      why = "search volume not available: its values do not match its grid and frame count";
-    else
-      why = "search volume not available for these frames: it holds frames " + std::to_string(volume->first_frame) +
-            "-" + std::to_string(volume->first_frame + volume->frame_count - 1);
+    const std::string why = missingSlicesText(path, volume);
     text(c, L.sampled_slices.x + 0.5 * L.sampled_slices.w, L.sampled_slices.y + 0.5 * L.sampled_slices.h, why, 15.0,
          0.5, 0.5, kMuted, false, 0.0, L.sampled_slices.w - 40.0 * c.u);
     return;
