@@ -42,10 +42,7 @@ FillOutcome referenceFills(const FillProblem& fp, const ElementIlluminance& sour
       [&](const AccessoryStep& best) {
         state.add(source(best.light.direction), best.light.intensity / key_intensity);
       });
-  out.fills = rounds.placed;
-  out.stop = rounds.stop;
-  out.rejected = rounds.rejected;
-  out.ill_after = state.illAfter();
+  finishFillOutcome(rounds, state, out);
   return out;
 }
 

@@ -118,22 +118,8 @@ double SimplifiedEvaluatorReference::shadowTerm(const SimplifiedEvaluator& e, co
 
 double SimplifiedEvaluatorReference::aerialTerm(const SimplifiedEvaluator& e, const BasisWeights& beta, const int* used,
                                                 int n_used, const glm::dvec3& l, int* pixels) {
-  // C_aerial (Eq. 10).
-  std::vector<double> dep, logc, wa;
-  const glm::vec3 lf(l);
-  for (const SimplifiedEvaluator::AerialPixel& a : e.aerial_) {
-    double veil = 0.0, surface_ill = 0.0;
-    for (int j = 0; j < n_used; ++j) {
-      veil += beta.w[used[j]] * a.veil[used[j]];
-      surface_ill += beta.w[used[j]] * a.surface_ill[used[j]];
-    }
-    dep.push_back(a.dep);
-    logc.push_back(
-        kernels::aerialLogContrast(veil, surface_ill, kernels::diffuseRatio(a.surface_normal, lf), a.transmittance));
-    wa.push_back(a.weight);
-  }
-  *pixels = static_cast<int>(dep.size());
-  return aerialTermOfPixels(dep, logc, wa, e.options_);
+  // C_aerial (Eq. 10) has no fast variant: the reference takes the evaluator's own.
+  return e.aerialTerm(beta, used, n_used, l, pixels);
 }
 
 }  // namespace keylight

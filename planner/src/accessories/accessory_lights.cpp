@@ -324,10 +324,7 @@ FillOutcome planFills(const FillProblem& fp, const ElementIlluminance& source, c
       [&](const AccessoryStep& best) {
         state.add(source(best.light.direction), best.light.intensity / key_intensity);
       });
-  out.fills = rounds.placed;
-  out.stop = rounds.stop;
-  out.rejected = rounds.rejected;
-  out.ill_after = state.illAfter();
+  finishFillOutcome(rounds, state, out);
   return out;
 }
 

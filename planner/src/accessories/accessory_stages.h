@@ -202,6 +202,15 @@ inline void detailCandidateElement(const glm::dvec3& n, const TangentEye& eye, c
   *vec = detailVector(tangentAngles(n, l, eye), 1.0, reading);
 }
 
+// The fill stage's rounds and final state as its outcome (the "without" terms are set
+// before the rounds).
+inline void finishFillOutcome(const StageRounds& rounds, const FillState& state, FillOutcome& out) {
+  out.fills = rounds.placed;
+  out.stop = rounds.stop;
+  out.rejected = rounds.rejected;
+  out.ill_after = state.illAfter();
+}
+
 // Section 4.3's state between rounds: Eq. 15's scope and what the detail lights placed so
 // far add.
 struct DetailState {
