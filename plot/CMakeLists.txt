@@ -4,6 +4,7 @@
 add_library(keylight_plot
   src/palette.cpp
   src/canvas.cpp
+  src/chart.cpp
   src/landscape_image.cpp
   src/light_path_plot.cpp
   src/overlay.cpp)

@@ -1,4 +1,4 @@
-#include <keylight/plot/canvas.h>
+#include <keylight/plot/chart.h>
 #include <keylight/plot/light_path_plot.h>
 
 #include <keylight/plot/landscape_image.h>
@@ -68,32 +68,7 @@ glm::dvec3 smallestEigenvector(const glm::dvec3 m[3]) {
 }  // namespace
 
 std::vector<double> niceTicks(double lo, double hi, int target, bool angles) {
-  std::vector<double> ticks;
-  if (!std::isfinite(lo) || !std::isfinite(hi) || hi <= lo || target < 1) return ticks;
-  const double raw = (hi - lo) / target;
-  double step = 0.0;
-  if (angles) {
-    for (double s : {1.0, 2.0, 5.0, 10.0, 15.0, 30.0, 45.0, 90.0, 180.0})
-      if (s >= raw * 0.999) {
-        step = s;
-        break;
-      }
-  }
-  if (step == 0.0) {
-    const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-    for (double m : {1.0, 2.0, 2.5, 5.0, 10.0})
-      if (m * mag >= raw * 0.999) {
-        step = m * mag;
-        break;
-      }
-  }
-  const double first = std::ceil(lo / step - 1e-9) * step;
-  for (int i = 0; i < 1000; ++i) {
-    const double t = first + i * step;
-    if (t > hi + 1e-9 * step) break;
-    ticks.push_back(std::abs(t) < 1e-12 * step ? 0.0 : t);
-  }
-  return ticks;
+  return chart::niceTicks(lo, hi, target, angles);
 }
 
 LightPathPlotLayout lightPathPlotLayout(const LightPathPlotOptions& options, int slice_count) {
@@ -290,239 +265,32 @@ constexpr Rgb kKey = kKeyColour;  // the planned key light: the key's colour eve
 const char* const kDegSign = "\xc2\xb0";
 const char* const kDot = " \xc2\xb7 ";
 
-std::string fmt(const char* format, auto... args) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf, format, args...);
-  return buf;
-}
-
-struct Ctx {
-  cairo_t* cr;
-  double u;  // 1 at the default 1500 x 1100
-};
+// The chart kit under the names this file has always drawn with.
+using chart::clipTo;
+using chart::dot;
+using chart::haloText;
+using chart::legend;
+using chart::LegendEntry;
+using chart::paintPixels;
+using chart::panelFrame;
+using chart::ring;
+using chart::Swatch;
+using chart::text;
+using chart::tickLabel;
+using Ctx = chart::Pen;
+using Axes = chart::Axes;
+constexpr auto fmt = chart::format;
 
 void colour(const Ctx& c, const Rgb& k, double alpha = 1.0) { setColour(c.cr, k, alpha); }
-
-void font(const Ctx& c, double size, bool bold) { selectFont(c.cr, size * c.u, bold); }
-
-double textWidth(const Ctx& c, const std::string& s) { return textAdvance(c.cr, s); }
-
-// Text anchored at (x, y): ax 0 / 0.5 / 1 = left / centre / right end, ay 0 / 0.5 / 1 =
-// top / middle / bottom of the font box; rotated by angle (radians, counter-clockwise on
-// screen for negative values as Cairo's y points down). Shrinks to max_width if given.
-// Returns the drawn width.
-double text(const Ctx& c, double x, double y, const std::string& s, double size, double ax, double ay, const Rgb& k,
-            bool bold = false, double angle = 0.0, double max_width = 0.0, double alpha = 1.0) {
-  font(c, size, bold);
-  double w = textWidth(c, s);
-  if (max_width > 0.0 && w > max_width) {
-    font(c, size * max_width / w, bold);
-    w = textWidth(c, s);
-  }
-  cairo_font_extents_t fe;
-  cairo_font_extents(c.cr, &fe);
-  cairo_save(c.cr);
-  cairo_translate(c.cr, x, y);
-  cairo_rotate(c.cr, angle);
-  cairo_move_to(c.cr, -ax * w, fe.ascent - ay * (fe.ascent + fe.descent));
-  colour(c, k, alpha);
-  cairo_show_text(c.cr, s.c_str());
-  cairo_restore(c.cr);
-  return w;
-}
-
-// Text with a light halo, for labels over lines.
-void haloText(const Ctx& c, double x, double y, const std::string& s, double size, double ax, double ay, const Rgb& k,
-              double alpha = 1.0) {
-  font(c, size, false);
-  const double w = textWidth(c, s);
-  cairo_font_extents_t fe;
-  cairo_font_extents(c.cr, &fe);
-  cairo_save(c.cr);
-  cairo_move_to(c.cr, x - ax * w, y + fe.ascent - ay * (fe.ascent + fe.descent));
-  cairo_text_path(c.cr, s.c_str());
-  cairo_set_line_join(c.cr, CAIRO_LINE_JOIN_ROUND);
-  cairo_set_source_rgba(c.cr, 1.0, 1.0, 1.0, 0.85 * alpha);
-  cairo_set_line_width(c.cr, 3.0 * c.u);
-  cairo_stroke_preserve(c.cr);
-  colour(c, k, alpha);
-  cairo_fill(c.cr);
-  cairo_restore(c.cr);
-}
-
-void rect(const Ctx& c, const PlotRect& r) { cairo_rectangle(c.cr, r.x, r.y, r.w, r.h); }
-
-void dash(const Ctx& c, double on, double off) {
-  const double d[] = {on * c.u, off * c.u};
-  cairo_set_dash(c.cr, d, 2, 0.0);
-}
-
-// Small disc with an outline (the optimum's white dot, the key's red disc).
-void dot(const Ctx& c, double x, double y, double r, const Rgb& fill, double alpha = 1.0) {
-  cairo_new_path(c.cr);
-  cairo_arc(c.cr, x, y, r * c.u, 0.0, 2.0 * kPi);
-  colour(c, fill, alpha);
-  cairo_fill_preserve(c.cr);
-  colour(c, kInk, 0.85 * alpha);
-  cairo_set_line_width(c.cr, 0.9 * c.u);
-  cairo_stroke(c.cr);
-}
-
-// White ring with a dark outline: the optimum over a heat map.
-void ring(const Ctx& c, double x, double y, double r) {
-  cairo_new_path(c.cr);
-  cairo_arc(c.cr, x, y, r * c.u, 0.0, 2.0 * kPi);
-  colour(c, kInk, 0.9);
-  cairo_set_line_width(c.cr, 3.8 * c.u);
-  cairo_stroke_preserve(c.cr);
-  colour(c, kWhite);
-  cairo_set_line_width(c.cr, 2.0 * c.u);
-  cairo_stroke(c.cr);
-}
-
-// Legend: entries in a row from (x, y) (y = the row's middle), wrapping at x_max.
-enum class Swatch { Line, ThinLine, Dashed, Dotted, WhiteDot, RedDisc, WhiteRing, GreySquare };
-struct LegendEntry {
-  Swatch swatch;
-  Rgb colour;
-  std::string label;
-};
-void legend(const Ctx& c, double x, double y, double x_max, const std::vector<LegendEntry>& entries) {
-  const double sw = 26.0 * c.u, gap = 6.0 * c.u, sep = 18.0 * c.u, size = 12.0;
-  double cx = x, cy = y;
-  for (const LegendEntry& e : entries) {
-    font(c, size, false);
-    const double w = sw + gap + textWidth(c, e.label);
-    if (cx > x && cx + w > x_max) {
-      cx = x;
-      cy += 17.0 * c.u;
-    }
-    cairo_save(c.cr);
-    cairo_new_path(c.cr);
-    switch (e.swatch) {
-      case Swatch::Line:
-      case Swatch::ThinLine:
-      case Swatch::Dashed:
-      case Swatch::Dotted:
-        if (e.swatch == Swatch::Dashed) dash(c, 6.0, 4.0);
-        if (e.swatch == Swatch::Dotted) dash(c, 1.5, 3.0);
-        cairo_move_to(c.cr, cx, cy);
-        cairo_line_to(c.cr, cx + sw, cy);
-        colour(c, e.colour);
-        cairo_set_line_width(c.cr, (e.swatch == Swatch::Line ? 2.6 : e.swatch == Swatch::Dashed ? 1.6 : 1.4) * c.u);
-        cairo_stroke(c.cr);
-        break;
-      case Swatch::WhiteDot:
-        dot(c, cx + 0.5 * sw, cy, 3.0, kWhite);
-        break;
-      case Swatch::RedDisc:
-        dot(c, cx + 0.5 * sw, cy, 4.5, kKey);
-        break;
-      case Swatch::WhiteRing:
-        cairo_rectangle(c.cr, cx, cy - 8.0 * c.u, sw, 16.0 * c.u);
-        colour(c, colour255(59, 82, 139));  // a mid viridis colour behind the ring
-        cairo_fill(c.cr);
-        ring(c, cx + 0.5 * sw, cy, 5.0);
-        break;
-      case Swatch::GreySquare:
-        cairo_rectangle(c.cr, cx + 0.5 * sw - 6.0 * c.u, cy - 6.0 * c.u, 12.0 * c.u, 12.0 * c.u);
-        colour(c, kNan);
-        cairo_fill(c.cr);
-        break;
-    }
-    cairo_restore(c.cr);
-    text(c, cx + sw + gap, cy, e.label, size, 0.0, 0.5, kInk);
-    cx += w + sep;
-  }
-}
-
-void panelFrame(const Ctx& c, const PlotRect& p, const std::string& number, const std::string& heading) {
-  cairo_save(c.cr);
-  rect(c, p);
-  colour(c, kFrameLine);
-  cairo_set_line_width(c.cr, 1.0 * c.u);
-  cairo_stroke(c.cr);
-  cairo_restore(c.cr);
-  const double w = text(c, p.x + 10.0 * c.u, p.y + 9.0 * c.u, number, 15.0, 0.0, 0.0, kKey, true);
-  text(c, p.x + 10.0 * c.u + w + 8.0 * c.u, p.y + 9.0 * c.u, heading, 15.0, 0.0, 0.0, kInk, true, 0.0,
-       p.w - w - 30.0 * c.u);
-}
-
-// A plot's data-to-pixel mapping.
-struct Axes {
-  PlotRect r;
-  double x0, x1, y0, y1;
-  double px(double x) const { return r.x + (x - x0) / (x1 - x0) * r.w; }
-  double py(double y) const { return r.y + r.h - (y - y0) / (y1 - y0) * r.h; }
-};
-
-std::string tickLabel(double v, const std::vector<double>& ticks) {
-  const double step = ticks.size() >= 2 ? ticks[1] - ticks[0] : std::max(std::abs(v), 1.0);
-  int decimals = 0;
-  while (decimals < 6 && std::abs(step * std::pow(10.0, decimals) - std::round(step * std::pow(10.0, decimals))) > 1e-6)
-    ++decimals;
-  return fmt("%.*f", decimals, v);
-}
-
-// Background, grid lines at the ticks, the frame, tick marks and labels.
+void rect(const Ctx& c, const PlotRect& r) { chart::addRect(c, r); }
+void dash(const Ctx& c, double on, double off) { chart::setDash(c, on, off); }
+void polyline(const Ctx& c, const Axes& a, const std::vector<glm::dvec2>& pts) { chart::tracePolyline(c, a, pts); }
 void drawAxes(const Ctx& c, const Axes& a, const std::vector<double>& xticks, const std::vector<double>& yticks,
               bool x_labels, const std::string& y_suffix = "") {
-  cairo_t* cr = c.cr;
-  cairo_save(cr);
-  rect(c, a.r);
-  colour(c, kWhite);
-  cairo_fill(cr);
-  cairo_set_line_width(cr, 1.0 * c.u);
-  colour(c, kGridLine);
-  for (double t : xticks) {
-    cairo_move_to(cr, a.px(t), a.r.y);
-    cairo_line_to(cr, a.px(t), a.r.y + a.r.h);
-  }
-  for (double t : yticks) {
-    cairo_move_to(cr, a.r.x, a.py(t));
-    cairo_line_to(cr, a.r.x + a.r.w, a.py(t));
-  }
-  cairo_stroke(cr);
-  rect(c, a.r);
-  colour(c, kMuted);
-  cairo_stroke(cr);
-  const double tl = 4.0 * c.u;
-  for (double t : xticks) {
-    cairo_move_to(cr, a.px(t), a.r.y + a.r.h);
-    cairo_line_to(cr, a.px(t), a.r.y + a.r.h + tl);
-  }
-  for (double t : yticks) {
-    cairo_move_to(cr, a.r.x, a.py(t));
-    cairo_line_to(cr, a.r.x - tl, a.py(t));
-  }
-  cairo_stroke(cr);
-  cairo_restore(cr);
-  if (x_labels)
-    for (double t : xticks)
-      text(c, a.px(t), a.r.y + a.r.h + tl + 2.0 * c.u, tickLabel(t, xticks), 11.0, 0.5, 0.0, kInk);
-  for (double t : yticks)
-    text(c, a.r.x - tl - 3.0 * c.u, a.py(t), tickLabel(t, yticks) + y_suffix, 11.0, 1.0, 0.5, kInk);
-}
-
-void clipTo(const Ctx& c, const PlotRect& r) {
-  rect(c, r);
-  cairo_clip(c.cr);
-}
-
-// Polyline through the finite points; breaks at non-finite ones.
-void polyline(const Ctx& c, const Axes& a, const std::vector<glm::dvec2>& pts) {
-  bool pen = false;
-  for (const glm::dvec2& p : pts) {
-    if (!std::isfinite(p.x) || !std::isfinite(p.y)) {
-      pen = false;
-      continue;
-    }
-    if (pen)
-      cairo_line_to(c.cr, a.px(p.x), a.py(p.y));
-    else
-      cairo_move_to(c.cr, a.px(p.x), a.py(p.y));
-    pen = true;
-  }
+  chart::AxesLabels labels;
+  labels.x_ticks = x_labels;
+  labels.y_suffix = y_suffix;
+  chart::drawAxes(c, a, xticks, yticks, labels);
 }
 
 struct AxisRange {
@@ -616,7 +384,7 @@ void drawKeyPerFramePanel(const Ctx& c, const LightPathPlotLayout& L, const Ligh
   legend(c, L.key_per_frame.x + 12.0 * c.u, L.key_per_frame.y + 40.0 * c.u,
          L.key_per_frame.x + L.key_per_frame.w - 10.0 * c.u,
          {{Swatch::Line, kKey, "planned path (smoothed)"},
-          {Swatch::WhiteDot, kWhite, "per-frame optimum (no bound)"},
+          {Swatch::Dot, kWhite, "per-frame optimum (no bound)"},
           {Swatch::ThinLine, kNode, "DP grid node"},
           {Swatch::ThinLine, kCamera, "camera"},
           {Swatch::Dashed, kInk, "speed bound"}});
@@ -706,35 +474,6 @@ void drawKeyPerFramePanel(const Ctx& c, const LightPathPlotLayout& L, const Ligh
 // ---------------------------------------------------------------------------------------
 // Panel 2: sampled objective slices.
 
-// Paints a w x h image whose pixel (x, y) has colour rgb(x, y) at the rectangle.
-void paintPixels(const Ctx& c, const PlotRect& r, const std::function<Rgb(int, int)>& rgb) {
-  const int w = static_cast<int>(r.w), h = static_cast<int>(r.h);
-  if (w <= 0 || h <= 0) return;
-  cairo_surface_t* img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
-  if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS) {
-    cairo_surface_destroy(img);
-    return;
-  }
-  cairo_surface_flush(img);
-  unsigned char* data = cairo_image_surface_get_data(img);
-  const int stride = cairo_image_surface_get_stride(img);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const Rgb k = rgb(x, y);
-      auto b8 = [](double v) { return static_cast<std::uint32_t>(std::clamp(std::lround(v * 255.0), 0L, 255L)); };
-      const std::uint32_t word = (b8(k.r) << 16) | (b8(k.g) << 8) | b8(k.b);
-      std::memcpy(data + static_cast<std::size_t>(y) * stride + 4 * x, &word, 4);
-    }
-  cairo_surface_mark_dirty(img);
-  cairo_save(c.cr);
-  cairo_set_source_surface(c.cr, img, r.x, r.y);
-  cairo_pattern_set_filter(cairo_get_source(c.cr), CAIRO_FILTER_NEAREST);
-  rect(c, r);
-  cairo_fill(c.cr);
-  cairo_restore(c.cr);
-  cairo_surface_destroy(img);
-}
-
 // Why panel 2 has no slices to show.
 std::string missingSlicesText(const LightPath& path, const SearchVolume* volume) {
   if (!volume)
@@ -750,9 +489,9 @@ void drawSampledSlicesPanel(const Ctx& c, const LightPathPlotLayout& L, const Li
   panelFrame(c, L.sampled_slices, "2", "Objective slices C_key(longitude, latitude) of sampled frames (eye frame)");
   legend(c, L.sampled_slices.x + 12.0 * c.u, L.sampled_slices.y + 40.0 * c.u,
          L.sampled_slices.x + L.sampled_slices.w - 10.0 * c.u,
-         {{Swatch::RedDisc, kKey, "planned key light"},
+         {{Swatch::Disc, kKey, "planned key light"},
           {Swatch::WhiteRing, kWhite, "per-frame optimum"},
-          {Swatch::GreySquare, kNan, "forbidden node (NaN)"}});
+          {Swatch::Square, kNan, "forbidden node (NaN)"}});
   if (sampled.empty()) {
     const std::string why = missingSlicesText(path, volume);
     text(c, L.sampled_slices.x + 0.5 * L.sampled_slices.w, L.sampled_slices.y + 0.5 * L.sampled_slices.h, why, 15.0,
@@ -978,7 +717,7 @@ void drawSpherePathPanel(const Ctx& c, const LightPathPlotLayout& L, const Light
   panelFrame(c, L.sphere_path, "3", "Path on the sphere (world frame, orthographic)");
   legend(c, L.sphere_path.x + 12.0 * c.u, L.sphere_path.y + 40.0 * c.u, L.sphere_path.x + L.sphere_path.w - 10.0 * c.u,
          {{Swatch::Line, kKey, "planned key light"},
-          {Swatch::WhiteDot, kWhite, "optimum"},
+          {Swatch::Dot, kWhite, "optimum"},
           {Swatch::ThinLine, kCamera, "camera direction"},
           {Swatch::Dashed, kMuted, "behind (far side)"}});
   const Disc d{L.sphere_cx, L.sphere_cy, L.sphere_radius};
@@ -1153,43 +892,14 @@ void drawFigure(cairo_t* cr, const LightPath& path, const SearchVolume* volume, 
   drawSpherePathPanel(c, L, path, view);
 }
 
-void check(cairo_status_t status, const std::filesystem::path& file, const char* what) {
-  if (status != CAIRO_STATUS_SUCCESS)
-    throw std::runtime_error(file.string() + ": cannot write the " + what + ": " + cairo_status_to_string(status));
-}
-
 void writePng(const std::filesystem::path& file, const LightPath& path, const SearchVolume* volume,
               const LightPathPlotOptions& options) {
-  writeFileAtomically(file, [&](const std::filesystem::path& tmp) {
-    std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> surface(
-        cairo_image_surface_create(CAIRO_FORMAT_RGB24, options.width, options.height), &cairo_surface_destroy);
-    check(cairo_surface_status(surface.get()), file, "plot");
-    {
-      std::unique_ptr<cairo_t, decltype(&cairo_destroy)> cr(cairo_create(surface.get()), &cairo_destroy);
-      cairo_set_antialias(cr.get(), CAIRO_ANTIALIAS_BEST);
-      drawFigure(cr.get(), path, volume, options);
-      check(cairo_status(cr.get()), file, "plot");
-    }
-    cairo_surface_flush(surface.get());
-    check(cairo_surface_write_to_png(surface.get(), tmp.c_str()), file, "PNG");
-  });
+  chart::writePng(file, options.width, options.height, [&](cairo_t* cr) { drawFigure(cr, path, volume, options); });
 }
 
 void writeSvg(const std::filesystem::path& file, const LightPath& path, const SearchVolume* volume,
               const LightPathPlotOptions& options) {
-  writeFileAtomically(file, [&](const std::filesystem::path& tmp) {
-    std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)> surface(
-        cairo_svg_surface_create(tmp.c_str(), options.width, options.height), &cairo_surface_destroy);
-    check(cairo_surface_status(surface.get()), file, "SVG");
-    cairo_svg_surface_set_document_unit(surface.get(), CAIRO_SVG_UNIT_PX);
-    {
-      std::unique_ptr<cairo_t, decltype(&cairo_destroy)> cr(cairo_create(surface.get()), &cairo_destroy);
-      drawFigure(cr.get(), path, volume, options);
-      check(cairo_status(cr.get()), file, "SVG");
-    }
-    cairo_surface_finish(surface.get());  // writes the file
-    check(cairo_surface_status(surface.get()), file, "SVG");
-  });
+  chart::writeSvg(file, options.width, options.height, [&](cairo_t* cr) { drawFigure(cr, path, volume, options); });
 }
 
 void checkFolder(const std::filesystem::path& file) {

@@ -54,7 +54,7 @@ struct PreparedRig {
 };
 
 PreparedRig prepareRig(const ClassifiedVolume& volume, const EyeFrame& frame, const std::vector<LitLight>& lights,
-                       const RayCastSettings& settings) {
+                       const LightingSettings& lighting) {
   PreparedRig rig;
   for (const auto& lit : lights) {
     if (!(lit.light.intensity >= 0.0)) throw std::invalid_argument("light intensity must be non-negative");
@@ -66,13 +66,13 @@ PreparedRig prepareRig(const ClassifiedVolume& volume, const EyeFrame& frame, co
     if (p.has_volume) {
       p.ill = lit.light_volume->view();
       p.grid_scale = glm::vec3(glm::dvec3(lit.light_volume->dims - 1) / glm::dvec3(volume.dims - 1));
-      // Illuminance is read one light-grid cell toward the light, so that a surface is
-      // not shadowed by its own voxels (self-shadowing "acne", which shows the data's
-      // slice terraces as stripes); shadows move by at most one cell.
+      // Illuminance is read lookup_offset_cells light-grid cells toward the light, so that
+      // a surface is not shadowed by its own voxels (self-shadowing "acne", which shows the
+      // data's slice terraces as stripes); shadows move by as much.
       const glm::dvec3 to_light = lit.light_volume->to_light;
       const double cell =
           std::max({lit.light_volume->spacing.x, lit.light_volume->spacing.y, lit.light_volume->spacing.z});
-      p.lookup_offset = glm::vec3(settings.lookup_offset_cells * cell * to_light / lit.light_volume->spacing);
+      p.lookup_offset = glm::vec3(lighting.lookup_offset_cells * cell * to_light / lit.light_volume->spacing);
     }
     switch (p.role) {
       case LightRole::Key:
@@ -302,13 +302,13 @@ Ray pixelRay(const Camera& camera, int width, int height, double x, double y) {
 }
 
 RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_in, const std::vector<LitLight>& lights,
-                          const RayCastSettings& settings) {
+                          const RayCastSettings& settings, const LightingSettings& lighting) {
   if (settings.width <= 0 || settings.height <= 0) throw std::invalid_argument("image size must be positive");
   if (!(settings.sample_step > 0.0)) throw std::invalid_argument("sample step must be positive");
   const Camera camera = normalizedCamera(camera_in);
   const EyeFrame frame = eyeFrame(camera);
 
-  const PreparedRig rig = prepareRig(volume, frame, lights, settings);
+  const PreparedRig rig = prepareRig(volume, frame, lights, lighting);
 
   const int W = settings.width, H = settings.height;
   const double step_world = settings.sample_step * volume.minSpacing();

@@ -26,7 +26,7 @@ RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& e
     lit.push_back({light, shared});
   }
   const auto t1 = Clock::now();
-  RenderResult result = renderVolume(volume, camera, lit, settings);
+  RenderResult result = renderVolume(volume, camera, lit, settings, lighting);
   const auto t2 = Clock::now();
   if (timings) {
     timings->light_volumes_s = std::chrono::duration<double>(t1 - t0).count();

@@ -150,8 +150,8 @@ Scene sceneFromJson(const nlohmann::json& j, const fs::path& base_dir, const std
         if (scene.lighting.light_volume_resolution < 2) fail(source, "light_volume resolution must be at least 2");
       }
       if (lv.contains("lookup_offset_cells")) {
-        scene.render.lookup_offset_cells = numberField(lv, "lookup_offset_cells", source);
-        if (scene.render.lookup_offset_cells < 0.0 || scene.render.lookup_offset_cells > 8.0)
+        scene.lighting.lookup_offset_cells = numberField(lv, "lookup_offset_cells", source);
+        if (scene.lighting.lookup_offset_cells < 0.0 || scene.lighting.lookup_offset_cells > 8.0)
           fail(source, "light_volume lookup_offset_cells must lie in [0, 8]");
       }
       if (lv.contains("aperture_deg")) {

@@ -101,7 +101,7 @@ ModelRun runModel(const SceneData& data, const std::vector<AnimationFrame>& fram
   // The accurate objective the accurate planner maximizes: the scene's light volumes.
   const PlannerScene planner = data.planner();
   const LightingModel accurate{&planner.extinction(data.scene.lighting.light_volume_resolution),
-                               data.scene.lighting.cone_aperture, data.scene.render.lookup_offset_cells,
+                               data.scene.lighting.cone_aperture, data.scene.lighting.lookup_offset_cells,
                                plan.basis_aperture};
   const ViewContextSettings view_settings{plan.view_size, plan.view_size, data.scene.render.sample_step, 1.5};
   for (std::size_t k = 0; k < path.frames.size(); ++k) {

@@ -138,7 +138,8 @@ int main(int argc, char** argv) {
     rs.collect_samples = true;
     rs.min_sample_visibility = 1e-4;
     const Camera camera = frameVolume(volume, 30.0, 30.0, 20.0);
-    const RenderResult r = renderVolume(cv, camera, {{Light{{0.0, 0.0}, 1.0, LightRole::Key}, nullptr}}, rs);
+    const RenderResult r =
+        renderVolume(cv, camera, {{Light{{0.0, 0.0}, 1.0, LightRole::Key}, nullptr}}, rs, LightingSettings{});
     const std::vector<ViewSample>& samples = r.samples->samples;
     std::vector<glm::vec3> points(samples.size());
     for (std::size_t i = 0; i < samples.size(); ++i)

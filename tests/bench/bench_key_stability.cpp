@@ -89,7 +89,7 @@ struct SharedScene {
   Camera camera;
   ExtinctionGrid grid128;
   LightingModel model(const ExtinctionGrid& grid) const {
-    return LightingModel{&grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
+    return LightingModel{&grid, scene.lighting.cone_aperture, scene.lighting.lookup_offset_cells};
   }
 };
 std::optional<SharedScene> loadSharedScene(const std::string& data_dir, const std::string& name) {

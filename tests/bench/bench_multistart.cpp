@@ -547,31 +547,31 @@ int main(int argc, char** argv) {
         for (const auto& [x, v] : p) lo = std::min(lo, v), hi = std::max(hi, v);
         const double pad = 0.05 * (hi - lo);
         const Rect r{90, 50.0 + row * 255, 860, 180};
-        const Axes a{r, 0.0, x1, lo - pad, hi + pad, false};
+        const Axes a{r, 0.0, x1, lo - pad, hi + pad};
+        std::vector<double> xt, yt;
+        for (double x = 0; x <= x1 + 1e-9; x += along_lat ? 10 : 30) xt.push_back(x);
+        for (int k = 0; k <= 4; ++k) yt.push_back(lo + (hi - lo) * k / 4.0);
+        drawAxes(fig, a, xt, yt, along_lat ? "latitude (deg)" : "longitude (deg)", "C_key", "%g", "%.3g");
         std::vector<double> xs, ys, nx, ny;
         for (const auto& [x, v] : p) xs.push_back(x), ys.push_back(v);
-        polyline(fig.cr, a, xs, ys, 0.1, 0.3, 0.8, 1.2);
+        polyline(fig, a, xs, ys, 0.1, 0.3, 0.8, 1.2);
         for (int i = 0; i < (along_lat ? grid.lat_count : grid.lon_count); ++i) {
           const int idx =
               along_lat ? grid.index(grid.lonIndex(slice.best), i) : grid.index(i, grid.latIndex(slice.best));
           const LonLat d = grid.node(idx);
-          marker(fig.cr, a.px((along_lat ? d.lat : d.lon) * kDeg), a.py(slice.value[idx]), 2.5, 0.9, 0.3, 0.1, false);
+          marker(fig, a.px((along_lat ? d.lat : d.lon) * kDeg), a.py(slice.value[idx]), 2.5, 0.9, 0.3, 0.1, false);
         }
-        std::vector<double> xt, yt;
-        for (double x = 0; x <= x1 + 1e-9; x += along_lat ? 10 : 30) xt.push_back(x);
-        for (int k = 0; k <= 4; ++k) yt.push_back(lo + (hi - lo) * k / 4.0);
-        drawAxes(fig.cr, a, xt, yt, along_lat ? "latitude (deg)" : "longitude (deg)", "C_key", "%g", "%.3g");
-        text(fig.cr, r.x, r.y - 10,
-             std::string(along_lat ? "along latitude at longitude " + fmt("%.1f", best.lon * kDeg)
-                                   : "along longitude at latitude " + fmt("%.1f", best.lat * kDeg)) +
-                 " (line: every " + (along_lat ? "0.05" : "0.1") + " deg; dots: the n = " + std::to_string(n) +
-                 " nodes); " + std::to_string(count(p)) + " local maxima on the line",
-             13, 0, 0, true);
+        label(fig, r.x, r.y - 10,
+              std::string(along_lat ? "along latitude at longitude " + fmt("%.1f", best.lon * kDeg)
+                                    : "along longitude at latitude " + fmt("%.1f", best.lat * kDeg)) +
+                  " (line: every " + (along_lat ? "0.05" : "0.1") + " deg; dots: the n = " + std::to_string(n) +
+                  " nodes); " + std::to_string(count(p)) + " local maxima on the line",
+              13, 0.0, 1.0, true);
       };
       panel(0, lat_prof, dom.lat1 * kDeg, true);
       panel(1, lon_prof, 180.0, false);
-      fig.write(out / ("multistart_" + name + tag + "_profiles.png"));
-      if (!figure_dir.empty()) fig.write(fs::path(figure_dir) / ("multistart_" + name + tag + "_profiles.png"));
+      fig.writePng(out / ("multistart_" + name + tag + "_profiles.png"));
+      if (!figure_dir.empty()) fig.writePng(fs::path(figure_dir) / ("multistart_" + name + tag + "_profiles.png"));
     }
     std::ofstream(out / ("multistart_" + name + tag + "_summary.json")) << summary.dump(1) << "\n";
     std::cout << summary.dump() << std::endl;
@@ -581,80 +581,80 @@ int main(int argc, char** argv) {
       const Rect r{80, 60, 900, 900.0 * (grid.lat_count) / grid.lon_count};
       const int W = 1100, H = static_cast<int>(r.y + r.h + 110);
       Figure fig(W, H);
-      const Axes a = drawLandscape(fig.cr, r, grid, slice.value, *lo_it, vmax,
+      const Axes a = drawLandscape(fig, r, grid, slice.value, *lo_it, vmax,
                                    "C_key of " + name + " (simplified, n = " + std::to_string(n) + "), " +
                                        std::to_string(starts) + " gradient ascents: " + std::to_string(miss_v) +
                                        " end more than " + fmt("%g", miss_value * 100) + " % below the maximum");
-      drawColourBar(fig.cr, {r.x + r.w + 25, r.y, 18, r.h}, *lo_it, vmax, "C_key");
+      drawColourBar(fig, {r.x + r.w + 25, r.y, 18, r.h}, *lo_it, vmax, "C_key");
       // The evaluator's interpolation kinks: latitude 30 deg, longitudes 60 and 120 deg.
       {
-        cairo_save(fig.cr);
+        cairo_save(fig.cr());
         const double dash[] = {5.0, 4.0};
-        cairo_set_dash(fig.cr, dash, 2, 0);
-        cairo_set_source_rgba(fig.cr, 1, 1, 1, 0.6);
-        cairo_set_line_width(fig.cr, 1.0);
-        cairo_move_to(fig.cr, a.px(a.x0), a.py(30));
-        cairo_line_to(fig.cr, a.px(a.x1), a.py(30));
+        cairo_set_dash(fig.cr(), dash, 2, 0);
+        cairo_set_source_rgba(fig.cr(), 1, 1, 1, 0.6);
+        cairo_set_line_width(fig.cr(), 1.0);
+        cairo_move_to(fig.cr(), a.px(a.x0), a.py(30));
+        cairo_line_to(fig.cr(), a.px(a.x1), a.py(30));
         for (double x : {60.0, 120.0}) {
-          cairo_move_to(fig.cr, a.px(x), a.py(a.y0));
-          cairo_line_to(fig.cr, a.px(x), a.py(a.y1));
+          cairo_move_to(fig.cr(), a.px(x), a.py(a.y0));
+          cairo_line_to(fig.cr(), a.px(x), a.py(a.y1));
         }
-        cairo_stroke(fig.cr);
-        cairo_restore(fig.cr);
+        cairo_stroke(fig.cr());
+        cairo_restore(fig.cr());
       }
       for (int k = 0; k < starts; ++k) {
         std::vector<double> xs, ys;
         for (const auto& p : runs[k].track) xs.push_back(p.lon * kDeg), ys.push_back(p.lat * kDeg);
-        polyline(fig.cr, a, xs, ys, 1, 1, 1, 1.1, 0.75);
+        polyline(fig, a, xs, ys, 1, 1, 1, 1.1, 0.75);
       }
       for (int k = 0; k < starts; ++k)
-        marker(fig.cr, a.px(runs[k].start.lon * kDeg), a.py(runs[k].start.lat * kDeg), 2.0, 1, 1, 1, false);
+        marker(fig, a.px(runs[k].start.lon * kDeg), a.py(runs[k].start.lat * kDeg), 2.0, 1, 1, 1, false);
       for (int k = 0; k < starts; ++k) {
         const bool mv = runs[k].end_value < (1.0 - miss_value) * vmax;
-        marker(fig.cr, a.px(runs[k].end.lon * kDeg), a.py(runs[k].end.lat * kDeg), 4.0, mv ? 0.9 : 0.2,
-               mv ? 0.15 : 0.85, mv ? 0.1 : 0.3);
+        marker(fig, a.px(runs[k].end.lon * kDeg), a.py(runs[k].end.lat * kDeg), 4.0, mv ? 0.9 : 0.2, mv ? 0.15 : 0.85,
+               mv ? 0.1 : 0.3);
       }
-      star(fig.cr, a.px(best.lon * kDeg), a.py(best.lat * kDeg), 11.0, 1.0, 0.2, 0.9);
+      star(fig, a.px(best.lon * kDeg), a.py(best.lat * kDeg), 11.0, 1.0, 0.2, 0.9);
       if (fine_n > 0) {
         const double fx = a.px(fine_best.lon * kDeg), fy = a.py(fine_best.lat * kDeg);
-        cairo_new_path(fig.cr);
-        cairo_move_to(fig.cr, fx, fy - 8);
-        cairo_line_to(fig.cr, fx + 8, fy);
-        cairo_line_to(fig.cr, fx, fy + 8);
-        cairo_line_to(fig.cr, fx - 8, fy);
-        cairo_close_path(fig.cr);
-        cairo_set_source_rgb(fig.cr, 0.2, 0.9, 1.0);
-        cairo_fill_preserve(fig.cr);
-        cairo_set_source_rgb(fig.cr, 0, 0, 0);
-        cairo_set_line_width(fig.cr, 1.2);
-        cairo_stroke(fig.cr);
+        cairo_new_path(fig.cr());
+        cairo_move_to(fig.cr(), fx, fy - 8);
+        cairo_line_to(fig.cr(), fx + 8, fy);
+        cairo_line_to(fig.cr(), fx, fy + 8);
+        cairo_line_to(fig.cr(), fx - 8, fy);
+        cairo_close_path(fig.cr());
+        cairo_set_source_rgb(fig.cr(), 0.2, 0.9, 1.0);
+        cairo_fill_preserve(fig.cr());
+        cairo_set_source_rgb(fig.cr(), 0, 0, 0);
+        cairo_set_line_width(fig.cr(), 1.2);
+        cairo_stroke(fig.cr());
       }
       const double ly = r.y + r.h + 60;
-      marker(fig.cr, r.x + 8, ly, 2.5, 1, 1, 1);
-      text(fig.cr, r.x + 18, ly, "start (track in white)", 13, 0, 0.35);
-      marker(fig.cr, r.x + 218, ly, 4, 0.2, 0.85, 0.3);
-      text(fig.cr, r.x + 228, ly, "end within " + fmt("%g", miss_value * 100) + " % of max", 13, 0, 0.35);
-      marker(fig.cr, r.x + 438, ly, 4, 0.9, 0.15, 0.1);
-      text(fig.cr, r.x + 448, ly, "end on a lower maximum", 13, 0, 0.35);
-      star(fig.cr, r.x + 658, ly, 9, 1.0, 0.2, 0.9);
-      text(fig.cr, r.x + 672, ly, "exhaustive n = " + std::to_string(n) + " maximum", 13, 0, 0.35);
+      marker(fig, r.x + 8, ly, 2.5, 1, 1, 1);
+      label(fig, r.x + 18, ly, "start (track in white)", 13);
+      marker(fig, r.x + 218, ly, 4, 0.2, 0.85, 0.3);
+      label(fig, r.x + 228, ly, "end within " + fmt("%g", miss_value * 100) + " % of max", 13);
+      marker(fig, r.x + 438, ly, 4, 0.9, 0.15, 0.1);
+      label(fig, r.x + 448, ly, "end on a lower maximum", 13);
+      star(fig, r.x + 658, ly, 9, 1.0, 0.2, 0.9);
+      label(fig, r.x + 672, ly, "exhaustive n = " + std::to_string(n) + " maximum", 13);
       if (fine_n > 0) {
         const double fx = r.x + 658, fy = ly + 24;
-        cairo_new_path(fig.cr);
-        cairo_move_to(fig.cr, fx, fy - 7);
-        cairo_line_to(fig.cr, fx + 7, fy);
-        cairo_line_to(fig.cr, fx, fy + 7);
-        cairo_line_to(fig.cr, fx - 7, fy);
-        cairo_close_path(fig.cr);
-        cairo_set_source_rgb(fig.cr, 0.2, 0.9, 1.0);
-        cairo_fill_preserve(fig.cr);
-        cairo_set_source_rgb(fig.cr, 0, 0, 0);
-        cairo_stroke(fig.cr);
-        text(fig.cr, r.x + 672, fy, "n = " + std::to_string(fine_n) + " maximum (finer grid)", 13, 0, 0.35);
+        cairo_new_path(fig.cr());
+        cairo_move_to(fig.cr(), fx, fy - 7);
+        cairo_line_to(fig.cr(), fx + 7, fy);
+        cairo_line_to(fig.cr(), fx, fy + 7);
+        cairo_line_to(fig.cr(), fx - 7, fy);
+        cairo_close_path(fig.cr());
+        cairo_set_source_rgb(fig.cr(), 0.2, 0.9, 1.0);
+        cairo_fill_preserve(fig.cr());
+        cairo_set_source_rgb(fig.cr(), 0, 0, 0);
+        cairo_stroke(fig.cr());
+        label(fig, r.x + 672, fy, "n = " + std::to_string(fine_n) + " maximum (finer grid)", 13);
       }
-      text(fig.cr, r.x + 8, ly + 24, "dashed: kinks of the basis interpolation (lat 30, lon 60, 120)", 13, 0, 0.35);
-      fig.write(out / ("multistart_" + name + tag + ".png"));
-      if (!figure_dir.empty()) fig.write(fs::path(figure_dir) / ("multistart_" + name + tag + ".png"));
+      label(fig, r.x + 8, ly + 24, "dashed: kinks of the basis interpolation (lat 30, lon 60, 120)", 13);
+      fig.writePng(out / ("multistart_" + name + tag + ".png"));
+      if (!figure_dir.empty()) fig.writePng(fs::path(figure_dir) / ("multistart_" + name + tag + ".png"));
     }
   }
   return 0;

@@ -409,43 +409,42 @@ int main(int argc, char** argv) {
     for (double s : scales) xs.push_back(preset_layer_opacity * s);
     std::vector<double> xt;
     for (int k = 0; k <= 8; ++k) xt.push_back(x1 * k / 8.0);
-    text(fig.cr, 90, 28,
-         "Key light of " + name + " vs the outer layer's opacity (nodes " + fmt("%g", layer_min) + "-" +
-             fmt("%g", layer_max) + "; preset " + fmt("%g", preset_layer_opacity) +
-             "), simplified, n = " + std::to_string(n),
-         14, 0, 0, true);
+    label(fig, 90, 28,
+          "Key light of " + name + " vs the outer layer's opacity (nodes " + fmt("%g", layer_min) + "-" +
+              fmt("%g", layer_max) + "; preset " + fmt("%g", preset_layer_opacity) +
+              "), simplified, n = " + std::to_string(n),
+          14, 0.0, 1.0, true);
     auto series = [&](int panel, const std::string& label, const std::vector<double>& ys,
                       const std::vector<double>& ys2, double y0, double y1, const std::vector<double>& yt,
                       const char* yf, bool show_x, const std::vector<double>& ys3 = {}) {
       const Rect r{90, static_cast<double>(top + panel * (panel_h + gap)), 760, static_cast<double>(panel_h)};
-      const Axes a{r, x0, x1, y0, y1, false};
+      const Axes a{r, x0, x1, y0, y1};
+      drawAxes(fig, a, xt, yt, show_x ? "opacity of the outer layer's nodes (per voxel)" : "", label, "%.3g", yf);
       // preset line
-      cairo_set_source_rgb(fig.cr, 0.6, 0.6, 0.6);
-      cairo_set_line_width(fig.cr, 1.0);
+      cairo_set_source_rgb(fig.cr(), 0.6, 0.6, 0.6);
+      cairo_set_line_width(fig.cr(), 1.0);
       const double dash[] = {4.0, 3.0};
-      cairo_set_dash(fig.cr, dash, 2, 0);
-      cairo_move_to(fig.cr, a.px(preset_layer_opacity), r.y);
-      cairo_line_to(fig.cr, a.px(preset_layer_opacity), r.y + r.h);
-      cairo_stroke(fig.cr);
-      cairo_set_dash(fig.cr, nullptr, 0, 0);
+      cairo_set_dash(fig.cr(), dash, 2, 0);
+      cairo_move_to(fig.cr(), a.px(preset_layer_opacity), r.y);
+      cairo_line_to(fig.cr(), a.px(preset_layer_opacity), r.y + r.h);
+      cairo_stroke(fig.cr());
+      cairo_set_dash(fig.cr(), nullptr, 0, 0);
       if (!ys2.empty()) {
-        polyline(fig.cr, a, xs, ys2, 0.85, 0.45, 0.1, 1.5, 0.9);
-        for (std::size_t k = 0; k < xs.size(); ++k)
-          marker(fig.cr, a.px(xs[k]), a.py(ys2[k]), 2.5, 0.85, 0.45, 0.1, false);
+        polyline(fig, a, xs, ys2, 0.85, 0.45, 0.1, 1.5, 0.9);
+        for (std::size_t k = 0; k < xs.size(); ++k) marker(fig, a.px(xs[k]), a.py(ys2[k]), 2.5, 0.85, 0.45, 0.1, false);
       }
-      polyline(fig.cr, a, xs, ys, 0.1, 0.3, 0.8, 1.8);
-      for (std::size_t k = 0; k < xs.size(); ++k) marker(fig.cr, a.px(xs[k]), a.py(ys[k]), 3.0, 0.1, 0.3, 0.8, false);
-      if (!ys3.empty()) polyline(fig.cr, a, xs, ys3, 0.1, 0.6, 0.2, 2.2, 0.9);
-      drawAxes(fig.cr, a, xt, yt, show_x ? "opacity of the outer layer's nodes (per voxel)" : "", label, "%.3g", yf);
+      polyline(fig, a, xs, ys, 0.1, 0.3, 0.8, 1.8);
+      for (std::size_t k = 0; k < xs.size(); ++k) marker(fig, a.px(xs[k]), a.py(ys[k]), 3.0, 0.1, 0.3, 0.8, false);
+      if (!ys3.empty()) polyline(fig, a, xs, ys3, 0.1, 0.6, 0.2, 2.2, 0.9);
       // mark jumps
       for (int k = 1; k < steps; ++k)
         if (jump[k] > jump_deg) {
-          cairo_set_source_rgba(fig.cr, 0.9, 0.1, 0.1, 0.5);
-          cairo_set_line_width(fig.cr, 1.0);
+          cairo_set_source_rgba(fig.cr(), 0.9, 0.1, 0.1, 0.5);
+          cairo_set_line_width(fig.cr(), 1.0);
           const double xm = 0.5 * (a.px(xs[k - 1]) + a.px(xs[k]));
-          cairo_move_to(fig.cr, xm, r.y);
-          cairo_line_to(fig.cr, xm, r.y + r.h);
-          cairo_stroke(fig.cr);
+          cairo_move_to(fig.cr(), xm, r.y);
+          cairo_line_to(fig.cr(), xm, r.y + r.h);
+          cairo_stroke(fig.cr());
         }
     };
     std::vector<double> lon, lat, key, lon2, lat2, key2, rup, lon3, lat3;
@@ -483,40 +482,40 @@ int main(int argc, char** argv) {
       const double colours[6][3] = {{0.85, 0.1, 0.1},  {0.1, 0.6, 0.2}, {0.6, 0.2, 0.7},
                                     {0.55, 0.35, 0.1}, {0.2, 0.7, 0.8}, {0.5, 0.5, 0.5}};
       for (std::size_t m = 0; m < std::min<std::size_t>(6, tracked.size()); ++m) {
-        polyline(fig.cr, a, xs, tracked[m], colours[m][0], colours[m][1], colours[m][2], 1.3, 0.9);
+        polyline(fig, a, xs, tracked[m], colours[m][0], colours[m][1], colours[m][2], 1.3, 0.9);
         const double ly2 = r.y + 8 + 17 * m;
-        marker(fig.cr, 870, ly2, 3, colours[m][0], colours[m][1], colours[m][2], false);
-        text(fig.cr, 880, ly2,
-             "(" + fmt("%.0f", grid.node(centres[m]).lon * kDeg) + ", " +
-                 fmt("%.0f", grid.node(centres[m]).lat * kDeg) + ")",
-             11, 0, 0.35);
+        marker(fig, 870, ly2, 3, colours[m][0], colours[m][1], colours[m][2], false);
+        label(fig, 880, ly2,
+              "(" + fmt("%.0f", grid.node(centres[m]).lon * kDeg) + ", " +
+                  fmt("%.0f", grid.node(centres[m]).lat * kDeg) + ")",
+              11);
       }
-      text(fig.cr, 865, r.y - 8, "visited optima:", 11, 0, 0.35);
-      text(fig.cr, 865, r.y + 17 * std::min<std::size_t>(6, tracked.size()) + 14, "blue: runner-up", 11, 0, 0.35);
-      text(fig.cr, 865, r.y + 17 * std::min<std::size_t>(6, tracked.size()) + 30,
-           "(clipped below " + fmt("%.2f", rlo) + ")", 11, 0, 0.35);
+      label(fig, 865, r.y - 8, "visited optima:", 11);
+      label(fig, 865, r.y + 17 * std::min<std::size_t>(6, tracked.size()) + 14, "blue: runner-up", 11);
+      label(fig, 865, r.y + 17 * std::min<std::size_t>(6, tracked.size()) + 30,
+            "(clipped below " + fmt("%.2f", rlo) + ")", 11);
     }
     // legend
     const double lx = 870, ly = top + 10;
-    marker(fig.cr, lx, ly, 3, 0.1, 0.3, 0.8, false);
-    text(fig.cr, lx + 10, ly, "default C_key", 12, 0, 0.35);
+    marker(fig, lx, ly, 3, 0.1, 0.3, 0.8, false);
+    label(fig, lx + 10, ly, "default C_key", 12);
     if (no_aerial_too) {
-      marker(fig.cr, lx, ly + 20, 3, 0.85, 0.45, 0.1, false);
-      text(fig.cr, lx + 10, ly + 20, "alpha = 1", 12, 0, 0.35);
-      text(fig.cr, lx + 10, ly + 36, "(no aerial term)", 12, 0, 0.35);
+      marker(fig, lx, ly + 20, 3, 0.85, 0.45, 0.1, false);
+      label(fig, lx + 10, ly + 20, "alpha = 1", 12);
+      label(fig, lx + 10, ly + 36, "(no aerial term)", 12);
     }
-    text(fig.cr, lx - 5, ly + 60, "dashed: preset", 12, 0, 0.35);
-    text(fig.cr, lx - 5, ly + 78, "red: jump > " + fmt("%g", jump_deg) + " deg", 12, 0, 0.35);
+    label(fig, lx - 5, ly + 60, "dashed: preset", 12);
+    label(fig, lx - 5, ly + 78, "red: jump > " + fmt("%g", jump_deg) + " deg", 12);
     if (!dp_node.empty()) {
-      cairo_set_source_rgb(fig.cr, 0.1, 0.6, 0.2);
-      cairo_set_line_width(fig.cr, 2.2);
-      cairo_move_to(fig.cr, lx - 6, ly + 100);
-      cairo_line_to(fig.cr, lx + 6, ly + 100);
-      cairo_stroke(fig.cr);
-      text(fig.cr, lx + 10, ly + 100, "DP, " + fmt("%g", dp_step_deg) + " deg/step", 12, 0, 0.35);
+      cairo_set_source_rgb(fig.cr(), 0.1, 0.6, 0.2);
+      cairo_set_line_width(fig.cr(), 2.2);
+      cairo_move_to(fig.cr(), lx - 6, ly + 100);
+      cairo_line_to(fig.cr(), lx + 6, ly + 100);
+      cairo_stroke(fig.cr());
+      label(fig, lx + 10, ly + 100, "DP, " + fmt("%g", dp_step_deg) + " deg/step", 12);
     }
-    fig.write(out / ("sweep_" + name + ".png"));
-    if (!figure_dir.empty()) fig.write(fs::path(figure_dir) / ("sweep_" + name + ".png"));
+    fig.writePng(out / ("sweep_" + name + ".png"));
+    if (!figure_dir.empty()) fig.writePng(fs::path(figure_dir) / ("sweep_" + name + ".png"));
   }
   // Figure 2: the landscapes at the two sides of a jump, each on its own scale, with both
   // sides' choices marked (star: this side's choice, white circle: the other side's).
@@ -532,18 +531,18 @@ int main(int argc, char** argv) {
       const auto [lo, hi] = std::minmax_element(c.slice.begin(), c.slice.end());
       const Rect r{80, 45 + side * (chh + 85), cw, chh};
       const Axes a =
-          drawLandscape(fig.cr, r, grid, c.slice, *lo, *hi,
+          drawLandscape(fig, r, grid, c.slice, *lo, *hi,
                         "opacity " + fmt("%.4g", preset_layer_opacity * s) + " (scale " + fmt("%.3g", s) +
                             "): choice (" + fmt("%.1f", grid.node(c.best).lon * kDeg) + ", " +
                             fmt("%.1f", grid.node(c.best).lat * kDeg) + ") C_key " + fmt("%.4g", c.value) +
                             "; other side's choice here: " + fmt("%.3f", c.slice[o.best] / c.value) + " of it");
-      drawColourBar(fig.cr, {r.x + r.w + 22, r.y, 16, r.h}, *lo, *hi, "C_key");
+      drawColourBar(fig, {r.x + r.w + 22, r.y, 16, r.h}, *lo, *hi, "C_key");
       const LonLat cb = grid.node(c.best), ob = grid.node(o.best);
-      marker(fig.cr, a.px(ob.lon * kDeg), a.py(ob.lat * kDeg), 6, 1, 1, 1);
-      star(fig.cr, a.px(cb.lon * kDeg), a.py(cb.lat * kDeg), 11, 1.0, 0.2, 0.9);
+      marker(fig, a.px(ob.lon * kDeg), a.py(ob.lat * kDeg), 6, 1, 1, 1);
+      star(fig, a.px(cb.lon * kDeg), a.py(cb.lat * kDeg), 11, 1.0, 0.2, 0.9);
     }
-    fig.write(out / ("sweep_" + name + suffix + ".png"));
-    if (!figure_dir.empty()) fig.write(fs::path(figure_dir) / ("sweep_" + name + suffix + ".png"));
+    fig.writePng(out / ("sweep_" + name + suffix + ".png"));
+    if (!figure_dir.empty()) fig.writePng(fs::path(figure_dir) / ("sweep_" + name + suffix + ".png"));
   };
   drawPair(largest, "_jump");
   if (tie_like > 0 && tie_like != largest) drawPair(tie_like, "_tie");

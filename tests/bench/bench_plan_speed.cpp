@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
       rig = plan.rig();
       if (check && r == 0 && !accurate) {  // not timed: the view and basis planView used, rebuilt
         const LightingModel model{&planner.extinction(planner_resolution), scene.lighting.cone_aperture,
-                                  scene.render.lookup_offset_cells, settings.basis_aperture};
+                                  scene.lighting.lookup_offset_cells, settings.basis_aperture};
         const ViewContext view =
             makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, scene.render.sample_step, 1.5});
         check_result = checkSlice(view, basisIlluminance(view, model, settings.basis_layout),

@@ -491,7 +491,7 @@ int run(int argc, char** argv) {
     const std::vector<ViewContext> views =
         makePhaseViews(cv, camera, ViewContextSettings{view_size, view_size, scene.render.sample_step, 1.5}, phases);
     const ViewContext& view = views[0];  // the camera's own; the accessories and renders use it
-    const LightingModel model{&extinction, scene.lighting.cone_aperture, scene.render.lookup_offset_cells,
+    const LightingModel model{&extinction, scene.lighting.cone_aperture, scene.lighting.lookup_offset_cells,
                               basis_aperture_deg * std::numbers::pi / 180.0};
     AccessoryOptions accessory_options;
     accessory_options.fill_perceptibility_scope = fillPerceptibilityScopeFromName(fill_scope);
@@ -621,7 +621,7 @@ int run(int argc, char** argv) {
     RayCastSettings rs_full = rs;
     rs_full.ambient = 1.0;
     const RenderResult full =
-        renderVolume(cv, camera, {LitLight{Light{{0.0, 0.0}, 1.0, LightRole::Key}, nullptr}}, rs_full);
+        renderVolume(cv, camera, {LitLight{Light{{0.0, 0.0}, 1.0, LightRole::Key}, nullptr}}, rs_full, lighting);
     const RenderResult img_simp = renderFrame(cv, extinction, camera, simp.rig, rs, lighting);
     const RenderResult img_acc = renderFrame(cv, extinction, camera, acc.rig, rs, lighting);
     const Picture pic_simp = pictureOf(img_simp), pic_acc = pictureOf(img_acc);
@@ -687,7 +687,7 @@ int run(int argc, char** argv) {
           {"check_light_volume",
            check_at_planner_resolution ? simp_resolution : scene.lighting.light_volume_resolution},
           {"aperture_deg", scene.lighting.cone_aperture * kDeg},
-          {"lookup_offset_cells", scene.render.lookup_offset_cells},
+          {"lookup_offset_cells", scene.lighting.lookup_offset_cells},
           {"camera", {{"view_angle_deg", 30}, {"azimuth_deg", 30}, {"elevation_deg", 20}}},
           {"threads", threads},
           {"shadow_reading", shadow_reading},

@@ -111,7 +111,7 @@ int main(int argc, char** argv) {
         LightVolume lv;
         if (c.shadows) lv = buildLightVolume(grid, worldLightDirection(camera, c.light.direction), aperture);
         const auto b = Clock::now();
-        image = renderVolume(cv, camera, {{c.light, c.shadows ? &lv : nullptr}}, rs);
+        image = renderVolume(cv, camera, {{c.light, c.shadows ? &lv : nullptr}}, rs, LightingSettings{});
         const auto e = Clock::now();
         lv_times.push_back(seconds(a, b));
         cast_times.push_back(seconds(b, e));

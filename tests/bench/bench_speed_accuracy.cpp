@@ -39,10 +39,9 @@
 
 #include "bench_support.h"
 
-#include <keylight/plot/canvas.h>
+#include <keylight/plot/chart.h>
 #include <CLI/CLI.hpp>
 
-#include <cairo-svg.h>
 #include <cairo.h>
 #include <tbb/global_control.h>
 #include <nlohmann/json.hpp>
@@ -196,7 +195,7 @@ struct BenchScene {
   }
   // The renderer's and the reference's lighting model: the scene's own light volumes.
   LightingModel renderModel(int resolution) {
-    return LightingModel{&grid(resolution), scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
+    return LightingModel{&grid(resolution), scene.lighting.cone_aperture, scene.lighting.lookup_offset_cells};
   }
   // The planner's levels of the volume (series volume_level) by voxels per axis, 0 the
   // volume itself, each with its planner inputs (grids built from the level). Built on
@@ -617,23 +616,30 @@ std::vector<Point> aggregate(const std::vector<Row>& rows, const Metric& m, doub
   return out;
 }
 
-void label(cairo_t* cr, double x, double y, const std::string& s, double size, double align = 0.0) {
-  cairo_set_font_size(cr, size);
-  cairo_text_extents_t e;
-  cairo_text_extents(cr, s.c_str(), &e);
-  cairo_move_to(cr, x - align * e.x_advance, y);
-  cairo_show_text(cr, s.c_str());
+// The defaults' value on series `series`: the defaults' point belongs to the series that
+// vary one default and skip the default's own value; not to the ones that change several
+// settings at once, nor to light_volume (the default's light volume follows the scene).
+std::optional<double> defaultValueOn(const std::string& series) {
+  const Setting base;
+  if (series == "key_n") return base.key_n;
+  if (series == "accessory_n") return base.accessory_n;
+  if (series == "normal_table") return base.normal_table;
+  if (series == "view") return base.view;
+  if (series == "basis") return base.basis == BasisLayout::TwoRings ? 1 : 0;
+  if (series == "accurate_check") return base.accurate_check;
+  if (series == "aperture") return base.aperture_deg;
+  if (series == "coarse_to_fine") return base.coarse_n;
+  if (series == "check_rounds") return base.check_rounds;
+  return std::nullopt;
 }
 
 // Plan time (log x) against one error (linear y); one polyline per series through its
-// values in order, the defaults' point on every series, the front as a dashed step line.
+// values in order, the defaults' point on every series, the front as a dashed line.
 void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, const std::string& ylabel,
                const std::string& title) {
+  const chart::Pen pen{cr, 1.0};
   setColour(cr, kPaper);
   cairo_paint(cr);
-  cairo_select_font_face(cr, kFontFamily, CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  const double L = 80, R = 250, T = 40, B = 60;
-  const double pw = W - L - R, ph = H - T - B;
   double tmin = 1e300, tmax = 0, emin = 0, emax = 0;
   for (const auto& p : pts)
     tmin = std::min(tmin, p.time), tmax = std::max(tmax, p.time), emin = std::min(emin, p.error),
@@ -642,147 +648,78 @@ void drawChart(cairo_t* cr, double W, double H, const std::vector<Point>& pts, c
   double lx0 = std::floor(std::log10(tmin) * 4) / 4 - 0.05, lx1 = std::ceil(std::log10(tmax) * 4) / 4 + 0.05;
   if (lx1 - lx0 < 0.5) lx1 = lx0 + 0.5;
   if (emax <= emin) emax = emin + 1;
-  const double y0 = emin - 0.04 * (emax - emin), y1 = emax + 0.06 * (emax - emin);
-  auto px = [&](double t) { return L + (std::log10(t) - lx0) / (lx1 - lx0) * pw; };
-  auto py = [&](double e) { return T + ph - (e - y0) / (y1 - y0) * ph; };
-  // Axes, ticks at 1, 2, 5 x 10^k seconds.
-  setColour(cr, kInk);
-  cairo_set_line_width(cr, 1);
-  cairo_rectangle(cr, L, T, pw, ph);
-  cairo_stroke(cr);
-  for (int k = -3; k <= 4; ++k)
-    for (double m : {1.0, 2.0, 5.0}) {
-      const double t = m * std::pow(10.0, k);
-      if (std::log10(t) < lx0 || std::log10(t) > lx1) continue;
-      cairo_set_source_rgb(cr, 0.9, 0.9, 0.9);
-      cairo_move_to(cr, px(t), T);
-      cairo_line_to(cr, px(t), T + ph);
-      cairo_stroke(cr);
-      setColour(cr, kInk);
-      label(cr, px(t), T + ph + 16, numberLabel(t), 11, 0.5);
-    }
-  const double ystep = std::pow(10.0, std::floor(std::log10((y1 - y0) / 5)));
-  const double ys = (y1 - y0) / ystep > 25 ? 5 * ystep : (y1 - y0) / ystep > 10 ? 2 * ystep : ystep;
-  for (double y = std::ceil(y0 / ys) * ys; y <= y1; y += ys) {
-    cairo_set_source_rgb(cr, 0.9, 0.9, 0.9);
-    cairo_move_to(cr, L, py(y));
-    cairo_line_to(cr, L + pw, py(y));
-    cairo_stroke(cr);
-    setColour(cr, kInk);
-    label(cr, L - 6, py(y) + 4, numberLabel(std::abs(y) < 1e-12 ? 0.0 : y), 11, 1.0);
-  }
-  label(cr, L + pw / 2, H - 18, "plan time (s, log scale; median over views)", 13, 0.5);
-  label(cr, L, 24, title, 14, 0.0);
-  cairo_save(cr);
-  cairo_translate(cr, 22, T + ph / 2);
-  cairo_rotate(cr, -std::numbers::pi / 2);
-  label(cr, 0, 0, ylabel, 13, 0.5);
-  cairo_restore(cr);
-  // Front.
+  chart::Axes a{
+      {80, 40, W - 80 - 250, H - 40 - 60}, lx0, lx1, emin - 0.04 * (emax - emin), emax + 0.06 * (emax - emin)};
+  a.log_x = true;
+  chart::AxesLabels labels;
+  labels.x = "plan time (s, log scale; median over views)";
+  labels.y = ylabel;
+  labels.x_format = numberLabel;
+  labels.y_format = [](double y) { return numberLabel(std::abs(y) < 1e-12 ? 0.0 : y); };
+  chart::drawAxes(pen, a, chart::logTicks(std::pow(10.0, lx0), std::pow(10.0, lx1)), chart::niceTicks(a.y0, a.y1, 6),
+                  labels);
+  chart::text(pen, a.r.x, 14, title, 14, 0.0, 0.0, kInk);
+  // The front, through its points in time order (a front over four errors need not be
+  // monotone in one of them, so no step line), each point outlined by a square.
   std::vector<Point> front;
   for (const auto& p : pts)
     if (p.on_front) front.push_back(p);
-  std::sort(front.begin(), front.end(), [](const Point& a, const Point& b) { return a.time < b.time; });
-  cairo_set_source_rgba(cr, 0, 0, 0, 0.45);
-  cairo_set_line_width(cr, 2.5);
-  const double dash[] = {6, 4};
-  cairo_set_dash(cr, dash, 2, 0);
-  cairo_new_path(cr);
-  // Through the front's points in time order (a front over four errors need not be
-  // monotone in one of them, so no step line), each point outlined by a square.
-  for (std::size_t i = 0; i < front.size(); ++i) {
-    if (i == 0)
-      cairo_move_to(cr, px(front[i].time), py(front[i].error));
-    else
-      cairo_line_to(cr, px(front[i].time), py(front[i].error));
-  }
-  cairo_stroke(cr);
-  cairo_set_dash(cr, nullptr, 0, 0);
+  std::sort(front.begin(), front.end(), [](const Point& x, const Point& y) { return x.time < y.time; });
+  std::vector<glm::dvec2> front_line;
+  for (const Point& p : front) front_line.push_back({p.time, p.error});
+  cairo_save(cr);
+  chart::setDash(pen, 6, 4);
+  chart::strokePolyline(pen, a, front_line, kInk, 2.5, 0.45);
+  cairo_restore(cr);
   cairo_set_line_width(cr, 1.5);
+  setColour(cr, kInk, 0.45);
   for (const auto& p : front) {
-    cairo_rectangle(cr, px(p.time) - 8, py(p.error) - 8, 16, 16);
+    cairo_rectangle(cr, a.px(p.time) - 8, a.py(p.error) - 8, 16, 16);
     cairo_stroke(cr);
   }
-  // Series.
+  // Series, and their legend.
   std::vector<std::string> series;
   for (const auto& p : pts)
     if (!p.is_default && std::find(series.begin(), series.end(), p.series) == series.end()) series.push_back(p.series);
   const Point* def = nullptr;
   for (const auto& p : pts)
     if (p.is_default) def = &p;
+  std::vector<chart::LegendEntry> legend;
   for (std::size_t k = 0; k < series.size(); ++k) {
-    const Colour series_colour = seriesColour(static_cast<int>(k));
-    const double c[3] = {series_colour.r, series_colour.g, series_colour.b};
+    const Colour colour = seriesColour(static_cast<int>(k));
     std::vector<Point> s;
     for (const auto& p : pts)
       if (p.series == series[k]) s.push_back(p);
-    // The defaults' point belongs to the parameter series (not to the shortcut ones).
-    // Nor to light_volume: the default's light volume follows the scene (at most 64).
-    const bool parameter = series[k] != "coarse_to_fine" && series[k] != "light_volume_from_scene" &&
-                           series[k] != "light_volume" && series[k] != "accurate_coarse_to_fine" &&
-                           series[k] != "accurate_key_n" && series[k] != "accurate_check_no_climb" &&
-                           series[k] != "check_light_volume" && series[k] != "volume_level" &&
-                           series[k] != "volume_level_volume_step";
-    if (def && parameter) {
+    if (const auto value = defaultValueOn(series[k]); def && value) {
       Point d = *def;
-      const Setting base;
-      d.value = series[k] == "key_n"            ? base.key_n
-                : series[k] == "accessory_n"    ? base.accessory_n
-                : series[k] == "normal_table"   ? base.normal_table
-                : series[k] == "view"           ? base.view
-                : series[k] == "basis"          ? (base.basis == BasisLayout::TwoRings ? 1 : 0)
-                : series[k] == "accurate_check" ? base.accurate_check
-                                                : base.aperture_deg;
+      d.value = *value;
       s.push_back(d);
     }
-    std::sort(s.begin(), s.end(), [](const Point& a, const Point& b) { return a.value < b.value; });
-    cairo_set_source_rgb(cr, c[0], c[1], c[2]);
-    cairo_set_line_width(cr, 1.5);
-    cairo_new_path(cr);
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      if (i == 0)
-        cairo_move_to(cr, px(s[i].time), py(s[i].error));
-      else
-        cairo_line_to(cr, px(s[i].time), py(s[i].error));
-    }
-    cairo_stroke(cr);
+    std::sort(s.begin(), s.end(), [](const Point& x, const Point& y) { return x.value < y.value; });
+    std::vector<glm::dvec2> line;
+    for (const Point& p : s) line.push_back({p.time, p.error});
+    chart::strokePolyline(pen, a, line, colour, 1.5);
     for (const auto& p : s) {
-      cairo_new_path(cr);
-      cairo_arc(cr, px(p.time), py(p.error), 4, 0, 2 * std::numbers::pi);
-      cairo_fill(cr);
-      if (!p.is_default) label(cr, px(p.time) + 5, py(p.error) - 5, numberLabel(p.value), 10);
+      chart::dot(pen, a.px(p.time), a.py(p.error), 4, colour);
+      if (!p.is_default)
+        chart::text(pen, a.px(p.time) + 5, a.py(p.error) - 4, numberLabel(p.value), 10, 0.0, 1.0, kInk);
     }
-    // Legend.
-    const double ly = T + 10 + 18 * k;
-    cairo_rectangle(cr, L + pw + 14, ly - 8, 12, 8);
-    cairo_fill(cr);
-    setColour(cr, kInk);
-    label(cr, L + pw + 32, ly, series[k], 12);
+    legend.push_back({chart::Swatch::Line, colour, series[k]});
   }
   if (def) {
     setColour(cr, kInk);
     cairo_set_line_width(cr, 2);
     cairo_new_path(cr);
-    cairo_arc(cr, px(def->time), py(def->error), 8, 0, 2 * std::numbers::pi);
+    cairo_arc(cr, a.px(def->time), a.py(def->error), 8, 0, 2 * std::numbers::pi);
     cairo_stroke(cr);
-    label(cr, px(def->time) + 10, py(def->error) + 14, def->on_front ? "defaults (on front)" : "defaults", 11);
+    chart::text(pen, a.px(def->time) + 10, a.py(def->error) + 6, def->on_front ? "defaults (on front)" : "defaults", 11,
+                0.0, 0.0, kInk);
   }
-  const double ly = T + 10 + 18 * series.size() + 10;
-  setColour(cr, kInk);
-  cairo_new_path(cr);
-  cairo_arc(cr, L + pw + 20, ly - 4, 6, 0, 2 * std::numbers::pi);
-  cairo_stroke(cr);
-  label(cr, L + pw + 32, ly, "defaults", 12);
-  cairo_set_source_rgba(cr, 0, 0, 0, 0.45);
-  cairo_set_line_width(cr, 2.5);
-  cairo_set_dash(cr, dash, 2, 0);
-  cairo_move_to(cr, L + pw + 12, ly + 14);
-  cairo_line_to(cr, L + pw + 28, ly + 14);
-  cairo_stroke(cr);
-  cairo_set_dash(cr, nullptr, 0, 0);
-  setColour(cr, kInk);
-  label(cr, L + pw + 32, ly + 18, "Pareto front (time and", 12);
-  label(cr, L + pw + 32, ly + 34, "all four errors)", 12);
+  legend.push_back({chart::Swatch::Dashed, kInk, "Pareto front (time, 4 errors)"});
+  legend.push_back({chart::Swatch::Dot, kPaper, "defaults (ringed)"});
+  // One entry per row: the legend wraps at its own left edge.
+  const double lx = a.r.x + a.r.w + 14;
+  for (std::size_t k = 0; k < legend.size(); ++k) chart::legend(pen, lx, a.r.y + 8 + 18.0 * k, lx + 1.0, {legend[k]});
 }
 
 void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::string& subtitle) {
@@ -797,17 +734,9 @@ void writeCharts(const std::vector<Row>& rows, const fs::path& dir, const std::s
       std::snprintf(noise, sizeof noise, "; front: %.0f %% timing noise, per-view sign test", 100.0 * tau);
       const std::string title = (q == 0.5 ? "median " : "90th percentile ") + m.id + " over views; " + subtitle + noise;
       const fs::path png = dir / (m.id + tag + ".png"), svg = dir / (m.id + tag + ".svg");
-      cairo_surface_t* s = cairo_image_surface_create(CAIRO_FORMAT_RGB24, int(W), int(H));
-      cairo_t* cr = cairo_create(s);
-      drawChart(cr, W, H, pts, m.label, title);
-      cairo_surface_write_to_png(s, png.string().c_str());
-      cairo_destroy(cr);
-      cairo_surface_destroy(s);
-      s = cairo_svg_surface_create(svg.string().c_str(), W, H);
-      cr = cairo_create(s);
-      drawChart(cr, W, H, pts, m.label, title);
-      cairo_destroy(cr);
-      cairo_surface_destroy(s);
+      const chart::Drawing draw = [&](cairo_t* cr) { drawChart(cr, W, H, pts, m.label, title); };
+      chart::writePng(png, int(W), int(H), draw);
+      chart::writeSvg(svg, int(W), int(H), draw);
       if (q == 0.5) {
         std::fprintf(stderr, "%s (median over views): time s, error, on front (timing noise %.1f %%)\n", m.id.c_str(),
                      100.0 * tau);
@@ -858,7 +787,7 @@ int landscapeCheck(const std::string& data_dir, const std::vector<std::string>& 
         // volumes (plannerLightVolumeResolution, 64^3 here).
         const ExtinctionGrid planner_grid =
             buildExtinctionGrid(cv, plannerLightVolumeResolution(cv, view.camera, 128, kRenderLightVolume));
-        const LightingModel model{&planner_grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
+        const LightingModel model{&planner_grid, scene.lighting.cone_aperture, scene.lighting.lookup_offset_cells};
         const BasisIlluminance basis = basisIlluminance(view, model);
         const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
         const KeySlice full = searchKeyLight(view, model, keyLightGrid(7), options, SearchMode::Simplified, {}, &basis);
@@ -893,46 +822,47 @@ int interpolationCheck(const std::string& data_dir, const std::vector<std::strin
   const std::vector<int> apertures = {45, 60, 75, 90, 120};
   std::printf("volume,azimuth,grid,aperture_deg,directions,median_abs_err,p90_abs_err,mean_ill\n");
   std::map<std::pair<std::string, int>, std::vector<double>> medians;  // (grid, aperture) -> per view
-  forEachView(data_dir, names, frames,
-              [&](const std::string& name, double azimuth, const Scene& scene, const ClassifiedVolume&,
-                  const ExtinctionGrid& grid, const ViewContext& view) {
-                const std::vector<ViewSample>& samples = view.samples.samples;
-                std::vector<BasisIlluminance> bases;
-                for (const int a : apertures)
-                  bases.push_back(basisIlluminance(view, LightingModel{&grid, scene.lighting.cone_aperture,
-                                                                       scene.render.lookup_offset_cells, a / kDeg}));
-                const LightingModel render_model{&grid, scene.lighting.cone_aperture, scene.render.lookup_offset_cells};
-                for (const std::string grid_name : {"key", "accessory"}) {
-                  const SphericalGrid g = grid_name == "key" ? keyLightGrid(4) : accessoryLightGrid(3);
-                  std::vector<std::vector<double>> err(apertures.size());
-                  double ill_sum = 0.0, w_sum = 0.0;
-                  for (int i = 0; i < g.size(); ++i) {
-                    const LonLat d = g.node(i);
-                    if (grid_name == "key" && d.lat == 0.0 && i > 0) continue;  // the pole, once
-                    const std::vector<float> rendered =
-                        accurateIlluminance(view, render_model, worldFromEye(view.frame, eyeVectorFromLonLat(d)));
-                    for (std::size_t a = 0; a < apertures.size(); ++a) {
-                      const std::vector<float> interp = interpolatedIlluminance(bases[a], d);
-                      double e = 0.0, w = 0.0;
-                      for (std::size_t k = 0; k < samples.size(); ++k) {
-                        e += samples[k].visibility * std::abs(double(interp[k]) - rendered[k]);
-                        w += samples[k].visibility;
-                        if (a == 0) ill_sum += samples[k].visibility * rendered[k], w_sum += samples[k].visibility;
-                      }
-                      err[a].push_back(w > 0.0 ? e / w : 0.0);
-                    }
-                  }
-                  for (std::size_t a = 0; a < apertures.size(); ++a) {
-                    std::vector<double> v = err[a];
-                    std::sort(v.begin(), v.end());
-                    const double med = v[v.size() / 2], p90 = v[std::min(v.size() - 1, v.size() * 9 / 10)];
-                    medians[{grid_name, apertures[a]}].push_back(med);
-                    std::printf("%s,%g,%s,%d,%zu,%.5f,%.5f,%.4f\n", name.c_str(), azimuth, grid_name.c_str(),
-                                apertures[a], v.size(), med, p90, w_sum > 0.0 ? ill_sum / w_sum : 0.0);
-                  }
-                  std::fflush(stdout);
-                }
-              });
+  forEachView(
+      data_dir, names, frames,
+      [&](const std::string& name, double azimuth, const Scene& scene, const ClassifiedVolume&,
+          const ExtinctionGrid& grid, const ViewContext& view) {
+        const std::vector<ViewSample>& samples = view.samples.samples;
+        std::vector<BasisIlluminance> bases;
+        for (const int a : apertures)
+          bases.push_back(basisIlluminance(
+              view, LightingModel{&grid, scene.lighting.cone_aperture, scene.lighting.lookup_offset_cells, a / kDeg}));
+        const LightingModel render_model{&grid, scene.lighting.cone_aperture, scene.lighting.lookup_offset_cells};
+        for (const std::string grid_name : {"key", "accessory"}) {
+          const SphericalGrid g = grid_name == "key" ? keyLightGrid(4) : accessoryLightGrid(3);
+          std::vector<std::vector<double>> err(apertures.size());
+          double ill_sum = 0.0, w_sum = 0.0;
+          for (int i = 0; i < g.size(); ++i) {
+            const LonLat d = g.node(i);
+            if (grid_name == "key" && d.lat == 0.0 && i > 0) continue;  // the pole, once
+            const std::vector<float> rendered =
+                accurateIlluminance(view, render_model, worldFromEye(view.frame, eyeVectorFromLonLat(d)));
+            for (std::size_t a = 0; a < apertures.size(); ++a) {
+              const std::vector<float> interp = interpolatedIlluminance(bases[a], d);
+              double e = 0.0, w = 0.0;
+              for (std::size_t k = 0; k < samples.size(); ++k) {
+                e += samples[k].visibility * std::abs(double(interp[k]) - rendered[k]);
+                w += samples[k].visibility;
+                if (a == 0) ill_sum += samples[k].visibility * rendered[k], w_sum += samples[k].visibility;
+              }
+              err[a].push_back(w > 0.0 ? e / w : 0.0);
+            }
+          }
+          for (std::size_t a = 0; a < apertures.size(); ++a) {
+            std::vector<double> v = err[a];
+            std::sort(v.begin(), v.end());
+            const double med = v[v.size() / 2], p90 = v[std::min(v.size() - 1, v.size() * 9 / 10)];
+            medians[{grid_name, apertures[a]}].push_back(med);
+            std::printf("%s,%g,%s,%d,%zu,%.5f,%.5f,%.4f\n", name.c_str(), azimuth, grid_name.c_str(), apertures[a],
+                        v.size(), med, p90, w_sum > 0.0 ? ill_sum / w_sum : 0.0);
+          }
+          std::fflush(stdout);
+        }
+      });
   std::fprintf(stderr, "interpolation check: median over views of the per-view median |Ill_interp - Ill_rendered|\n");
   for (auto& [key, v] : medians) {
     std::sort(v.begin(), v.end());

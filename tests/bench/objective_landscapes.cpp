@@ -299,8 +299,7 @@ int main(int argc, char** argv) {
     RayCastSettings rs;
     rs.width = rs.height = render_size;
     rs.sample_step = 0.5;
-    rs.lookup_offset_cells = 2.0;
-    const LightingSettings lighting{128, kDefaultConeAperture};
+    const LightingSettings lighting;
     const std::array<std::pair<const char*, LonLat>, 3> lights = {
         std::pair<const char*, LonLat>{"headlight", LonLat{0.0, 0.0}},
         {"literal", grid.node(readings[0].slice.best)},

@@ -1,7 +1,7 @@
 #pragma once
 // Shared by the two stability benches (docs/stability.md): loading a shared volume and
 // preparing one view for the simplified key-light planner, slice helpers (grid local
-// maxima, discrete basins), and a few Cairo drawing helpers for the figures (a landscape
+// maxima, discrete basins), and the figures' drawing calls on plot's chart kit (a landscape
 // heat map with axes and colour bar, line plots).
 
 #include <keylight/planner/global_effects.h>
@@ -9,7 +9,7 @@
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_context.h>
-#include <keylight/plot/canvas.h>
+#include <keylight/plot/chart.h>
 #include <keylight/plot/landscape_image.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
@@ -32,10 +32,8 @@
 
 namespace stability {
 
-using keylight::kFontFamily;
 using keylight::kInk;
 using keylight::kPaper;
-using keylight::selectFont;
 using keylight::setColour;
 
 namespace fs = std::filesystem;
@@ -170,204 +168,80 @@ inline void prepareView(PreparedView& p, const keylight::Volume& volume, const k
 }
 
 // ---------------------------------------------------------------------------------
-// Drawing (Cairo, PNG).
+// Drawing: plot's chart kit (keylight/plot/chart.h), with colours given as r, g, b.
 
-struct Rect {
-  double x = 0, y = 0, w = 0, h = 0;
-};
+using keylight::chart::Axes;
+using keylight::chart::Figure;
+using keylight::chart::Rect;
 
-struct Figure {
-  cairo_surface_t* surface = nullptr;
-  cairo_t* cr = nullptr;
-  Figure(int w, int h) {
-    surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, w, h);
-    cr = cairo_create(surface);
-    setColour(cr, kPaper);
-    cairo_paint(cr);
-    cairo_select_font_face(cr, kFontFamily, CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
-  }
-  ~Figure() {
-    cairo_destroy(cr);
-    cairo_surface_destroy(surface);
-  }
-  Figure(const Figure&) = delete;
-  Figure& operator=(const Figure&) = delete;
-  void write(const fs::path& file) {
-    fs::create_directories(file.parent_path().empty() ? fs::path(".") : file.parent_path());
-    cairo_surface_flush(surface);
-    if (cairo_surface_write_to_png(surface, file.string().c_str()) != CAIRO_STATUS_SUCCESS)
-      throw std::runtime_error(file.string() + ": cannot write PNG");
-  }
-};
+inline keylight::Colour rgb(double r, double g, double b) { return {r, g, b}; }
 
-// align: 0 left, 0.5 centre, 1 right; vertical: baseline at y + size * valign_shift.
-inline void text(cairo_t* cr, double x, double y, const std::string& s, double size, double align = 0.0,
-                 double valign = 0.0, bool bold = false, double rotate = 0.0) {
-  cairo_save(cr);
-  selectFont(cr, size, bold);
-  cairo_text_extents_t e;
-  cairo_text_extents(cr, s.c_str(), &e);
-  cairo_translate(cr, x, y);
-  cairo_rotate(cr, rotate);
-  cairo_move_to(cr, -align * e.x_advance, valign * size);
-  setColour(cr, kInk);
-  cairo_show_text(cr, s.c_str());
-  cairo_restore(cr);
+inline std::string fmt(const char* f, double v) { return keylight::chart::format(f, v); }
+
+// Labels: ay 0 / 0.5 / 1 = top / middle / bottom of the text at y.
+inline void label(const Figure& fig, double x, double y, const std::string& s, double size, double ax = 0.0,
+                  double ay = 0.5, bool bold = false) {
+  keylight::chart::text(fig.pen(), x, y, s, size, ax, ay, kInk, bold);
 }
 
-inline std::string fmt(const char* f, double v) {
-  char b[64];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
-// An axis box mapping data (x0..x1, y0..y1) into r; y_down puts y0 at the top.
-struct Axes {
-  Rect r;
-  double x0, x1, y0, y1;
-  bool y_down = false;
-  double px(double x) const { return r.x + (x - x0) / (x1 - x0) * r.w; }
-  double py(double y) const {
-    const double t = (y - y0) / (y1 - y0);
-    return y_down ? r.y + t * r.h : r.y + r.h - t * r.h;
-  }
-};
-
-inline void drawAxes(cairo_t* cr, const Axes& a, const std::vector<double>& xt, const std::vector<double>& yt,
+inline void drawAxes(const Figure& fig, const Axes& a, const std::vector<double>& xt, const std::vector<double>& yt,
                      const std::string& xlabel, const std::string& ylabel, const char* xf = "%g", const char* yf = "%g",
                      double font = 13.0) {
-  cairo_save(cr);
-  setColour(cr, kInk);
-  cairo_set_line_width(cr, 1.0);
-  cairo_rectangle(cr, a.r.x, a.r.y, a.r.w, a.r.h);
-  cairo_stroke(cr);
-  for (double x : xt) {
-    cairo_move_to(cr, a.px(x), a.r.y + a.r.h);
-    cairo_line_to(cr, a.px(x), a.r.y + a.r.h + 5);
-    cairo_stroke(cr);
-    text(cr, a.px(x), a.r.y + a.r.h + 8, fmt(xf, x), font, 0.5, 1.0);
-  }
-  for (double y : yt) {
-    cairo_move_to(cr, a.r.x, a.py(y));
-    cairo_line_to(cr, a.r.x - 5, a.py(y));
-    cairo_stroke(cr);
-    text(cr, a.r.x - 8, a.py(y), fmt(yf, y), font, 1.0, 0.35);
-  }
-  if (!xlabel.empty()) text(cr, a.r.x + a.r.w / 2, a.r.y + a.r.h + 12 + 1.6 * font, xlabel, font, 0.5, 0.5);
-  if (!ylabel.empty()) text(cr, a.r.x - 4.2 * font, a.r.y + a.r.h / 2, ylabel, font, 0.5, 0.0, false, -kPi / 2);
-  cairo_restore(cr);
-}
-
-inline void setViridis(cairo_t* cr, double t) {
-  const auto c = keylight::viridis8(t);
-  cairo_set_source_rgb(cr, c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
+  keylight::chart::AxesLabels labels;
+  labels.x = xlabel;
+  labels.y = ylabel;
+  labels.font = font;
+  labels.x_format = [xf](double v) { return fmt(xf, v); };
+  labels.y_format = [yf](double v) { return fmt(yf, v); };
+  keylight::chart::drawAxes(fig.pen(), a, xt, yt, labels);
 }
 
 // Heat map of a key-light slice: longitude to the right, latitude downward (as the
-// project's landscape PNGs), each node a cell centred on its direction. Returns the axes
-// (degrees) for overlays.
-inline Axes drawLandscape(cairo_t* cr, const Rect& r, const keylight::SphericalGrid& grid, const std::vector<float>& v,
-                          double vmin, double vmax, const std::string& title, double font = 13.0) {
+// project's landscape PNGs). Returns the axes (degrees) for overlays.
+inline Axes drawLandscape(const Figure& fig, const Rect& r, const keylight::SphericalGrid& grid,
+                          const std::vector<float>& v, double vmin, double vmax, const std::string& title,
+                          double font = 13.0) {
   const double h = grid.step * kDeg;
-  Axes a{r,
-         grid.lon_min * kDeg - h / 2,
-         (grid.lon_min + (grid.lon_count - 1) * grid.step) * kDeg + h / 2,
-         grid.lat_min * kDeg - h / 2,
-         (grid.lat_min + (grid.lat_count - 1) * grid.step) * kDeg + h / 2,
-         true};
-  for (int i = 0; i < grid.size(); ++i) {
-    const keylight::LonLat d = grid.node(i);
-    const double t = vmax > vmin ? (v[i] - vmin) / (vmax - vmin) : 0.5;
-    setViridis(cr, t);
-    const double xa = a.px(d.lon * kDeg - h / 2), xb = a.px(d.lon * kDeg + h / 2);
-    const double ya = a.py(d.lat * kDeg - h / 2), yb = a.py(d.lat * kDeg + h / 2);
-    cairo_rectangle(cr, std::floor(xa), std::floor(ya), std::ceil(xb) - std::floor(xa), std::ceil(yb) - std::floor(ya));
-    cairo_fill(cr);
-  }
+  Axes a{r, grid.lon_min * kDeg - h / 2, (grid.lon_min + (grid.lon_count - 1) * grid.step) * kDeg + h / 2,
+         grid.lat_min * kDeg - h / 2, (grid.lat_min + (grid.lat_count - 1) * grid.step) * kDeg + h / 2};
+  a.y_down = true;
   std::vector<double> xt, yt;
   for (double x = 0; x <= 180.0 + 1e-9; x += 30) xt.push_back(x);
   for (double y = 0; y <= 60.0 + 1e-9; y += 15)
     if (y <= a.y1) yt.push_back(y);
-  drawAxes(cr, a, xt, yt, "longitude (deg)", "latitude (deg)", "%g", "%g", font);
-  if (!title.empty()) text(cr, r.x, r.y - 0.6 * font, title, font * 1.05, 0.0, 0.0, true);
+  drawAxes(fig, a, xt, yt, "longitude (deg)", "latitude (deg)", "%g", "%g", font);
+  keylight::chart::heatMap(fig.pen(), a, grid, v, vmin, vmax);
+  if (!title.empty()) label(fig, r.x, r.y - 0.5 * font, title, font * 1.05, 0.0, 1.0, true);
   return a;
 }
 
-inline void drawColourBar(cairo_t* cr, const Rect& rin, double vmin, double vmax, const std::string& label,
+inline void drawColourBar(const Figure& fig, const Rect& r, double vmin, double vmax, const std::string& label,
                           double font = 12.0) {
-  // Whole pixels, so that the 1-pixel bands do not blend with the background.
-  const Rect r{std::round(rin.x), std::round(rin.y), std::round(rin.w), std::round(rin.h)};
-  for (int k = 0; k < static_cast<int>(r.h); ++k) {
-    setViridis(cr, 1.0 - k / std::max(1.0, r.h - 1));
-    cairo_rectangle(cr, r.x, r.y + k, r.w, 1.0);
-    cairo_fill(cr);
-  }
-  setColour(cr, kInk);
-  cairo_set_line_width(cr, 1.0);
-  cairo_rectangle(cr, r.x, r.y, r.w, r.h);
-  cairo_stroke(cr);
-  const char* f = std::abs(vmax) >= 100 ? "%.0f" : (std::abs(vmax) >= 10 ? "%.1f" : "%.3g");
-  for (int k = 0; k <= 4; ++k) {
-    const double v = vmin + (vmax - vmin) * k / 4.0;
-    const double y = r.y + r.h - r.h * k / 4.0;
-    cairo_move_to(cr, r.x + r.w, y);
-    cairo_line_to(cr, r.x + r.w + 4, y);
-    cairo_stroke(cr);
-    text(cr, r.x + r.w + 7, y, fmt(f, v), font, 0.0, 0.35);
-  }
-  if (!label.empty()) text(cr, r.x + r.w / 2, r.y - 0.7 * font, label, font, 0.5);
+  keylight::chart::colourBar(fig.pen(), r, vmin, vmax, label, font);
 }
 
-inline void marker(cairo_t* cr, double x, double y, double radius, double r, double g, double b, bool outline = true) {
-  cairo_new_path(cr);
-  cairo_arc(cr, x, y, radius, 0, 2 * kPi);
-  cairo_set_source_rgb(cr, r, g, b);
+// A disc, outlined (chart::dot) or plain.
+inline void marker(const Figure& fig, double x, double y, double radius, double r, double g, double b,
+                   bool outline = true) {
   if (outline) {
-    cairo_fill_preserve(cr);
-    setColour(cr, kInk);
-    cairo_set_line_width(cr, 1.0);
-    cairo_stroke(cr);
-  } else {
-    cairo_fill(cr);
+    keylight::chart::dot(fig.pen(), x, y, radius, rgb(r, g, b));
+    return;
   }
+  cairo_new_path(fig.cr());
+  cairo_arc(fig.cr(), x, y, radius, 0, 2 * kPi);
+  setColour(fig.cr(), rgb(r, g, b));
+  cairo_fill(fig.cr());
 }
 
-inline void star(cairo_t* cr, double x, double y, double radius, double r, double g, double b) {
-  cairo_new_path(cr);
-  for (int k = 0; k < 10; ++k) {
-    const double rr = k % 2 ? radius * 0.45 : radius;
-    const double t = -kPi / 2 + k * kPi / 5;
-    if (k == 0)
-      cairo_move_to(cr, x + rr * std::cos(t), y + rr * std::sin(t));
-    else
-      cairo_line_to(cr, x + rr * std::cos(t), y + rr * std::sin(t));
-  }
-  cairo_close_path(cr);
-  cairo_set_source_rgb(cr, r, g, b);
-  cairo_fill_preserve(cr);
-  setColour(cr, kInk);
-  cairo_set_line_width(cr, 1.2);
-  cairo_stroke(cr);
+inline void star(const Figure& fig, double x, double y, double radius, double r, double g, double b) {
+  keylight::chart::star(fig.pen(), x, y, radius, rgb(r, g, b));
 }
 
-inline void polyline(cairo_t* cr, const Axes& a, const std::vector<double>& xs, const std::vector<double>& ys, double r,
-                     double g, double b, double width, double alpha = 1.0) {
-  if (xs.empty()) return;
-  cairo_save(cr);
-  cairo_rectangle(cr, a.r.x, a.r.y, a.r.w, a.r.h);
-  cairo_clip(cr);
-  cairo_new_path(cr);
-  for (std::size_t i = 0; i < xs.size(); ++i) {
-    if (i == 0)
-      cairo_move_to(cr, a.px(xs[i]), a.py(ys[i]));
-    else
-      cairo_line_to(cr, a.px(xs[i]), a.py(ys[i]));
-  }
-  cairo_set_source_rgba(cr, r, g, b, alpha);
-  cairo_set_line_width(cr, width);
-  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
-  cairo_stroke(cr);
-  cairo_restore(cr);
+inline void polyline(const Figure& fig, const Axes& a, const std::vector<double>& xs, const std::vector<double>& ys,
+                     double r, double g, double b, double width, double alpha = 1.0) {
+  std::vector<glm::dvec2> points;
+  for (std::size_t i = 0; i < xs.size() && i < ys.size(); ++i) points.push_back({xs[i], ys[i]});
+  keylight::chart::strokePolyline(fig.pen(), a, points, rgb(r, g, b), width, alpha);
 }
 
 }  // namespace stability

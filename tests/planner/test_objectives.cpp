@@ -98,7 +98,7 @@ struct BumpyScene {
     RayCastSettings rs;
     rs.width = rs.height = 64;
     rs.collect_samples = true;
-    view = renderVolume(classified, camera, {{lightPreset("headlight")[0], nullptr}}, rs);
+    view = renderVolume(classified, camera, {{lightPreset("headlight")[0], nullptr}}, rs, LightingSettings{});
   }
   double localShape(double lon, double lat, JndReading jnd, const LocalShapeReading& reading) const {
     const glm::dvec3 l = worldLightDirection(camera, {lon, lat});

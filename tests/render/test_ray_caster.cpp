@@ -39,7 +39,8 @@ TEST(RayCaster, HomogeneousSlabTransmittanceIsBeerLambert) {
     rs.width = rs.height = 9;
     rs.sample_step = step;
     rs.early_termination = 0.0;
-    const RenderResult r = renderVolume(cv, lookingDown(v, 200.0, 1.0), {{lightPreset("headlight")[0], nullptr}}, rs);
+    const RenderResult r =
+        renderVolume(cv, lookingDown(v, 200.0, 1.0), {{lightPreset("headlight")[0], nullptr}}, rs, LightingSettings{});
     const double expected = 1.0 - std::exp(-tau * 32.0);
     EXPECT_NEAR(r.opacity[4 * 9 + 4], expected, 1e-3) << "step " << step;
     // No gradient inside a homogeneous medium: unshaded, so colour = opacity * white.
@@ -54,7 +55,8 @@ TEST(RayCaster, EmptyVolumeRendersTheBackground) {
   rs.width = 32;
   rs.height = 24;
   const glm::dvec3 background(0.2, 0.3, 0.4);
-  const RenderResult r = renderVolume(cv, lookingDown(v, 40.0, 40.0), {{lightPreset("headlight")[0], nullptr}}, rs);
+  const RenderResult r =
+      renderVolume(cv, lookingDown(v, 40.0, 40.0), {{lightPreset("headlight")[0], nullptr}}, rs, LightingSettings{});
   for (std::size_t i = 0; i < r.rgba.size(); ++i) {
     ASSERT_EQ(r.opacity[i], 0.0f);
     const glm::vec3 c = r.over(i, background);
@@ -174,10 +176,11 @@ TEST(RayCaster, RejectsRigsWithoutKeyLight) {
   const SphereFixture f;
   RayCastSettings rs;
   rs.width = rs.height = 8;
-  EXPECT_THROW(renderVolume(f.classified, f.camera, {{{{0.0, 0.0}, 1.0, LightRole::Fill}, nullptr}}, rs),
-               std::invalid_argument);
+  EXPECT_THROW(
+      renderVolume(f.classified, f.camera, {{{{0.0, 0.0}, 1.0, LightRole::Fill}, nullptr}}, rs, LightingSettings{}),
+      std::invalid_argument);
   rs.width = 0;
-  EXPECT_THROW(renderVolume(f.classified, f.camera, {{lightPreset("headlight")[0], nullptr}}, rs),
+  EXPECT_THROW(renderVolume(f.classified, f.camera, {{lightPreset("headlight")[0], nullptr}}, rs, LightingSettings{}),
                std::invalid_argument);
 }
 

@@ -237,7 +237,8 @@ TEST(MemoryBudget, EstimatesMatchTheAllocations) {
   RayCastSettings rs;
   rs.width = 30;
   rs.height = 20;
-  const RenderResult r = renderVolume(cv, frameVolume(v), {{lightPreset("headlight")[0], nullptr}}, rs);
+  const RenderResult r =
+      renderVolume(cv, frameVolume(v), {{lightPreset("headlight")[0], nullptr}}, rs, LightingSettings{});
   const std::size_t buffers =
       r.rgba.size() * sizeof(glm::vec4) + r.normal.size() * sizeof(glm::vec3) +
       (r.depth.size() + r.illuminance.size() + r.ratio.size() + r.opacity.size()) * sizeof(float);

@@ -276,8 +276,10 @@ SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_f
   for (const auto& c : tf.color) f.add(c.x).add(c.rgb);
   for (const auto& o : tf.opacity) f.add(o.x).add(o.opacity).add(o.midpoint).add(o.sharpness);
   const RayCastSettings& r = data.scene.render;
-  f.add(r.sample_step).add(r.early_termination).add(r.lookup_offset_cells).add(r.min_sample_visibility);
-  f.add(data.scene.lighting.light_volume_resolution).add(data.scene.lighting.cone_aperture);
+  const LightingSettings& l = data.scene.lighting;
+  // The order of the fields is the cache's key format: keep it.
+  f.add(r.sample_step).add(r.early_termination).add(l.lookup_offset_cells).add(r.min_sample_visibility);
+  f.add(l.light_volume_resolution).add(l.cone_aperture);
   data.fingerprint = f.value();
   return data;
 }

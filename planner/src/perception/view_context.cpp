@@ -40,7 +40,8 @@ ViewContext makeViewContext(const ClassifiedVolume& volume, const Camera& camera
   rs.min_sample_visibility = 0.0f;  // keep the layer complete for the aerial term
   // The light does not matter for the samples' geometry; a headlight without a light
   // volume is the cheapest pass.
-  RenderResult pass = renderVolume(volume, view.camera, {{lightPreset("headlight")[0], nullptr}}, rs);
+  RenderResult pass =
+      renderVolume(volume, view.camera, {{lightPreset("headlight")[0], nullptr}}, rs, LightingSettings{});
   view.samples = std::move(*pass.samples);
 
   const std::size_t n = view.samples.pixels.size();

@@ -27,7 +27,7 @@ namespace keylight {
 inline constexpr double kDefaultBasisAperture = 1.5707963267948966;  // pi / 2
 
 // How light volumes are built for the planner. `cone_aperture` and `lookup_offset_cells`
-// are the renderer's settings (LightingSettings, RayCastSettings), so that the accurate planner scores what is
+// are the renderer's settings (LightingSettings), so that the accurate planner scores what is
 // rendered; `basis_aperture` is the simplified planner's own (above) and only its 13 basis light volumes read it.
 struct LightingModel {
   const ExtinctionGrid* extinction = nullptr;

@@ -11,6 +11,7 @@
 // step actually taken and the path's value against the independent per-frame optimum.
 
 #include <keylight/planner/light_path.h>
+#include <keylight/plot/chart.h>
 
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
@@ -46,9 +47,7 @@ void writeLightPathPlot(const LightPath& path, const SearchVolume* volume, const
 // The figure's geometry and helpers, exposed for tests.
 namespace detail {
 
-struct PlotRect {
-  double x = 0.0, y = 0.0, w = 0.0, h = 0.0;  // pixels, y down
-};
+using PlotRect = chart::Rect;
 
 struct LightPathPlotLayout {
   PlotRect title;                                                // title and subtitle band

@@ -26,6 +26,14 @@ namespace keylight {
 inline constexpr double kDefaultConeAperture = 1.0471975511965976;  // pi / 3, radians
 inline constexpr double kDefaultLookupOffsetCells = 2.0;
 
+// How light volumes are built and read: the scene's "light_volume" object, field for
+// field, from the scene file to the ray caster and the planner.
+struct LightingSettings {
+  int light_volume_resolution = 128;                       // nodes per axis, capped by the volume's own size
+  double cone_aperture = kDefaultConeAperture;             // full cone angle, radians (JSON aperture_deg)
+  double lookup_offset_cells = kDefaultLookupOffsetCells;  // Ill read this many light-grid cells toward the light
+};
+
 // Extinction (per world unit) on the light-volume grid: nodes spanning the volume's
 // bounds, at most `resolution` per axis and never more than the volume's own voxels.
 // Built once per classified volume and grid; shared by every light direction.
@@ -146,7 +154,7 @@ struct LightVolume {
   // Trilinear Ill at a world point; 1 outside the grid (nothing attenuates out there).
   float illuminanceAt(const glm::dvec3& world) const;
   // Ill as the renderer shades with it: read offset_cells light-grid cells (the largest
-  // node spacing) toward the light, against self-shadowing (RayCastSettings::
+  // node spacing) toward the light, against self-shadowing (LightingSettings::
   // lookup_offset_cells). The planner uses this so that it scores what is rendered.
   float shadingIlluminanceAt(const glm::dvec3& world, double offset_cells) const {
     const double cell = std::max({spacing.x, spacing.y, spacing.z});

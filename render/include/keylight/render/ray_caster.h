@@ -24,9 +24,6 @@ struct RayCastSettings {
   double sample_step = 0.5;         // in units of the smallest voxel spacing
   double early_termination = 0.02;  // stop when visibility_acc falls below this
   double ambient = 0.0;
-  // Illuminance is looked up this many light-grid cells toward the light (against
-  // self-shadowing of surfaces by their own voxels).
-  double lookup_offset_cells = kDefaultLookupOffsetCells;
   glm::dvec3 background{0.0};
   bool collect_samples = false;         // fill RenderResult::samples
   float min_sample_visibility = 1e-4f;  // samples kept in ViewSamples
@@ -57,8 +54,9 @@ struct RenderResult {
 // World direction toward each light from its eye-frame longitude/latitude.
 glm::dvec3 worldLightDirection(const Camera& camera, const LonLat& direction);
 
+// `lighting` says how the light volumes are read (LightingSettings::lookup_offset_cells).
 RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera, const std::vector<LitLight>& lights,
-                          const RayCastSettings& settings);
+                          const RayCastSettings& settings, const LightingSettings& lighting);
 
 // Ray through the centre of pixel (x, y): origin at the eye, unit direction.
 struct Ray {

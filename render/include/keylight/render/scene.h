@@ -17,11 +17,6 @@
 
 namespace keylight {
 
-struct LightingSettings {
-  int light_volume_resolution = 128;            // per axis, capped by the volume's own size
-  double cone_aperture = kDefaultConeAperture;  // full angle, radians (JSON aperture_deg)
-};
-
 // Camera looking at the volume's centre from `azimuth_deg`/`elevation_deg` (azimuth 0 =
 // from -y, elevation from the x-y plane toward +z), with the given view-up (re-
 // orthogonalised; a vertical view falls back as normalizedCamera does), far enough that
