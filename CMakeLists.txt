@@ -11,6 +11,11 @@ endif()
 
 option(KEYLIGHT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(KEYLIGHT_NATIVE "Tune for the build machine (-march=native)" OFF)
+option(KEYLIGHT_BUILD_BENCHMARKS "Build the benchmarks (tests/bench)" ON)
+# address,undefined: the sanitizer build of scripts/sanitize.sh (docs/reliability.md).
+set(KEYLIGHT_SANITIZE "" CACHE STRING "Sanitizers for the whole build, e.g. address,undefined")
+# libFuzzer targets (tests/fuzz); needs clang (scripts/fuzz.sh).
+option(KEYLIGHT_BUILD_FUZZERS "Build the libFuzzer targets (clang only)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(KeylightDependencies)
@@ -18,6 +23,11 @@ include(KeylightDependencies)
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(KEYLIGHT_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(KEYLIGHT_SANITIZE)
+  # Every undefined behaviour the sanitizer finds is an error, never a warning to scroll past.
+  add_compile_options(-fsanitize=${KEYLIGHT_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${KEYLIGHT_SANITIZE})
 endif()
 
 # Layers, bottom up: camera_paths -> render -> (dp) -> planner -> plot, then the keylight
@@ -32,4 +42,7 @@ add_subdirectory(planner/cli)
 if(KEYLIGHT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(KEYLIGHT_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -6,6 +6,8 @@ find_package(TBB CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
+# Google Highway (libhwy-dev): SIMD kernels with run-time dispatch (render/src/cone_sweep_row.cpp).
+find_package(hwy CONFIG REQUIRED)
 # libpng writes and reads the PNG frames (render/src/image_io.cpp).
 find_package(PNG REQUIRED)
 

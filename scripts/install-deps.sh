@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Installs the Debian packages Keylight needs to build and test.
-# Usage: scripts/install-deps.sh [--bench] [--demo]
+# Usage: scripts/install-deps.sh [--bench] [--demo] [--fuzz]
 #   --bench adds VTK/Xvfb for the peer benchmark; --demo adds ffmpeg, which `animate` uses
-#   (when present) to encode animation.mp4 from the frames.
+#   (when present) to encode animation.mp4 from the frames; --fuzz adds clang 14 and its
+#   libFuzzer runtime (scripts/fuzz.sh).
 set -euo pipefail
 pkgs=(cmake g++ make pkg-config
       libglm-dev libopenexr-dev libpng-dev libopenimageio-dev libtbb-dev
-      nlohmann-json3-dev libcli11-dev zlib1g-dev libdeflate-dev libgtest-dev
+      nlohmann-json3-dev libcli11-dev zlib1g-dev libdeflate-dev libgtest-dev libhwy-dev
       # Debian's CMake configs of OpenImageIO and Imath name files from these two;
       # without them find_package fails ("references the file ... but this file does not exist").
       openimageio-tools python3-imath
@@ -16,6 +17,7 @@ for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3-vtk9 python3-numpy xvfb xauth) ;;
     --demo) pkgs+=(ffmpeg) ;;
+    --fuzz) pkgs+=(clang-14 libclang-rt-14-dev) ;;
     *) echo "install-deps.sh: unknown option $arg" >&2; exit 2 ;;
   esac
 done

@@ -44,6 +44,8 @@ keylight_module_tests(planner keylight::planner keylight::render keylight::camer
 keylight_module_tests(dp keylight::dp)
 keylight_module_tests(plot keylight::plot keylight::planner keylight::render keylight::camera_paths)
 
-add_subdirectory(bench)
-# keylight_bench_plan_speed --check compares the simplified key slice with the reference.
-target_link_libraries(keylight_bench_plan_speed PRIVATE keylight_reference_planner)
+if(KEYLIGHT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+  # keylight_bench_plan_speed --check compares the simplified key slice with the reference.
+  target_link_libraries(keylight_bench_plan_speed PRIVATE keylight_reference_planner)
+endif()

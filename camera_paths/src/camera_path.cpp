@@ -209,8 +209,10 @@ std::vector<double> CameraPath::frameTimes(double fps) const {
   }
   // The 1e-9 keeps a last frame that lands on endTime up to rounding (e.g. 8 s * 30 fps).
   const double last = std::floor(duration() * fps + 1e-9);
-  if (!(last < 1e9)) {
-    throw std::invalid_argument("frame rate " + formatNumber(fps) + " gives too many frames");
+  if (!(last < static_cast<double>(kMaxPathFrames))) {
+    throw std::invalid_argument("frame rate " + formatNumber(fps) + " over the path's " + formatNumber(duration()) +
+                                " s gives " + formatNumber(last + 1) + " frames, more than " +
+                                std::to_string(kMaxPathFrames) + "; lower the frame rate or the duration");
   }
   std::vector<double> times(static_cast<size_t>(last) + 1);
   for (size_t k = 0; k < times.size(); ++k) {

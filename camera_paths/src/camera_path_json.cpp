@@ -1,4 +1,5 @@
 #include <keylight/camera_paths/camera_path.h>
+#include <keylight/camera_paths/json_file.h>
 
 #include <cmath>
 #include <filesystem>
@@ -197,17 +198,7 @@ nlohmann::json cameraToJson(const Camera& camera) {
 
 CameraPath loadCameraPath(const std::filesystem::path& file) {
   const std::string name = file.string();
-  std::error_code ec;
-  std::ifstream in(file, std::ios::binary);
-  // A directory opens as a stream on Linux but cannot be read; say so plainly.
-  if (!in || std::filesystem::is_directory(file, ec)) fail(name, "cannot open");
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail(name, std::string("invalid JSON: ") + e.what());
-  }
-  return cameraPathFromJson(json, name);
+  return cameraPathFromJson(readJsonFile(file, "camera path"), name);
 }
 
 }  // namespace keylight

@@ -7,6 +7,8 @@
 #include <keylight/planner/animation.h>
 #include <keylight/plot/light_path_plot.h>
 #include <keylight/render/atomic_file.h>
+#include <keylight/render/command_files.h>
+#include <keylight/render/memory_budget.h>
 
 #include <glm/glm.hpp>
 
@@ -152,7 +154,7 @@ int runAnimate(const AnimateOptions& opt) {
     throw std::runtime_error("--max-accel bounds the acceleration of a C2 path: add --continuity c2");
   s.relax_infeasible = opt.relax;
   s.plan = opt.plan.toSettings();
-  validatePlanSettings(s.plan);
+  validatePlanFlags(s.plan);
   s.slice_spacing_deg = opt.slice_spacing_deg;
   s.plan.accessories = !opt.no_accessories;
   parseFrameRange(opt.frames, s.first_frame, s.last_frame);
@@ -177,6 +179,22 @@ int runAnimate(const AnimateOptions& opt) {
   } catch (const std::invalid_argument& e) {
     throw std::runtime_error(std::string(opt.frames.empty() ? "--fps: " : "--frame: ") + e.what());
   }
+  // The search volume holds a slice per frame, and the path a record per frame, beside the
+  // volume the scene already holds.
+  MemoryEstimate need;
+  need.add("volume samples", data.volume.sampleBytes())
+      .add("search volume", frames.size() * keyLightGrid(s.plan.key_n).size() * sizeof(float))
+      .add("light path", frames.size() * kLightPathFrameBytes);
+  checkMemory(opt.scene, need, "lower --fps, the camera path's duration (or --frame's range) or --key-n");
+  CommandFiles files;
+  files.addScene(data.scene);
+  files.addInput(opt.path, "the camera path");
+  for (const char* name :
+       {"lightpath.json", "lightpath.png", "lightpath.svg", "search_volume.json", "search_volume.raw", "animation.mp4"})
+    files.addOutput(out_dir / name, "OUT/" + std::string(name));
+  files.addOutputFolder(out_dir / "frames", "OUT/frames");
+  files.addOutputFolder(out_dir / "cache", "OUT/cache");
+  files.check();
 
   fs::create_directories(out_dir);
   ProgressPrinter printer(opt.quiet);
@@ -237,9 +255,18 @@ int runPlot(const PlotOptions& opt) {
   const fs::path folder = fs::absolute(png).parent_path();
   if (!fs::is_directory(folder, ec))
     throw std::runtime_error(png.string() + ": cannot write: folder " + folder.string() + " does not exist");
+  CommandFiles files;
+  files.addInput(file, "the light path");
+  const fs::path header = path.search_volume.empty() ? fs::path() : file.parent_path() / path.search_volume;
+  if (!header.empty()) {
+    files.addInput(header, "its search volume");
+    files.addInput(fs::path(header).replace_extension(".raw"), "its search volume's data");
+  }
+  files.addOutput(png, "the plot's PNG");
+  files.addOutput(svg, "the plot's SVG");
+  files.check();
   std::optional<SearchVolume> volume;
-  if (!path.search_volume.empty()) {
-    const fs::path header = file.parent_path() / path.search_volume;
+  if (!header.empty()) {
     if (fs::exists(header, ec)) {
       volume = readSearchVolume(header);
     } else if (!opt.quiet) {

@@ -25,6 +25,13 @@ struct PlanFlags {
 };
 // Registers the planner's flags on a subcommand.
 void addPlanFlags(CLI::App& command, PlanFlags& flags);
+// validatePlanSettings, its errors naming the flags instead of the settings.
+void validatePlanFlags(const PlanSettings& settings);
+
+// A number option's check: finite (no nan, no inf) and in [min, max] (or (0, max] with
+// positive_only). CLI11's Range lets NaN through, as every comparison with it is false.
+CLI::Validator finiteRange(double min, double max);
+CLI::Validator finitePositive(double max = 1e12);
 
 struct AnimateOptions {
   std::string scene, path, output;

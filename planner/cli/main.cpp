@@ -4,6 +4,7 @@
 #include <keylight/plot/overlay.h>
 #include <keylight/render/atomic_file.h>
 #include <keylight/render/classified_volume.h>
+#include <keylight/render/command_files.h>
 #include <keylight/render/image_io.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/lights.h>
@@ -99,9 +100,17 @@ int runRender(const RenderOptions& opt) {
       }
     }
   }
+  if (!opt.lights.empty()) checkRig(scene.lights, "--light");
   if (scene.lights.empty()) scene.lights = lightPreset("headlight");
+  CommandFiles files;
+  files.addScene(scene);
+  files.addInput(opt.rig, "the rig");
+  files.addOutput(opt.output, "-o");
+  files.addOutput(opt.exr, "--exr");
+  files.check();
 
   const Volume volume = readVolume(scene.volume_path);
+  checkSampling(volume, scene.render, opt.scene);
   const Camera camera = sceneCamera(scene, volume);
   // Only the slice-major copies of tau that this rig's light volumes sweep along.
   std::vector<glm::dvec3> to_lights;
@@ -193,11 +202,16 @@ void writeSlice(const std::string& prefix, const KeySlice& slice) {
                               {"longitude", best.lon * 180.0 / 3.14159265358979323846},
                               {"latitude", best.lat * 180.0 / 3.14159265358979323846},
                               {"value", slice.value[slice.best]}}}};
-  writeFileAtomically(header, [&](const fs::path& tmp) {
-    std::ofstream out(tmp);
-    out << j.dump(1) << "\n";
-    if (!out) throw std::runtime_error(header.string() + ": cannot write");
-  });
+  try {
+    writeFileAtomically(header, [&](const fs::path& tmp) {
+      std::ofstream out(tmp);
+      out << j.dump(1) << "\n";
+      if (!out) throw std::runtime_error(header.string() + ": cannot write");
+    });
+  } catch (...) {
+    removeQuietly(raw);
+    throw;
+  }
 }
 
 int runPlan(const PlanOptions& opt) {
@@ -207,9 +221,19 @@ int runPlan(const PlanOptions& opt) {
   if (!opt.slice.empty()) checkOutputPath(opt.slice + ".raw", {".raw"});
   PlanSettings settings = opt.plan.toSettings();
   settings.whole_slice = !opt.landscape.empty() || !opt.slice.empty();
-  validatePlanSettings(settings);
+  cli::validatePlanFlags(settings);
   const Scene scene = loadScene(opt.scene);
+  CommandFiles files;
+  files.addScene(scene);
+  files.addOutput(opt.output, "-o");
+  files.addOutput(opt.landscape, "--landscape");
+  if (!opt.slice.empty()) {
+    files.addOutput(opt.slice + ".raw", "--slice's data file");
+    files.addOutput(opt.slice + ".json", "--slice's header");
+  }
+  files.check();
   const Volume volume = readVolume(scene.volume_path);
+  checkSampling(volume, scene.render, opt.scene);
   // The planner's level of the volume (scene_budget.h): the plan reads nothing finer.
   const Volume level = plannerVolumeLevel(volume, settings.view_size, opt.plan_voxels);
   checkMemory(
@@ -244,13 +268,24 @@ int runPlan(const PlanOptions& opt) {
   const ViewPlan plan = planView(planner_scene, camera, settings, progress);
   const KeySlice& slice = plan.slice;
   const AccessoryResult& accessories = plan.accessories;
-  writeFileAtomically(opt.output, [&](const fs::path& tmp) {
-    std::ofstream out(tmp);
-    out << rigToJson(plan.rig()).dump(1) << "\n";
-    if (!out) throw std::runtime_error(opt.output + ": cannot write");
-  });
-  if (!opt.landscape.empty()) writeLandscapePng(opt.landscape, slice.grid, slice.value, slice.best);
-  if (!opt.slice.empty()) writeSlice(opt.slice, slice);
+  // All outputs or none: if one fails, the ones this run already wrote go again.
+  std::vector<fs::path> written;
+  try {
+    writeFileAtomically(opt.output, [&](const fs::path& tmp) {
+      std::ofstream out(tmp);
+      out << rigToJson(plan.rig()).dump(1) << "\n";
+      if (!out) throw std::runtime_error(opt.output + ": cannot write");
+    });
+    written.push_back(opt.output);
+    if (!opt.landscape.empty()) {
+      writeLandscapePng(opt.landscape, slice.grid, slice.value, slice.best);
+      written.push_back(opt.landscape);
+    }
+    if (!opt.slice.empty()) writeSlice(opt.slice, slice);  // both files or neither
+  } catch (...) {
+    for (const fs::path& file : written) removeQuietly(file);
+    throw;
+  }
 
   const KeyLightTerms& t = plan.key_terms;
   const KeyObjectiveOptions options = settings.objectiveOptions();
@@ -337,14 +372,15 @@ int main(int argc, char** argv) {
   animate_cmd->add_option("scene", animate.scene, "scene JSON file")->required();
   animate_cmd->add_option("--path", animate.path, "camera path JSON (default: the scene's camera_path)");
   animate_cmd->add_option("-o,--output", animate.output, "output folder (created; reruns reuse its cache)")->required();
-  animate_cmd->add_option("--fps", animate.fps, "frames per second")->check(CLI::Range(0.001, 1000.0));
+  animate_cmd->add_option("--fps", animate.fps, "frames per second")->check(cli::finiteRange(0.001, 1000.0));
   animate_cmd->add_option("--continuity", animate.continuity, "c1 (speed bound) or c2 (also acceleration)");
   animate_cmd->add_option("--bound-frame", animate.bound_frame, "world (default: shadows stay still) or eye");
-  animate_cmd->add_option("--max-speed", animate.max_speed,
-                          "key-light angular speed bound, deg/s (default: docs/animation.md)")
-      ->check(CLI::PositiveNumber);
+  animate_cmd
+      ->add_option("--max-speed", animate.max_speed,
+                   "key-light angular speed bound, deg/s (default: docs/animation.md)")
+      ->check(cli::finitePositive());
   animate_cmd->add_option("--max-accel", animate.max_accel, "C2 angular acceleration bound, deg/s^2")
-      ->check(CLI::PositiveNumber);
+      ->check(cli::finitePositive());
   animate_cmd->add_flag("--relax", animate.relax, "raise an infeasible --max-speed to the slowest feasible one");
   animate_cmd->add_option("--frame", animate.frames, "frame range A, A-B or A- (from 0)");
   addPlanFlags(*animate_cmd, animate.plan);
@@ -352,7 +388,7 @@ int main(int argc, char** argv) {
       ->add_option("--slice-spacing", animate.slice_spacing_deg,
                    "compute key-light slices only at keyframes this many degrees of camera turn apart and "
                    "interpolate between (default 0: every frame; docs/animation.md)")
-      ->check(CLI::Range(0.0, 180.0));
+      ->check(cli::finiteRange(0.0, 180.0));
   animate_cmd->add_flag("--no-accessories", animate.no_accessories, "key light only: no fill or detail lights");
   animate_cmd->add_flag("--no-render", animate.no_render, "plan only: no frames, no video");
   animate_cmd->add_flag("--no-video", animate.no_video, "no animation.mp4 even when ffmpeg is present");
@@ -392,6 +428,13 @@ int main(int argc, char** argv) {
     if (*plan_cmd) return runPlan(plan);
     if (*animate_cmd) return cli::runAnimate(animate);
     if (*plot_cmd) return cli::runPlot(plot);
+  } catch (const std::bad_alloc&) {
+    // The budget checks (memory_budget.h) should have refused this before the work began.
+    std::fprintf(stderr, "keylight: error: out of memory (the input needs more than this machine has)\n");
+    return 1;
+  } catch (const fs::filesystem_error& e) {
+    std::fprintf(stderr, "keylight: error: %s: %s\n", e.path1().c_str(), e.code().message().c_str());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "keylight: error: %s\n", e.what());
     return 1;

@@ -1,6 +1,11 @@
 #include "commands.h"
 
+#include <cmath>
+#include <cstring>
 #include <numbers>
+#include <stdexcept>
+#include <string>
+#include <utility>
 
 namespace keylight::cli {
 
@@ -11,6 +16,55 @@ PlanSettings PlanFlags::toSettings() const {
   s.basis_aperture = basis_aperture_deg * std::numbers::pi / 180.0;
   s.check_separation = check_separation_deg < 0.0 ? -1.0 : check_separation_deg * std::numbers::pi / 180.0;
   return s;
+}
+
+CLI::Validator finiteRange(double min, double max) {
+  return CLI::Validator(
+      [min, max](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v) || v < min || v > max)
+          return "must be a number in [" + CLI::detail::to_string(min) + ", " + CLI::detail::to_string(max) +
+                 "], got " + text;
+        return {};
+      },
+      "FINITE in [" + CLI::detail::to_string(min) + ", " + CLI::detail::to_string(max) + "]");
+}
+
+CLI::Validator finitePositive(double max) {
+  return CLI::Validator(
+      [max](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(text, v) || !std::isfinite(v) || !(v > 0.0) || v > max)
+          return "must be a positive number (at most " + CLI::detail::to_string(max) + "), got " + text;
+        return {};
+      },
+      "POSITIVE");
+}
+
+void validatePlanFlags(const PlanSettings& settings) {
+  // The settings whose flags differ from their names (the rest are --name-with-dashes).
+  static const std::pair<const char*, const char*> kFlagOf[] = {
+      {"key_n", "--key-n"},
+      {"accessory_n", "--accessory-n"},
+      {"coarse_n", "--coarse-n"},
+      {"basis_aperture", "--basis-aperture"},
+      {"accurate_check", "--accurate-check"},
+      {"check_separation", "--check-separation"},
+      {"view_size", "--view-size"},
+      {"phases", "--phases"},
+      {"light_volume", "--light-volume"},
+  };
+  try {
+    validatePlanSettings(settings);
+  } catch (const std::invalid_argument& e) {
+    std::string message = e.what();
+    const std::string prefix = "plan settings: ";
+    if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
+    for (const auto& [name, flag] : kFlagOf)
+      if (message.rfind(name, 0) == 0 && message.size() > std::strlen(name) && message[std::strlen(name)] == ' ')
+        throw std::runtime_error(std::string(flag) + ": " + message.substr(std::strlen(name) + 1));
+    throw std::runtime_error(message);
+  }
 }
 
 void addPlanFlags(CLI::App& cmd, PlanFlags& f) {
@@ -30,7 +84,7 @@ void addPlanFlags(CLI::App& cmd, PlanFlags& f) {
   cmd.add_option("--basis-aperture", f.basis_aperture_deg,
                  "cone aperture of the simplified planner's basis light volumes, deg (the renderer keeps the "
                  "scene's; docs/speed-accuracy.md)")
-      ->check(CLI::Range(1.0, 150.0));
+      ->check(finiteRange(1.0, 150.0));
   cmd.add_option("--accurate-check", s.accurate_check,
                  "simplified planner: re-rank its best K key maxima by the accurate objective, a light volume "
                  "each (0: off, section 5's search alone)")
@@ -38,7 +92,7 @@ void addPlanFlags(CLI::App& cmd, PlanFlags& f) {
   cmd.add_option("--check-separation", f.check_separation_deg,
                  "simplified planner: the maxima it checks at least this far apart, deg (default 11.25 with "
                  "--phases above 1, else 0: its best ones wherever they lie; docs/accuracy.md)")
-      ->check(CLI::Range(0.0, 90.0));
+      ->check(finiteRange(0.0, 90.0));
   cmd.add_option("--check-rounds", s.check_rounds,
                  "simplified planner: corrected rounds after the check, 3 more maxima each, ranked with the "
                  "simplified landscape's lean fitted on the checked ones (default 4 when every key node is "

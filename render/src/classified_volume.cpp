@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -96,6 +97,14 @@ ClassifiedVolume classifyVolume(const Volume& volume, const TransferFunction& tf
   }
   if (!samplesMatchDims(volume)) {
     throw std::invalid_argument("volume samples do not match its dimensions");
+  }
+  // Interpolation and gradients subtract samples in float: a range wider than the float
+  // range would turn them into inf and NaN, and the image blank.
+  if (!std::isfinite(volume.max_value - volume.min_value)) {
+    char text[160];
+    std::snprintf(text, sizeof text, "the samples span %g to %g, wider than float arithmetic holds: rescale the data",
+                  volume.min_value, volume.max_value);
+    throw std::invalid_argument(text);
   }
   ClassifiedVolume cv;
   cv.volume = volume;

@@ -1,11 +1,7 @@
 #include <keylight/render/light_volume.h>
 
+#include "cone_sweep_row.h"
 #include "tent_filter.h"
-
-// The row kernel's helpers take and return 64-byte vectors (RowLanes); they are inlined
-// into each clone of coneSweepRow, so no call crosses an ABI boundary, which is what
-// -Wpsabi warns about (at the end of the file, hence for the whole file).
-#pragma GCC diagnostic ignored "-Wpsabi"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -207,67 +203,9 @@ ConeSweep planConeSweep(const ExtinctionGrid& extinction, const glm::dvec3& to_l
   return w;
 }
 
-// Bilinear taps at a fractional in-slice offset (relative to the node).
-struct BilinearTaps {
-  std::ptrdiff_t at[4];
-  float w[4];
-};
-
-// Sixteen nodes of a slice row as one value (GCC vector extension): each clone of
-// coneSweepRow compiles it to its widest vectors (one AVX-512 register, two AVX2, four
-// SSE2), with the same per-lane arithmetic as the scalar code.
-constexpr int kRowBlock = 16;
-typedef float RowLanes __attribute__((vector_size(kRowBlock * sizeof(float))));
-typedef std::int32_t RowLaneInts __attribute__((vector_size(kRowBlock * sizeof(float))));
-
-inline RowLanes loadLanes(const float* p) {
-  RowLanes v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
-// exp(x) for x <= 0 to a relative error below 2e-7, as plain arithmetic (std::exp does
-// not vectorise): x = n ln 2 + r, |r| <= ln 2 / 2, a degree-6 polynomial for e^r, and 2^n
-// through the exponent bits. Underflows to 0 below -87. Rounding to nearest for x <= 0
-// takes one truncating conversion (no libm call).
-inline RowLanes expNonPositiveLanes(RowLanes x) {
-  x = x < -87.0f ? RowLanes{} - 87.0f : x;
-  const RowLaneInts truncated = __builtin_convertvector(0.5f - x * 1.44269504088896341f, RowLaneInts);
-  const RowLanes n = -__builtin_convertvector(truncated, RowLanes);
-  const RowLanes r = x - n * 0.693145751953125f - n * 1.42860682030941723212e-6f;
-  RowLanes p = RowLanes{} + 1.0f / 720.0f;
-  p = p * r + 1.0f / 120.0f;
-  p = p * r + 1.0f / 24.0f;
-  p = p * r + 1.0f / 6.0f;
-  p = p * r + 0.5f;
-  p = p * r + 1.0f;
-  p = p * r + 1.0f;
-  const RowLaneInts bits = (__builtin_convertvector(n, RowLaneInts) + 127) << 23;
-  RowLanes scale;
-  std::memcpy(&scale, &bits, sizeof scale);
-  return p * scale;
-}
-
-// One slice row of the sweep: out[i] = (sum_t w_t prev_ill[i + offset_t]) x
-// exp(-ds/2 (sum of the 4 + 4 bilinear extinction taps)), for i in [0, n), sixteen nodes
-// at a time, so that their sums stay in registers across all taps. The taps are summed in
-// a fixed order and nothing is contracted into fused multiply-adds (-ffp-contract=off), so
-// every clone gives the same floats. Reads up to kRowBlock - 1 nodes past n (the padded
-// buffers have room).
-__attribute__((target_clones("avx512f", "avx2", "default"))) void coneSweepRow(
-    const float* prev_ill, const std::ptrdiff_t* offsets, const float* weights, int taps, const float* cur_tau,
-    const float* prev_tau, const BilinearTaps& here, const BilinearTaps& there, float half_ds, float* out, int n) {
-  for (int i0 = 0; i0 < n; i0 += kRowBlock) {
-    RowLanes acc = {};
-    for (int t = 0; t < taps; ++t) acc = acc + weights[t] * loadLanes(prev_ill + i0 + offsets[t]);
-    RowLanes tau = {};
-    for (int t = 0; t < 4; ++t)
-      tau = tau +
-            (here.w[t] * loadLanes(cur_tau + i0 + here.at[t]) + there.w[t] * loadLanes(prev_tau + i0 + there.at[t]));
-    const RowLanes lit = acc * expNonPositiveLanes(-half_ds * tau);
-    std::memcpy(out + i0, &lit, sizeof(float) * static_cast<std::size_t>(std::min(kRowBlock, n - i0)));
-  }
-}
+using detail::BilinearTaps;
+using detail::coneSweepRow;
+constexpr int kRowBlock = detail::kConeRowOverrun;
 
 // Runs the sweep. After each slice s but the face slice, on_slice(s, cur, prev) gets the
 // padded buffers of slice s and of the slice before it in travel (s - step); node (ib, ic)

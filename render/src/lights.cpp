@@ -1,3 +1,4 @@
+#include <keylight/camera_paths/json_file.h>
 #include <keylight/render/lights.h>
 
 #include <cmath>
@@ -80,6 +81,22 @@ std::vector<Light> lightPreset(std::string_view name) {
                               "\" (headlight, lightkit, four, butterfly)");
 }
 
+std::string lightProblem(const Light& light) {
+  const double lon = light.direction.lon / kDeg, lat = light.direction.lat / kDeg;
+  if (!(std::abs(lon) <= 360.0)) return "light longitude must lie in [-360, 360] degrees";
+  if (!(std::abs(lat) <= 90.0)) return "light latitude must lie in [-90, 90] degrees";
+  if (!(light.intensity >= 0.0 && light.intensity <= kMaxLightIntensity))
+    return "light intensity must lie in [0, " + std::to_string(static_cast<int>(kMaxLightIntensity)) + "]";
+  return {};
+}
+
+void checkRig(const std::vector<Light>& lights, std::string_view source) {
+  for (const Light& light : lights)
+    if (light.role == LightRole::Key && light.intensity > 0.0) return;
+  throw std::runtime_error(std::string(source) +
+                           ": a light rig needs a key light of positive intensity (a light with \"role\": \"key\")");
+}
+
 Light parseLightSpec(std::string_view spec) {
   std::stringstream in{std::string(spec)};
   std::string part;
@@ -100,8 +117,8 @@ Light parseLightSpec(std::string_view spec) {
     return v;
   };
   Light light{{num(parts[0]) * kDeg, num(parts[1]) * kDeg}, num(parts[2]), LightRole::Key};
-  if (light.intensity < 0.0)
-    throw std::invalid_argument("--light: intensity must be non-negative in \"" + std::string(spec) + "\"");
+  if (const std::string problem = lightProblem(light); !problem.empty())
+    throw std::invalid_argument("--light \"" + std::string(spec) + "\": " + problem);
   if (parts.size() == 4) {
     try {
       light.role = lightRoleFromName(parts[3]);
@@ -117,7 +134,8 @@ Light lightFromJson(const nlohmann::json& j, std::string_view source) {
   Light light;
   light.direction = {number(j, "longitude", source) * kDeg, number(j, "latitude", source) * kDeg};
   light.intensity = j.contains("intensity") ? number(j, "intensity", source) : 1.0;
-  if (light.intensity < 0.0) throw std::runtime_error(std::string(source) + ": light intensity must be non-negative");
+  if (const std::string problem = lightProblem(light); !problem.empty())
+    throw std::runtime_error(std::string(source) + ": " + problem);
   if (j.contains("role")) {
     if (!j.at("role").is_string()) throw std::runtime_error(std::string(source) + ": light role must be a string");
     try {
@@ -140,6 +158,7 @@ std::vector<Light> lightsFromJson(const nlohmann::json& array, std::string_view 
   if (!array.is_array()) throw std::runtime_error(std::string(source) + ": \"lights\" must be an array");
   std::vector<Light> lights;
   for (const auto& j : array) lights.push_back(lightFromJson(j, source));
+  checkRig(lights, source);
   return lights;
 }
 
@@ -150,14 +169,7 @@ nlohmann::json rigToJson(const std::vector<Light>& lights) {
 }
 
 std::vector<Light> loadRig(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error(file + ": cannot open light rig");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw std::runtime_error(file + ": malformed JSON: " + e.what());
-  }
+  const nlohmann::json j = readJsonFile(file, "light rig");
   if (!j.is_object() || !j.contains("lights")) throw std::runtime_error(file + ": a rig file needs a \"lights\" array");
   return lightsFromJson(j.at("lights"), file);
 }

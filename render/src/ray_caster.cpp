@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
@@ -299,6 +300,24 @@ Ray pixelRay(const Camera& camera, int width, int height, double x, double y) {
   const double sx = (2.0 * (x + 0.5) / width - 1.0) * tan_half * aspect;
   const double sy = (1.0 - 2.0 * (y + 0.5) / height) * tan_half;
   return {cam.position, glm::normalize(-frame.back + sx * frame.right + sy * frame.up)};
+}
+
+double samplesPerRay(const Volume& volume, const RayCastSettings& settings) {
+  const double diagonal = glm::length(volume.boundsMax() - volume.boundsMin());
+  const double smallest = std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z});
+  return diagonal / (settings.sample_step * smallest);
+}
+
+void checkSampling(const Volume& volume, const RayCastSettings& settings, const std::string& source) {
+  const double samples = samplesPerRay(volume, settings);
+  if (samples <= kMaxSamplesPerRay) return;
+  char text[320];
+  std::snprintf(text, sizeof text,
+                "a ray through the volume takes %.3g samples (sample_step %g of the smallest spacing %g over a "
+                "diagonal of %g), more than %.0f: raise \"sample_step\" or check the volume's spacing",
+                samples, settings.sample_step, std::min({volume.spacing.x, volume.spacing.y, volume.spacing.z}),
+                glm::length(volume.boundsMax() - volume.boundsMin()), kMaxSamplesPerRay);
+  throw std::runtime_error(source + ": " + text);
 }
 
 RenderResult renderVolume(const ClassifiedVolume& volume, const Camera& camera_in, const std::vector<LitLight>& lights,

@@ -1,3 +1,4 @@
+#include <keylight/camera_paths/json_file.h>
 #include <keylight/render/scene.h>
 
 #include <cmath>
@@ -14,16 +15,6 @@ namespace {
 
 [[noreturn]] void fail(const std::string& source, const std::string& problem) {
   throw std::runtime_error(source + ": " + problem);
-}
-
-nlohmann::json parseJsonFile(const fs::path& file, const char* what) {
-  std::ifstream in(file);
-  if (!in) fail(file.string(), std::string("cannot open ") + what);
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail(file.string(), std::string("malformed JSON: ") + e.what());
-  }
 }
 
 double numberField(const nlohmann::json& j, const char* key, const std::string& source) {
@@ -86,7 +77,9 @@ Scene sceneFromJson(const nlohmann::json& j, const fs::path& base_dir, const std
     if (!j.contains("transfer_function")) fail(source, "scene needs \"transfer_function\" (a path or a preset object)");
     const auto& tf = j.at("transfer_function");
     if (tf.is_string()) {
-      scene.transfer_function = loadTransferFunction(resolvePath(tf.get<std::string>(), base_dir, j));
+      const fs::path tf_file = resolvePath(tf.get<std::string>(), base_dir, j);
+      scene.transfer_function = loadTransferFunction(tf_file);
+      scene.files.push_back({tf_file, "the transfer function"});
     } else {
       scene.transfer_function = transferFunctionFromJson(tf, source);
     }
@@ -118,8 +111,13 @@ Scene sceneFromJson(const nlohmann::json& j, const fs::path& base_dir, const std
     }
     if (j.contains("camera_path")) {
       const auto& path = j.at("camera_path");
-      scene.camera_path = path.is_string() ? loadCameraPath(resolvePath(path.get<std::string>(), base_dir, j))
-                                           : cameraPathFromJson(path, source);
+      if (path.is_string()) {
+        const fs::path path_file = resolvePath(path.get<std::string>(), base_dir, j);
+        scene.camera_path = loadCameraPath(path_file);
+        scene.files.push_back({path_file, "the camera path"});
+      } else {
+        scene.camera_path = cameraPathFromJson(path, source);
+      }
     }
 
     if (j.contains("image")) {
@@ -174,7 +172,7 @@ Scene sceneFromJson(const nlohmann::json& j, const fs::path& base_dir, const std
 }
 
 Scene loadScene(const fs::path& file) {
-  const nlohmann::json j = parseJsonFile(file, "scene");
+  const nlohmann::json j = readJsonFile(file, "scene");
   Scene scene = sceneFromJson(j, file.has_parent_path() ? file.parent_path() : fs::path("."), file.string());
   scene.file = file;
   return scene;

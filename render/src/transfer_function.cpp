@@ -1,3 +1,4 @@
+#include <keylight/camera_paths/json_file.h>
 #include <keylight/render/transfer_function.h>
 
 #include <algorithm>
@@ -223,22 +224,17 @@ TransferFunction transferFunctionFromJson(const nlohmann::json& json, std::strin
   }
   if (object->contains("ScalarOpacityUnitDistance")) {
     const auto& d = object->at("ScalarOpacityUnitDistance");
-    if (!d.is_number() || !(d.get<double>() > 0.0) || !std::isfinite(d.get<double>()))
-      fail(source, "ScalarOpacityUnitDistance must be a positive number");
+    // Outside this range the extinction per world unit leaves the float range (or
+    // vanishes) for any real voxel spacing.
+    if (!d.is_number() || !(d.get<double>() >= 1e-6 && d.get<double>() <= 1e6))
+      fail(source, "ScalarOpacityUnitDistance must lie in [1e-6, 1e6] (world units)");
     tf.opacity_unit_distance = d.get<double>();
   }
   return tf;
 }
 
 TransferFunction loadTransferFunction(const std::filesystem::path& file, std::string_view name) {
-  std::ifstream in(file);
-  if (!in) fail(file.string(), "cannot open transfer function");
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
-    fail(file.string(), std::string("malformed JSON: ") + e.what());
-  }
+  const nlohmann::json json = readJsonFile(file, "transfer function");
   return transferFunctionFromJson(json, file.string(), name);
 }
 

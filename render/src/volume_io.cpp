@@ -852,6 +852,8 @@ Volume readMetaImage(const fs::path& file) {
   for (const char* name : {"Offset", "Origin", "Position"}) {
     if (const auto value = key(name)) {
       const auto origin = parseList<double>(file, name, *value, 3);
+      if (!std::all_of(origin.begin(), origin.end(), [](double c) { return std::isfinite(c); }))
+        fail(file, std::string("'") + name + "' must hold three finite numbers");
       layout.origin = {origin[0], origin[1], origin[2]};
       break;
     }
@@ -941,6 +943,29 @@ void writeMetaImage(const fs::path& file, const Volume& volume, ScalarType type,
     removeQuietly(data_file);
     throw;
   }
+}
+
+std::vector<fs::path> volumeFiles(const fs::path& file) {
+  std::vector<fs::path> files = {file};
+  const std::string extension = lower(file.extension().string());
+  if (extension != ".nrrd" && extension != ".nhdr" && extension != ".mhd" && extension != ".mha") return files;
+  const FileBytes file_bytes = readBytes(file, file, "");
+  std::string data_name;
+  std::size_t data_offset = npos;
+  if (extension == ".nrrd" || extension == ".nhdr") {
+    const string_view text = file_bytes.bytes;
+    if (text.size() < 8 || text.compare(0, 7, "NRRD000") != 0) return files;
+    const auto fields = nrrdFields(file, text, data_offset);
+    if (const auto it = fields.find("datafile"); it != fields.end()) data_name = it->second;
+  } else {
+    metaImageKeys(file, file_bytes.bytes, data_name, data_offset);
+    if (lower(data_name) == "local") data_name.clear();
+  }
+  if (!data_name.empty()) {
+    fs::path path(data_name);
+    files.push_back(path.is_relative() ? file.parent_path() / path : path);
+  }
+  return files;
 }
 
 Volume readVolume(const fs::path& file) {

@@ -538,12 +538,12 @@ TEST_F(CameraPathFile, LoadsWhatWasWritten) {
 
 TEST_F(CameraPathFile, ErrorsStartWithTheFileName) {
   const auto missing = dir_ / "missing.json";
-  EXPECT_EQ(errorOf(missing), missing.string() + ": cannot open");
-  EXPECT_EQ(errorOf(dir_), dir_.string() + ": cannot open");
+  EXPECT_EQ(errorOf(missing), missing.string() + ": cannot open camera path (no such file)");
+  EXPECT_EQ(errorOf(dir_), dir_.string() + ": cannot open camera path (it is a folder)");
 
   const auto broken = write("broken.json", "{\"type\": \"orbit\",\n  \"Distance\": }");
   const std::string parse_error = errorOf(broken);
-  EXPECT_EQ(parse_error.rfind(broken.string() + ": invalid JSON", 0), 0u) << parse_error;
+  EXPECT_EQ(parse_error.rfind(broken.string() + ": not valid JSON", 0), 0u) << parse_error;
   EXPECT_EQ(parse_error.find('\n'), std::string::npos) << parse_error;
 
   const auto wrong = write("wrong.json", R"({"type": "orbit", "FocalPoint": [0,0,0]})");

@@ -1,3 +1,4 @@
+#include <keylight/camera_paths/json_file.h>
 #include <keylight/planner/animation.h>
 #include <keylight/planner/view_phases.h>
 
@@ -105,11 +106,9 @@ void writeText(const fs::path& file, const std::string& text) {
 
 // A cache entry that cannot be read is a miss, never an error: the work is redone.
 std::optional<nlohmann::json> readJsonQuietly(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) return std::nullopt;
   try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception&) {
+    return readJsonFile(file, "cache entry");
+  } catch (const std::runtime_error&) {
     return std::nullopt;
   }
 }
@@ -239,6 +238,7 @@ SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_f
   data.scene_file = scene_file;
   data.scene = loadScene(scene_file);
   data.volume = readVolume(data.scene.volume_path);
+  checkSampling(data.volume, data.scene.render, scene_file.string());
   const int resolution = data.scene.lighting.light_volume_resolution;
   const Volume level = plannerVolumeLevel(data.volume, view_size);
   const bool own_level = level.dims != data.volume.dims;

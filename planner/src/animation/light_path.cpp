@@ -1,3 +1,4 @@
+#include <keylight/camera_paths/json_file.h>
 #include <keylight/planner/light_path.h>
 
 #include <keylight/camera_paths/camera_path.h>
@@ -38,12 +39,23 @@ nlohmann::json gridToJson(const SphericalGrid& grid) {
           {"layout", "value[lat_index * lon_count + lon_index]"}};
 }
 
+// An integer field in [lo, hi]: JSON's numbers may be fractional or far outside int.
+int intIn(const nlohmann::json& j, const char* key, long long lo, long long hi, const std::string& source) {
+  const auto& v = j.at(key);
+  if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)
+    fail(source, std::string("\"") + key + "\" must be an integer in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "], got " + v.dump());
+  return static_cast<int>(v.get<long long>());
+}
+
 SphericalGrid gridFromJson(const nlohmann::json& j, const std::string& source) {
   SphericalGrid grid;
   try {
     grid = makeGrid(j.at("lon_min_deg").get<double>() / kDeg, j.at("lon_max_deg").get<double>() / kDeg,
                     j.at("lat_min_deg").get<double>() / kDeg, j.at("lat_max_deg").get<double>() / kDeg,
-                    j.at("n").get<int>(), j.at("lon_wraps").get<bool>());
+                    intIn(j, "n", 0, 12, source), j.at("lon_wraps").get<bool>());
+  } catch (const std::runtime_error&) {
+    throw;
   } catch (const std::exception& e) {
     fail(source, std::string("bad grid: ") + e.what());
   }
@@ -84,17 +96,6 @@ void writeText(const fs::path& file, const std::string& text) {
   });
 }
 
-nlohmann::json readJsonFile(const fs::path& file) {
-  std::error_code ec;
-  std::ifstream in(file, std::ios::binary);
-  if (!in || fs::is_directory(file, ec)) fail(file.string(), "cannot open");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    fail(file.string(), std::string("not valid JSON: ") + e.what());
-  }
-}
-
 }  // namespace
 
 void writeSearchVolume(const fs::path& prefix, const SearchVolume& volume) {
@@ -123,7 +124,7 @@ void writeSearchVolume(const fs::path& prefix, const SearchVolume& volume) {
 
 SearchVolume readSearchVolume(const fs::path& header_file) {
   const std::string source = header_file.string();
-  const nlohmann::json j = readJsonFile(header_file);
+  const nlohmann::json j = readJsonFile(header_file, "search volume");
   SearchVolume volume;
   fs::path raw;
   try {
@@ -131,14 +132,22 @@ SearchVolume readSearchVolume(const fs::path& header_file) {
     if (j.at("type").get<std::string>() != "float32" || j.at("endian").get<std::string>() != "little")
       fail(source, "only little-endian float32 data is supported");
     volume.grid = gridFromJson(j.at("grid"), source);
-    volume.first_frame = j.at("first_frame").get<int>();
-    volume.frame_count = j.at("frame_count").get<int>();
+    volume.first_frame = intIn(j, "first_frame", 0, kMaxPathFrames - 1, source);
+    volume.frame_count = intIn(j, "frame_count", 0, kMaxPathFrames, source);
     raw = header_file.parent_path() / j.at("data_file").get<std::string>();
   } catch (const nlohmann::json::exception& e) {
     fail(source, std::string("bad header: ") + e.what());
   }
   if (volume.frame_count < 0) fail(source, "negative frame_count");
   const std::size_t count = static_cast<std::size_t>(volume.frame_count) * volume.grid.size();
+  // The data file's size first, so that a header's frame_count never allocates alone.
+  std::error_code ec;
+  const auto bytes = fs::file_size(raw, ec);
+  if (ec) fail(raw.string(), "cannot open (named by " + source + "): " + ec.message());
+  if (bytes != count * sizeof(float))
+    fail(raw.string(), "holds " + std::to_string(bytes) + " bytes, but " + source + " says " +
+                           std::to_string(volume.frame_count) + " frames of " + std::to_string(volume.grid.size()) +
+                           " float32 (" + std::to_string(count * sizeof(float)) + " bytes)");
   volume.value.resize(count);
   std::FILE* f = std::fopen(raw.c_str(), "rb");
   if (!f) fail(raw.string(), "cannot open (named by " + source + ")");
@@ -202,6 +211,7 @@ LightPath lightPathFromJson(const nlohmann::json& j, const std::string& source) 
     if (j.at("format").get<std::string>() != "keylight-lightpath") fail(source, "not a keylight light path");
     path.scene = j.at("scene").get<std::string>();
     path.fps = j.at("fps").get<double>();
+    if (!(path.fps > 0.0 && path.fps <= 1000.0)) fail(source, "\"fps\" must lie in (0, 1000]");
     path.continuity = j.at("continuity").get<std::string>();
     path.bound_frame = j.at("bound_frame").get<std::string>();
     path.max_speed_deg_s = j.at("max_speed_deg_s").get<double>();
@@ -216,21 +226,21 @@ LightPath lightPathFromJson(const nlohmann::json& j, const std::string& source) 
     path.independent_total_value = j.at("independent_total_value").get<double>();
     for (const auto& fj : j.at("frames")) {
       LightPathFrame f;
-      f.frame = fj.at("frame").get<int>();
+      f.frame = intIn(fj, "frame", 0, kMaxPathFrames - 1, source);
       f.time_s = fj.at("time").get<double>();
       f.camera = cameraFromJson(fj.at("camera"), source);
       const auto& key = fj.at("key");
       f.key = lonLatFromJson(key);
       f.key_world = vec3FromJson(key.at("world"));
       f.key_value_smoothed = key.at("value").get<double>();
-      f.key_node = key.at("node").get<int>();
+      f.key_node = intIn(key, "node", -1, path.grid.size() - 1, source);
       f.key_node_direction = lonLatFromJson(key.at("node_direction"));
       f.key_value = key.at("node_value").get<double>();
       const auto& opt = fj.at("optimum");
       f.optimum = lonLatFromJson(opt);
       f.optimum_world = vec3FromJson(opt.at("world"));
       f.optimum_value = opt.at("value").get<double>();
-      f.optimum_node = opt.at("node").get<int>();
+      f.optimum_node = intIn(opt, "node", -1, path.grid.size() - 1, source);
       for (const auto& p : fj.at("fills")) f.fills.push_back(plannedFromJson(p, source));
       for (const auto& p : fj.at("details")) f.details.push_back(plannedFromJson(p, source));
       f.image = fj.value("image", std::string());
@@ -251,6 +261,8 @@ void writeLightPath(const fs::path& file, const LightPath& path) {
   writeText(file, lightPathToJson(path).dump(1) + "\n");
 }
 
-LightPath readLightPath(const fs::path& file) { return lightPathFromJson(readJsonFile(file), file.string()); }
+LightPath readLightPath(const fs::path& file) {
+  return lightPathFromJson(readJsonFile(file, "light path"), file.string());
+}
 
 }  // namespace keylight

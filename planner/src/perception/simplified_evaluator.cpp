@@ -31,7 +31,9 @@ constexpr double kPi = std::numbers::pi;
 
 #if KEYLIGHT_MARCH_AVX512
 #pragma GCC diagnostic push
+#if !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12's AVX-512 headers
+#endif
 // kernels::shadowMarch for many rays at once: eight rays in the eight lanes of an
 // AVX-512 register, one step of each per iteration, a finished lane taking the next ray.
 // Each lane does what the scalar march does, step for step (the running sum e += de,

@@ -12,6 +12,10 @@
 
 namespace keylight {
 
+// The most frames one path is sampled into: 9 h at 30 fps, a film's length several times
+// over; beyond it the frame list alone would fill memory before any work starts.
+inline constexpr long long kMaxPathFrames = 1'000'000;
+
 // ParaView camera keyframe fields: KeyTime, Position, FocalPoint, ViewUp, ViewAngle.
 struct CameraKeyframe {
   double time = 0.0;  // seconds
@@ -51,6 +55,8 @@ class CameraPath {
   // Camera at time t (clamped to [startTime, endTime]); always a valid, normalised camera.
   Camera sample(double t) const;
   // Frame k at time startTime + k / fps, k = 0 .. floor(duration * fps + 1e-9); at least one.
+  // Throws std::invalid_argument for a non-finite or non-positive fps and for more than
+  // kMaxPathFrames frames.
   std::vector<Camera> sampleFrames(double fps) const;
   std::vector<double> frameTimes(double fps) const;
 

@@ -11,6 +11,7 @@
 
 #include <glm/vec3.hpp>
 
+#include <cstddef>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -66,6 +67,10 @@ struct LightPathFrame {
   bool slice_exact = true;
   std::string image;  // frame image relative to the light-path file ("" when not rendered)
 };
+
+// What one frame of a light path costs in memory, an upper bound for the budget check: the
+// record, a few accessory lights, and its text while the JSON file is written (about 1.5 KB).
+inline constexpr std::size_t kLightPathFrameBytes = 4096;
 
 struct LightPath {
   std::string scene;  // the scene file as given

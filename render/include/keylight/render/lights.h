@@ -34,6 +34,16 @@ std::vector<std::string> lightPresetNames();
 // Parses "lon,lat,intensity,role" (degrees), the CLI's --light.
 Light parseLightSpec(std::string_view spec);
 
+// Intensities above this saturate every lit sample many times over; far above it, their
+// products leave the float range and the image turns NaN.
+inline constexpr double kMaxLightIntensity = 1000.0;
+// What is wrong with one light ("" when nothing): a longitude outside [-360, 360] deg, a
+// latitude outside [-90, 90] deg, an intensity outside [0, kMaxLightIntensity] or NaN.
+std::string lightProblem(const Light& light);
+// Throws std::runtime_error "SOURCE: a light rig needs a key light ..." unless one light is
+// a key of positive intensity (the renderer's rule, checked where the rig is read).
+void checkRig(const std::vector<Light>& lights, std::string_view source);
+
 // JSON: {"longitude": deg, "latitude": deg, "intensity": I, "role": "key"}; a rig file is
 // {"lights": [...]} (docs/file-formats.md).
 Light lightFromJson(const nlohmann::json& json, std::string_view source);

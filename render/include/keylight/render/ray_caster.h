@@ -14,6 +14,7 @@
 #include <glm/glm.hpp>
 
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace keylight {
@@ -28,6 +29,16 @@ struct RayCastSettings {
   bool collect_samples = false;         // fill RenderResult::samples
   float min_sample_visibility = 1e-4f;  // samples kept in ViewSamples
 };
+
+// The most samples one ray may take across the volume's bounding box: a 2048^3 volume's
+// diagonal at the default step of half a voxel is about 7,100; a step so small (or a
+// spacing so anisotropic) that a ray needs more is a mistake that would run for hours.
+inline constexpr double kMaxSamplesPerRay = 65536.0;
+// Samples a ray through the volume's bounding box diagonal takes at settings.sample_step.
+double samplesPerRay(const Volume& volume, const RayCastSettings& settings);
+// Throws std::runtime_error "SOURCE: ..." naming the need and what lowers it when a ray
+// would take more than kMaxSamplesPerRay samples.
+void checkSampling(const Volume& volume, const RayCastSettings& settings, const std::string& source);
 
 // A light with its light volume (nullptr light volume: Ill = 1, no shadows).
 struct LitLight {

@@ -39,6 +39,13 @@ struct Scene {
   RayCastSettings render;
   LightingSettings lighting;
   std::vector<Light> lights;  // empty: the headlight
+  // The other files the scene was read from (its transfer function, its camera path), each
+  // with what it is to the user: a command never writes over them (command_files.h).
+  struct SourceFile {
+    std::filesystem::path file;
+    std::string role;
+  };
+  std::vector<SourceFile> files;
 };
 
 // Reads and validates a scene; paths inside are relative to the scene file, and

@@ -73,7 +73,7 @@ float maxExtinctionInRange(const TransferTable& table, float lo, float hi);
 // Entry u of a table (fractional: linear between entries, clamped at the ends).
 inline glm::vec4 interpolateTable(const std::vector<glm::vec4>& entries, float u) {
   const int last = static_cast<int>(entries.size()) - 1;
-  if (u <= 0.0f) return entries.front();
+  if (!(u > 0.0f)) return entries.front();  // also NaN: never an index from it
   if (u >= static_cast<float>(last)) return entries.back();
   const int i = static_cast<int>(u);
   const float f = u - static_cast<float>(i);

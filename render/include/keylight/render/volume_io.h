@@ -8,11 +8,16 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace keylight {
 
 // Dispatches on the extension: .nrrd/.nhdr -> NRRD, .mhd/.mha -> MetaImage.
 Volume readVolume(const std::filesystem::path& file);
+// The files a volume is read from: the header and, for a detached NRRD or a MetaImage
+// with an ElementDataFile, its data file (from the header alone). Throws as readVolume does
+// for a header it cannot parse.
+std::vector<std::filesystem::path> volumeFiles(const std::filesystem::path& file);
 Volume readNrrd(const std::filesystem::path& file);
 Volume readMetaImage(const std::filesystem::path& file);
 
