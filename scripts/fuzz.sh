@@ -24,13 +24,13 @@ cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=
 targets=(volume search_volume scene transfer_function rig camera_path light_path)
 cmake --build build-fuzz -j"$(nproc)" --target "${targets[@]/#/keylight_fuzz_}" keylight
 out=bench-out/fuzz
+export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1
+export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp"
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 corpus=$out/corpus
 rm -rf "$corpus"; mkdir -p "$corpus"
 python3 tests/fuzz/make_seed_corpus.py --data "${KEYLIGHT_DATA_DIR:-../shared/data}" --out "$corpus" \
   --keylight build-fuzz/planner/cli/keylight
-export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1
-export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp"
-export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 status=0
 for t in "${targets[@]}"; do
   limit=(-max_total_time="$seconds"); ((runs > 0)) && limit=(-runs="$runs")

@@ -15,23 +15,23 @@ namespace {
 [[noreturn]] void fail(const fs::path& file, const std::string& problem) {
   throw std::runtime_error(file.string() + ": " + problem);
 }
+}  // namespace
 
-// nlohmann's what() starts with "[json.exception.parse_error.101] "; the user needs the rest.
-std::string withoutExceptionTag(const char* what) {
-  const std::string s = what;
+std::string jsonErrorText(const std::exception& e) {
+  // nlohmann's what() starts with "[json.exception.parse_error.101] "; the user needs the rest.
+  const std::string s = e.what();
   if (s.rfind("[json.exception.", 0) == 0) {
     const auto end = s.find("] ");
     if (end != std::string::npos) return s.substr(end + 2);
   }
   return s;
 }
-}  // namespace
 
 nlohmann::json parseJsonText(std::string_view text, std::string_view source) {
   try {
     return nlohmann::json::parse(text.begin(), text.end());
   } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(std::string(source) + ": not valid JSON: " + withoutExceptionTag(e.what()));
+    throw std::runtime_error(std::string(source) + ": not valid JSON: " + jsonErrorText(e));
   }
 }
 

@@ -164,7 +164,7 @@ Scene sceneFromJson(const nlohmann::json& j, const fs::path& base_dir, const std
     }
     if (j.contains("lights")) scene.lights = lightsFromJson(j.at("lights"), source);
   } catch (const nlohmann::json::exception& e) {
-    fail(source, std::string("bad scene: ") + e.what());
+    fail(source, std::string("bad scene: ") + jsonErrorText(e));
   } catch (const std::invalid_argument& e) {
     fail(source, e.what());
   }

@@ -419,6 +419,31 @@ std::vector<BadInput> corpus() {
          },
          {"plot", "{in}/run/lightpath.json", "-o", "{out}/plot"},
          "search_volume"});
+  // Found by the search-volume fuzzer: a grid with lon_count but no lat_count was read
+  // through a const operator[] (undefined behaviour).
+  add({"PlotSearchVolumeGridWithoutLatCount",
+       [](const fs::path& in) {
+         test::runCli(animate({(in / "scene.json").string(), "--path", (in / "path.json").string(), "-o",
+                               (in / "run").string(), "--no-render"}),
+                      in.parent_path());
+         std::string header = test::readText(in / "run" / "search_volume.json");
+         header.replace(header.find("\"lat_count\""), 11, "\"lat_coupt\"");
+         writeText(in / "run" / "search_volume.json", header);
+       },
+       {"plot", "{in}/run/lightpath.json", "-o", "{out}/plot"},
+       "search_volume.json"});
+  add({"PlotLightPathFrameNumberBeyondAnyPath",
+       [](const fs::path& in) {
+         test::runCli(animate({(in / "scene.json").string(), "--path", (in / "path.json").string(), "-o",
+                               (in / "run").string(), "--no-render"}),
+                      in.parent_path());
+         std::string text = test::readText(in / "run" / "lightpath.json");
+         const auto at = text.find("\"frame\": 0");
+         text.replace(at, 10, "\"frame\": 3000000000");
+         writeText(in / "run" / "lightpath.json", text);
+       },
+       {"plot", "{in}/run/lightpath.json", "-o", "{out}/plot"},
+       "frame"});
   add({"PlotLightPathNotJson",
        file("lp.json", "{\"frames\": [1, 2"),
        {"plot", "{in}/lp.json", "-o", "{out}/p"},
@@ -493,6 +518,28 @@ INSTANTIATE_TEST_SUITE_P(Corpus, BadInputs, ::testing::ValuesIn(corpus()),
                          [](const ::testing::TestParamInfo<BadInput>& info) { return info.param.name; });
 
 TEST(BadInputCorpus, HasAtLeastSixtyCases) { EXPECT_GE(corpus().size(), 60u); }
+
+// Not a bad input, but the edge the fast accessory search once met with empty arrays: a
+// scene in which nothing is visible plans the headlight and no accessory light (under the
+// sanitizer build, any access through an empty array fails this test).
+TEST(BadInputCorpus, NothingVisiblePlansTheHeadlight) {
+  const fs::path dir = test::scratchDir("bad-nothing-visible");
+  const Volume ball = test::makeVolume({16, 16, 16}, glm::dvec3(1.0), [](const glm::dvec3& p) {
+    return glm::length(p - glm::dvec3(7.5)) < 5.0 ? 200.0f : 0.0f;
+  });
+  writeNrrd(dir / "ball.nrrd", ball, ScalarType::UInt8, NrrdEncoding::Raw);
+  writeText(dir / "tf.json", R"({"RGBPoints": [0, 1, 1, 1, 255, 1, 1, 1], "Points": [0, 0, 0.5, 0, 255, 0, 0.5, 0]})");
+  writeText(dir / "scene.json", std::string(kScene) + "}\n");
+  const test::CliResult r =
+      test::runCli({"plan", (dir / "scene.json").string(), "-o", (dir / "rig.json").string(), "-q"}, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string rig = test::readText(dir / "rig.json");
+  EXPECT_NE(rig.find("\"latitude\": 0.0"), std::string::npos) << rig;
+  EXPECT_EQ(rig.find("\"fill\""), std::string::npos) << rig;
+  EXPECT_EQ(rig.find("\"detail\""), std::string::npos) << rig;
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+}
 
 }  // namespace
 }  // namespace keylight

@@ -57,10 +57,11 @@ SphericalGrid gridFromJson(const nlohmann::json& j, const std::string& source) {
   } catch (const std::runtime_error&) {
     throw;
   } catch (const std::exception& e) {
-    fail(source, std::string("bad grid: ") + e.what());
+    fail(source, std::string("bad grid: ") + jsonErrorText(e));
   }
-  if (j.contains("lon_count") &&
-      (j["lon_count"].get<int>() != grid.lon_count || j["lat_count"].get<int>() != grid.lat_count))
+  // j is const: at(), never operator[], which is undefined for a missing key.
+  if (j.contains("lon_count") && (intIn(j, "lon_count", 0, 1 << 14, source) != grid.lon_count ||
+                                  intIn(j, "lat_count", 0, 1 << 14, source) != grid.lat_count))
     fail(source, "grid counts do not match its bounds and level");
   return grid;
 }
@@ -136,7 +137,7 @@ SearchVolume readSearchVolume(const fs::path& header_file) {
     volume.frame_count = intIn(j, "frame_count", 0, kMaxPathFrames, source);
     raw = header_file.parent_path() / j.at("data_file").get<std::string>();
   } catch (const nlohmann::json::exception& e) {
-    fail(source, std::string("bad header: ") + e.what());
+    fail(source, std::string("bad header: ") + jsonErrorText(e));
   }
   if (volume.frame_count < 0) fail(source, "negative frame_count");
   const std::size_t count = static_cast<std::size_t>(volume.frame_count) * volume.grid.size();
@@ -250,7 +251,7 @@ LightPath lightPathFromJson(const nlohmann::json& j, const std::string& source) 
       path.frames.push_back(std::move(f));
     }
   } catch (const nlohmann::json::exception& e) {
-    fail(source, std::string("bad light path: ") + e.what());
+    fail(source, std::string("bad light path: ") + jsonErrorText(e));
   } catch (const std::invalid_argument& e) {
     fail(source, e.what());
   }

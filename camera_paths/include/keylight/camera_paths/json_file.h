@@ -7,7 +7,9 @@
 #include <nlohmann/json.hpp>
 
 #include <cstddef>
+#include <exception>
 #include <filesystem>
+#include <string>
 #include <string_view>
 
 namespace keylight {
@@ -18,6 +20,10 @@ inline constexpr std::size_t kMaxJsonFileBytes = std::size_t{256} << 20;
 
 // Throws std::runtime_error "FILE: cannot open WHAT (why)" or "FILE: not valid JSON: why".
 nlohmann::json readJsonFile(const std::filesystem::path& file, std::string_view what);
+
+// A JSON library error as the user reads it: its what() without the
+// "[json.exception.type_error.302] " tag.
+std::string jsonErrorText(const std::exception& e);
 
 // The same for JSON text already in memory, `source` naming it in the message.
 nlohmann::json parseJsonText(std::string_view text, std::string_view source);
