@@ -176,7 +176,8 @@ double TransferFunction::opacityAt(double x) const {
                                  opacity[i].midpoint, opacity[i].sharpness);
 }
 
-TransferFunction transferFunctionFromJson(const nlohmann::json& json, std::string_view source, std::string_view name) {
+namespace {
+TransferFunction presetFromJson(const nlohmann::json& json, std::string_view source, std::string_view name) {
   const nlohmann::json* object = &json;
   if (json.is_array()) {
     if (json.empty()) fail(source, "transfer function preset array is empty");
@@ -231,6 +232,15 @@ TransferFunction transferFunctionFromJson(const nlohmann::json& json, std::strin
     tf.opacity_unit_distance = d.get<double>();
   }
   return tf;
+}
+}  // namespace
+
+TransferFunction transferFunctionFromJson(const nlohmann::json& json, std::string_view source, std::string_view name) {
+  try {
+    return presetFromJson(json, source, name);
+  } catch (const nlohmann::json::exception& e) {  // a field of the wrong type ("Name": [...])
+    fail(source, "bad transfer function: " + jsonErrorText(e));
+  }
 }
 
 TransferFunction loadTransferFunction(const std::filesystem::path& file, std::string_view name) {

@@ -300,6 +300,11 @@ std::vector<BadInput> corpus() {
        both(file("tf3.json", "RGBPoints = 0 1 1 1"), scene("s", R"("transfer_function": "tf3.json")")),
        {"render", "{in}/s.json", "-o", "{out}/i.png"},
        "tf3.json"});
+  // Found by the transfer-function fuzzer: a field of the wrong type let the JSON library's
+  // own exception through, a bare message without the file.
+  add({"TransferFunctionNameNotAString", both(file("tf4.json", R"([{"Name": [0, 1], "RGBPoints": [0, 1, 1, 1],
+       "Points": [0, 0, 0.5, 0]}])"), scene("s", R"("transfer_function": "tf4.json")")),
+       {"render", "{in}/s.json", "-o", "{out}/i.png"}, "tf4.json"});
   add({"RigIsAFolder",
        [](const fs::path& in) { fs::create_directories(in / "rigdir"); },
        {"render", "{in}/scene.json", "-o", "{out}/i.png", "--rig", "{in}/rigdir"},
