@@ -58,6 +58,12 @@ bool inside(const fs::path& file, const fs::path& folder) {
 void CommandFiles::check() const {
   for (std::size_t k = 0; k < outputs_.size(); ++k) {
     const Entry& out = outputs_[k];
+    // What is in the way now would stop the command after its work, not before.
+    std::error_code ec;
+    if (out.folder && fs::exists(out.file, ec) && !fs::is_directory(out.file, ec))
+      throw std::runtime_error(out.file.string() + ": cannot write " + out.role + ": it exists and is not a folder");
+    if (!out.folder && fs::is_directory(out.file, ec))
+      throw std::runtime_error(out.file.string() + ": cannot write " + out.role + ": it is a folder");
     for (const Entry& in : inputs_) {
       if (out.folder && inside(in.file, out.file))
         throw std::runtime_error(out.file.string() + ": refusing to write into " + out.role + ": it holds " + in.role +

@@ -467,6 +467,10 @@ std::vector<BadInput> corpus() {
   add({"RenderOutputExtensionUnknown", nothing(), {"render", "{in}/scene.json", "-o", "{out}/i.jpg"}, "i.jpg"});
   add({"AnimateOutIsAFile", file("taken", "x"),
        animate({"{in}/scene.json", "--path", "{in}/path.json", "-o", "{in}/taken"}), "taken"});
+  add({"AnimateFramesFolderIsAFile", file("anim4/frames", "x"), animate({"{in}/scene.json", "--path",
+       "{in}/path.json", "-o", "{in}/anim4"}), "OUT/frames"});
+  add({"AnimateLightPathIsAFolder", [](const fs::path& in) { fs::create_directories(in / "anim5" / "lightpath.json"); },
+       animate({"{in}/scene.json", "--path", "{in}/path.json", "-o", "{in}/anim5"}), "OUT/lightpath.json"});
   add({"AnimateOutParentMissing", nothing(),
        animate({"{in}/scene.json", "--path", "{in}/path.json", "-o", "{out}/none/a"}), "none"});
   return c;

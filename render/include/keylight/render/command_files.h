@@ -27,7 +27,8 @@ class CommandFiles {
   void addOutputFolder(const std::filesystem::path& folder, std::string role);
 
   // Throws std::runtime_error "OUT: refusing to write ROLE: it is INPUT_ROLE, an input of
-  // this command" or "OUT: ROLE and ROLE2 are the same file".
+  // this command", "OUT: ROLE and ROLE2 are the same file", or "OUT: cannot write ROLE"
+  // when a folder stands where a file goes, or a file where a folder goes.
   void check() const;
 
  private:
