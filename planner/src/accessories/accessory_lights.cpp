@@ -381,8 +381,11 @@ AccessoryStep bestDetailIntensity(const DetailState& state, const PearsonAgainst
   thread_local std::vector<double> y;
   y.resize(na * L);
   const double* pw = state.dp.perceptibility_weight.data();
-  const double* bv = &round.base_vec[0].x;
-  const double* cv = &c.vec[0].x;
+  // As interleaved (x, y) doubles; data(), not &v[0], which is undefined for an empty
+  // vector (no visible sample: n = 0 and nothing is read).
+  static_assert(sizeof(glm::dvec2) == 2 * sizeof(double));
+  const double* bv = reinterpret_cast<const double*>(round.base_vec.data());
+  const double* cv = reinterpret_cast<const double*>(c.vec.data());
   AccessoryStep step{{dir, 0.0, LightRole::Detail}, {0.0, 0.0, -1.0}};
   for (std::size_t g = 0; g < ni; g += L) {
     double I[L], tk[L], p[L], strength_of[L];
