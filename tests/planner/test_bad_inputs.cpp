@@ -302,9 +302,12 @@ std::vector<BadInput> corpus() {
        "tf3.json"});
   // Found by the transfer-function fuzzer: a field of the wrong type let the JSON library's
   // own exception through, a bare message without the file.
-  add({"TransferFunctionNameNotAString", both(file("tf4.json", R"([{"Name": [0, 1], "RGBPoints": [0, 1, 1, 1],
-       "Points": [0, 0, 0.5, 0]}])"), scene("s", R"("transfer_function": "tf4.json")")),
-       {"render", "{in}/s.json", "-o", "{out}/i.png"}, "tf4.json"});
+  add({"TransferFunctionNameNotAString",
+       both(file("tf4.json", R"([{"Name": [0, 1], "RGBPoints": [0, 1, 1, 1],
+       "Points": [0, 0, 0.5, 0]}])"),
+            scene("s", R"("transfer_function": "tf4.json")")),
+       {"render", "{in}/s.json", "-o", "{out}/i.png"},
+       "tf4.json"});
   add({"RigIsAFolder",
        [](const fs::path& in) { fs::create_directories(in / "rigdir"); },
        {"render", "{in}/scene.json", "-o", "{out}/i.png", "--rig", "{in}/rigdir"},
@@ -411,8 +414,10 @@ std::vector<BadInput> corpus() {
        "vol.nrrd"});
   // ---- Light paths and search volumes.
   // A frame count beyond any camera path, and one within that bound but beyond the data.
-  for (const auto& [name, count] : {std::pair<std::string, std::string>{"FarAbove", "700000000"}, {"Above", "900000"}})
-    add({"PlotSearchVolumeFrameCount" + name + "ItsData",
+  // (A pair, not a structured binding: clang 14 cannot capture one in a lambda.)
+  for (const auto& name_count : {std::pair<std::string, std::string>{"FarAbove", "700000000"}, {"Above", "900000"}}) {
+    const std::string count = name_count.second;
+    add({"PlotSearchVolumeFrameCount" + name_count.first + "ItsData",
          [count](const fs::path& in) {
            test::runCli(animate({(in / "scene.json").string(), "--path", (in / "path.json").string(), "-o",
                                  (in / "run").string(), "--no-render"}),
@@ -424,6 +429,7 @@ std::vector<BadInput> corpus() {
          },
          {"plot", "{in}/run/lightpath.json", "-o", "{out}/plot"},
          "search_volume"});
+  }
   // Found by the search-volume fuzzer: a grid with lon_count but no lat_count was read
   // through a const operator[] (undefined behaviour).
   add({"PlotSearchVolumeGridWithoutLatCount",
@@ -467,8 +473,8 @@ std::vector<BadInput> corpus() {
   add({"RenderOutputExtensionUnknown", nothing(), {"render", "{in}/scene.json", "-o", "{out}/i.jpg"}, "i.jpg"});
   add({"AnimateOutIsAFile", file("taken", "x"),
        animate({"{in}/scene.json", "--path", "{in}/path.json", "-o", "{in}/taken"}), "taken"});
-  add({"AnimateFramesFolderIsAFile", file("anim4/frames", "x"), animate({"{in}/scene.json", "--path",
-       "{in}/path.json", "-o", "{in}/anim4"}), "OUT/frames"});
+  add({"AnimateFramesFolderIsAFile", file("anim4/frames", "x"),
+       animate({"{in}/scene.json", "--path", "{in}/path.json", "-o", "{in}/anim4"}), "OUT/frames"});
   add({"AnimateLightPathIsAFolder", [](const fs::path& in) { fs::create_directories(in / "anim5" / "lightpath.json"); },
        animate({"{in}/scene.json", "--path", "{in}/path.json", "-o", "{in}/anim5"}), "OUT/lightpath.json"});
   add({"AnimateOutParentMissing", nothing(),
