@@ -1,11 +1,11 @@
 #include "commands.h"
 
+#include <algorithm>
 #include <cmath>
-#include <cstring>
+#include <iterator>
 #include <numbers>
 #include <stdexcept>
 #include <string>
-#include <utility>
 
 namespace keylight::cli {
 
@@ -42,27 +42,23 @@ CLI::Validator finitePositive(double max) {
 }
 
 void validatePlanFlags(const PlanSettings& settings) {
-  // The settings whose flags differ from their names (the rest are --name-with-dashes).
-  static const std::pair<const char*, const char*> kFlagOf[] = {
-      {"key_n", "--key-n"},
-      {"accessory_n", "--accessory-n"},
-      {"coarse_n", "--coarse-n"},
-      {"basis_aperture", "--basis-aperture"},
-      {"accurate_check", "--accurate-check"},
-      {"check_separation", "--check-separation"},
-      {"view_size", "--view-size"},
-      {"phases", "--phases"},
-      {"light_volume", "--light-volume"},
-  };
+  // The settings that have a flag: --name with dashes for underscores.
+  static const char* const kFlagged[] = {"key_n",          "accessory_n",    "coarse_n",
+                                         "basis_aperture", "accurate_check", "check_separation",
+                                         "view_size",      "phases",         "light_volume"};
   try {
     validatePlanSettings(settings);
   } catch (const std::invalid_argument& e) {
     std::string message = e.what();
     const std::string prefix = "plan settings: ";
     if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
-    for (const auto& [name, flag] : kFlagOf)
-      if (message.rfind(name, 0) == 0 && message.size() > std::strlen(name) && message[std::strlen(name)] == ' ')
-        throw std::runtime_error(std::string(flag) + ": " + message.substr(std::strlen(name) + 1));
+    const std::string name = message.substr(0, message.find(' '));
+    if (name.size() < message.size() &&
+        std::find(std::begin(kFlagged), std::end(kFlagged), name) != std::end(kFlagged)) {
+      std::string flag = "--" + name;
+      std::replace(flag.begin(), flag.end(), '_', '-');
+      throw std::runtime_error(flag + ": " + message.substr(name.size() + 1));
+    }
     throw std::runtime_error(message);
   }
 }

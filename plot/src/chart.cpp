@@ -339,16 +339,13 @@ void colourBar(const Pen& pen, const Rect& rin, double vmin, double vmax, const 
   cairo_set_line_width(cr, 1.0 * pen.u);
   addRect(pen, r);
   cairo_stroke(cr);
-  const std::vector<double> values = {vmin, vmin + 0.25 * (vmax - vmin), vmin + 0.5 * (vmax - vmin),
-                                      vmin + 0.75 * (vmax - vmin), vmax};
+  const char* f = std::abs(vmax) >= 100 ? "%.0f" : (std::abs(vmax) >= 10 ? "%.1f" : "%.3g");
   for (int k = 0; k <= 4; ++k) {
     const double y = r.y + r.h - r.h * k / 4.0;
     cairo_move_to(cr, r.x + r.w, y);
     cairo_line_to(cr, r.x + r.w + 4.0 * pen.u, y);
     cairo_stroke(cr);
-    const double v = values[static_cast<std::size_t>(k)];
-    const char* f = std::abs(vmax) >= 100 ? "%.0f" : (std::abs(vmax) >= 10 ? "%.1f" : "%.3g");
-    text(pen, r.x + r.w + 7.0 * pen.u, y, format(f, v), font, 0.0, 0.5, kInk);
+    text(pen, r.x + r.w + 7.0 * pen.u, y, format(f, vmin + (vmax - vmin) * k / 4.0), font, 0.0, 0.5, kInk);
   }
   if (!label.empty()) text(pen, r.x + r.w / 2, r.y - 0.5 * font * pen.u, label, font, 0.5, 1.0, kInk);
 }

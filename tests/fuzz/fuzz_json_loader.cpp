@@ -1,4 +1,4 @@
-// libFuzzer target for one JSON loader, chosen at build time by KEYLIGHT_FUZZ_LOADER:
+// libFuzzer target for one JSON loader, chosen at build time by KEYLIGHT_FUZZ_<loader>:
 // scene, transfer_function, rig, camera_path, light_path. The input is the file's text;
 // paths inside it resolve in an empty scratch folder.
 
@@ -15,33 +15,25 @@
 #include <cstdint>
 #include <string_view>
 
-#define KEYLIGHT_LOADER_scene 1
-#define KEYLIGHT_LOADER_transfer_function 2
-#define KEYLIGHT_LOADER_rig 3
-#define KEYLIGHT_LOADER_camera_path 4
-#define KEYLIGHT_LOADER_light_path 5
-#define KEYLIGHT_LOADER_ID(name) KEYLIGHT_LOADER_##name
-#define KEYLIGHT_LOADER_OF(name) KEYLIGHT_LOADER_ID(name)
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace keylight;
   const std::string_view text(reinterpret_cast<const char*>(data), size);
   fuzz::expectContract([&] {
     const nlohmann::json j = parseJsonText(text, "fuzz.json");
-#if KEYLIGHT_LOADER_OF(KEYLIGHT_FUZZ_LOADER) == KEYLIGHT_LOADER_scene
+#if defined(KEYLIGHT_FUZZ_scene)
     (void)sceneFromJson(j, fuzz::scratch(), "fuzz.json");
-#elif KEYLIGHT_LOADER_OF(KEYLIGHT_FUZZ_LOADER) == KEYLIGHT_LOADER_transfer_function
+#elif defined(KEYLIGHT_FUZZ_transfer_function)
     (void)transferFunctionFromJson(j, "fuzz.json");
-#elif KEYLIGHT_LOADER_OF(KEYLIGHT_FUZZ_LOADER) == KEYLIGHT_LOADER_rig
+#elif defined(KEYLIGHT_FUZZ_rig)
     if (!j.is_object() || !j.contains("lights")) throw std::runtime_error("fuzz.json: no lights");
     (void)lightsFromJson(j.at("lights"), "fuzz.json");
-#elif KEYLIGHT_LOADER_OF(KEYLIGHT_FUZZ_LOADER) == KEYLIGHT_LOADER_camera_path
+#elif defined(KEYLIGHT_FUZZ_camera_path)
     const CameraPath path = cameraPathFromJson(j, "fuzz.json");
     (void)path.sampleFrames(std::min(30.0, 1000.0 / std::max(path.duration(), 1e-3)));
-#elif KEYLIGHT_LOADER_OF(KEYLIGHT_FUZZ_LOADER) == KEYLIGHT_LOADER_light_path
+#elif defined(KEYLIGHT_FUZZ_light_path)
     (void)lightPathFromJson(j, "fuzz.json");
 #else
-#error "KEYLIGHT_FUZZ_LOADER must name a loader"
+#error "define KEYLIGHT_FUZZ_<loader> for one loader"
 #endif
   });
   return 0;

@@ -20,29 +20,15 @@
 #include <vector>
 
 #include "analytic_scenes.h"
+#include "cli_run.h"
 #include "test_data.h"
 
 namespace keylight {
 namespace {
 namespace fs = std::filesystem;
 
-std::string quoted(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-std::string readText(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-struct CliResult {
-  int status = -1;
-  std::string out, err;
-};
+using test::CliResult;
+using test::readText;
 
 class AnimateCli : public ::testing::Test {
  protected:
@@ -64,21 +50,8 @@ class AnimateCli : public ::testing::Test {
     std::error_code ec;
     fs::remove_all(dir, ec);
   }
-  CliResult run(const std::vector<std::string>& args) const {
-    std::string cmd = quoted(test::cliPath().string());
-    // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on " " + std::string&&.
-    for (const auto& a : args) cmd.append(" ").append(quoted(a));
-    cmd.append(" >")
-        .append(quoted((dir / "stdout.txt").string()))
-        .append(" 2>")
-        .append(quoted((dir / "stderr.txt").string()));
-    const int raw = std::system(cmd.c_str());
-    CliResult r;
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = readText(dir / "stdout.txt");
-    r.err = readText(dir / "stderr.txt");
-    return r;
-  }
+  CliResult run(const std::vector<std::string>& args) const { return test::runCli(args, dir); }
+
   std::vector<std::string> animateArgs(std::vector<std::string> extra = {}) const {
     std::vector<std::string> a = {"animate",
                                   (dir / "scene.json").string(),

@@ -104,6 +104,19 @@ std::vector<std::string> animate(std::vector<std::string> args) {
 const char* const kOrbit = R"({"type": "orbit", "FocalPoint": [7.5, 7.5, 7.5], "Distance": 60,
   "Elevation": 20, "AzimuthSweep": 30, "Duration": 0.5})";
 
+// A prepare step: a tiny `animate --no-render` into in/run, then `edit` applied to the
+// text of in/run/FILE (the light path or the search-volume header).
+std::function<void(const fs::path&)> editedRun(const std::string& file, std::function<void(std::string&)> edit) {
+  return [=](const fs::path& in) {
+    test::runCli(animate({(in / "scene.json").string(), "--path", (in / "path.json").string(), "-o",
+                          (in / "run").string(), "--no-render"}),
+                 in.parent_path());
+    std::string text = test::readText(in / "run" / file);
+    edit(text);
+    writeText(in / "run" / file, text);
+  };
+}
+
 std::vector<BadInput> corpus() {
   std::vector<BadInput> c;
   auto add = [&](BadInput b) { c.push_back(std::move(b)); };
@@ -414,45 +427,30 @@ std::vector<BadInput> corpus() {
        "vol.nrrd"});
   // ---- Light paths and search volumes.
   // A frame count beyond any camera path, and one within that bound but beyond the data.
-  // (A pair, not a structured binding: clang 14 cannot capture one in a lambda.)
-  for (const auto& name_count : {std::pair<std::string, std::string>{"FarAbove", "700000000"}, {"Above", "900000"}}) {
-    const std::string count = name_count.second;
-    add({"PlotSearchVolumeFrameCount" + name_count.first + "ItsData",
-         [count](const fs::path& in) {
-           test::runCli(animate({(in / "scene.json").string(), "--path", (in / "path.json").string(), "-o",
-                                 (in / "run").string(), "--no-render"}),
-                        in.parent_path());
-           std::string header = test::readText(in / "run" / "search_volume.json");
-           const auto at = header.find("\"frame_count\": ");
-           header.replace(at, header.find(',', at) - at, "\"frame_count\": " + count);
-           writeText(in / "run" / "search_volume.json", header);
-         },
-         {"plot", "{in}/run/lightpath.json", "-o", "{out}/plot"},
-         "search_volume"});
-  }
+  auto frameCount = [](const std::string& count) {
+    return [count](std::string& header) {
+      const auto at = header.find("\"frame_count\": ");
+      header.replace(at, header.find(',', at) - at, "\"frame_count\": " + count);
+    };
+  };
+  add({"PlotSearchVolumeFrameCountFarAboveItsData",
+       editedRun("search_volume.json", frameCount("700000000")),
+       {"plot", "{in}/run/lightpath.json", "-o", "{out}/plot"},
+       "search_volume"});
+  add({"PlotSearchVolumeFrameCountAboveItsData",
+       editedRun("search_volume.json", frameCount("900000")),
+       {"plot", "{in}/run/lightpath.json", "-o", "{out}/plot"},
+       "search_volume"});
   // Found by the search-volume fuzzer: a grid with lon_count but no lat_count was read
   // through a const operator[] (undefined behaviour).
   add({"PlotSearchVolumeGridWithoutLatCount",
-       [](const fs::path& in) {
-         test::runCli(animate({(in / "scene.json").string(), "--path", (in / "path.json").string(), "-o",
-                               (in / "run").string(), "--no-render"}),
-                      in.parent_path());
-         std::string header = test::readText(in / "run" / "search_volume.json");
-         header.replace(header.find("\"lat_count\""), 11, "\"lat_coupt\"");
-         writeText(in / "run" / "search_volume.json", header);
-       },
+       editedRun("search_volume.json",
+                 [](std::string& header) { header.replace(header.find("\"lat_count\""), 11, "\"lat_coupt\""); }),
        {"plot", "{in}/run/lightpath.json", "-o", "{out}/plot"},
        "search_volume.json"});
   add({"PlotLightPathFrameNumberBeyondAnyPath",
-       [](const fs::path& in) {
-         test::runCli(animate({(in / "scene.json").string(), "--path", (in / "path.json").string(), "-o",
-                               (in / "run").string(), "--no-render"}),
-                      in.parent_path());
-         std::string text = test::readText(in / "run" / "lightpath.json");
-         const auto at = text.find("\"frame\": 0");
-         text.replace(at, 10, "\"frame\": 3000000000");
-         writeText(in / "run" / "lightpath.json", text);
-       },
+       editedRun("lightpath.json",
+                 [](std::string& text) { text.replace(text.find("\"frame\": 0"), 10, "\"frame\": 3000000000"); }),
        {"plot", "{in}/run/lightpath.json", "-o", "{out}/plot"},
        "frame"});
   add({"PlotLightPathNotJson",

@@ -20,40 +20,20 @@
 #include <vector>
 
 #include "analytic_scenes.h"
+#include "cli_run.h"
 #include "test_data.h"
 
 namespace keylight {
 namespace {
 namespace fs = std::filesystem;
 
-std::string quoted(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'')
-      out += "'\\''";
-    else
-      out += c;
-  }
-  out += '\'';
-  return out;
-}
-
-std::string readText(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::CliResult;
+using test::readText;
 
 void writeText(const fs::path& file, const std::string& text) {
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   out << text;
 }
-
-struct CliResult {
-  int status = -1;  // exit status, or -1 when the program did not exit normally
-  std::string out, err;
-};
 
 // Inputs live in dir/in, outputs in dir/out (which the checks expect to stay clean).
 class CliTest : public ::testing::Test {
@@ -82,23 +62,7 @@ class CliTest : public ::testing::Test {
     fs::remove_all(dir, ec);
   }
 
-  CliResult run(const std::vector<std::string>& args) const {
-    std::string cmd = quoted(test::cliPath().string());
-    for (const auto& a : args) {
-      cmd += ' ';
-      cmd += quoted(a);
-    }
-    cmd += " >";
-    cmd += quoted((dir / "stdout.txt").string());
-    cmd += " 2>";
-    cmd += quoted((dir / "stderr.txt").string());
-    const int raw = std::system(cmd.c_str());
-    CliResult r;
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = readText(dir / "stdout.txt");
-    r.err = readText(dir / "stderr.txt");
-    return r;
-  }
+  CliResult run(const std::vector<std::string>& args) const { return test::runCli(args, dir); }
 
   // A scene file in `in` with the given volume/TF names and extra JSON members.
   fs::path scene(const std::string& volume = "ball.nrrd", const std::string& tf = "tf.json",
