@@ -12,21 +12,59 @@ add_library(keylight_planner
   src/perception/simplified_evaluator.cpp
   src/key_search/spherical_grid.cpp
   src/key_search/key_search.cpp
+  src/slice_engine/slice_engine.cpp
+  src/slice_engine/slice_tables.cpp
   src/accessories/accessory_lights.cpp
+  src/accessories/intensity_lanes.cpp
   src/view_plan/scene_budget.cpp
   src/view_plan/view_plan.cpp
   src/animation/light_path.cpp
   src/animation/animation.cpp)
 add_library(keylight::planner ALIAS keylight_planner)
 target_include_directories(keylight_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(keylight_planner PUBLIC keylight::render keylight::camera_paths keylight::dp glm::glm TBB::tbb)
+target_link_libraries(keylight_planner PUBLIC keylight::render keylight::camera_paths keylight::dp glm::glm TBB::tbb
+                      PRIVATE hwy::hwy)
 # The accessory searches' inner loops take square roots of sums of squares, never
 # negative; without errno for sqrt they vectorise (the results are the same: errno only).
-# Their lane loops are compiled for AVX-512, AVX2 and the baseline (target_clones); with
-# no multiply-add contraction every clone rounds as the baseline does.
-set_source_files_properties(src/accessories/accessory_lights.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
+# Their lane loops (intensity_lanes.cpp) are Highway code compiled for every target;
+# with no multiply-add contraction every target rounds as the scalar code does.
+set_source_files_properties(src/accessories/accessory_lights.cpp src/accessories/intensity_lanes.cpp
+                            PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-ffp-contract=off")
 # The kernels of the key objective (src/kernels/) are compiled in both evaluators and in
 # tests/support's reference; none of them contracts (simplified_evaluator.cpp has it as a
 # pragma), so each copy of a formula rounds the same way.
-set_source_files_properties(src/perception/key_objective.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(src/perception/key_objective.cpp src/slice_engine/slice_tables.cpp
+                            PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+
+# The slice engine's OpenCL backend (docs/architecture.md, "The slice engine"): on when
+# the OpenCL loader and the C++ bindings are installed (Debian: ocl-icd-opencl-dev,
+# opencl-clhpp-headers), else the engine has the CPU backend only and `--device opencl`
+# says so in one line. The program's source (the objective's shared math, the argument
+# layout and the kernel) is embedded in the binary; editing any of the three re-runs
+# this step.
+option(KEYLIGHT_WITH_OPENCL "Build the slice engine's OpenCL backend when OpenCL is found" ON)
+find_package(OpenCL QUIET)
+find_path(KEYLIGHT_OPENCL_HPP_DIR CL/opencl.hpp HINTS ${OpenCL_INCLUDE_DIRS})
+if(KEYLIGHT_WITH_OPENCL AND OpenCL_FOUND AND KEYLIGHT_OPENCL_HPP_DIR)
+  set(program_parts include/keylight/planner/objective_math.h src/slice_engine/key_slice_layout.h
+                    src/slice_engine/key_slice.cl)
+  set(program_text "")
+  foreach(part IN LISTS program_parts)
+    file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${part} part_text)
+    string(APPEND program_text "${part_text}\n")
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${part})
+  endforeach()
+  file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/key_slice_source.cpp
+       CONTENT "// Generated from planner/${program_parts} by planner/CMakeLists.txt.\n#include \"slice_engine/key_slice_source.h\"\nstd::string keylight::keySliceProgramSource() {\n  return R\"KLCL(@program_text@)KLCL\";\n}\n"
+       @ONLY)
+  target_sources(keylight_planner PRIVATE src/slice_engine/opencl_engine.cpp
+                                          ${CMAKE_CURRENT_BINARY_DIR}/generated/key_slice_source.cpp)
+  target_include_directories(keylight_planner PRIVATE ${KEYLIGHT_OPENCL_HPP_DIR})
+  target_link_libraries(keylight_planner PRIVATE OpenCL::OpenCL)
+  target_compile_definitions(keylight_planner PUBLIC KEYLIGHT_HAVE_OPENCL=1)
+  message(STATUS "Keylight: slice engine with the OpenCL backend")
+else()
+  target_sources(keylight_planner PRIVATE src/slice_engine/opencl_absent.cpp)
+  message(STATUS "Keylight: slice engine without OpenCL (CPU backend only)")
+endif()
 

@@ -12,7 +12,10 @@ pkgs=(cmake g++ make pkg-config
       # without them find_package fails ("references the file ... but this file does not exist").
       openimageio-tools python3-imath
       # Cairo draws the render overlay (anti-aliased arrows and text); DejaVu gives its text a font.
-      libcairo2-dev fonts-dejavu-core)
+      libcairo2-dev fonts-dejavu-core
+      # The slice engine's OpenCL backend: the loader and C++ bindings to build it, and
+      # PoCL, an OpenCL 3.0 device on this CPU, on which the tests run its kernels.
+      ocl-icd-opencl-dev opencl-clhpp-headers pocl-opencl-icd)
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3-vtk9 python3-numpy xvfb xauth) ;;

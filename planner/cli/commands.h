@@ -19,8 +19,11 @@ struct PlanFlags {
   std::string basis = basisLayoutName(PlanSettings::defaults().basis_layout);
   double basis_aperture_deg = PlanSettings::defaults().basis_aperture * 180.0 / 3.14159265358979323846;
   double check_separation_deg = -1.0;  // < 0: the library's default
+  std::string device = "auto";         // the slice engine's backend (parseSliceDevice)
 
-  // The settings with the flags applied.
+  // The settings with the flags applied; the slice engine is made here (an OpenCL
+  // device's program is built once per process), so this throws std::runtime_error with
+  // one line when --device names a device that cannot be used.
   PlanSettings toSettings() const;
 };
 // Registers the planner's flags on a subcommand.

@@ -16,6 +16,7 @@
 #include <keylight/planner/accessory_lights.h>
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/scene_budget.h>
+#include <keylight/planner/slice_engine.h>
 #include <keylight/planner/view_context.h>
 #include <keylight/planner/view_phases.h>
 #include <keylight/planner/view_plan.h>
@@ -314,6 +315,8 @@ int runPlan(const PlanOptions& opt) {
   if (settings.phases > 1)
     std::printf("key: the mean objective over %d sub-pixel phases of the %d^2 planner view\n",
                 settings.phases * settings.phases, settings.view_size);
+  if (settings.mode == SearchMode::Simplified && settings.slice_engine)
+    std::printf("key slice: on %s\n", settings.slice_engine->description().c_str());
   std::printf("time (%s): key %.3f s (%d of %d candidates evaluated%s), fill %.3f s, detail %.3f s, total %.3f s\n",
               opt.plan.accurate ? "accurate" : "simplified", plan.key_seconds, slice.evaluations, slice.grid.size(),
               check_note, accessories.fill_seconds, accessories.detail_seconds,
@@ -321,7 +324,25 @@ int runPlan(const PlanOptions& opt) {
   return 0;
 }
 
-int runInfo(const std::string& file, int bins) {
+// What OpenCL sees, one device per line, and which one --device auto takes.
+int printDevices() {
+  const std::vector<OpenClDeviceInfo> devices = openClDevices();
+  if (!builtWithOpenCl())
+    std::printf("OpenCL: not in this build (the key slices run on the CPU)\n");
+  else if (devices.empty())
+    std::printf("OpenCL: no device (install a driver: pocl-opencl-icd for this CPU, the vendor's for a GPU)\n");
+  for (const OpenClDeviceInfo& d : devices)
+    std::printf("opencl:%d  %s / %s  (%s, %s, %d compute units, %.1f GiB%s)\n", d.index, d.platform.c_str(),
+                d.name.c_str(), d.gpu ? "GPU" : "not a GPU", d.version.c_str(), d.compute_units,
+                static_cast<double>(d.global_memory_bytes) / (1024.0 * 1024.0 * 1024.0),
+                d.fp64 ? "" : "; no double precision: not usable");
+  std::printf("--device auto: %s\n", makeSliceEngine({SliceDevice::Kind::Auto, -1})->description().c_str());
+  return 0;
+}
+
+int runInfo(const std::string& file, int bins, bool devices) {
+  if (devices) return printDevices();
+  if (file.empty()) throw std::runtime_error("info: give a volume file, or --devices");
   const Volume volume = readVolume(file);
   std::cout << describeVolume(volume, file, bins);
   return 0;
@@ -404,8 +425,11 @@ int main(int argc, char** argv) {
 
   std::string info_file;
   int bins = 16;
-  auto* info_cmd = app.add_subcommand("info", "print a volume's size, type, spacing, range and histogram");
-  info_cmd->add_option("volume", info_file, "NRRD or MetaImage file")->required();
+  bool info_devices = false;
+  auto* info_cmd = app.add_subcommand(
+      "info", "print a volume's size, type, spacing, range and histogram, or (--devices) the OpenCL devices");
+  info_cmd->add_option("volume", info_file, "NRRD or MetaImage file");
+  info_cmd->add_flag("--devices", info_devices, "list the OpenCL devices the key slices can run on (--device)");
   info_cmd->add_option("--bins", bins, "histogram bins")->check(CLI::Range(1, 256));
 
   try {
@@ -424,7 +448,7 @@ int main(int argc, char** argv) {
   if (threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
   try {
     if (*render_cmd) return runRender(render);
-    if (*info_cmd) return runInfo(info_file, bins);
+    if (*info_cmd) return runInfo(info_file, bins, info_devices);
     if (*plan_cmd) return runPlan(plan);
     if (*animate_cmd) return cli::runAnimate(animate);
     if (*plot_cmd) return cli::runPlot(plot);

@@ -1,5 +1,7 @@
 #include "commands.h"
 
+#include <keylight/planner/slice_engine.h>
+
 #include <algorithm>
 #include <cmath>
 #include <iterator>
@@ -15,6 +17,7 @@ PlanSettings PlanFlags::toSettings() const {
   s.basis_layout = basisLayoutFromName(basis);
   s.basis_aperture = basis_aperture_deg * std::numbers::pi / 180.0;
   s.check_separation = check_separation_deg < 0.0 ? -1.0 : check_separation_deg * std::numbers::pi / 180.0;
+  s.slice_engine = makeSliceEngine(parseSliceDevice(device));
   return s;
 }
 
@@ -101,6 +104,19 @@ void addPlanFlags(CLI::App& cmd, PlanFlags& f) {
                  "plan the key on the objective averaged over M x M sub-pixel camera offsets (the objective "
                  "aliases on the planner's pixels; docs/stability.md section 4); about M^2 times the key's cost")
       ->check(CLI::Range(1, 8));
+  cmd.add_option("--device", f.device,
+                 "where the key slices are computed: cpu, opencl[:N] (N from keylight info --devices) or auto (an "
+                 "OpenCL GPU when there is one, else cpu); the slices are the same to rounding")
+      ->check(CLI::Validator(
+          [](std::string& text) -> std::string {
+            try {
+              parseSliceDevice(text);
+              return {};
+            } catch (const std::invalid_argument& e) {
+              return e.what();
+            }
+          },
+          "DEVICE"));
   cmd.add_option("--light-volume", s.light_volume,
                  "basis light-volume resolution of the simplified planner (default: from the scene's footprint "
                  "in the planner image, at most 64 and the scene's; the accurate check and --accurate use the "

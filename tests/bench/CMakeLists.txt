@@ -50,3 +50,6 @@ target_link_libraries(keylight_bench_gradient_encoding PRIVATE keylight::render 
 
 add_executable(keylight_bench_animation_model bench_animation_model.cpp)
 target_link_libraries(keylight_bench_animation_model PRIVATE keylight::plot keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+# The slice engine's backends side by side (docs/benchmarks.md, "The slice engine").
+add_executable(keylight_bench_slice_engine bench_slice_engine.cpp)
+target_link_libraries(keylight_bench_slice_engine PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)

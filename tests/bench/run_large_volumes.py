@@ -43,7 +43,7 @@ RENDER_RE = re.compile(r"read (\d+(?:\.\d+)?) ms, classify (\d+(?:\.\d+)?) ms, (
                        r"ray cast (\d+(?:\.\d+)?) ms")
 PLAN_RE = re.compile(r"^time \((\w+)\): key ([\d.]+) s .*fill ([\d.]+) s, detail ([\d.]+) s, total ([\d.]+) s", re.M)
 PLAN_LV_RE = re.compile(r"^light volumes: (\d+) per axis \(scene (\d+)\)", re.M)
-ANIM_RE = re.compile(r"^time: slices ([\d.]+) s \((\d+) computed.*?\), path ([\d.]+) s, accessory lights ([\d.]+) s "
+ANIM_RE = re.compile(r"^time: slices ([\d.]+) s (?:on .*? )?\((\d+) computed.*?\), path ([\d.]+) s, accessory lights ([\d.]+) s "
                      r"\(.*?\), frames ([\d.]+) s \((\d+) rendered.*?\), total ([\d.]+) s", re.M)
 
 

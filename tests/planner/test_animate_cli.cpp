@@ -3,6 +3,7 @@
 // run started again (outputs removed) giving byte-identical outputs from its cache.
 
 #include <keylight/planner/light_path.h>
+#include <keylight/planner/slice_engine.h>
 #include <keylight/render/image_io.h>
 #include <keylight/render/volume_io.h>
 
@@ -122,6 +123,78 @@ TEST_F(AnimateCli, WritesPathFramesPlotAndReproducesAfterAKill) {
   ASSERT_EQ(plot.status, 0) << plot.err;
   EXPECT_TRUE(fs::exists(dir / "replot.png"));
   EXPECT_TRUE(fs::exists(dir / "replot.svg"));
+}
+
+// The slice engine's OpenCL backend (PoCL's CPU device in CI) plans the same animation
+// as the CPU backend: the same key node per frame, the path's values to rounding, the
+// same accessory lights and the same frames. It must run wherever OpenCL is built in.
+TEST_F(AnimateCli, OnOpenClThePathLightsAndFramesAreTheCpus) {
+  if (!builtWithOpenCl()) GTEST_SKIP() << "built without OpenCL";
+  const fs::path cpu_out = dir / "cpu";
+  const CliResult cpu = run(animateArgs({"--device", "cpu"}));
+  ASSERT_EQ(cpu.status, 0) << cpu.err;
+  fs::rename(out, cpu_out);
+  const CliResult gpu = run(animateArgs({"--device", "opencl"}));
+  ASSERT_EQ(gpu.status, 0) << gpu.err;
+  const LightPath a = readLightPath(cpu_out / "lightpath.json"), b = readLightPath(out / "lightpath.json");
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  for (std::size_t f = 0; f < a.frames.size(); ++f) {
+    EXPECT_EQ(b.frames[f].key_node, a.frames[f].key_node) << "frame " << f;
+    EXPECT_NEAR(b.frames[f].key_value, a.frames[f].key_value, 1e-4 * std::abs(a.frames[f].key_value)) << f;
+    for (const auto& [fa, fb] :
+         {std::pair{&a.frames[f].fills, &b.frames[f].fills}, std::pair{&a.frames[f].details, &b.frames[f].details}}) {
+      ASSERT_EQ(fb->size(), fa->size()) << "frame " << f;
+      for (std::size_t l = 0; l < fa->size(); ++l) {
+        EXPECT_EQ((*fb)[l].light.direction.lon, (*fa)[l].light.direction.lon) << f << ", " << l;
+        EXPECT_EQ((*fb)[l].light.direction.lat, (*fa)[l].light.direction.lat) << f << ", " << l;
+        EXPECT_EQ((*fb)[l].light.intensity, (*fa)[l].light.intensity) << f << ", " << l;
+      }
+    }
+    const std::string png = "frames/000" + std::to_string(f) + ".png";
+    EXPECT_EQ(readText(out / png), readText(cpu_out / png)) << png;
+  }
+  EXPECT_NE(gpu.out.find("on opencl: "), std::string::npos) << gpu.out;
+}
+
+// The OpenCL program's binary is cached on disk: written by the first run, read by the
+// next, and a damaged cache file is rebuilt from source, not an error.
+TEST_F(AnimateCli, TheOpenClProgramCacheIsWrittenReusedAndRepaired) {
+  if (!builtWithOpenCl()) GTEST_SKIP() << "built without OpenCL";
+  const fs::path cache = dir / "cache-home";
+  ::setenv("KEYLIGHT_CACHE_DIR", cache.c_str(), 1);
+  const std::vector<std::string> plan = {"plan",        (dir / "scene.json").string(),
+                                         "-o",          (dir / "rig.json").string(),
+                                         "--device",    "opencl",
+                                         "--view-size", "24",
+                                         "--key-n",     "4",
+                                         "-q"};
+  const CliResult first = run(plan);
+  ASSERT_EQ(first.status, 0) << first.err;
+  std::vector<fs::path> binaries;
+  for (const auto& e : fs::directory_iterator(cache / "opencl")) binaries.push_back(e.path());
+  ASSERT_EQ(binaries.size(), 1u);
+  EXPECT_GT(fs::file_size(binaries[0]), 0u);
+  const std::string rig = readText(dir / "rig.json");
+  const auto written = fs::last_write_time(binaries[0]);
+  const CliResult second = run(plan);
+  ASSERT_EQ(second.status, 0) << second.err;
+  EXPECT_EQ(fs::last_write_time(binaries[0]), written);  // read, not rebuilt
+  EXPECT_EQ(readText(dir / "rig.json"), rig);
+  std::ofstream(binaries[0], std::ios::binary | std::ios::trunc) << "not a program";
+  const CliResult repaired = run(plan);
+  ::unsetenv("KEYLIGHT_CACHE_DIR");
+  ASSERT_EQ(repaired.status, 0) << repaired.err;
+  EXPECT_EQ(readText(dir / "rig.json"), rig);
+  EXPECT_NE(readText(binaries[0]), "not a program");
+}
+
+TEST_F(AnimateCli, AnUnusableDeviceIsOneLineAndNothingIsWritten) {
+  expectCleanFailure(run(animateArgs({"--device", "opencl:99"})), "opencl:99");
+  EXPECT_FALSE(fs::exists(out));
+  const CliResult bad = run(animateArgs({"--device", "gpu"}));
+  EXPECT_EQ(bad.status, 2) << bad.err;  // a usage error
+  EXPECT_NE(bad.err.find("gpu"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 // Each frame of an animation is planned as `keylight plan` plans its camera: with the

@@ -2,6 +2,7 @@
 #include <keylight/planner/perception.h>
 #include <keylight/planner/weighted_stats.h>
 
+#include "accessories/intensity_lanes.h"
 #include "accessory_stages.h"
 #include "kernels/accessory_terms.h"
 
@@ -19,75 +20,6 @@
 namespace keylight {
 using namespace accessory;
 namespace {
-
-// The lane loops of the accessory searches (four intensities side by side, lane l one
-// intensity, see PearsonAgainst::lanes), compiled for AVX-512, AVX2 and the x86-64
-// baseline: each lane's arithmetic is the scalar code's (IEEE add, multiply, divide,
-// square root; this file is built with -ffp-contract=off, so no clone fuses a multiply-add),
-// so every clone gives the same values; the wider ones take more lanes per instruction.
-constexpr int kIntensityLanes = 4;
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define KEYLIGHT_LANE_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#define KEYLIGHT_LANE_CLONES
-#endif
-
-// P_detail (Eq. 16 with w_detail) of each lane: sum_i pw_i |base_i + I_l vec_i| / total_l,
-// in element order (base and vec: n interleaved (x, y) pairs).
-KEYLIGHT_LANE_CLONES void detailPerceptibilityLanes(const double* pw, const double* base, const double* vec,
-                                                    std::size_t n, const double* intensity, const double* total,
-                                                    double* p) {
-  constexpr int L = kIntensityLanes;
-  double sum[L] = {};
-  for (std::size_t i = 0; i < n; ++i) {
-    const double bx = base[2 * i], by = base[2 * i + 1], cx = vec[2 * i], cy = vec[2 * i + 1], w = pw[i];
-    for (int l = 0; l < L; ++l) sum[l] += kernels::detailPerceptibilityTerm(w, bx, by, intensity[l], cx, cy, total[l]);
-  }
-  for (int l = 0; l < L; ++l) p[l] = sum[l];
-}
-
-// The three passes of PearsonAgainst::operator() for each lane (y interleaved, read at
-// index[j] for j < m, with the weights wi and wi dx): the sums of wi and wi y, the
-// largest |y|, then the spread about the mean, then the sums of squares and products.
-KEYLIGHT_LANE_CLONES void pearsonPassesLanes(const double* y, const std::uint32_t* index, const double* wi,
-                                             const double* wdx, std::size_t m, double* sw_out, double* swy,
-                                             double* max_y, double* dy_max, double* syy, double* sxy, bool* finite) {
-  constexpr int L = kIntensityLanes;
-  double sw = 0.0, s1[L] = {}, mx[L] = {}, my[L], dm[L] = {}, s2[L] = {}, s3[L] = {};
-  bool ok[L];
-  for (int l = 0; l < L; ++l) ok[l] = true;
-  for (std::size_t j = 0; j < m; ++j) {
-    const double* yj = y + static_cast<std::size_t>(index[j]) * L;
-    sw += wi[j];
-    for (int l = 0; l < L; ++l) {
-      const double yi = yj[l], ay = std::abs(yi);
-      ok[l] = ok[l] && std::isfinite(yi);
-      s1[l] += wi[j] * yi;
-      mx[l] = mx[l] < ay ? ay : mx[l];  // std::max(max_y, |y|)
-    }
-  }
-  for (int l = 0; l < L; ++l) my[l] = s1[l] / sw;
-  for (std::size_t j = 0; j < m; ++j) {
-    const double* yj = y + static_cast<std::size_t>(index[j]) * L;
-    for (int l = 0; l < L; ++l) {
-      const double d = std::abs(yj[l] - my[l]);
-      dm[l] = dm[l] < d ? d : dm[l];  // std::max(dy_max, |y - mean|)
-    }
-  }
-  for (std::size_t j = 0; j < m; ++j) {
-    const double* yj = y + static_cast<std::size_t>(index[j]) * L;
-    for (int l = 0; l < L; ++l) {
-      const double dy = (yj[l] - my[l]) / dm[l];
-      s2[l] += wi[j] * dy * dy;
-      s3[l] += wdx[j] * dy;
-    }
-  }
-  *sw_out = sw;
-  for (int l = 0; l < L; ++l) {
-    swy[l] = s1[l], max_y[l] = mx[l], dy_max[l] = dm[l], syy[l] = s2[l], sxy[l] = s3[l];
-    finite[l] = ok[l];
-  }
-}
 
 // weightedPearson(x, y, w) (weighted_stats.h) for many y against one x and w, with the
 // arithmetic of weighted_stats.cpp bit for bit (the same sums in the same order), less

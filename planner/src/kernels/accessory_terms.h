@@ -6,8 +6,8 @@
 //
 // Every translation unit that includes this header is compiled as accessory_lights.cpp
 // is, -fno-math-errno -ffp-contract=off (planner/CMakeLists.txt, tests/CMakeLists.txt):
-// with no multiply-add contraction each copy, and each target_clones lane of the fast
-// searches, rounds as the x86-64 baseline does.
+// with no multiply-add contraction each copy, and each Highway target of the fast
+// searches' lanes (accessories/intensity_lanes.cpp), rounds as the scalar code does.
 //
 // The correlations of Eqs. 12 and 15 are weightedPearson() (weighted_stats.h) in the
 // reference and its restructuring PearsonAgainst (accessory_lights.cpp, the same sums in

@@ -9,6 +9,8 @@
 // Every translation unit that includes this header is compiled without multiply-add
 // contraction (-ffp-contract=off), so every copy rounds the same way.
 
+#include <keylight/planner/objective_math.h>
+
 #include <glm/glm.hpp>
 
 #include <algorithm>
@@ -21,14 +23,14 @@ namespace keylight::kernels {
 // weighted by alpha), so a light that shows no shape scores nothing however good its
 // shadows are.
 inline double keyLightObjective(double local, double shadow, double aerial, double alpha) {
-  return local * (alpha * shadow + (1.0 - alpha) * aerial);
+  return objective_math::kl_key_objective(local, shadow, aerial, alpha);
 }
 
 // Eq. 1's diffuse ratio of a sample with normal n (zero: a homogeneous region, shaded
 // as lit from everywhere, ratio 1) under the light l: max(0, n . l), in float as the
 // samples hold their normals.
 inline float diffuseRatio(const glm::vec3& n, const glm::vec3& l) {
-  return glm::dot(n, n) > 0.0f ? std::max(0.0f, glm::dot(n, l)) : 1.0f;
+  return objective_math::kl_diffuse_ratio(n.x, n.y, n.z, l.x, l.y, l.z);
 }
 
 // Eq. 10's logc of one pixel: the loss of log luminance contrast of the surface seen
@@ -36,7 +38,7 @@ inline float diffuseRatio(const glm::vec3& n, const glm::vec3& l) {
 // times its diffuse ratio and T the layer's transmittance (the surface term floored at
 // 1e-6, so an unlit surface does not divide by zero).
 inline double aerialLogContrast(double veil, double surface_ill, double ratio, double transmittance) {
-  return std::log1p(veil / std::max(surface_ill * ratio * transmittance, 1e-6));
+  return objective_math::kl_aerial_log_contrast(veil, surface_ill, ratio, transmittance);
 }
 
 // Eq. 6's w_l of one normal-table bin (eye-frame normal n, light l) in the tangent-plane
@@ -45,10 +47,7 @@ inline double aerialLogContrast(double veil, double surface_ill, double ratio, d
 // to 0 on attached-shadow bins (c <= 0) when `gate`. The simplified C_local (Eq. 7) sums
 // it over the bins; the float form keeps that loop vectorised.
 inline float viewAxisTangentWeight(float nx, float ny, float nz, float lx, float ly, float lz, bool gate) {
-  const float c = nx * lx + ny * ly + nz * lz;
-  const float a = lz - c * nz;
-  const float w = std::sqrt(std::max(0.0f, 1.0f - c * c) * nz * nz + a * a);
-  return (!gate || c > 0.0f) ? w : 0.0f;
+  return objective_math::kl_view_axis_tangent_weight(nx, ny, nz, lx, ly, lz, gate);
 }
 
 }  // namespace keylight::kernels

@@ -5,12 +5,13 @@
 // ray by ray and, in AVX-512 lanes, step for step the same) and the reference of
 // tests/support. Internal to the planner (not under include/).
 //
-// Plain inline functions over plain values and pointers so that a CUDA kernel can call
-// them too. Every translation unit that includes this header is compiled without
+// The glm wrappers of objective_math.h's march and pair, which the OpenCL slice kernels
+// call as they are (key_slice.cl). Every translation unit that includes this header is compiled without
 // multiply-add contraction (-ffp-contract=off, planner/CMakeLists.txt and
 // tests/CMakeLists.txt), so every copy rounds the same way.
 
 #include <keylight/planner/key_objective.h>
+#include <keylight/planner/objective_math.h>
 #include <keylight/planner/perception.h>
 #include <keylight/planner/view_context.h>
 
@@ -39,47 +40,16 @@ namespace keylight::kernels {
 inline bool shadowMarch(glm::dvec3 e, const glm::dvec3& de, int steps, const float* depth_buffer,
                         const float* wedge_min, int W, int H, double sx, double sy, double tolerance, double thickness,
                         glm::dvec3* q) {
-  bool left_surface = false;
-  if (!(de.z < 0.0)) wedge_min = nullptr;  // the bound needs a falling depth
-  for (int k = 0; k < steps; ++k, e += de) {
-    if (e.z <= 1e-9) break;
-    const double inv = 1.0 / e.z;
-    const double qxf = (e.x * inv * sx + 1.0) * 0.5 * W, qyf = (1.0 - e.y * inv * sy) * 0.5 * H;
-    if (qxf < 0.0 || qyf < 0.0 || qxf >= W || qyf >= H) break;
-    const int qi = static_cast<int>(qyf) * W + static_cast<int>(qxf);
-    // In front of everything ahead (wedge_min <= seen here and at every later step).
-    if (wedge_min && e.z < static_cast<double>(wedge_min[qi]) - tolerance) break;
-    const float seen = depth_buffer[qi];
-    // The ray must first leave the receiving surface (be in free space in front of
-    // the depth buffer) before meeting the visible surface again: otherwise a surface
-    // facing the viewer would "occlude" itself within the tolerance.
-    if (!left_surface) {
-      left_surface = e.z < seen - tolerance;
-      continue;
-    }
-    // At the visible surface, or just behind it: the caster. Far behind it the ray
-    // passes under what the depth buffer shows (a height field has no back side),
-    // which is not an occlusion (the usual thickness bound of screen-space shadows).
-    if (e.z >= seen - tolerance && e.z <= seen + thickness) {
-      *q = {qxf, qyf, seen};
-      return true;
-    }
-  }
-  return false;
+  return objective_math::kl_shadow_march(e.x, e.y, e.z, de.x, de.y, de.z, steps, depth_buffer, wedge_min, W, H, sx, sy,
+                                         tolerance, thickness, &q->x, &q->y, &q->z) != 0;
 }
 
 // The number of march steps of length `step` from `start` along `dir` until the ray
 // leaves the box [lo, hi] (nothing can occlude beyond it).
 inline int stepsInsideBox(const glm::dvec3& start, const glm::dvec3& dir, double step, const glm::dvec3& lo,
                           const glm::dvec3& hi) {
-  double t_exit = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (dir[a] > 1e-12)
-      t_exit = std::min(t_exit, (hi[a] - start[a]) / dir[a]);
-    else if (dir[a] < -1e-12)
-      t_exit = std::min(t_exit, (lo[a] - start[a]) / dir[a]);
-  }
-  return std::isfinite(t_exit) ? std::max(0, static_cast<int>(t_exit / step) + 1) : 0;
+  return objective_math::kl_steps_inside_box(start.x, start.y, start.z, dir.x, dir.y, dir.z, step, lo.x, lo.y, lo.z,
+                                             hi.x, hi.y, hi.z);
 }
 
 // A surface sample's position in eye coordinates (right, up, depth), in float as the
@@ -147,17 +117,14 @@ struct ShadowPair {
   double ds = 0.0, dv = 0.0;
 };
 inline bool shadowPairAt(const glm::dvec3& q, int x, int y, double depth_p, double min_length_px, ShadowPair* pair) {
-  const double length = std::sqrt((q.x - (x + 0.5)) * (q.x - (x + 0.5)) + (q.y - (y + 0.5)) * (q.y - (y + 0.5)));
-  if (length < min_length_px) return false;
-  *pair = {length, depth_p - q.z};
-  return true;
+  return objective_math::kl_shadow_pair(q.x, q.y, q.z, x, y, depth_p, min_length_px, &pair->ds, &pair->dv) != 0;
 }
 
 // Eq. 8's w_shadow of a contour pixel: the contrast of Ill there in just-noticeable
 // differences of the pixel's luminance (Eq. 2), times the transmittance in front of its
 // surface (a shadow behind a translucent layer is seen through it).
 inline double shadowPairWeight(double transmittance, double contrast, double luminance) {
-  return transmittance * contrast / justNoticeableDifference(perceivedLuminance8(luminance));
+  return objective_math::kl_shadow_pair_weight(transmittance, contrast, luminance);
 }
 
 // The whole of Eq. 8's depth-buffer pair for one contour pixel, march included (no early
@@ -223,9 +190,7 @@ inline void shadowMarchRays(const MarchRays& rays, const float* depth_buffer, co
 // monotonically while the depth stays positive). bit 0: x falls; bit 1: y (pixel rows,
 // downward) falls; bit 2: y is the major axis.
 inline int marchOctant(const glm::dvec3& e, const glm::dvec3& l_eye, double sx, double sy, int W, int H) {
-  const double mx = (l_eye.x * e.z - e.x * l_eye.z) * sx * W;
-  const double my = -(l_eye.y * e.z - e.y * l_eye.z) * sy * H;
-  return (mx < 0.0 ? 1 : 0) | (my < 0.0 ? 2 : 0) | (std::abs(my) > std::abs(mx) ? 4 : 0);
+  return objective_math::kl_march_octant(e.x, e.y, e.z, l_eye.x, l_eye.y, l_eye.z, sx, sy, W, H);
 }
 
 // Per pixel q, the least depth of `dilated` over q's wedge for one octant: the pixels

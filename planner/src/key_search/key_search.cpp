@@ -1,5 +1,6 @@
 #include <keylight/planner/key_search.h>
 #include <keylight/planner/simplified_evaluator.h>
+#include <keylight/planner/slice_engine.h>
 #include <keylight/planner/view_phases.h>
 
 #include <tbb/parallel_for.h>
@@ -13,6 +14,7 @@
 #include <cstdint>
 #include <limits>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -87,6 +89,8 @@ class NodeEvaluator {
       simplified_.reserve(views.size());
       for (std::size_t v = 0; v < views.size(); ++v)
         simplified_.emplace_back(views[v], bases[v], options, settings.simplified);
+      const SliceEngine& engine = settings.slice_engine ? *settings.slice_engine : cpuSliceEngine();
+      for (const SimplifiedEvaluator& e : simplified_) prepared_.push_back(engine.prepare(e));
     }
   }
 
@@ -106,15 +110,18 @@ class NodeEvaluator {
       queued_.insert(i);
     }
     const int planned = done_count_ + static_cast<int>(unique.size() + copies.size());
-    tbb::parallel_for(0, static_cast<int>(unique.size()), [&](int u) {
-      const int i = unique[u];
-      slice_.terms[i] = simplified_.empty() ? accurate_(model_, grid_.worldVector(i, frame_), options_)
-                                            : simplifiedTerms(grid_.node(i));
-      slice_.value[i] = static_cast<float>(slice_.terms[i].key);
-      const int n = progress_done_ += 1;
-      if (progress_) progress_(done_count_ + n, planned);
-    });
-    progress_done_ = 0;
+    if (simplified_.empty()) {
+      tbb::parallel_for(0, static_cast<int>(unique.size()), [&](int u) {
+        const int i = unique[u];
+        slice_.terms[i] = accurate_(model_, grid_.worldVector(i, frame_), options_);
+        const int n = progress_done_ += 1;
+        if (progress_) progress_(done_count_ + n, planned);
+      });
+      progress_done_ = 0;
+    } else {
+      evaluateSimplified(unique, planned);
+    }
+    for (const int i : unique) slice_.value[i] = static_cast<float>(slice_.terms[i].key);
     for (const int i : unique) slice_.evaluated[i] = 1;
     for (const auto& [i, from] : copies) {
       slice_.terms[i] = slice_.terms[from];
@@ -127,13 +134,28 @@ class NodeEvaluator {
   }
 
  private:
-  // Section 5's objective at a node: the view's, or the mean of the views'.
-  KeyLightTerms simplifiedTerms(LonLat node) const {
-    if (simplified_.size() == 1) return simplified_[0].evaluate(node);
-    std::vector<KeyLightTerms> terms;
-    terms.reserve(simplified_.size());
-    for (const SimplifiedEvaluator& e : simplified_) terms.push_back(e.evaluate(node));
-    return meanKeyLightTerms(terms);
+  // Section 5's objective at the nodes on the slice engine: the view's, or the mean of the
+  // views' (in view order).
+  void evaluateSimplified(const std::vector<int>& unique, int planned) {
+    const std::size_t n = unique.size(), views = prepared_.size();
+    std::vector<LonLat> directions(n);
+    for (std::size_t u = 0; u < n; ++u) directions[u] = grid_.node(unique[u]);
+    std::vector<std::vector<KeyLightTerms>> per_view(views, std::vector<KeyLightTerms>(n));
+    for (std::size_t v = 0; v < views; ++v) {
+      const SliceProgress progress = [&, v](int done) {
+        if (progress_) progress_(done_count_ + static_cast<int>((v * n + done) / views), planned);
+      };
+      prepared_[v]->evaluate(directions, per_view[v], progress);
+    }
+    std::vector<KeyLightTerms> terms(views);
+    for (std::size_t u = 0; u < n; ++u) {
+      if (views == 1) {
+        slice_.terms[unique[u]] = per_view[0][u];
+        continue;
+      }
+      for (std::size_t v = 0; v < views; ++v) terms[v] = per_view[v][u];
+      slice_.terms[unique[u]] = meanKeyLightTerms(terms);
+    }
   }
 
   const AccurateOverViews& accurate_;
@@ -146,8 +168,9 @@ class NodeEvaluator {
   KeySlice& slice_;
   std::vector<BasisIlluminance> own_bases_;
   BasisLayout layout_ = BasisLayout::PaperMean;
-  std::vector<SimplifiedEvaluator> simplified_;  // one per view (simplified mode)
-  std::map<NodeKey, int> first_;                 // direction -> the node that holds its evaluation
+  std::vector<SimplifiedEvaluator> simplified_;           // one per view (simplified mode)
+  std::vector<std::unique_ptr<PreparedSlice>> prepared_;  // each on the slice engine
+  std::map<NodeKey, int> first_;                          // direction -> the node that holds its evaluation
   std::set<int> queued_;
   int done_count_ = 0;
   std::atomic<int> progress_done_{0};

@@ -70,10 +70,8 @@ CandidateImage candidateImage(const ViewContext& view, std::span<const float> il
 }
 
 double shadowAmountFactor(double n, int foreground_pixels, const KeyObjectiveOptions& options) {
-  if (options.shadow_amount == ShadowAmount::None) return 1.0;
-  if (!(n > 0.0)) return 0.0;
-  const double n0 = options.shadow_amount_n0_per_sqrt_px * std::sqrt(std::max(1, foreground_pixels));
-  return n0 > 0.0 ? 1.0 - std::exp(-n / n0) : 1.0;
+  return objective_math::kl_shadow_amount_factor(
+      n, foreground_pixels, options.shadow_amount == ShadowAmount::None ? 0 : 1, options.shadow_amount_n0_per_sqrt_px);
 }
 
 double shadowTermOfPairs(std::span<const double> ds, std::span<const double> dv, std::span<const double> w,

@@ -475,11 +475,9 @@ double SimplifiedEvaluator::localTerm(const BasisWeights& beta, const int* used,
 
 double SimplifiedEvaluator::aerialTerm(const BasisWeights& beta, const int* used, int n_used, const glm::dvec3& l,
                                        int* pixels) const {
-  // C_aerial (Eq. 10).
-  std::vector<double> dep, logc, wa;
-  dep.reserve(aerial_.size());
-  logc.reserve(aerial_.size());
-  wa.reserve(aerial_.size());
+  // C_aerial (Eq. 10). The buffers are the thread's, reused from direction to direction.
+  thread_local std::vector<double> dep, logc, wa;
+  dep.clear(), logc.clear(), wa.clear();
   const glm::vec3 lf(l);
   for (const AerialPixel& a : aerial_) {
     double veil = 0.0, surface_ill = 0.0;
@@ -496,17 +494,26 @@ double SimplifiedEvaluator::aerialTerm(const BasisWeights& beta, const int* used
   return aerialTermOfPixels(dep, logc, wa, options_);
 }
 
-KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
-  const ViewContext& view = *view_;
-  const BasisWeights beta = basisWeights(direction, layout_);
-  int used[kMaxBasisCount], n_used = 0;
+SimplifiedEvaluator::DirectionInputs SimplifiedEvaluator::directionInputs(LonLat direction) const {
+  DirectionInputs in;
+  in.beta = basisWeights(direction, layout_);
   for (int k = 0; k < basis_count_; ++k)
-    if (beta.w[k] != 0.0f) used[n_used++] = k;
-  const glm::dvec3 l = worldFromEye(view.frame, eyeVectorFromLonLat(direction));
+    if (in.beta.w[k] != 0.0f) in.used[in.n_used++] = k;
+  in.le = eyeVectorFromLonLat(direction);
+  in.to_light = worldFromEye(view_->frame, in.le);
+  in.l_eye = kernels::shadowMarchFrame(*view_, in.to_light, options_).l_eye;
+  return in;
+}
+
+KeyLightTerms SimplifiedEvaluator::evaluate(LonLat direction) const {
+  const DirectionInputs in = directionInputs(direction);
+  const BasisWeights& beta = in.beta;
+  const int* used = in.used.data();
+  const int n_used = in.n_used;
   KeyLightTerms t;
-  t.local = localTerm(beta, used, n_used, eyeVectorFromLonLat(direction));
-  t.shadow = shadowTerm(beta, used, n_used, l, &t.shadow_pairs);
-  t.aerial = aerialTerm(beta, used, n_used, l, &t.aerial_pixels);
+  t.local = localTerm(beta, used, n_used, in.le);
+  t.shadow = shadowTerm(beta, used, n_used, in.to_light, &t.shadow_pairs);
+  t.aerial = aerialTerm(beta, used, n_used, in.to_light, &t.aerial_pixels);
   t.key = kernels::keyLightObjective(t.local, t.shadow, t.aerial, options_.alpha);  // Eq. 3
   return t;
 }
@@ -521,7 +528,8 @@ double SimplifiedEvaluator::shadowTerm(const BasisWeights& beta, const int* used
   // The image gradient of the interpolated Ill is the interpolation of the basis
   // gradients (the derivative is linear), precomputed per basis in prepare(); summed in
   // the same order and precision as the reference.
-  std::vector<float> grad_x(F, 0.0f), grad_y(F, 0.0f);
+  thread_local std::vector<float> grad_x, grad_y;  // the thread's, reused from direction to direction
+  grad_x.assign(F, 0.0f), grad_y.assign(F, 0.0f);
   for (int j = 0; j < n_used; ++j) {
     const float w = beta.w[used[j]];
     const float* gxk = fg_grad_x_[used[j]].data();
@@ -531,7 +539,8 @@ double SimplifiedEvaluator::shadowTerm(const BasisWeights& beta, const int* used
       grad_y[i] += w * gyk[i];
     }
   }
-  std::vector<double> ds, dv, ws;
+  thread_local std::vector<double> ds, dv, ws;
+  ds.clear(), dv.clear(), ws.clear();
   const kernels::ShadowMarchFrame frame = kernels::shadowMarchFrame(view, l, options_);
   const double sx = frame.sx, sy = frame.sy, tolerance = frame.tolerance, thickness = frame.thickness;
   const double min_contrast2 = options_.contour_min_contrast * options_.contour_min_contrast;

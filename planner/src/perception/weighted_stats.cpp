@@ -1,3 +1,4 @@
+#include <keylight/planner/objective_math.h>
 #include <keylight/planner/weighted_stats.h>
 
 #include <algorithm>
@@ -8,11 +9,6 @@
 
 namespace keylight {
 namespace {
-
-// Below this many ulps of the largest |value| a spread is rounding noise of the mean, not
-// variance: a constant column's computed mean can differ from the constant by an ulp,
-// and correlating such residues would give an arbitrary r instead of 0.
-constexpr double kSpreadUlps = 64.0;
 
 template <typename T>
 void checkSizes(std::span<const T> a, std::span<const T> w, const char* what) {
@@ -118,9 +114,9 @@ double pearsonImpl(std::span<const T> x, std::span<const T> y, std::span<const T
     dx_max = std::max(dx_max, std::abs(static_cast<double>(x[i]) - mx));
     dy_max = std::max(dy_max, std::abs(static_cast<double>(y[i]) - my));
   }
-  constexpr double eps = std::numeric_limits<double>::epsilon();
-  if (dx_max <= kSpreadUlps * eps * max_x || dy_max <= kSpreadUlps * eps * max_y) return 0.0;
-  if (!std::isfinite(dx_max) || !std::isfinite(dy_max)) return 0.0;
+  if (objective_math::kl_pearson_spread_too_small(dx_max, max_x) ||
+      objective_math::kl_pearson_spread_too_small(dy_max, max_y))
+    return 0.0;
 
   // Pass 3: centred sums of deviations scaled to [-1, 1]; r is invariant to that scaling.
   double sxx = 0.0, syy = 0.0, sxy = 0.0;
@@ -134,10 +130,7 @@ double pearsonImpl(std::span<const T> x, std::span<const T> y, std::span<const T
     sxy += wi * dx * dy;
   }
   // A weight underflowing to 0 after rescaling can leave a sum empty.
-  if (!(sxx > 0.0) || !(syy > 0.0)) return 0.0;
-  const double r = sxy / (std::sqrt(sxx) * std::sqrt(syy));
-  if (!std::isfinite(r)) return 0.0;
-  return std::clamp(r, -1.0, 1.0);
+  return objective_math::kl_pearson_of_sums(sxx, syy, sxy);
 }
 
 template <typename T>
@@ -177,10 +170,7 @@ double fisherLowerBound(double r, double n_eff, double z) {
   // docs/objectives.md, reading 4 (perceived shadow pairs): C_shadow uses the lower
   // confidence bound of the weighted correlation, so a few shadow pairs that happen to
   // line up cannot outscore many pairs with a slightly lower r. The standard error of atanh(r) is 1/sqrt(n - 3).
-  if (std::isnan(r) || !(n_eff > 3.0)) return 0.0;
-  const double a = std::min(std::abs(r), 1.0);  // atanh(1) = inf and tanh(inf) = 1: fine
-  const double bound = std::tanh(std::atanh(a) - z / std::sqrt(n_eff - 3.0));
-  return std::isnan(bound) ? 0.0 : std::max(bound, 0.0);
+  return objective_math::kl_fisher_lower_bound(r, n_eff, z);
 }
 
 }  // namespace keylight

@@ -76,6 +76,7 @@ KeySearchSettings PlanSettings::keySearchSettings() const {
                                                         : 0.0;
   search.check_separation = separation_deg * kRad;
   search.check_correction_rounds = check_rounds >= 0 ? check_rounds : phases > 1 ? 0 : checkCorrectionRoundsFor(coarse);
+  search.slice_engine = slice_engine.get();
   return search;
 }
 

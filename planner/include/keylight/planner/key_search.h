@@ -7,6 +7,7 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/simplified_evaluator.h>
+#include <keylight/planner/slice_engine.h>
 #include <keylight/planner/spherical_grid.h>
 
 #include <array>
@@ -107,6 +108,9 @@ struct KeySearchSettings {
   // check climbs the objective the accurate planner maximizes (docs/speed-accuracy.md).
   // Must outlive the search.
   const LightingModel* accurate_check_model = nullptr;
+  // The backend of the simplified objective's evaluations (slice_engine.h; null: the CPU
+  // backend). Must outlive the search.
+  const SliceEngine* slice_engine = nullptr;
 
   // Coarse-to-fine from coarse_n (kDefaultCoarseN below is `keylight plan`'s choice).
   static KeySearchSettings coarseToFine(int coarse_n) {

@@ -1,8 +1,10 @@
 #pragma once
 // Per-sample perception terms of sections 3-4 of the paper (Eqs. 1, 2, 6 and the w_detail
-// of Eq. 16), as plain inline functions over plain values so that a CUDA kernel can call
-// them too. Readings of the ambiguous places are those of docs/objectives.md, "Readings
+// of Eq. 16), as plain inline functions over plain values; the scalar formulas the
+// simplified objective shares with the OpenCL slice kernels are objective_math.h's. Readings of the ambiguous places are those of docs/objectives.md, "Readings
 // of the paper"; each option is named in LocalShapeReading.
+
+#include <keylight/planner/objective_math.h>
 
 #include <glm/glm.hpp>
 
@@ -15,9 +17,9 @@ namespace keylight {
 // (the base only scales b, which no objective depends on). L is the perceived
 // luminance mapped to the 8-bit range and clamped to [1, 256] (docs/objectives.md,
 // "Luminance scale of the JND").
-inline double perceivedLuminance8(double luminance) { return std::clamp(255.0 * luminance, 1.0, 256.0); }
+inline double perceivedLuminance8(double luminance) { return objective_math::kl_perceived_luminance8(luminance); }
 inline double justNoticeableDifference(double luminance8) {
-  return 10.0 * std::pow(std::clamp(luminance8, 1.0, 256.0), 5.0 / 8.0);
+  return objective_math::kl_just_noticeable_difference(luminance8);
 }
 
 // How Eq. 6 is read (docs/objectives.md, reading 2 (attached-shadow gate) and reading 3
@@ -107,15 +109,8 @@ inline double localShapeWeight(const TangentAngles& a, const LocalShapeReading& 
 //   literal reading:       w_l^2 = (1 - c^2) - A^2 / (1 - n_z^2) + A^2 / ((1 - n_z^2) cos^2 a_vn).
 // No normalisation and no branch but the gate: the simplified planner's inner loop.
 inline double localShapeWeightViewAxis(const glm::dvec3& n, const glm::dvec3& l, const LocalShapeReading& r) {
-  const double c = glm::dot(n, l);
-  if (r.gate_attached_shadow && c <= 0.0) return 0.0;
-  const double a = l.z - c * n.z;
-  const double s2 = std::max(0.0, 1.0 - c * c);
-  if (r.tangent_plane) return std::sqrt(s2 * n.z * n.z + a * a);
-  const double t2 = 1.0 - n.z * n.z;
-  if (t2 < 1e-24) return std::sqrt(s2);  // facing the eye: theta_l taken as 0, cos a_vn = 1
-  const double cvn = std::max(std::abs(n.z), r.silhouette_min_cos);
-  return std::sqrt(std::max(0.0, s2 - a * a / t2 + a * a / (t2 * cvn * cvn)));
+  return objective_math::kl_view_axis_weight(n.x, n.y, n.z, l.x, l.y, l.z, r.gate_attached_shadow, r.tangent_plane,
+                                             r.silhouette_min_cos);
 }
 
 // The vector inside Eq. 16's w_detail for one light k, with the printed formula corrected

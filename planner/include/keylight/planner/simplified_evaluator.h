@@ -53,6 +53,18 @@ class SimplifiedEvaluator {
 
   KeyLightTerms evaluate(LonLat direction) const;
 
+  // What evaluate() derives from a direction before it reads the tables: the basis
+  // weights with the bases they use (nonzero weight, in basis order), the light in world
+  // coordinates, in the eye coordinates of the shadow march, and the node's eye vector
+  // (the normal table's light).
+  struct DirectionInputs {
+    BasisWeights beta;
+    std::array<int, kMaxBasisCount> used{};
+    int n_used = 0;
+    glm::dvec3 to_light{0.0}, l_eye{0.0}, le{0.0};
+  };
+  DirectionInputs directionInputs(LonLat direction) const;
+
   // Whether evaluate() marches eight rays at once in AVX-512 lanes (else ray by ray; the
   // same outcome). Settable for tests and benchmarks.
   bool vectorMarch() const { return vector_march_; }
@@ -63,6 +75,8 @@ class SimplifiedEvaluator {
   // and `keylight_bench_plan_speed --check` compare evaluate() against bit for bit, lives
   // with the tests (tests/support/reference_planner.h) and reads the tables directly.
   friend class SimplifiedEvaluatorReference;
+  // The slice engine's backends read the tables as flat arrays (src/slice_engine/).
+  friend struct SliceTables;
 
   struct BasisRatios;  // the diffuse ratio each basis stands for (simplified_evaluator.cpp)
   void prepare(const BasisIlluminance& basis, const SimplifiedSettings& settings);

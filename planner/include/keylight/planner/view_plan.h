@@ -81,6 +81,10 @@ struct PlanSettings {
   // light volume per candidate and intensity: 10-55 s per view).
   std::optional<SearchMode> accessory_mode;
 
+  // The backend of the simplified objective's slices (slice_engine.h): where the key
+  // search runs, not what it computes (the OpenCL backend's terms equal the CPU's to
+  // rounding). Null: the CPU backend.
+  std::shared_ptr<const SliceEngine> slice_engine;
   static PlanSettings defaults() { return {}; }
 
   // The settings resolved: the coarse grid actually used (0: every node), and the key

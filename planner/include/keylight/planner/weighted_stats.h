@@ -40,6 +40,8 @@ double effectiveSampleSize(std::span<const float> w);
 // effectiveSampleSize). 0 when
 // n_eff <= 3 (the z transform's standard error 1/sqrt(n - 3) is undefined) or r is NaN;
 // |r| > 1 counts as 1. Throws std::invalid_argument for a negative or NaN z.
-double fisherLowerBound(double r, double n_eff, double z = 1.645);
+// The one-sided 95 % bound (z = 1.645) is the objective's (shadowTermOfPairs).
+inline constexpr double kFisherBoundZ = 1.645;
+double fisherLowerBound(double r, double n_eff, double z = kFisherBoundZ);
 
 }  // namespace keylight

@@ -1,0 +1,87 @@
+#pragma once
+// The slice engine: the simplified key objective (section 5) at many directions of one
+// view, behind one interface with two backends, so that the key search (searchKeyLight,
+// hence planView and the animation's slices) runs unchanged on either.
+//
+// - CPU: SimplifiedEvaluator::evaluate() per direction, the directions side by side on
+//   the thread pool.
+// - OpenCL: one work-item per direction on an OpenCL device (a GPU, or PoCL's CPU
+//   device), the per-element math from objective_math.h, which the CPU backend's kernels
+//   call too. Its terms equal the CPU's to rounding (its sums run in another order):
+//   tests/planner/test_slice_engine.cpp holds them to 1e-4 relative at every node.
+//
+// A device that is absent, a device without double precision, or a build without OpenCL
+// is a std::runtime_error with one line, never a crash.
+
+#include <keylight/camera_paths/camera.h>
+#include <keylight/planner/key_objective.h>
+
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace keylight {
+
+class SimplifiedEvaluator;
+
+// Which backend computes the slices: `--device cpu`, `--device opencl[:N]` (N the index
+// in openClDevices(), default the first GPU, else the first device), or `auto` (the
+// first OpenCL GPU with double precision when there is one, else the CPU).
+struct SliceDevice {
+  enum class Kind { Auto, Cpu, OpenCl };
+  Kind kind = Kind::Auto;
+  int index = -1;  // OpenCl: the device's index; -1: the first GPU, else the first device
+};
+// Parses "auto", "cpu", "opencl", "opencl:N"; throws std::invalid_argument naming the text.
+SliceDevice parseSliceDevice(std::string_view text);
+std::string sliceDeviceName(const SliceDevice& device);
+
+// What OpenCL sees (empty in a build without OpenCL or when no platform is installed).
+struct OpenClDeviceInfo {
+  int index = 0;
+  std::string platform, name, version, driver;
+  bool gpu = false;
+  bool fp64 = false;  // double precision, which the kernels need
+  int compute_units = 0;
+  unsigned long long global_memory_bytes = 0;
+};
+std::vector<OpenClDeviceInfo> openClDevices();
+bool builtWithOpenCl();
+
+// Called with the number of directions finished so far (may be called from worker
+// threads).
+using SliceProgress = std::function<void(int)>;
+
+// One view's tables on a backend (uploaded once), evaluated at any number of directions.
+class PreparedSlice {
+ public:
+  virtual ~PreparedSlice() = default;
+  // out[i] = the terms at directions[i]; the same for any thread count.
+  virtual void evaluate(std::span<const LonLat> directions, std::span<KeyLightTerms> out,
+                        const SliceProgress& progress = {}) = 0;
+};
+
+class SliceEngine {
+ public:
+  virtual ~SliceEngine() = default;
+  // "cpu", or "opencl: PLATFORM / DEVICE".
+  virtual std::string description() const = 0;
+  virtual bool isOpenCl() const = 0;
+  // The evaluator must outlive the prepared slice.
+  virtual std::unique_ptr<PreparedSlice> prepare(const SimplifiedEvaluator& view) const = 0;
+};
+
+// The CPU backend (stateless; one instance serves every search).
+const SliceEngine& cpuSliceEngine();
+// The backend for `device`: the OpenCL program is built once per device per process
+// (and its binary cached on disk, openClCacheFolder()). Throws std::runtime_error with
+// one line when the device cannot be used.
+std::shared_ptr<const SliceEngine> makeSliceEngine(const SliceDevice& device);
+// Where compiled OpenCL programs are kept: $KEYLIGHT_CACHE_DIR, else
+// $XDG_CACHE_HOME/keylight, else ~/.cache/keylight; then opencl/. Empty: no cache.
+std::string openClCacheFolder();
+
+}  // namespace keylight

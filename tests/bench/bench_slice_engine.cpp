@@ -1,0 +1,132 @@
+// The slice engine's backends side by side (docs/benchmarks.md, "The slice engine"): for
+// each shared volume, the planner's view and basis as `keylight plan` builds them, then
+// the whole simplified key slice (every node of the key grid) on the CPU backend and on an
+// OpenCL device, the two alternating round by round; the per-round ratio and the largest
+// relative difference of C_key between them. It prints the devices it ran on, so that it
+// runs unchanged on a machine with a GPU.
+//
+//   keylight_bench_slice_engine [--volumes a,b] [--repeats R] [--threads T] [--device opencl[:N]]
+
+#include <keylight/planner/global_effects.h>
+#include <keylight/planner/scene_budget.h>
+#include <keylight/planner/simplified_evaluator.h>
+#include <keylight/planner/slice_engine.h>
+#include <keylight/planner/spherical_grid.h>
+#include <keylight/planner/view_context.h>
+#include <keylight/planner/view_plan.h>
+#include <keylight/render/scene.h>
+#include <keylight/render/volume_io.h>
+
+#include "bench_support.h"
+
+#include <tbb/global_control.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+
+using namespace keylight;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Keylight slice engine: the whole key slice on the CPU and on OpenCL"};
+  std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
+  std::vector<std::string> names = {"engine",        "aneurism", "boston_teapot", "cthead",
+                                    "chest_ct_lidc", "mrbrain",  "neghip",        "mri_head_ch2"};
+  int repeats = 3, threads = 2, key_n = PlanSettings::defaults().key_n, view_size = PlanSettings::defaults().view_size;
+  std::string device = "opencl";
+  app.add_option("--data", data_dir);
+  app.add_option("--volumes", names)->delimiter(',');
+  app.add_option("--repeats", repeats, "rounds; each times both backends once");
+  app.add_option("--threads", threads, "the CPU backend's threads");
+  app.add_option("--key-n", key_n);
+  app.add_option("--view-size", view_size);
+  app.add_option("--device", device, "the OpenCL device (opencl or opencl:N; cpu: the CPU backend alone)");
+  CLI11_PARSE(app, argc, argv);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
+
+  const std::shared_ptr<const SliceEngine> other = makeSliceEngine(parseSliceDevice(device));
+  const SliceEngine& cpu = cpuSliceEngine();
+  std::cerr << "CPU backend: " << threads << " threads; other backend: " << other->description() << "\n";
+  const PlanSettings settings = PlanSettings::defaults();
+  const SphericalGrid grid = keyLightGrid(key_n);
+  std::vector<LonLat> directions(grid.size());
+  for (int i = 0; i < grid.size(); ++i) directions[i] = grid.node(i);
+
+  for (const auto& name : names) {
+    const Scene scene = bench::sharedScene(data_dir, name, 30.0, 20.0, 128);
+    const Volume volume = readVolume(scene.volume_path);
+    const Volume level = plannerVolumeLevel(volume, view_size);
+    const ClassifiedVolume cv = classifyVolume(level, scene.transfer_function);
+    const Camera camera = sceneCamera(scene, volume);
+    const PlannerScene planner(scene, cv);
+    const int resolution = planLightVolumeResolution(planner, camera, settings);
+    const LightingModel model{&planner.extinction(resolution), scene.lighting.cone_aperture,
+                              scene.lighting.lookup_offset_cells, settings.basis_aperture};
+    const ViewContext view =
+        makeViewContext(cv, camera, ViewContextSettings{view_size, view_size, scene.render.sample_step, 1.5});
+    const BasisIlluminance basis = basisIlluminance(view, model, settings.basis_layout);
+    // The evaluator's preparation (the tables of the view), timed over the rounds too.
+    std::vector<double> prepare_rounds_s;
+    for (int r = 0; r < repeats; ++r) {
+      const auto tp = Clock::now();
+      const SimplifiedEvaluator timed(view, basis, settings.objectiveOptions());
+      prepare_rounds_s.push_back(since(tp));
+    }
+    const SimplifiedEvaluator evaluator(view, basis, settings.objectiveOptions());
+    const double prepare_s = median(prepare_rounds_s);
+    const auto tu = Clock::now();
+    const std::unique_ptr<PreparedSlice> on_other = other->prepare(evaluator);
+    const double upload_s = since(tu);
+    const std::unique_ptr<PreparedSlice> on_cpu = cpu.prepare(evaluator);
+    std::vector<KeyLightTerms> a(directions.size()), b(directions.size());
+    std::vector<double> cpu_s, other_s, ratio;
+    for (int r = 0; r < repeats; ++r) {
+      auto t = Clock::now();
+      on_cpu->evaluate(directions, a);
+      cpu_s.push_back(since(t));
+      t = Clock::now();
+      on_other->evaluate(directions, b);
+      other_s.push_back(since(t));
+      ratio.push_back(other_s.back() / cpu_s.back());
+    }
+    double max_rel = 0.0;
+    int pairs_differ = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const double scale = std::max(std::abs(a[i].key), std::abs(b[i].key));
+      if (scale > 0.0) max_rel = std::max(max_rel, std::abs(a[i].key - b[i].key) / scale);
+      pairs_differ += a[i].shadow_pairs != b[i].shadow_pairs;
+    }
+    const nlohmann::json row = {{"volume", name},
+                                {"nodes", grid.size()},
+                                {"view_size", view_size},
+                                {"view_samples", view.samples.samples.size()},
+                                {"light_volume", resolution},
+                                {"threads", threads},
+                                {"prepare_s", prepare_s},
+                                {"cpu", cpu.description()},
+                                {"cpu_slice_s", median(cpu_s)},
+                                {"cpu_rounds_s", cpu_s},
+                                {"other", other->description()},
+                                {"other_upload_s", upload_s},
+                                {"other_slice_s", median(other_s)},
+                                {"other_rounds_s", other_s},
+                                {"other_over_cpu", median(ratio)},
+                                {"max_rel_key", max_rel},
+                                {"nodes_pairs_differ", pairs_differ}};
+    std::cout << row.dump() << std::endl;
+  }
+  return 0;
+}

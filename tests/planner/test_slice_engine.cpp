@@ -1,0 +1,124 @@
+// The slice engine: its device names, and the OpenCL backend against the CPU backend on
+// the same views (PoCL's CPU device here; any OpenCL device with double precision
+// elsewhere). In a build with OpenCL these tests need a device: they fail, not skip,
+// without one, so that CI runs them (scripts/install-deps.sh installs PoCL).
+
+#include <keylight/planner/key_search.h>
+#include <keylight/planner/simplified_evaluator.h>
+#include <keylight/planner/slice_engine.h>
+#include <keylight/render/classified_volume.h>
+#include <keylight/render/light_volume.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "analytic_scenes.h"
+
+namespace keylight {
+namespace {
+
+TEST(SliceDevice, ParsesTheDeviceNamesAndRefusesOthers) {
+  EXPECT_EQ(parseSliceDevice("cpu").kind, SliceDevice::Kind::Cpu);
+  EXPECT_EQ(parseSliceDevice("auto").kind, SliceDevice::Kind::Auto);
+  EXPECT_EQ(parseSliceDevice("opencl").kind, SliceDevice::Kind::OpenCl);
+  EXPECT_EQ(parseSliceDevice("opencl").index, -1);
+  EXPECT_EQ(parseSliceDevice("opencl:3").index, 3);
+  for (const char* bad : {"", "gpu", "opencl:", "opencl:-1", "opencl:1x", "OpenCL", "cpu:0"})
+    EXPECT_THROW(parseSliceDevice(bad), std::invalid_argument) << bad;
+  for (const char* name : {"auto", "cpu", "opencl", "opencl:2"})
+    EXPECT_EQ(sliceDeviceName(parseSliceDevice(name)), name);
+}
+
+TEST(SliceDevice, AnAbsentDeviceIsOneLineNotACrash) {
+  try {
+    makeSliceEngine({SliceDevice::Kind::OpenCl, 999});
+    FAIL() << "opencl:999 accepted";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    EXPECT_NE(what.find("opencl"), std::string::npos) << what;
+  }
+  EXPECT_EQ(makeSliceEngine({SliceDevice::Kind::Cpu, -1})->description(), "cpu");
+}
+
+TEST(SliceDevice, TheProgramCacheFollowsTheEnvironment) {
+  ::setenv("KEYLIGHT_CACHE_DIR", "/tmp/keylight-cache-test", 1);
+  EXPECT_EQ(openClCacheFolder(), "/tmp/keylight-cache-test/opencl");
+  ::unsetenv("KEYLIGHT_CACHE_DIR");
+  ::setenv("XDG_CACHE_HOME", "/tmp/xdg", 1);
+  EXPECT_EQ(openClCacheFolder(), "/tmp/xdg/keylight/opencl");
+  ::unsetenv("XDG_CACHE_HOME");
+}
+
+// The sphere over a plane, seen obliquely: shadows, contours and (with a translucent
+// shell) aerial layers, so that every term of the slice is exercised.
+struct SliceScene {
+  Volume volume;
+  ClassifiedVolume classified;
+  ExtinctionGrid grid;
+  ViewContext view;
+  explicit SliceScene(double opacity)
+      : volume(test::sphereAbovePlane({64, 64, 48}, {32.0, 32.0, 26.0}, 8.0, 8.0)),
+        classified(classifyVolume(volume, test::stepTransferFunction(opacity))),
+        grid(buildExtinctionGrid(classified, 64)),
+        view(makeViewContext(classified, test::obliqueShadowSceneCamera(), ViewContextSettings{96, 96, 0.5, 1.5})) {}
+};
+
+std::shared_ptr<const SliceEngine> openClEngineForTests() {
+  if (!builtWithOpenCl()) return nullptr;
+  // No device in a build with OpenCL is a failure: the install script installs PoCL.
+  EXPECT_FALSE(openClDevices().empty()) << "built with OpenCL but no OpenCL device (install pocl-opencl-icd)";
+  if (openClDevices().empty()) return nullptr;
+  return makeSliceEngine({SliceDevice::Kind::OpenCl, -1});
+}
+
+// |a - b| <= 1e-4 |b| (and 1e-12 absolute, for terms that are 0 on one side by rounding).
+void expectClose(double a, double b, const std::string& what) {
+  EXPECT_LE(std::abs(a - b), 1e-4 * std::abs(b) + 1e-12) << what << ": " << a << " against " << b;
+}
+
+void expectSameSlice(const KeySlice& gpu, const KeySlice& cpu) {
+  ASSERT_EQ(gpu.terms.size(), cpu.terms.size());
+  int with_pairs = 0;
+  for (std::size_t i = 0; i < cpu.terms.size(); ++i) {
+    const KeyLightTerms &g = gpu.terms[i], &c = cpu.terms[i];
+    const std::string at = "node " + std::to_string(i);
+    expectClose(g.key, c.key, at + " key");
+    expectClose(g.local, c.local, at + " local");
+    expectClose(g.shadow, c.shadow, at + " shadow");
+    expectClose(g.aerial, c.aerial, at + " aerial");
+    EXPECT_EQ(g.shadow_pairs, c.shadow_pairs) << at;
+    EXPECT_EQ(g.aerial_pixels, c.aerial_pixels) << at;
+    with_pairs += c.shadow_pairs > 0;
+  }
+  EXPECT_GT(with_pairs, static_cast<int>(cpu.terms.size()) / 4);  // the shadow term is exercised
+  EXPECT_EQ(gpu.best, cpu.best);
+}
+
+TEST(SliceEngine, OpenClSlicesEqualTheCpuSlicesAtEveryNode) {
+  const auto engine = openClEngineForTests();
+  if (!engine) return;
+  EXPECT_TRUE(engine->isOpenCl());
+  for (const double opacity : {0.95, 0.3}) {  // opaque, then translucent (aerial layers)
+    const SliceScene scene(opacity);
+    const LightingModel model{&scene.grid, std::numbers::pi / 3, 2.0};
+    const SphericalGrid grid = keyLightGrid(5);
+    for (const KeyObjectiveOptions& options : {KeyObjectiveOptions::defaults(), KeyObjectiveOptions::literal()}) {
+      KeySearchSettings cpu_settings, gpu_settings;
+      gpu_settings.slice_engine = engine.get();
+      const BasisIlluminance basis = basisIlluminance(scene.view, model);
+      const KeySlice cpu =
+          searchKeyLight(scene.view, model, grid, options, SearchMode::Simplified, cpu_settings, {}, &basis);
+      const KeySlice gpu =
+          searchKeyLight(scene.view, model, grid, options, SearchMode::Simplified, gpu_settings, {}, &basis);
+      SCOPED_TRACE("opacity " + std::to_string(opacity));
+      expectSameSlice(gpu, cpu);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace keylight
