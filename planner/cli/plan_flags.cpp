@@ -17,7 +17,8 @@ PlanSettings PlanFlags::toSettings() const {
   s.basis_layout = basisLayoutFromName(basis);
   s.basis_aperture = basis_aperture_deg * std::numbers::pi / 180.0;
   s.check_separation = check_separation_deg < 0.0 ? -1.0 : check_separation_deg * std::numbers::pi / 180.0;
-  s.slice_engine = makeSliceEngine(parseSliceDevice(device));
+  // The accurate planner renders every candidate and has no key slice to hand over.
+  if (s.mode == SearchMode::Simplified) s.slice_engine = makeSliceEngine(parseSliceDevice(device));
   return s;
 }
 
