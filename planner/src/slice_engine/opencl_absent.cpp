@@ -2,15 +2,16 @@
 #include "slice_engine/opencl_engine.h"
 
 #include <stdexcept>
+#include <string>
 
 namespace keylight {
 
 bool builtWithOpenCl() { return false; }
 std::vector<OpenClDeviceInfo> openClDevices() { return {}; }
-std::shared_ptr<const SliceEngine> openClSliceEngine(int) {
-  throw std::runtime_error(
-      "--device opencl: this keylight was built without OpenCL (install ocl-icd-opencl-dev and "
-      "opencl-clhpp-headers and rebuild)");
+std::shared_ptr<const SliceEngine> openClSliceEngine(int index) {
+  throw std::runtime_error("--device " + sliceDeviceName({SliceDevice::Kind::OpenCl, index}) +
+                           ": this keylight was built without OpenCL (install ocl-icd-opencl-dev and "
+                           "opencl-clhpp-headers and rebuild)");
 }
 
 }  // namespace keylight
