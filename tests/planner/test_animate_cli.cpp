@@ -188,6 +188,20 @@ TEST_F(AnimateCli, TheOpenClProgramCacheIsWrittenReusedAndRepaired) {
   EXPECT_NE(readText(binaries[0]), "not a program");
 }
 
+TEST_F(AnimateCli, InfoListsTheOpenClDevicesAndWhatAutoTakes) {
+  const CliResult r = run({"info", "--devices"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("--device auto: "), std::string::npos) << r.out;
+  const std::vector<OpenClDeviceInfo> devices = openClDevices();
+  for (const OpenClDeviceInfo& d : devices)
+    EXPECT_NE(r.out.find("opencl:" + std::to_string(d.index) + "  " + d.platform + " / " + d.name), std::string::npos)
+        << r.out;
+  if (devices.empty()) EXPECT_NE(r.out.find("OpenCL: "), std::string::npos) << r.out;
+  const CliResult neither = run({"info"});
+  EXPECT_EQ(neither.status, 1);
+  EXPECT_NE(neither.err.find("--devices"), std::string::npos) << neither.err;
+}
+
 TEST_F(AnimateCli, AnUnusableDeviceIsOneLineAndNothingIsWritten) {
   expectCleanFailure(run(animateArgs({"--device", "opencl:99"})), "opencl:99");
   EXPECT_FALSE(fs::exists(out));

@@ -8,14 +8,19 @@
 #include <keylight/planner/slice_engine.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
+#include <keylight/render/scene.h>
+#include <keylight/render/transfer_function.h>
+#include <keylight/render/volume_io.h>
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <numbers>
 #include <stdexcept>
 
 #include "analytic_scenes.h"
+#include "test_data.h"
 
 namespace keylight {
 namespace {
@@ -118,6 +123,29 @@ TEST(SliceEngine, OpenClSlicesEqualTheCpuSlicesAtEveryNode) {
       expectSameSlice(gpu, cpu);
     }
   }
+}
+
+// The same on a shared CT volume at the planner's view (128^2) and basis resolution: the
+// whole n = 6 slice, every node within 1e-4, the same pair counts and the same optimum.
+TEST(SliceEngine, OpenClSlicesEqualTheCpuSlicesOnTheEngineCt) {
+  const std::filesystem::path data = test::dataDir();
+  if (!std::filesystem::exists(data / "engine_256x256x110_uint8.nrrd"))
+    GTEST_SKIP() << "no engine data set under " << data;
+  const auto engine = openClEngineForTests();
+  if (!engine) return;
+  const Volume volume = readVolume(data / "engine_256x256x110_uint8.nrrd");
+  const ClassifiedVolume cv = classifyVolume(volume, loadTransferFunction(data / "tf/engine.json"));
+  const ExtinctionGrid grid = buildExtinctionGrid(cv, 64);
+  const ViewContext view = makeViewContext(cv, frameVolume(volume, 30.0, 25.0, 30.0), ViewContextSettings{128, 128});
+  const LightingModel model{&grid, std::numbers::pi / 3, 2.0};
+  const BasisIlluminance basis = basisIlluminance(view, model);
+  KeySearchSettings cpu_settings, gpu_settings;
+  gpu_settings.slice_engine = engine.get();
+  const SphericalGrid key_grid = keyLightGrid(6);
+  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+  const KeySlice cpu = searchKeyLight(view, model, key_grid, options, SearchMode::Simplified, cpu_settings, {}, &basis);
+  const KeySlice gpu = searchKeyLight(view, model, key_grid, options, SearchMode::Simplified, gpu_settings, {}, &basis);
+  expectSameSlice(gpu, cpu);
 }
 
 }  // namespace
