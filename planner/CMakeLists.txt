@@ -54,14 +54,14 @@ if(KEYLIGHT_WITH_OPENCL AND OpenCL_FOUND AND KEYLIGHT_OPENCL_HPP_DIR)
     string(APPEND program_text "${part_text}\n")
     set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${part})
   endforeach()
+  list(JOIN program_parts ", " program_names)
   file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/key_slice_source.cpp
-       CONTENT "// Generated from planner/${program_parts} by planner/CMakeLists.txt.\n#include \"slice_engine/key_slice_source.h\"\nstd::string keylight::keySliceProgramSource() {\n  return R\"KLCL(@program_text@)KLCL\";\n}\n"
+       CONTENT "// Generated from ${program_names} (planner/) by planner/CMakeLists.txt.\n#include \"slice_engine/key_slice_source.h\"\nstd::string keylight::keySliceProgramSource() {\n  return R\"KLCL(@program_text@)KLCL\";\n}\n"
        @ONLY)
   target_sources(keylight_planner PRIVATE src/slice_engine/opencl_engine.cpp
                                           ${CMAKE_CURRENT_BINARY_DIR}/generated/key_slice_source.cpp)
   target_include_directories(keylight_planner PRIVATE ${KEYLIGHT_OPENCL_HPP_DIR})
   target_link_libraries(keylight_planner PRIVATE OpenCL::OpenCL)
-  target_compile_definitions(keylight_planner PUBLIC KEYLIGHT_HAVE_OPENCL=1)
   message(STATUS "Keylight: slice engine with the OpenCL backend")
 else()
   target_sources(keylight_planner PRIVATE src/slice_engine/opencl_absent.cpp)

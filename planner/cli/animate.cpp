@@ -237,11 +237,9 @@ int runAnimate(const AnimateOptions& opt) {
   std::printf(
       "time: slices %.1f s on %s (%d computed, %d reused, %d interpolated), path %.2f s, accessory lights %.1f s (%d, "
       "%d reused), frames %.1f s (%d rendered, %d reused), total %.1f s\n",
-      stats.slices_s,
-      s.plan.mode == SearchMode::Simplified && s.plan.slice_engine ? s.plan.slice_engine->description().c_str() : "cpu",
-      stats.slices_computed, stats.slices_reused, stats.slices_interpolated, stats.dp_s, stats.accessories_s,
-      stats.accessories_computed, stats.accessories_reused, stats.frames_s, stats.frames_rendered, stats.frames_reused,
-      total_s);
+      stats.slices_s, s.plan.slice_engine ? s.plan.slice_engine->description().c_str() : "cpu", stats.slices_computed,
+      stats.slices_reused, stats.slices_interpolated, stats.dp_s, stats.accessories_s, stats.accessories_computed,
+      stats.accessories_reused, stats.frames_s, stats.frames_rendered, stats.frames_reused, total_s);
   std::printf("wrote %s/lightpath.json, lightpath.png, lightpath.svg, search_volume.json%s%s\n", out_dir.c_str(),
               opt.no_render ? "" : ", frames/", video ? ", animation.mp4" : "");
   return 0;

@@ -315,8 +315,7 @@ int runPlan(const PlanOptions& opt) {
   if (settings.phases > 1)
     std::printf("key: the mean objective over %d sub-pixel phases of the %d^2 planner view\n",
                 settings.phases * settings.phases, settings.view_size);
-  if (settings.mode == SearchMode::Simplified && settings.slice_engine)
-    std::printf("key slice: on %s\n", settings.slice_engine->description().c_str());
+  if (settings.slice_engine) std::printf("key slice: on %s\n", settings.slice_engine->description().c_str());
   std::printf("time (%s): key %.3f s (%d of %d candidates evaluated%s), fill %.3f s, detail %.3f s, total %.3f s\n",
               opt.plan.accurate ? "accurate" : "simplified", plan.key_seconds, slice.evaluations, slice.grid.size(),
               check_note, accessories.fill_seconds, accessories.detail_seconds,
@@ -336,7 +335,8 @@ int printDevices() {
                 d.name.c_str(), d.gpu ? "GPU" : "not a GPU", d.version.c_str(), d.compute_units,
                 static_cast<double>(d.global_memory_bytes) / (1024.0 * 1024.0 * 1024.0),
                 d.fp64 ? "" : "; no double precision: not usable");
-  std::printf("--device auto: %s\n", makeSliceEngine({SliceDevice::Kind::Auto, -1})->description().c_str());
+  const int gpu = firstOpenClGpu(devices);
+  std::printf("--device auto: %s\n", gpu >= 0 ? ("opencl:" + std::to_string(gpu)).c_str() : "cpu");
   return 0;
 }
 

@@ -196,7 +196,9 @@ TEST_F(AnimateCli, InfoListsTheOpenClDevicesAndWhatAutoTakes) {
   for (const OpenClDeviceInfo& d : devices)
     EXPECT_NE(r.out.find("opencl:" + std::to_string(d.index) + "  " + d.platform + " / " + d.name), std::string::npos)
         << r.out;
-  if (devices.empty()) EXPECT_NE(r.out.find("OpenCL: "), std::string::npos) << r.out;
+  if (devices.empty()) {
+    EXPECT_NE(r.out.find("OpenCL: "), std::string::npos) << r.out;
+  }
   const CliResult neither = run({"info"});
   EXPECT_EQ(neither.status, 1);
   EXPECT_NE(neither.err.find("--devices"), std::string::npos) << neither.err;

@@ -15,9 +15,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "analytic_scenes.h"
 #include "test_data.h"
@@ -50,12 +55,22 @@ TEST(SliceDevice, AnAbsentDeviceIsOneLineNotACrash) {
 }
 
 TEST(SliceDevice, TheProgramCacheFollowsTheEnvironment) {
+  // The two variables as the test found them, put back at the end.
+  std::vector<std::pair<const char*, std::optional<std::string>>> saved;
+  for (const char* name : {"KEYLIGHT_CACHE_DIR", "XDG_CACHE_HOME"}) {
+    const char* value = std::getenv(name);
+    saved.emplace_back(name, value ? std::optional<std::string>(value) : std::nullopt);
+  }
   ::setenv("KEYLIGHT_CACHE_DIR", "/tmp/keylight-cache-test", 1);
   EXPECT_EQ(openClCacheFolder(), "/tmp/keylight-cache-test/opencl");
   ::unsetenv("KEYLIGHT_CACHE_DIR");
   ::setenv("XDG_CACHE_HOME", "/tmp/xdg", 1);
   EXPECT_EQ(openClCacheFolder(), "/tmp/xdg/keylight/opencl");
-  ::unsetenv("XDG_CACHE_HOME");
+  for (const auto& [name, value] : saved)
+    if (value)
+      ::setenv(name, value->c_str(), 1);
+    else
+      ::unsetenv(name);
 }
 
 // The sphere over a plane, seen obliquely: shadows, contours and (with a translucent
@@ -106,7 +121,7 @@ void expectSameSlice(const KeySlice& gpu, const KeySlice& cpu) {
 TEST(SliceEngine, OpenClSlicesEqualTheCpuSlicesAtEveryNode) {
   const auto engine = openClEngineForTests();
   if (!engine) return;
-  EXPECT_TRUE(engine->isOpenCl());
+  EXPECT_EQ(engine->description().rfind("opencl: ", 0), 0u) << engine->description();
   for (const double opacity : {0.95, 0.3}) {  // opaque, then translucent (aerial layers)
     const SliceScene scene(opacity);
     const LightingModel model{&scene.grid, std::numbers::pi / 3, 2.0};

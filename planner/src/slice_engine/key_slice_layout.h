@@ -24,17 +24,16 @@
 // Ints of the view (`view_i`).
 #define KL_VI_W 0
 #define KL_VI_H 1
-#define KL_VI_BASES 2       // K, the basis count
-#define KL_VI_BINS 3        // occupied normal-table bins
-#define KL_VI_FOREGROUND 4  // F, foreground pixels
-#define KL_VI_AERIAL 5      // A, aerial pixels
-#define KL_VI_TANGENT_PLANE 6
-#define KL_VI_GATE 7
-#define KL_VI_FISHER_GUARD 8
-#define KL_VI_SHADOW_AMOUNT 9  // 0 none, 1 pair count, 2 effective pair count
-#define KL_VI_AERIAL_CLAMP 10
-#define KL_VI_AERIAL_FISHER 11
-#define KL_VI_COUNT 12
+#define KL_VI_BINS 2        // occupied normal-table bins
+#define KL_VI_FOREGROUND 3  // F, foreground pixels
+#define KL_VI_AERIAL 4      // A, aerial pixels
+#define KL_VI_TANGENT_PLANE 5
+#define KL_VI_GATE 6
+#define KL_VI_FISHER_GUARD 7
+#define KL_VI_SHADOW_AMOUNT 8  // 0 none, 1 pair count, 2 effective pair count
+#define KL_VI_AERIAL_CLAMP 9
+#define KL_VI_AERIAL_FISHER 10
+#define KL_VI_COUNT 11
 
 // Doubles of each direction (`dir_d`, KL_DD_COUNT per direction).
 #define KL_DD_TO_LIGHT 0  // 3 values: world

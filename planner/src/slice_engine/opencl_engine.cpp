@@ -156,9 +156,11 @@ cl::Program buildProgram(const cl::Context& context, const DeviceEntry& entry) {
 // A buffer of a table (OpenCL has no empty buffers: an empty table gets one element).
 template <typename T>
 cl::Buffer tableBuffer(const cl::Context& context, const std::vector<T>& v) {
-  std::vector<T> copy = v;
-  if (copy.empty()) copy.resize(1);
-  return cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, copy.size() * sizeof(T), copy.data());
+  T one{};
+  const T* data = v.empty() ? &one : v.data();
+  // CL_MEM_COPY_HOST_PTR only reads the host memory; the API takes it non-const.
+  return cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, std::max<std::size_t>(1, v.size()) * sizeof(T),
+                    const_cast<T*>(data));
 }
 
 class OpenClSliceEngine;
@@ -185,7 +187,6 @@ class OpenClSliceEngine final : public SliceEngine {
     program_ = buildProgram(context_, entry);
   }
   std::string description() const override { return "opencl: " + info_.platform + " / " + info_.name; }
-  bool isOpenCl() const override { return true; }
   std::unique_ptr<PreparedSlice> prepare(const SimplifiedEvaluator& view) const override {
     try {
       return std::make_unique<OpenClPreparedSlice>(*this, view);
@@ -299,12 +300,9 @@ std::shared_ptr<const SliceEngine> openClSliceEngine(int index) {
         "--device opencl: OpenCL sees no device (install a driver: pocl-opencl-icd for this CPU, the vendor's for a "
         "GPU)");
   if (index < 0) {
-    index = 0;
-    for (const DeviceEntry& e : devices)
-      if (e.info.gpu && e.info.fp64) {
-        index = e.info.index;
-        break;
-      }
+    std::vector<OpenClDeviceInfo> infos;
+    for (const DeviceEntry& e : devices) infos.push_back(e.info);
+    index = std::max(0, firstOpenClGpu(infos));
   }
   if (index >= static_cast<int>(devices.size()))
     throw std::runtime_error("--device opencl:" + std::to_string(index) + ": OpenCL sees " +

@@ -36,7 +36,6 @@ class CpuPreparedSlice final : public PreparedSlice {
 class CpuSliceEngine final : public SliceEngine {
  public:
   std::string description() const override { return "cpu"; }
-  bool isOpenCl() const override { return false; }
   std::unique_ptr<PreparedSlice> prepare(const SimplifiedEvaluator& view) const override {
     return std::make_unique<CpuPreparedSlice>(view);
   }
@@ -72,6 +71,12 @@ std::string sliceDeviceName(const SliceDevice& device) {
   return "auto";
 }
 
+int firstOpenClGpu(const std::vector<OpenClDeviceInfo>& devices) {
+  for (const OpenClDeviceInfo& d : devices)
+    if (d.gpu && d.fp64) return d.index;
+  return -1;
+}
+
 const SliceEngine& cpuSliceEngine() {
   static const CpuSliceEngine engine;
   return engine;
@@ -86,9 +91,8 @@ std::shared_ptr<const SliceEngine> makeSliceEngine(const SliceDevice& device) {
     case SliceDevice::Kind::OpenCl:
       return openClSliceEngine(device.index);
     case SliceDevice::Kind::Auto: {
-      for (const OpenClDeviceInfo& d : openClDevices())
-        if (d.gpu && d.fp64) return openClSliceEngine(d.index);
-      return cpu;
+      const int gpu = firstOpenClGpu(openClDevices());
+      return gpu >= 0 ? openClSliceEngine(gpu) : cpu;
     }
   }
   return cpu;

@@ -31,7 +31,7 @@ SliceTables SliceTables::of(const SimplifiedEvaluator& e) {
   const int A = static_cast<int>(e.aerial_.size());
   t.view_i.assign(KL_VI_COUNT, 0);
   t.view_i[KL_VI_W] = view.width, t.view_i[KL_VI_H] = view.height;
-  t.view_i[KL_VI_BASES] = K, t.view_i[KL_VI_BINS] = bins, t.view_i[KL_VI_FOREGROUND] = F, t.view_i[KL_VI_AERIAL] = A;
+  t.view_i[KL_VI_BINS] = bins, t.view_i[KL_VI_FOREGROUND] = F, t.view_i[KL_VI_AERIAL] = A;
   t.view_i[KL_VI_TANGENT_PLANE] = o.local.tangent_plane, t.view_i[KL_VI_GATE] = o.local.gate_attached_shadow;
   t.view_i[KL_VI_FISHER_GUARD] = o.fisher_guard;
   t.view_i[KL_VI_SHADOW_AMOUNT] = o.shadow_amount == ShadowAmount::None        ? 0

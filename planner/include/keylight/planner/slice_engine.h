@@ -7,7 +7,8 @@
 //   the thread pool.
 // - OpenCL: one work-item per direction on an OpenCL device (a GPU, or PoCL's CPU
 //   device), the per-element math from objective_math.h, which the CPU backend's kernels
-//   call too. Its terms equal the CPU's to rounding (its sums run in another order):
+//   call too. Its sums run in the CPU's order, so its terms differ from the CPU's only
+//   where a math function rounds its last bit differently;
 //   tests/planner/test_slice_engine.cpp holds them to 1e-4 relative at every node.
 //
 // A device that is absent, a device without double precision, or a build without OpenCL
@@ -50,6 +51,9 @@ struct OpenClDeviceInfo {
 };
 std::vector<OpenClDeviceInfo> openClDevices();
 bool builtWithOpenCl();
+// The device `auto` and a bare `opencl` prefer: the first GPU with double precision; -1
+// when there is none.
+int firstOpenClGpu(const std::vector<OpenClDeviceInfo>& devices);
 
 // Called with the number of directions finished so far (may be called from worker
 // threads).
@@ -69,7 +73,6 @@ class SliceEngine {
   virtual ~SliceEngine() = default;
   // "cpu", or "opencl: PLATFORM / DEVICE".
   virtual std::string description() const = 0;
-  virtual bool isOpenCl() const = 0;
   // The evaluator must outlive the prepared slice.
   virtual std::unique_ptr<PreparedSlice> prepare(const SimplifiedEvaluator& view) const = 0;
 };
