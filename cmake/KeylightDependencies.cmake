@@ -5,6 +5,8 @@ find_package(OpenEXR CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+# pugixml parses ParaView state files (camera_paths/src/paraview_state.cpp).
+find_package(pugixml CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
 # Google Highway (libhwy-dev): SIMD kernels with run-time dispatch (render/src/cone_sweep_row.cpp).
 find_package(hwy CONFIG REQUIRED)

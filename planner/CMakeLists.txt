@@ -1,7 +1,8 @@
 # The planner library (sections 3-5 of the paper). Sources are listed explicitly; add new
 # ones here. One folder per stage of the data flow (docs/architecture.md): the perception terms and
 # their evaluators, the key search with its check, the accessory lights, the view planner
-# that assembles them, and the animation; kernels/ holds the formulas they share.
+# that assembles them, and the animation; kernels/ holds the formulas they share, and
+# paraview/ writes a planned animation as a pvpython script.
 add_library(keylight_planner
   src/perception/weighted_stats.cpp
   src/perception/objectives.cpp
@@ -19,7 +20,8 @@ add_library(keylight_planner
   src/view_plan/scene_budget.cpp
   src/view_plan/view_plan.cpp
   src/animation/light_path.cpp
-  src/animation/animation.cpp)
+  src/animation/animation.cpp
+  src/paraview/paraview_export.cpp)
 add_library(keylight::planner ALIAS keylight_planner)
 target_include_directories(keylight_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(keylight_planner PUBLIC keylight::render keylight::camera_paths keylight::dp glm::glm TBB::tbb

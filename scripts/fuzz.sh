@@ -21,7 +21,7 @@ scripts/install-deps.sh --fuzz
 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
   -DCMAKE_CXX_FLAGS=-fsanitize=fuzzer-no-link -DKEYLIGHT_SANITIZE=address,undefined \
   -DKEYLIGHT_BUILD_TESTS=OFF -DKEYLIGHT_BUILD_FUZZERS=ON > /dev/null
-targets=(volume search_volume scene transfer_function rig camera_path light_path)
+targets=(volume search_volume scene transfer_function rig camera_path light_path paraview_state)
 cmake --build build-fuzz -j"$(nproc)" --target "${targets[@]/#/keylight_fuzz_}" keylight
 out=bench-out/fuzz
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1

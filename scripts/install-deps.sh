@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # Installs the Debian packages Keylight needs to build and test.
-# Usage: scripts/install-deps.sh [--bench] [--demo] [--fuzz]
+# Usage: scripts/install-deps.sh [--bench] [--demo] [--fuzz] [--paraview]
 #   --bench adds VTK/Xvfb for the peer benchmark; --demo adds ffmpeg, which `animate` uses
 #   (when present) to encode animation.mp4 from the frames; --fuzz adds clang 14 and its
-#   libFuzzer runtime (scripts/fuzz.sh).
+#   libFuzzer runtime (scripts/fuzz.sh); --paraview adds ParaView 5.11 with pvpython and
+#   Xvfb, the peer scripts/paraview-tests.sh checks the state reader and the export against.
 set -euo pipefail
 pkgs=(cmake g++ make pkg-config
       libglm-dev libopenexr-dev libpng-dev libopenimageio-dev libtbb-dev
-      nlohmann-json3-dev libcli11-dev zlib1g-dev libdeflate-dev libgtest-dev libhwy-dev
+      nlohmann-json3-dev libcli11-dev libpugixml-dev zlib1g-dev libdeflate-dev libgtest-dev libhwy-dev
       # Debian's CMake configs of OpenImageIO and Imath name files from these two;
       # without them find_package fails ("references the file ... but this file does not exist").
       openimageio-tools python3-imath
@@ -21,6 +22,7 @@ for arg in "$@"; do
     --bench) pkgs+=(python3-vtk9 python3-numpy xvfb xauth) ;;
     --demo) pkgs+=(ffmpeg) ;;
     --fuzz) pkgs+=(clang-14 libclang-rt-14-dev) ;;
+    --paraview) pkgs+=(paraview python3-paraview xvfb xauth) ;;
     *) echo "install-deps.sh: unknown option $arg" >&2; exit 2 ;;
   esac
 done

@@ -4,4 +4,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 scripts/build.sh
-ctest --test-dir build --output-on-failure -j"$(nproc)" --timeout 300
+# The checks against ParaView itself (label "paraview") have their own script,
+# scripts/paraview-tests.sh, which installs ParaView first.
+ctest --test-dir build --output-on-failure -j"$(nproc)" --timeout 300 -LE paraview

@@ -44,6 +44,21 @@ keylight_module_tests(planner keylight::planner keylight::render keylight::camer
 keylight_module_tests(dp keylight::dp)
 keylight_module_tests(plot keylight::plot keylight::planner keylight::render keylight::camera_paths)
 
+# Against ParaView itself (pvpython under Xvfb), when both are installed: label "paraview",
+# run by scripts/paraview-tests.sh, left out of scripts/test.sh (docs/file-formats.md,
+# "ParaView state").
+find_program(KEYLIGHT_PVPYTHON pvpython)
+find_program(KEYLIGHT_XVFB_RUN xvfb-run)
+if(KEYLIGHT_PVPYTHON AND KEYLIGHT_XVFB_RUN)
+  foreach(_check cameras export)
+    add_test(NAME paraview_${_check}
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/paraview/paraview_${_check}.sh $<TARGET_FILE:keylight>
+                     ${KEYLIGHT_PVPYTHON} ${CMAKE_CURRENT_BINARY_DIR}/paraview_${_check})
+    # xvfb-run -a picks a free display by trying: two at once can pick the same one.
+    set_tests_properties(paraview_${_check} PROPERTIES LABELS paraview TIMEOUT 600 RESOURCE_LOCK xvfb)
+  endforeach()
+endif()
+
 if(KEYLIGHT_BUILD_BENCHMARKS)
   add_subdirectory(bench)
   # keylight_bench_plan_speed --check compares the simplified key slice with the reference.

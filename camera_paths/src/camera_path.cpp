@@ -45,7 +45,59 @@ auto hermite(const std::vector<CameraKeyframe>& keys, size_t i, double s, Get ge
          (h11 * dt) * catmullRomTangent(keys, i + 1, get);
 }
 
-Camera sampleKeyframes(const std::vector<CameraKeyframe>& keys, double t) {
+// ParaView's spline (VTK's Kochanek spline at zero tension, bias and continuity) on
+// segment [i, i+1] at s in [0, 1], in VTK's own form and order of operations so that the
+// cameras agree with ParaView's to rounding. Its tangents are per segment: at an interior
+// key the Catmull-Rom slope times the length of the segment it leaves (dd) or enters (ds);
+// at the first and last key zero, VTK's default end constraint.
+template <class Get>
+auto paraViewSpline(const std::vector<CameraKeyframe>& keys, size_t i, double s, Get get) {
+  const size_t last = keys.size() - 1;
+  using Value = decltype(get(size_t{0}));
+  const auto tangents = [&](size_t k, Value& ds, Value& dd) {
+    ds = dd = Value(0.0);
+    if (k == 0 || k == last) return;
+    const Value chord_sum = (get(k) - get(k - 1)) / 2.0 + (get(k + 1) - get(k)) / 2.0;
+    const double n0 = keys[k].time - keys[k - 1].time, n1 = keys[k + 1].time - keys[k].time;
+    ds = chord_sum * (2 * n0 / (n0 + n1));
+    dd = chord_sum * (2 * n1 / (n0 + n1));
+  };
+  Value ds_i, dd_i, ds_next, dd_next;
+  tangents(i, ds_i, dd_i);
+  tangents(i + 1, ds_next, dd_next);
+  const Value y0 = get(i), y1 = get(i + 1);
+  const Value c2 = (-3.0 * y0) + (3.0 * y1) + (-2.0 * dd_i) + (-1.0 * ds_next);
+  const Value c3 = (2.0 * y0) + (-2.0 * y1) + (1.0 * dd_i) + (1.0 * ds_next);
+  return s * (s * (s * c3 + c2) + dd_i) + y0;
+}
+
+template <class Get>
+auto interpolateKeys(KeyframeInterpolation interpolation, const std::vector<CameraKeyframe>& keys, size_t i, double s,
+                     Get get) {
+  switch (interpolation) {
+    case KeyframeInterpolation::Spline:
+      return paraViewSpline(keys, i, s, get);
+    case KeyframeInterpolation::Linear:
+      return get(i) + s * (get(i + 1) - get(i));
+    case KeyframeInterpolation::CatmullRom:
+      break;
+  }
+  return hermite(keys, i, s, get);
+}
+
+// The view-up a key contributes: CatmullRom interpolates the orthogonalised one, so that
+// [0,0,5] weighs like [0,0,1] and a key that is not orthogonal does not drag its
+// neighbours' segments; ParaView's modes interpolate it as vtkCamera stores it, normalised
+// only.
+glm::dvec3 keyViewUp(KeyframeInterpolation interpolation, const Camera& key) {
+  if (interpolation != KeyframeInterpolation::CatmullRom) {
+    const double length = glm::length(key.view_up);
+    if (length > 0.0 && std::isfinite(length)) return key.view_up / length;
+  }
+  return normalizedCamera(key).view_up;
+}
+
+Camera sampleKeyframes(const std::vector<CameraKeyframe>& keys, KeyframeInterpolation interpolation, double t) {
   if (keys.size() == 1) return normalizedCamera(keys.front().camera);
   t = std::clamp(t, keys.front().time, keys.back().time);
   // Segment i with keys[i].time <= t < keys[i+1].time; the last one includes its end.
@@ -55,12 +107,12 @@ Camera sampleKeyframes(const std::vector<CameraKeyframe>& keys, double t) {
   const double s = (t - keys[i].time) / (keys[i + 1].time - keys[i].time);
 
   Camera c;
-  c.position = hermite(keys, i, s, [&](size_t k) { return keys[k].camera.position; });
-  c.focal_point = hermite(keys, i, s, [&](size_t k) { return keys[k].camera.focal_point; });
-  // Interpolate the keys' normalised view-ups, so that [0,0,5] weighs like [0,0,1] and a
-  // key that is not orthogonal does not drag its neighbours' segments.
-  c.view_up = hermite(keys, i, s, [&](size_t k) { return normalizedCamera(keys[k].camera).view_up; });
-  c.view_angle_deg = hermite(keys, i, s, [&](size_t k) { return keys[k].camera.view_angle_deg; });
+  c.position = interpolateKeys(interpolation, keys, i, s, [&](size_t k) { return keys[k].camera.position; });
+  c.focal_point = interpolateKeys(interpolation, keys, i, s, [&](size_t k) { return keys[k].camera.focal_point; });
+  c.view_up =
+      interpolateKeys(interpolation, keys, i, s, [&](size_t k) { return keyViewUp(interpolation, keys[k].camera); });
+  c.view_angle_deg =
+      interpolateKeys(interpolation, keys, i, s, [&](size_t k) { return keys[k].camera.view_angle_deg; });
 
   // Hermite overshoot can leave the valid range between keys; keep the camera usable.
   c.view_angle_deg = std::clamp(c.view_angle_deg, 1e-6, 180.0 - 1e-6);
@@ -160,7 +212,29 @@ Camera sampleOrbit(const OrbitSpec& spec, double t) {
 
 }  // namespace
 
-CameraPath CameraPath::fromKeyframes(std::vector<CameraKeyframe> keyframes) {
+const char* keyframeInterpolationName(KeyframeInterpolation interpolation) {
+  switch (interpolation) {
+    case KeyframeInterpolation::Spline:
+      return "Spline";
+    case KeyframeInterpolation::Linear:
+      return "Linear";
+    case KeyframeInterpolation::CatmullRom:
+      break;
+  }
+  return "CatmullRom";
+}
+
+KeyframeInterpolation parseKeyframeInterpolation(std::string_view name) {
+  for (KeyframeInterpolation k :
+       {KeyframeInterpolation::CatmullRom, KeyframeInterpolation::Spline, KeyframeInterpolation::Linear}) {
+    if (name == keyframeInterpolationName(k)) return k;
+  }
+  throw std::invalid_argument("unknown interpolation \"" + std::string(name) +
+                              "\" (expected \"CatmullRom\", \"Spline\" or \"Linear\")");
+}
+
+CameraPath CameraPath::fromKeyframes(std::vector<CameraKeyframe> keyframes, KeyframeInterpolation interpolation,
+                                     std::optional<double> animation_duration_s) {
   if (keyframes.empty()) throw std::invalid_argument("camera path has no keyframes");
   for (const CameraKeyframe& k : keyframes) {
     if (!std::isfinite(k.time)) {
@@ -181,8 +255,19 @@ CameraPath CameraPath::fromKeyframes(std::vector<CameraKeyframe> keyframes) {
       throw std::invalid_argument("keyframe at " + formatNumber(k.time) + " s: " + e.what());
     }
   }
+  if (animation_duration_s) {
+    const double d = *animation_duration_s;
+    if (!(d > 0.0) || !std::isfinite(d)) {
+      throw std::invalid_argument("animation duration " + formatNumber(d) + " s must be positive and finite");
+    }
+    if (keyframes.front().time < 0.0 || keyframes.back().time > d) {
+      throw std::invalid_argument("key times must lie within the animation's [0, " + formatNumber(d) + "] s");
+    }
+  }
   CameraPath path;
   path.keyframes_ = std::move(keyframes);
+  path.interpolation_ = interpolation;
+  path.animation_duration_s_ = animation_duration_s;
   return path;
 }
 
@@ -194,13 +279,16 @@ CameraPath CameraPath::orbit(const OrbitSpec& spec) {
   return path;
 }
 
-double CameraPath::startTime() const { return is_orbit_ ? 0.0 : keyframes_.front().time; }
+double CameraPath::startTime() const { return is_orbit_ || animation_duration_s_ ? 0.0 : keyframes_.front().time; }
 
-double CameraPath::endTime() const { return is_orbit_ ? orbit_.duration_s : keyframes_.back().time; }
+double CameraPath::endTime() const {
+  if (is_orbit_) return orbit_.duration_s;
+  return animation_duration_s_ ? *animation_duration_s_ : keyframes_.back().time;
+}
 
 Camera CameraPath::sample(double t) const {
   if (std::isnan(t)) throw std::invalid_argument("camera path sampled at time NaN");
-  return is_orbit_ ? sampleOrbit(orbit_, t) : sampleKeyframes(keyframes_, t);
+  return is_orbit_ ? sampleOrbit(orbit_, t) : sampleKeyframes(keyframes_, interpolation_, t);
 }
 
 std::vector<double> CameraPath::frameTimes(double fps) const {

@@ -10,9 +10,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "validation.h"
+
 namespace keylight {
 namespace {
 
+using detail::formatNumber;
 using nlohmann::json;
 
 // Every error is one line "SOURCE: where: problem", where = the field's JSON path
@@ -90,7 +93,11 @@ Camera readCamera(const json& object, std::string_view source, const std::string
   return camera;
 }
 
-CameraPath readKeyframes(const json& list, std::string_view source, const std::string& where) {
+// Keyframes at `where`. With a duration (ParaView's convention) each KeyTime is a fraction
+// of the animation in [0, 1] and becomes fraction * duration seconds; without, KeyTime is
+// in seconds.
+CameraPath readKeyframes(const json& list, std::string_view source, const std::string& where,
+                         std::optional<double> duration_s, KeyframeInterpolation interpolation) {
   if (!list.is_array()) {
     failAt(source, where, std::string("expected an array of keyframes, got ") + list.type_name());
   }
@@ -100,14 +107,42 @@ CameraPath readKeyframes(const json& list, std::string_view source, const std::s
     requireObject(list[i], source, prefix);
     CameraKeyframe key;
     key.time = numberField(list[i], "KeyTime", source, prefix);
+    if (duration_s) {
+      if (!(key.time >= 0.0 && key.time <= 1.0)) {
+        failAt(source, join(prefix, "KeyTime"),
+               "with a \"Duration\" a key time is a fraction of it, in [0, 1]; got " + formatNumber(key.time));
+      }
+      key.time *= *duration_s;
+    }
     key.camera = readCamera(list[i], source, prefix);
     keyframes.push_back(key);
   }
   try {
-    return CameraPath::fromKeyframes(std::move(keyframes));
+    return CameraPath::fromKeyframes(std::move(keyframes), interpolation, duration_s);
   } catch (const std::invalid_argument& e) {
     fail(source, e.what());
   }
+}
+
+// A keyframe path object: "keyframes", and optionally "Duration" (s) and "Interpolation".
+// Key times given as fractions of a duration are ParaView's, so such a path moves as
+// ParaView's default spline does unless it names another interpolation.
+CameraPath readKeyframePath(const json& object, std::string_view source) {
+  std::optional<double> duration_s;
+  if (object.contains("Duration")) {
+    duration_s = numberField(object, "Duration", source, "");
+    if (!(*duration_s > 0.0)) failAt(source, "Duration", "must be positive, got " + formatNumber(*duration_s));
+  }
+  KeyframeInterpolation interpolation = duration_s ? KeyframeInterpolation::Spline : KeyframeInterpolation::CatmullRom;
+  if (const auto it = object.find("Interpolation"); it != object.end()) {
+    if (!it->is_string()) failAt(source, "Interpolation", std::string("expected a string, got ") + it->type_name());
+    try {
+      interpolation = parseKeyframeInterpolation(it->get_ref<const std::string&>());
+    } catch (const std::invalid_argument& e) {
+      failAt(source, "Interpolation", e.what());
+    }
+  }
+  return readKeyframes(*member(object, "keyframes", source, "", true), source, "keyframes", duration_s, interpolation);
 }
 
 CameraPath readOrbit(const json& object, std::string_view source) {
@@ -135,23 +170,20 @@ json toJson(const glm::dvec3& v) { return json::array({v.x, v.y, v.z}); }
 
 CameraPath cameraPathFromJson(const json& document, std::string_view source_name) {
   // ParaView's own spelling: a bare list of CameraKeyFrame objects.
-  if (document.is_array()) return readKeyframes(document, source_name, "");
+  if (document.is_array())
+    return readKeyframes(document, source_name, "", std::nullopt, KeyframeInterpolation::CatmullRom);
   requireObject(document, source_name, "");
   const auto type = document.find("type");
   if (type == document.end()) {
     // Also ParaView-like: {"keyframes": [...]} without a type.
-    if (document.contains("keyframes")) {
-      return readKeyframes(document.at("keyframes"), source_name, "keyframes");
-    }
+    if (document.contains("keyframes")) return readKeyframePath(document, source_name);
     fail(source_name, "missing required field \"type\" (\"keyframes\" or \"orbit\")");
   }
   if (!type->is_string()) {
     failAt(source_name, "type", std::string("expected a string, got ") + type->type_name());
   }
   const std::string& kind = type->get_ref<const std::string&>();
-  if (kind == "keyframes") {
-    return readKeyframes(*member(document, "keyframes", source_name, "", true), source_name, "keyframes");
-  }
+  if (kind == "keyframes") return readKeyframePath(document, source_name);
   if (kind == "orbit") return readOrbit(document, source_name);
   fail(source_name, "unknown camera path type \"" + kind + "\" (expected \"keyframes\" or \"orbit\")");
 }
@@ -170,13 +202,18 @@ nlohmann::json cameraPathToJson(const CameraPath& path) {
             {"Duration", spec.duration_s},
             {"ViewAngle", spec.view_angle_deg}};
   }
+  const std::optional<double> duration_s = path.animationDuration();
   nlohmann::json keyframes = nlohmann::json::array();
   for (const CameraKeyframe& key : path.keyframes()) {
     nlohmann::json entry = cameraToJson(key.camera);
-    entry["KeyTime"] = key.time;
+    entry["KeyTime"] = duration_s ? key.time / *duration_s : key.time;
     keyframes.push_back(std::move(entry));
   }
-  return {{"type", "keyframes"}, {"keyframes", std::move(keyframes)}};
+  nlohmann::json out = {{"type", "keyframes"},
+                        {"Interpolation", keyframeInterpolationName(path.interpolation())},
+                        {"keyframes", std::move(keyframes)}};
+  if (duration_s) out["Duration"] = *duration_s;
+  return out;
 }
 
 Camera cameraFromJson(const nlohmann::json& json, std::string_view source_name) {

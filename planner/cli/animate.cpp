@@ -167,10 +167,16 @@ int runAnimate(const AnimateOptions& opt) {
   if (!fs::is_directory(fs::absolute(out_dir).parent_path(), ec))
     throw std::runtime_error(out_dir.string() + ": cannot write: folder " + parent.string() + " does not exist");
 
-  const SceneData data = loadSceneData(opt.scene, s.plan.view_size, !opt.no_render);
+  const SceneData data = loadSceneData(opt.scene, s.plan.view_size, !opt.no_render,
+                                       SceneLoadOptions{.overrides = opt.scene_overrides, .fps = s.fps});
   CameraPath camera_path = [&] {
     if (!opt.path.empty()) return loadCameraPath(opt.path);
     if (data.scene.camera_path) return *data.scene.camera_path;
+    if (!data.scene.camera_path_problem.empty()) throw std::runtime_error(data.scene.camera_path_problem);
+    if (isParaViewState(opt.scene))
+      throw std::runtime_error(opt.scene +
+                               ": no camera animation: the state has no enabled camera cue with keyframes (add a "
+                               "Camera track in ParaView's Animation View), or give --path PATH.json");
     throw std::runtime_error(opt.scene + ": no camera path: give --path PATH.json or a \"camera_path\" in the scene");
   }();
   std::vector<AnimationFrame> frames;
@@ -210,6 +216,7 @@ int runAnimate(const AnimateOptions& opt) {
                              "; raise --max-speed, use --bound-frame eye, or pass --relax");
   }
   path.scene = opt.scene;
+  path.scene_overrides = opt.scene_overrides;
   writeSearchVolume(out_dir / "search_volume", volume);
   path.search_volume = "search_volume.json";
   if (!opt.no_render) renderAnimationFrames(data, path, out_dir, opt.exr, progress, &stats);

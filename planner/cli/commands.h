@@ -38,6 +38,7 @@ CLI::Validator finitePositive(double max = 1e12);
 
 struct AnimateOptions {
   std::string scene, path, output;
+  std::string scene_overrides;  // --scene: a scene JSON laid over a ParaView state
   double fps = 30.0;
   std::string continuity = "c1";
   std::string bound_frame = "world";
@@ -57,5 +58,15 @@ struct PlotOptions {
   bool quiet = false;
 };
 int runPlot(const PlotOptions& options);
+
+// `keylight export-paraview`: a light path as a pvpython script (export_paraview.cpp).
+struct ExportParaViewOptions {
+  std::string lightpath;
+  std::string output;      // the script (.py)
+  std::string scene;       // the scene to load instead of the one the light path names
+  std::string frames_dir;  // the script's default frames folder ("": paraview_frames/ beside it)
+  bool quiet = false;
+};
+int runExportParaView(const ExportParaViewOptions& options);
 
 }  // namespace keylight::cli

@@ -348,49 +348,13 @@ int runInfo(const std::string& file, int bins, bool devices) {
   return 0;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"Keylight: automatic lighting design for direct volume rendering (Wang & Kaufman 2013)"};
-  app.require_subcommand(1);
-  int threads = 0;
-  app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
-
-  RenderOptions render;
-  auto* render_cmd = app.add_subcommand("render", "render a scene to PNG (and EXR)");
-  render_cmd->add_option("scene", render.scene, "scene JSON file")->required();
-  render_cmd->add_option("-o,--output", render.output, "output PNG")->required();
-  render_cmd->add_option("--exr", render.exr, "also write a float EXR with depth, illuminance, ratio, normal, opacity");
-  render_cmd->add_option("--preset", render.preset, "light rig preset: headlight, lightkit, four, butterfly");
-  render_cmd->add_option("--rig", render.rig, "light rig JSON file ({\"lights\": [...]})");
-  render_cmd->add_option("--light", render.lights,
-                         "a light as lon,lat,intensity[,role] (degrees; role key|fill|detail)");
-  render_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
-  render_cmd->add_flag("-q,--quiet", render.quiet, "no timing line");
-  render_cmd->add_flag("--overlay", render.overlay,
-                       "draw the lights as arrows with their intensities in a corner gizmo");
-  render_cmd->add_flag("--overlay-grids", render.overlay_grids,
-                       "the overlay with the key (black) and accessory (blue) search grids (implies --overlay)");
-
-  PlanOptions plan;
-  auto* plan_cmd = app.add_subcommand("plan", "design the lights for the scene's camera (key light: section 4.1)");
-  plan_cmd->add_option("scene", plan.scene, "scene JSON file")->required();
-  plan_cmd->add_option("-o,--output", plan.output, "rig JSON to write")->required();
-  addPlanFlags(*plan_cmd, plan.plan);
-  plan_cmd->add_option("--landscape", plan.landscape, "PNG of the key-light objective over (longitude, latitude)");
-  plan_cmd->add_option("--slice", plan.slice, "write the key-light slice as PREFIX.raw + PREFIX.json");
-  plan_cmd
-      ->add_option("--plan-voxels", plan.plan_voxels,
-                   "the planner reads a level of the volume with at most this many voxels per axis (default: "
-                   "twice --view-size; the final render always uses the volume itself)")
-      ->check(CLI::Range(0, 1 << 20));
-  plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
-  plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");
-
-  cli::AnimateOptions animate;
-  auto* animate_cmd = app.add_subcommand(
+// The animate subcommand and its options (the longest list: the planner's flags too).
+CLI::App* addAnimateCommand(CLI::App& app, cli::AnimateOptions& animate, int& threads) {
+  CLI::App* animate_cmd = app.add_subcommand(
       "animate", "plan a smooth key-light path for a camera animation and render its frames (section 4.4)");
-  animate_cmd->add_option("scene", animate.scene, "scene JSON file")->required();
+  animate_cmd->add_option("scene", animate.scene, "scene JSON file, or a ParaView state (.pvsm)")->required();
+  animate_cmd->add_option("--scene", animate.scene_overrides,
+                          "with a ParaView state: a scene JSON whose fields replace the state's");
   animate_cmd->add_option("--path", animate.path, "camera path JSON (default: the scene's camera_path)");
   animate_cmd->add_option("-o,--output", animate.output, "output folder (created; reruns reuse its cache)")->required();
   animate_cmd->add_option("--fps", animate.fps, "frames per second")->check(cli::finiteRange(0.001, 1000.0));
@@ -416,12 +380,68 @@ int main(int argc, char** argv) {
   animate_cmd->add_flag("--exr", animate.exr, "also write frames/NNNN.exr");
   animate_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   animate_cmd->add_flag("-q,--quiet", animate.quiet, "no progress lines");
+  return animate_cmd;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Keylight: automatic lighting design for direct volume rendering (Wang & Kaufman 2013)"};
+  app.require_subcommand(1);
+  int threads = 0;
+  app.add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
+
+  RenderOptions render;
+  auto* render_cmd = app.add_subcommand("render", "render a scene to PNG (and EXR)");
+  render_cmd->add_option("scene", render.scene, "scene JSON file, or a ParaView state (.pvsm)")->required();
+  render_cmd->add_option("-o,--output", render.output, "output PNG")->required();
+  render_cmd->add_option("--exr", render.exr, "also write a float EXR with depth, illuminance, ratio, normal, opacity");
+  render_cmd->add_option("--preset", render.preset, "light rig preset: headlight, lightkit, four, butterfly");
+  render_cmd->add_option("--rig", render.rig, "light rig JSON file ({\"lights\": [...]})");
+  render_cmd->add_option("--light", render.lights,
+                         "a light as lon,lat,intensity[,role] (degrees; role key|fill|detail)");
+  render_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
+  render_cmd->add_flag("-q,--quiet", render.quiet, "no timing line");
+  render_cmd->add_flag("--overlay", render.overlay,
+                       "draw the lights as arrows with their intensities in a corner gizmo");
+  render_cmd->add_flag("--overlay-grids", render.overlay_grids,
+                       "the overlay with the key (black) and accessory (blue) search grids (implies --overlay)");
+
+  PlanOptions plan;
+  auto* plan_cmd = app.add_subcommand("plan", "design the lights for the scene's camera (key light: section 4.1)");
+  plan_cmd->add_option("scene", plan.scene, "scene JSON file, or a ParaView state (.pvsm)")->required();
+  plan_cmd->add_option("-o,--output", plan.output, "rig JSON to write")->required();
+  addPlanFlags(*plan_cmd, plan.plan);
+  plan_cmd->add_option("--landscape", plan.landscape, "PNG of the key-light objective over (longitude, latitude)");
+  plan_cmd->add_option("--slice", plan.slice, "write the key-light slice as PREFIX.raw + PREFIX.json");
+  plan_cmd
+      ->add_option("--plan-voxels", plan.plan_voxels,
+                   "the planner reads a level of the volume with at most this many voxels per axis (default: "
+                   "twice --view-size; the final render always uses the volume itself)")
+      ->check(CLI::Range(0, 1 << 20));
+  plan_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
+  plan_cmd->add_flag("-q,--quiet", plan.quiet, "no progress line");
+
+  cli::AnimateOptions animate;
+  CLI::App* animate_cmd = addAnimateCommand(app, animate, threads);
 
   cli::PlotOptions plot;
   auto* plot_cmd = app.add_subcommand("plot", "draw an animation's key-light trajectory (PNG and SVG)");
   plot_cmd->add_option("lightpath", plot.lightpath, "lightpath.json written by animate")->required();
   plot_cmd->add_option("-o,--output", plot.output, "output prefix (default: beside the light path, same name)");
   plot_cmd->add_flag("-q,--quiet", plot.quiet, "no messages");
+
+  cli::ExportParaViewOptions export_paraview;
+  auto* export_paraview_cmd = app.add_subcommand(
+      "export-paraview", "write a pvpython script that renders an animation's planned lights in ParaView");
+  export_paraview_cmd->add_option("lightpath", export_paraview.lightpath, "lightpath.json written by animate")
+      ->required();
+  export_paraview_cmd->add_option("-o,--output", export_paraview.output, "the script to write (.py)")->required();
+  export_paraview_cmd->add_option("--scene", export_paraview.scene,
+                                  "scene JSON or ParaView state to load instead of the one the light path names");
+  export_paraview_cmd->add_option("--frames-dir", export_paraview.frames_dir,
+                                  "the script's default folder for its frames (default: paraview_frames/ beside it)");
+  export_paraview_cmd->add_flag("-q,--quiet", export_paraview.quiet, "no messages");
 
   std::string info_file;
   int bins = 16;
@@ -452,6 +472,7 @@ int main(int argc, char** argv) {
     if (*plan_cmd) return runPlan(plan);
     if (*animate_cmd) return cli::runAnimate(animate);
     if (*plot_cmd) return cli::runPlot(plot);
+    if (*export_paraview_cmd) return cli::runExportParaView(export_paraview);
   } catch (const std::bad_alloc&) {
     // The budget checks (memory_budget.h) should have refused this before the work began.
     std::fprintf(stderr, "keylight: error: out of memory (the input needs more than this machine has)\n");

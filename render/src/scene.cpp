@@ -171,7 +171,64 @@ Scene sceneFromJson(const nlohmann::json& j, const fs::path& base_dir, const std
   return scene;
 }
 
-Scene loadScene(const fs::path& file) {
+nlohmann::json sceneJsonFromParaViewState(const ParaViewState& state, double fps) {
+  nlohmann::json j = nlohmann::json::object();
+  if (state.volume) {
+    const ParaViewVolume& v = *state.volume;
+    j["volume"] = fs::absolute(v.file).string();
+    j["transfer_function"] = {{"Name", v.name},
+                              {"ColorSpace", v.color_space},
+                              {"RGBPoints", v.rgb_points},
+                              {"Points", v.opacity_points},
+                              {"ScalarOpacityUnitDistance", v.scalar_opacity_unit_distance}};
+    j["ambient"] = v.ambient;
+  }
+  j["camera"] = cameraToJson(state.view_camera);
+  if (state.animation) j["camera_path"] = cameraPathToJson(state.animation->pathAt(fps));
+  if (state.view_width > 0 && state.view_height > 0) {
+    j["image"] = {{"width", state.view_width}, {"height", state.view_height}};
+  }
+  j["background"] = {state.background.x, state.background.y, state.background.z};
+  return j;
+}
+
+namespace {
+
+// A ParaView state, with each top-level field of the overrides file (if any) replacing the
+// state's whole: a replaced "camera_path" or "image" keeps nothing of the state's.
+Scene loadParaViewScene(const fs::path& file, const SceneLoadOptions& options) {
+  const ParaViewState state = readParaViewState(file);
+  nlohmann::json j = sceneJsonFromParaViewState(state, options.fps);
+  fs::path base_dir = file.has_parent_path() ? file.parent_path() : fs::path(".");
+  std::string source = file.string();
+  if (!options.overrides.empty()) {
+    const nlohmann::json overrides = readJsonFile(options.overrides, "scene");
+    if (!overrides.is_object()) fail(options.overrides.string(), "a scene must be a JSON object");
+    for (const auto& [key, value] : overrides.items()) j[key] = value;
+    // Relative paths in the overrides are relative to their file; the state's are absolute.
+    base_dir = options.overrides.has_parent_path() ? options.overrides.parent_path() : fs::path(".");
+    source = options.overrides.string();
+  }
+  if (!j.contains("volume")) {
+    fail(file.string(),
+         "the state shows no volume (no visible volume representation in its render view); give one with "
+         "--scene (a scene JSON with \"volume\" and \"transfer_function\")");
+  }
+  Scene scene = sceneFromJson(j, base_dir, source);
+  scene.file = file;
+  if (!scene.camera_path) scene.camera_path_problem = state.animation_problem;
+  if (!options.overrides.empty()) scene.files.push_back({options.overrides, "the scene overrides"});
+  return scene;
+}
+
+}  // namespace
+
+Scene loadScene(const fs::path& file, const SceneLoadOptions& options) {
+  if (isParaViewState(file)) return loadParaViewScene(file, options);
+  if (!options.overrides.empty()) {
+    fail(options.overrides.string(), "scene overrides apply to a ParaView state (.pvsm), and " + file.string() +
+                                         " is a scene file: edit it instead");
+  }
   const nlohmann::json j = readJsonFile(file, "scene");
   Scene scene = sceneFromJson(j, file.has_parent_path() ? file.parent_path() : fs::path("."), file.string());
   scene.file = file;

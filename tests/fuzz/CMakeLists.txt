@@ -13,6 +13,7 @@ endfunction()
 
 keylight_fuzzer(keylight_fuzz_volume fuzz_volume.cpp)
 keylight_fuzzer(keylight_fuzz_search_volume fuzz_search_volume.cpp)
+keylight_fuzzer(keylight_fuzz_paraview_state fuzz_paraview_state.cpp)
 foreach(loader scene transfer_function rig camera_path light_path)
   keylight_fuzzer(keylight_fuzz_${loader} fuzz_json_loader.cpp)
   target_compile_definitions(keylight_fuzz_${loader} PRIVATE KEYLIGHT_FUZZ_${loader})

@@ -73,6 +73,37 @@ def tiny_run(keylight, out_dirs):
         (out_dirs["camera_path"] / "orbit").write_text(json.dumps(orbit))
 
 
+def paraview_state_seed():
+    """A ParaView state in the layout ParaView 5.11 saves: a volume and a camera cue."""
+    def prop(name, *values):
+        return '<Property name="%s">%s</Property>' % (
+            name, "".join('<Element index="%d" value="%s"/>' % (i, v) for i, v in enumerate(values)))
+
+    def refs(name, *ids):
+        return '<Property name="%s">%s</Property>' % (name, "".join('<Proxy value="%d"/>' % i for i in ids))
+
+    def proxy(group, kind, pid, *props):
+        return '<Proxy group="%s" type="%s" id="%d">%s</Proxy>' % (group, kind, pid, "".join(props))
+
+    keys = [proxy("animation_keyframes", "CameraKeyFrame", 100 + k, prop("KeyTime", t),
+                  prop("Position", x, -400, 50), prop("FocalPoint", 0, 0, 0), prop("ViewUp", 0, 0, 1),
+                  prop("ViewAngle", 30)) for k, (t, x) in enumerate([(0, 0), (0.4, 300), (1, -100)])]
+    return ("<GenericParaViewApplication><ServerManagerState version=\"5.11.0\">" +
+            proxy("animation", "AnimationScene", 1, refs("Cues", 2), prop("PlayMode", 0),
+                  prop("NumberOfFrames", 12), prop("StartTime", 0), prop("EndTime", 1)) +
+            proxy("animation", "CameraAnimationCue", 2, refs("AnimatedProxy", 10), refs("KeyFrames", 100, 101, 102),
+                  prop("Mode", 0), prop("Interpolation", 1)) + "".join(keys) +
+            proxy("views", "RenderView", 10, prop("CameraPosition", 0, -500, 0), prop("CameraFocalPoint", 0, 0, 0),
+                  prop("CameraViewUp", 0, 0, 1), prop("ViewSize", 64, 48), prop("Background", 0.1, 0.1, 0.1),
+                  refs("Representations", 20)) +
+            proxy("representations", "UniformGridRepresentation", 20, refs("Input", 30), prop("Representation", "Volume"),
+                  refs("LookupTable", 40), refs("ScalarOpacityFunction", 41)) +
+            proxy("sources", "NrrdReader", 30, prop("FileName", "missing.nrrd")) +
+            proxy("lookup_tables", "PVLookupTable", 40, prop("RGBPoints", 0, 0, 0, 0, 255, 1, 1, 1), prop("ColorSpace", 2)) +
+            proxy("piecewise_functions", "PiecewiseFunction", 41, prop("Points", 0, 0, 0.5, 0, 255, 1, 0.5, 0)) +
+            "</ServerManagerState></GenericParaViewApplication>")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--data", required=True)
@@ -82,7 +113,7 @@ def main():
     data_dir, out = pathlib.Path(a.data), pathlib.Path(a.out)
     repo = pathlib.Path(__file__).resolve().parents[2]
     dirs = {t: out / t for t in ["volume", "search_volume", "scene", "transfer_function", "rig", "camera_path",
-                                 "light_path"]}
+                                 "light_path", "paraview_state"]}
     for d in dirs.values():
         d.mkdir(parents=True, exist_ok=True)
     volume_seeds(data_dir, dirs["volume"])
@@ -96,6 +127,10 @@ def main():
     (dirs["camera_path"] / "keyframes").write_text(json.dumps({"type": "keyframes", "keyframes": [
         {"KeyTime": 0, "Position": [0, -500, 100], "FocalPoint": [0, 0, 0], "ViewUp": [0, 0, 1], "ViewAngle": 30},
         {"KeyTime": 2, "Position": [500, 0, 100], "FocalPoint": [0, 0, 0], "ViewUp": [0, 0, 1], "ViewAngle": 30}]}))
+    (dirs["paraview_state"] / "state").write_text(paraview_state_seed())
+    # The same state with its volume missing, so that the fuzzer reaches the camera cue.
+    (dirs["paraview_state"] / "no_volume").write_text(paraview_state_seed().replace(
+        'refs("Representations", 20)', '').replace('<Proxy value="20"/>', ''))
     tiny_run(pathlib.Path(a.keylight), dirs)
     for t, d in dirs.items():
         print("%s: %d seeds" % (t, len(list(d.iterdir()))))

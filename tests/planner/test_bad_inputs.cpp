@@ -21,6 +21,7 @@
 
 #include "analytic_scenes.h"
 #include "cli_run.h"
+#include "paraview_state_xml.h"
 #include "test_data.h"
 
 namespace keylight {
@@ -477,6 +478,34 @@ std::vector<BadInput> corpus() {
        animate({"{in}/scene.json", "--path", "{in}/path.json", "-o", "{in}/anim5"}), "OUT/lightpath.json"});
   add({"AnimateOutParentMissing", nothing(),
        animate({"{in}/scene.json", "--path", "{in}/path.json", "-o", "{out}/none/a"}), "none"});
+
+  // ParaView states (tests/support/paraview_state_xml.h writes them as ParaView 5.11 does).
+  const auto state = [](const std::string& name, std::function<void(test::StateSpec&)> change) {
+    return [=](const fs::path& in) {
+      test::StateSpec spec;
+      spec.keyframes = {test::StateKeyframe{0.0, {7.5, -60, 7.5}, {7.5, 7.5, 7.5}, {0, 0, 1}, 30},
+                        test::StateKeyframe{1.0, {60, 7.5, 7.5}, {7.5, 7.5, 7.5}, {0, 0, 1}, 30}};
+      spec.volume_file = (in / "ball.nrrd").string();
+      change(spec);
+      test::writeState(in / (name + ".pvsm"), spec);
+    };
+  };
+  add({"StateNotXml", file("junk.pvsm", "<GenericParaViewApplication><ServerManagerState>"),
+       animate({"{in}/junk.pvsm", "-o", "{out}/a"}), "invalid XML"});
+  add({"StateNoCameraCue", state("nocue", [](test::StateSpec& s) { s.keyframes.clear(); }),
+       animate({"{in}/nocue.pvsm", "-o", "{out}/a"}), "no camera animation"});
+  add({"StateNoVolume", state("novolume", [](test::StateSpec& s) { s.volume_file.clear(); }),
+       animate({"{in}/novolume.pvsm", "-o", "{out}/a"}), "shows no volume"});
+  add({"StateVolumeFormat", state("vti", [](test::StateSpec& s) { s.volume_file = "/data/ball.vti"; }),
+       animate({"{in}/vti.pvsm", "-o", "{out}/a"}), "format Keylight does not read"});
+  add({"StatePathBasedCue", state("pathcue", [](test::StateSpec& s) { s.mode = 1; }),
+       animate({"{in}/pathcue.pvsm", "-o", "{out}/a"}), "Path-based"});
+  add({"StateOneKeyframe", state("onekey", [](test::StateSpec& s) { s.keyframes.resize(1); }),
+       animate({"{in}/onekey.pvsm", "-o", "{out}/a"}), "at least two"});
+  add({"StateOverridesNotObject", both(state("good", [](test::StateSpec&) {}), file("over.json", "[1, 2]")),
+       animate({"{in}/good.pvsm", "--scene", "{in}/over.json", "-o", "{out}/a"}), "over.json"});
+  add({"OverridesOfASceneFile", nothing(), animate({"{in}/scene.json", "--scene", "{in}/scene.json", "-o", "{out}/a"}),
+       "apply to a ParaView state"});
   return c;
 }
 

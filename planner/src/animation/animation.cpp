@@ -233,10 +233,11 @@ PlannerScene SceneData::planner() const {
   return p;
 }
 
-SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_frames) {
+SceneData loadSceneData(const fs::path& scene_file, int view_size, bool render_frames,
+                        const SceneLoadOptions& options) {
   SceneData data;
   data.scene_file = scene_file;
-  data.scene = loadScene(scene_file);
+  data.scene = loadScene(scene_file, options);
   data.volume = readVolume(data.scene.volume_path);
   checkSampling(data.volume, data.scene.render, scene_file.string());
   const int resolution = data.scene.lighting.light_volume_resolution;

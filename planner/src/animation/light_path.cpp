@@ -190,6 +190,7 @@ nlohmann::json lightPathToJson(const LightPath& path) {
   return {{"format", "keylight-lightpath"},
           {"version", 1},
           {"scene", path.scene},
+          {"scene_overrides", path.scene_overrides},
           {"fps", path.fps},
           {"continuity", path.continuity},
           {"bound_frame", path.bound_frame},
@@ -211,6 +212,7 @@ LightPath lightPathFromJson(const nlohmann::json& j, const std::string& source) 
   try {
     if (j.at("format").get<std::string>() != "keylight-lightpath") fail(source, "not a keylight light path");
     path.scene = j.at("scene").get<std::string>();
+    path.scene_overrides = j.value("scene_overrides", std::string());  // optional
     path.fps = j.at("fps").get<double>();
     if (!(path.fps > 0.0 && path.fps <= 1000.0)) fail(source, "\"fps\" must lie in (0, 1000]");
     path.continuity = j.at("continuity").get<std::string>();

@@ -1,10 +1,12 @@
 #pragma once
-// Camera animations: ParaView-style keyframes interpolated C1, or an analytic orbit,
-// sampled at a frame rate into per-frame cameras.
+// Camera animations: ParaView-style keyframes interpolated C1 (Keylight's Catmull-Rom or
+// ParaView's own spline) or linearly, or an analytic orbit, sampled at a frame rate into
+// per-frame cameras.
 
 #include <keylight/camera_paths/camera.h>
 
 #include <filesystem>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -38,14 +40,38 @@ struct OrbitSpec {
   double view_angle_deg = 30.0;
 };
 
+// How a keyframed path moves between its keyframes. Each is applied to the position, focal
+// point, view-up and view angle separately; the view-up is re-orthogonalised afterwards.
+enum class KeyframeInterpolation {
+  // Cubic Hermite with Catmull-Rom tangents for uneven key spacing (the slope between a
+  // key's two neighbours), one-sided at the first and last key: C1, and two keys give a
+  // straight line at constant speed. The keys' view-ups are orthogonalised first.
+  CatmullRom,
+  // ParaView's "Spline" camera interpolation (VTK's camera interpolator: a Kochanek spline
+  // with zero tension, bias and continuity). Its interior tangents are CatmullRom's; at the
+  // first and last key the velocity is zero, so the camera eases in and out. The keys'
+  // view-ups are normalised but not orthogonalised, as VTK stores them.
+  Spline,
+  // ParaView's "Linear" camera interpolation: piecewise linear between keys (C0).
+  Linear,
+};
+
+// "CatmullRom", "Spline", "Linear"; the parser throws std::invalid_argument for others.
+const char* keyframeInterpolationName(KeyframeInterpolation interpolation);
+KeyframeInterpolation parseKeyframeInterpolation(std::string_view name);
+
 class CameraPath {
  public:
   // Keyframes sorted by time; a single keyframe gives a still camera. Throws
   // std::invalid_argument for an empty list, decreasing or duplicate key times, or an
-  // invalid camera (see normalizedCamera). Interpolation: cubic Hermite with
-  // Catmull-Rom tangents (non-uniform times) on position, focal point, view-up and view
-  // angle, view-up re-orthogonalised after interpolation: C1 at the keyframes.
-  static CameraPath fromKeyframes(std::vector<CameraKeyframe> keyframes);
+  // invalid camera (see normalizedCamera). The path runs from the first key time to the
+  // last, or, given an animation duration (ParaView's convention: the animation spans
+  // [0, duration] whatever its keys cover), from 0 to that duration, the camera holding
+  // still before the first key and after the last; then every key time must lie in
+  // [0, duration].
+  static CameraPath fromKeyframes(std::vector<CameraKeyframe> keyframes,
+                                  KeyframeInterpolation interpolation = KeyframeInterpolation::CatmullRom,
+                                  std::optional<double> animation_duration_s = std::nullopt);
   static CameraPath orbit(const OrbitSpec& spec);
 
   double startTime() const;
@@ -62,11 +88,16 @@ class CameraPath {
 
   bool isOrbit() const { return is_orbit_; }
   const std::vector<CameraKeyframe>& keyframes() const { return keyframes_; }
+  KeyframeInterpolation interpolation() const { return interpolation_; }
+  // The animation duration the keyframed path was given, if any.
+  std::optional<double> animationDuration() const { return animation_duration_s_; }
   const OrbitSpec& orbitSpec() const { return orbit_; }
 
  private:
   bool is_orbit_ = false;
   std::vector<CameraKeyframe> keyframes_;
+  KeyframeInterpolation interpolation_ = KeyframeInterpolation::CatmullRom;
+  std::optional<double> animation_duration_s_;
   OrbitSpec orbit_;
 };
 

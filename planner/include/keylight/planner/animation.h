@@ -87,8 +87,10 @@ struct SceneData {
 };
 // view_size: the planner's view (PlanSettings::view_size), which sets its level.
 // render_frames: false when no frame will be rendered, so that the volume itself is
-// classified only if the planner uses it. Checks the memory it will need first.
-SceneData loadSceneData(const std::filesystem::path& scene_file, int view_size = 128, bool render_frames = true);
+// classified only if the planner uses it. options: as loadScene takes them (a ParaView
+// state's overrides and frame rate). Checks the memory it will need first.
+SceneData loadSceneData(const std::filesystem::path& scene_file, int view_size = 128, bool render_frames = true,
+                        const SceneLoadOptions& options = {});
 
 struct AnimationFrame {
   int frame = 0;  // frame number in the whole path

@@ -73,7 +73,8 @@ struct LightPathFrame {
 inline constexpr std::size_t kLightPathFrameBytes = 4096;
 
 struct LightPath {
-  std::string scene;  // the scene file as given
+  std::string scene;            // the scene file (or ParaView state) as given
+  std::string scene_overrides;  // the scene JSON laid over a ParaView state ("" for none)
   double fps = 30.0;
   std::string continuity = "c1";      // "c1" or "c2"
   std::string bound_frame = "world";  // "world" or "eye": where the bounds apply

@@ -3,6 +3,7 @@
 // camera path, image and sampling settings, light volumes, background and lights.
 
 #include <keylight/camera_paths/camera_path.h>
+#include <keylight/camera_paths/paraview_state.h>
 #include <keylight/render/lights.h>
 #include <keylight/render/ray_caster.h>
 #include <keylight/render/transfer_function.h>
@@ -36,6 +37,8 @@ struct Scene {
   };
   std::optional<AutoCamera> auto_camera;
   std::optional<CameraPath> camera_path;
+  // Why a ParaView state's camera cue gave no camera path ("" when it did, or had none).
+  std::string camera_path_problem;
   RayCastSettings render;
   LightingSettings lighting;
   std::vector<Light> lights;  // empty: the headlight
@@ -52,8 +55,25 @@ struct Scene {
 // "${KEYLIGHT_DATA_DIR}" in a path is replaced by that environment variable, or by the
 // scene's "data_dir" (relative to the scene file) when it is unset. Throws
 // std::runtime_error "FILE: problem".
-Scene loadScene(const std::filesystem::path& file);
+//
+// A file ending in .pvsm is a ParaView state (docs/file-formats.md "ParaView state"): its
+// volume, transfer function, view and camera animation become the scene, and the JSON
+// object in `options.overrides` (a scene file, optional) replaces the fields it sets.
+struct SceneLoadOptions {
+  std::filesystem::path overrides;  // a scene JSON laid over a ParaView state ("" for none)
+  // Frames per second at which a ParaView state's animation is played: a state in
+  // ParaView's Sequence mode holds a frame count, not a duration.
+  double fps = 30.0;
+};
+Scene loadScene(const std::filesystem::path& file, const SceneLoadOptions& options = {});
 Scene sceneFromJson(const nlohmann::json& json, const std::filesystem::path& base_dir, const std::string& source);
+
+// The scene a ParaView state describes, as a scene JSON object: the volume file (absolute),
+// its transfer function inline as a preset, the view's camera and size, its background,
+// the volume's ambient share, and the camera animation played at fps as a "camera_path"
+// with ParaView's key times ("Duration" and fractions). Fields the state does not hold are
+// left out (the scene's defaults apply).
+nlohmann::json sceneJsonFromParaViewState(const ParaViewState& state, double fps);
 
 // The camera the scene asks for, given its volume.
 Camera sceneCamera(const Scene& scene, const Volume& volume);
