@@ -1,4 +1,5 @@
 #include <keylight/camera_paths/json_file.h>
+#include <keylight/render/image_io.h>
 #include <keylight/render/scene.h>
 
 #include <cmath>
@@ -188,7 +189,11 @@ nlohmann::json sceneJsonFromParaViewState(const ParaViewState& state, double fps
   if (state.view_width > 0 && state.view_height > 0) {
     j["image"] = {{"width", state.view_width}, {"height", state.view_height}};
   }
-  j["background"] = {state.background.x, state.background.y, state.background.z};
+  // ParaView shows its background colour as given; Keylight's background is linear and its
+  // PNGs are sRGB-encoded: decode, so that the frames' background looks as it did.
+  j["background"] = {srgbToLinear(static_cast<float>(state.background.x)),
+                     srgbToLinear(static_cast<float>(state.background.y)),
+                     srgbToLinear(static_cast<float>(state.background.z))};
   return j;
 }
 

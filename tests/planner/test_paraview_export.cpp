@@ -8,6 +8,8 @@
 #include <keylight/render/scene.h>
 #include <keylight/render/volume_io.h>
 
+#include <keylight/render/image_io.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -232,8 +234,9 @@ TEST_F(ParaViewExport, TheSceneRoundTripsAndTheVolumePathIsAbsolute) {
   EXPECT_EQ(tf.at("ColorSpace"), "HSV");
   EXPECT_EQ(tf.at("ScalarOpacityUnitDistance").get<double>(), 2.5);
   EXPECT_EQ(data.at("image_size"), nlohmann::json({48, 32}));
-  EXPECT_EQ(vec3(data.at("background")), s.render.background);
+  // Encoded as Keylight's PNGs show it: ParaView shows a colour as given.
   EXPECT_EQ(s.render.background, glm::dvec3(0.2, 0.5, 0.0));
+  EXPECT_EQ(vec3(data.at("background")), glm::dvec3(linearToSrgb(0.2f), linearToSrgb(0.5f), linearToSrgb(0.0f)));
   EXPECT_TRUE(data.at("frames_dir").is_null());
 }
 

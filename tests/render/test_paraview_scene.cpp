@@ -1,5 +1,6 @@
 // A ParaView state as a scene: what it sets, what a --scene file replaces, and the errors.
 
+#include <keylight/render/image_io.h>
 #include <keylight/render/scene.h>
 
 #include <filesystem>
@@ -58,7 +59,9 @@ TEST(ParaViewScene, TheStateSetsVolumeTransferFunctionViewAndAnimation) {
   EXPECT_EQ(scene.render.width, 96);
   EXPECT_EQ(scene.render.height, 64);
   EXPECT_EQ(scene.render.ambient, 0.1);
-  EXPECT_EQ(scene.render.background, glm::dvec3(0.1, 0.2, 0.3));
+  // ParaView's displayed colour, decoded to Keylight's linear background.
+  EXPECT_EQ(scene.render.background, glm::dvec3(srgbToLinear(0.1f), srgbToLinear(0.2f), srgbToLinear(0.3f)));
+  EXPECT_NEAR(linearToSrgb(static_cast<float>(scene.render.background.z)), 0.3f, 1e-6f);
   ASSERT_TRUE(scene.camera);  // render and plan see the view as it was saved
   EXPECT_EQ(scene.camera->position, glm::dvec3(0, -500, 0));
   ASSERT_TRUE(scene.camera_path);

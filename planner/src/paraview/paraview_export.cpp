@@ -2,6 +2,7 @@
 
 #include <keylight/camera_paths/camera_path.h>
 #include <keylight/planner/animation.h>
+#include <keylight/render/image_io.h>
 #include <keylight/render/transfer_function.h>
 
 #include <glm/geometric.hpp>
@@ -293,10 +294,14 @@ std::string dataBlock(const LightPath& path, const Scene& scene, const ParaViewE
   const bool key_in_scene = path.bound_frame == "world";
   const double ambient = scene.render.ambient;
   const std::size_t slots = static_cast<std::size_t>(options.max_lights - (ambient > 0.0 ? 1 : 0));
-  // Colours map 1:1, as the transfer function's and a ParaView state's do
-  // (docs/file-formats.md, "ParaView state"): ParaView writes the values it computes as
-  // they are, the background's and the volume's alike, where Keylight sRGB-encodes them.
-  const std::vector<double> background = vec(scene.render.background);
+  // ParaView shows its background colour as given, where Keylight's is linear and its PNGs
+  // sRGB-encoded: encode, so that ParaView's background looks as Keylight's frames do (a
+  // state's background is decoded on the way in, docs/file-formats.md "ParaView state").
+  // The transfer function's colours are reflectances and map 1:1.
+  const glm::dvec3 linear_background = scene.render.background;
+  const std::vector<double> background = {linearToSrgb(static_cast<float>(linear_background.x)),
+                                          linearToSrgb(static_cast<float>(linear_background.y)),
+                                          linearToSrgb(static_cast<float>(linear_background.z))};
   const fs::path volume = fs::absolute(scene.volume_path).lexically_normal();
   const std::vector<std::pair<std::string, nlohmann::json>> members = {
       {"format", "keylight-paraview-export"},
