@@ -12,4 +12,6 @@ cmake --build build-sanitize -j"$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
 export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" --timeout 900 "$@"
+# The checks against ParaView (label "paraview") run in scripts/paraview-tests.sh: here
+# they would sanitize only the keylight runs they make, which the suite already covers.
+ctest --test-dir build-sanitize --output-on-failure -j"$(nproc)" --timeout 900 -LE paraview "$@"

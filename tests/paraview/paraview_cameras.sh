@@ -7,13 +7,18 @@
 #
 #   paraview_cameras.sh KEYLIGHT PVPYTHON WORK_DIR
 set -euo pipefail
+# One X server (Xvfb) for every pvpython run of the script, started here unless there is a
+# display already.
+if [[ -z "${DISPLAY:-}" ]]; then exec xvfb-run -a bash "$0" "$@"; fi
 keylight=$1 pvpython=$2 work=$3
+
+source "$(dirname "$0")/pvpython_retry.sh"
 here=$(cd "$(dirname "$0")" && pwd)
 rm -rf "$work" && mkdir -p "$work"
 python3 "$here/write_test_volume.py" "$work/ball.nrrd"
 fps=12
 for case in spline_sequence linear_realtime spline_scene_time; do
-  xvfb-run -a "$pvpython" "$here/make_states.py" "$work/ball.nrrd" "$work" $fps $case
+  pv "$here/make_states.py" "$work/ball.nrrd" "$work" $fps $case
   # The cameras are what is compared: the cheapest plan that still runs the whole command.
   "$keylight" animate "$work/$case.pvsm" -o "$work/out_$case" --fps $fps --no-render --no-accessories \
     --key-n 2 --view-size 32 -q > /dev/null
@@ -22,7 +27,7 @@ done
 
 expect_error() {  # CASE TEXT: animate on the state fails with one line holding TEXT
   local case=$1 text=$2 status=0
-  xvfb-run -a "$pvpython" "$here/make_states.py" "$work/ball.nrrd" "$work" $fps "$case"
+  pv "$here/make_states.py" "$work/ball.nrrd" "$work" $fps "$case"
   "$keylight" animate "$work/$case.pvsm" -o "$work/out_$case" -q > "$work/$case.out" 2> "$work/$case.err" || status=$?
   if [[ $status -ne 1 || $(wc -l < "$work/$case.err") -ne 1 ]] || ! grep -qF "$text" "$work/$case.err"; then
     echo "$case: expected exit 1 and one line with '$text'; got exit $status:"; cat "$work/$case.err"; exit 1

@@ -6,17 +6,20 @@
 #
 #   tests/bench/paraview/round_trip_figure.sh [BUILD_DIR] [WORK_DIR]
 set -euo pipefail
+# One X server (Xvfb) for every pvpython run of the script, started here unless there is a
+# display already.
+if [[ -z "${DISPLAY:-}" ]]; then exec xvfb-run -a bash "$0" "$@"; fi
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../../.." && pwd)
 keylight=${1:-$repo/build}/planner/cli/keylight
 work=${2:-$repo/bench-out/paraview-round-trip}
 data=${KEYLIGHT_DATA_DIR:-$repo/../shared/data}
 rm -rf "$work" && mkdir -p "$work"
-xvfb-run -a pvpython "$here/figure_state.py" "$data" "$work"
+pvpython "$here/figure_state.py" "$data" "$work"
 "$keylight" animate "$work/engine.pvsm" -o "$work/keylight" --fps 4 --no-video -q
 "$keylight" export-paraview "$work/keylight/lightpath.json" -o "$work/lights.py" -q
-xvfb-run -a pvpython "$work/lights.py" --output "$work/paraview_keylight"
+pvpython "$work/lights.py" --output "$work/paraview_keylight"
 mkdir -p "$repo/docs/images/paraview"
-xvfb-run -a pvpython "$here/compose.py" "$repo/docs/images/paraview/round-trip.png" 0,2,4 \
+pvpython "$here/compose.py" "$repo/docs/images/paraview/round-trip.png" 0,2,4 \
   "$work/lightkit" "$work/paraview_keylight" "$work/keylight/frames"
 echo "wrote docs/images/paraview/round-trip.png"
