@@ -27,7 +27,7 @@ using detail::formatNumber;
 // <Proxy value> (references to other proxies by id).
 class StateXml {
  public:
-  StateXml(const fs::path& file) : file_(file) {
+  explicit StateXml(const fs::path& file) : file_(file) {
     const pugi::xml_parse_result parsed = document_.load_file(file.c_str());
     if (!parsed) {
       std::error_code ec;
@@ -271,12 +271,10 @@ fs::path findVolumeFile(const StateXml& xml, pugi::xml_node reader, const std::s
                          "(.mhd, .mha)");
   }
   std::error_code ec;
-  const fs::path beside = (xml.file().has_parent_path() ? xml.file().parent_path() : fs::path(".")) / stored.filename();
+  const fs::path state_dir = xml.file().has_parent_path() ? xml.file().parent_path() : fs::path(".");
+  const fs::path beside = state_dir / stored.filename();
   if (fs::is_regular_file(stored, ec)) return stored;
-  if (stored.is_relative()) {
-    const fs::path relative = (xml.file().has_parent_path() ? xml.file().parent_path() : fs::path(".")) / stored;
-    if (fs::is_regular_file(relative, ec)) return relative;
-  }
+  if (stored.is_relative() && fs::is_regular_file(state_dir / stored, ec)) return state_dir / stored;
   if (fs::is_regular_file(beside, ec)) return beside;
   fail(xml.file(), "the volume " + stored.string() + " is not there, nor is " + beside.string() +
                        " (give the volume with --scene)");
