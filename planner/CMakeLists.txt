@@ -20,7 +20,9 @@ add_library(keylight_planner
   src/view_plan/scene_budget.cpp
   src/view_plan/view_plan.cpp
   src/animation/light_path.cpp
+  src/animation/animation_cache.cpp
   src/animation/animation.cpp
+  src/animation/animation_stages.cpp
   src/paraview/paraview_export.cpp)
 add_library(keylight::planner ALIAS keylight_planner)
 target_include_directories(keylight_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

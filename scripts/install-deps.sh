@@ -16,7 +16,9 @@ pkgs=(cmake g++ make pkg-config
       libcairo2-dev fonts-dejavu-core
       # The slice engine's OpenCL backend: the loader and C++ bindings to build it, and
       # PoCL, an OpenCL 3.0 device on this CPU, on which the tests run its kernels.
-      ocl-icd-opencl-dev opencl-clhpp-headers pocl-opencl-icd)
+      ocl-icd-opencl-dev opencl-clhpp-headers pocl-opencl-icd
+      # Open MPI, for `mpirun -np N keylight animate` (the tests run two ranks).
+      libopenmpi-dev openmpi-bin)
 for arg in "$@"; do
   case "$arg" in
     --bench) pkgs+=(python3-vtk9 python3-numpy xvfb xauth) ;;

@@ -9,7 +9,10 @@ add_library(keylight_test_support INTERFACE)
 target_include_directories(keylight_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_compile_definitions(keylight_test_support INTERFACE
   KEYLIGHT_DEFAULT_DATA_DIR="${KEYLIGHT_DEFAULT_DATA_DIR}"
-  KEYLIGHT_CLI_PATH="$<TARGET_FILE:keylight>")
+  KEYLIGHT_CLI_PATH="$<TARGET_FILE:keylight>"
+  # The MPI launcher keylight was built for ("" when built without MPI): the distributed
+  # animation's tests run under it (tests/planner/test_animate_distributed.cpp).
+  KEYLIGHT_MPIEXEC="${KEYLIGHT_MPIEXEC}")
 
 # The straightforward references the planner's fast paths are held to bit for bit (test
 # oracles, not part of the library; support/reference_planner.h). They call the planner's

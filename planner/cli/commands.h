@@ -2,6 +2,7 @@
 // The subcommands main.cpp dispatches to that live in their own files.
 
 #include <keylight/planner/view_plan.h>
+#include <keylight/planner/work_group.h>
 
 #include <CLI/CLI.hpp>
 
@@ -43,14 +44,19 @@ struct AnimateOptions {
   std::string continuity = "c1";
   std::string bound_frame = "world";
   std::optional<double> max_speed, max_accel;
-  std::string frames;  // "A", "A-B", "A-"
+  std::string frames;  // --frame: the job's frames, "A", "A-B", "A-"
+  // --stage: "all" (default), or one batch stage: "slices", "path" or "frames"
+  // (docs/animation.md, "Distributed runs"); --frames: that stage's share of the frames.
+  std::string stage = "all";
+  std::string stage_frames;
   bool relax = false;
   PlanFlags plan;
   double slice_spacing_deg = 0.0;
   bool no_accessories = false, no_render = false, no_video = false, exr = false;
   bool quiet = false;
 };
-int runAnimate(const AnimateOptions& options);
+// Runs the job, or the stage it names, as this process's part of group.
+int runAnimate(const AnimateOptions& options, WorkGroup& group);
 
 struct PlotOptions {
   std::string lightpath;

@@ -23,6 +23,7 @@
 #include <keylight/plot/landscape_image.h>
 
 #include "commands.h"
+#include "launch.h"
 
 #include <tbb/global_control.h>
 #include <CLI/CLI.hpp>
@@ -367,7 +368,12 @@ CLI::App* addAnimateCommand(CLI::App& app, cli::AnimateOptions& animate, int& th
   animate_cmd->add_option("--max-accel", animate.max_accel, "C2 angular acceleration bound, deg/s^2")
       ->check(cli::finitePositive());
   animate_cmd->add_flag("--relax", animate.relax, "raise an infeasible --max-speed to the slowest feasible one");
-  animate_cmd->add_option("--frame", animate.frames, "frame range A, A-B or A- (from 0)");
+  animate_cmd->add_option("--frame", animate.frames, "the job's frames: A, A-B or A- (from 0)");
+  animate_cmd->add_option("--stage", animate.stage,
+                          "run one batch stage of the job over OUT's cache: slices, path or frames (default all; "
+                          "docs/animation.md)");
+  animate_cmd->add_option("--frames", animate.stage_frames,
+                          "with --stage slices or frames: this run's share of the job's frames, A-B");
   addPlanFlags(*animate_cmd, animate.plan);
   animate_cmd
       ->add_option("--slice-spacing", animate.slice_spacing_deg,
@@ -381,6 +387,29 @@ CLI::App* addAnimateCommand(CLI::App& app, cli::AnimateOptions& animate, int& th
   animate_cmd->add_option("--threads", threads, "worker threads (default: all cores)")->check(CLI::Range(0, 1024));
   animate_cmd->add_flag("-q,--quiet", animate.quiet, "no progress lines");
   return animate_cmd;
+}
+
+// The launch `animate` runs in (MPI's group under an MPI launcher); none for the other
+// commands, which refuse a launch of several processes.
+std::unique_ptr<cli::Launch> joinLaunchFor(bool animate, int& argc, char**& argv) {
+  if (animate) return cli::joinLaunch(argc, argv);
+  if (cli::launcherProcessCount() > 1)
+    throw std::runtime_error("only `keylight animate` runs across the processes of an MPI launch");
+  return nullptr;
+}
+
+// Prints a command's failure; in a group of several processes it ends them all, since
+// the others would wait for this one.
+int failCommand(cli::Launch* launch, const std::string& message) {
+  const bool several = launch && launch->group().size() > 1;
+  const std::string who =
+      several && launch->group().rank() != 0 ? "rank " + std::to_string(launch->group().rank()) + ": " : std::string();
+  std::fprintf(stderr, "keylight: error: %s%s\n", who.c_str(), message.c_str());
+  if (several) {
+    std::fflush(stderr);
+    launch->abortJob(1);
+  }
+  return 1;
 }
 
 }  // namespace
@@ -459,30 +488,44 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    // One line, like every other error; usage errors exit 2.
-    std::fprintf(stderr, "keylight: error: %s (see keylight --help)\n", e.what());
+    // One line, like every other error (from the first rank alone under an MPI launcher,
+    // whose every rank parses the same arguments); usage errors exit 2.
+    if (cli::launcherRank() == 0) std::fprintf(stderr, "keylight: error: %s (see keylight --help)\n", e.what());
     return 2;
   }
 
+  // Under an MPI launcher `animate` runs as one rank of the job; the ranks on one machine
+  // share its cores unless --threads says otherwise.
+  std::unique_ptr<cli::Launch> launch;
+  try {
+    launch = joinLaunchFor(animate_cmd->parsed(), argc, argv);
+  } catch (const std::exception& e) {
+    // Every process of the launch refuses alike; the first says so.
+    if (cli::launcherRank() == 0) std::fprintf(stderr, "keylight: error: %s\n", e.what());
+    return 1;
+  }
+  if (threads == 0 && launch && launch->localSize() > 1) threads = cli::threadsPerLocalRank(launch->localSize());
   std::optional<tbb::global_control> thread_limit;
   if (threads > 0) thread_limit.emplace(tbb::global_control::max_allowed_parallelism, threads);
+  const auto fail = [&](const std::string& message) { return failCommand(launch.get(), message); };
   try {
     if (*render_cmd) return runRender(render);
     if (*info_cmd) return runInfo(info_file, bins, info_devices);
     if (*plan_cmd) return runPlan(plan);
-    if (*animate_cmd) return cli::runAnimate(animate);
+    if (*animate_cmd) return cli::runAnimate(animate, launch->group());
     if (*plot_cmd) return cli::runPlot(plot);
     if (*export_paraview_cmd) return cli::runExportParaView(export_paraview);
+  } catch (const cli::JobSetupError& e) {
+    // Every rank stopped at set-up: no abort, one message.
+    if (e.print) std::fprintf(stderr, "keylight: error: %s\n", e.what());
+    return 1;
   } catch (const std::bad_alloc&) {
     // The budget checks (memory_budget.h) should have refused this before the work began.
-    std::fprintf(stderr, "keylight: error: out of memory (the input needs more than this machine has)\n");
-    return 1;
+    return fail("out of memory (the input needs more than this machine has)");
   } catch (const fs::filesystem_error& e) {
-    std::fprintf(stderr, "keylight: error: %s: %s\n", e.path1().c_str(), e.code().message().c_str());
-    return 1;
+    return fail(e.path1().string() + ": " + e.code().message());
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "keylight: error: %s\n", e.what());
-    return 1;
+    return fail(e.what());
   }
   return 0;
 }

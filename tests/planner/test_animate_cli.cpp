@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "analytic_scenes.h"
+#include "ball_scene.h"
 #include "cli_run.h"
 #include "test_data.h"
 
@@ -37,14 +38,7 @@ class AnimateCli : public ::testing::Test {
     dir = test::scratchDir(std::string("animate-") + ::testing::UnitTest::GetInstance()->current_test_info()->name() +
                            "-" + std::to_string(::getpid()));
     fs::create_directories(dir);
-    const Volume v = test::sphereAbovePlane({32, 32, 24}, glm::dvec3(15.5, 15.5, 13.0), 6.0, 5.0);
-    writeNrrd(dir / "ball.nrrd", v, ScalarType::UInt8, NrrdEncoding::Raw);
-    std::ofstream(dir / "tf.json") << R"({"Name": "step", "RGBPoints": [0, 1, 1, 1, 1, 0.9, 0.8, 0.7],
-                                          "Points": [0, 0, 0.5, 0, 1, 0.95, 0.5, 0]})";
-    std::ofstream(dir / "scene.json") << R"({"volume": "ball.nrrd", "transfer_function": "tf.json",
-      "image": {"width": 40, "height": 40}, "light_volume": {"resolution": 32}})";
-    std::ofstream(dir / "orbit.json") << R"({"type": "orbit", "FocalPoint": [15.5, 15.5, 10], "Distance": 90,
-      "Elevation": 25, "AzimuthSweep": 90, "Duration": 1})";
+    test::writeBallAnimationFiles(dir);
     out = dir / "out";
   }
   void TearDown() override {
@@ -54,22 +48,7 @@ class AnimateCli : public ::testing::Test {
   CliResult run(const std::vector<std::string>& args) const { return test::runCli(args, dir); }
 
   std::vector<std::string> animateArgs(std::vector<std::string> extra = {}) const {
-    std::vector<std::string> a = {"animate",
-                                  (dir / "scene.json").string(),
-                                  "--path",
-                                  (dir / "orbit.json").string(),
-                                  "-o",
-                                  out.string(),
-                                  "--fps",
-                                  "6",
-                                  "--key-n",
-                                  "4",
-                                  "--accessory-n",
-                                  "3",
-                                  "--view-size",
-                                  "24",
-                                  "--no-video",
-                                  "-q"};
+    std::vector<std::string> a = test::ballAnimateArgs(dir, out, "6");
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   }

@@ -10,13 +10,18 @@
 #include <unistd.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <thread>
 
 #include "analytic_scenes.h"
+#include "ball_scene.h"
+#include "cli_run.h"
 #include "test_data.h"
+#include "thread_group.h"
 
 namespace keylight {
 namespace {
@@ -203,10 +208,7 @@ class AnimationScene : public ::testing::Test {
   void SetUp() override {
     dir = test::scratchDir("animation-" + std::to_string(::getpid()));
     fs::create_directories(dir);
-    const Volume v = test::sphereAbovePlane({32, 32, 24}, glm::dvec3(15.5, 15.5, 13.0), 6.0, 5.0);
-    writeNrrd(dir / "ball.nrrd", v, ScalarType::UInt8, NrrdEncoding::Raw);
-    std::ofstream(dir / "tf.json") << R"({"Name": "step", "RGBPoints": [0, 1, 1, 1, 1, 0.9, 0.8, 0.7],
-                                          "Points": [0, 0, 0.5, 0, 1, 0.95, 0.5, 0]})";
+    test::writeBallVolumeFiles(dir);
     std::ofstream(dir / "scene.json") << R"({"volume": "ball.nrrd", "transfer_function": "tf.json",
       "image": {"width": 48, "height": 48}, "light_volume": {"resolution": 32},
       "camera_path": {"type": "orbit", "FocalPoint": [15.5, 15.5, 10], "Distance": 90, "Elevation": 25,
@@ -337,6 +339,65 @@ TEST_F(AnimationScene, FramesAreRenderedOnceAndKeptWhenUnchanged) {
   AnimationRunStats c;
   renderAnimationFrames(data, path, dir / "out", false, {}, &c);
   EXPECT_EQ(c.frames_rendered, 1);
+}
+
+// The stages shared by a group of three (threads standing in for ranks, each with its own
+// scene data, as ranks have) plan and render what one process does, byte for byte: rank
+// 0's light path and search volume, every rank's keys and accessory lights, the frames;
+// rank 0's progress counts the whole group's frames and the counts are the job's.
+TEST_F(AnimationScene, AGroupOfRanksPlansAndRendersWhatOneProcessDoes) {
+  AnimationSettings s;
+  s.fps = 8.0;
+  s.plan.key_n = 4;
+  s.plan.accessory_n = 3;
+  s.plan.view_size = 24;
+  const SceneData alone = loadSceneData(dir / "scene.json");
+  const auto frames = animationFrames(*alone.scene.camera_path, s.fps, 0, -1);
+  SearchVolume volume;
+  LightPath expected = planAnimation(alone, frames, s, dir / "one" / "cache", {}, &volume);
+  renderAnimationFrames(alone, expected, dir / "one", false);
+
+  constexpr int kRanks = 3;
+  test::ThreadGroupHub hub(kRanks);
+  std::vector<LightPath> paths(kRanks);
+  std::vector<AnimationRunStats> stats(kRanks);
+  SearchVolume group_volume;
+  std::vector<std::string> progress_lines;
+  std::vector<std::thread> ranks;
+  for (int r = 0; r < kRanks; ++r)
+    ranks.emplace_back([&, r] {
+      test::ThreadGroupHub::Rank group(hub, r);
+      const SceneData data = loadSceneData(dir / "scene.json");
+      AnimationProgress progress{[&](const std::string& stage, int done, int total, int) {
+        progress_lines.push_back(stage + " " + std::to_string(done) + "/" + std::to_string(total));
+      }};
+      paths[r] = planAnimation(data, frames, s, dir / "group" / "cache", progress, r == 0 ? &group_volume : nullptr,
+                               &stats[r], &group);
+      renderAnimationFrames(data, paths[r], dir / "group", false, progress, &stats[r], &group);
+    });
+  for (auto& t : ranks) t.join();
+
+  EXPECT_EQ(lightPathToJson(paths[0]).dump(), lightPathToJson(expected).dump());
+  EXPECT_EQ(group_volume.value, volume.value);
+  for (int r = 1; r < kRanks; ++r) {
+    ASSERT_EQ(paths[r].frames.size(), frames.size());
+    for (std::size_t k = 0; k < frames.size(); ++k) {
+      EXPECT_EQ(paths[r].frames[k].key.lon, expected.frames[k].key.lon);
+      EXPECT_EQ(paths[r].frames[k].key.lat, expected.frames[k].key.lat);
+      EXPECT_EQ(frameRig(paths[r].frames[k]).size(), frameRig(expected.frames[k]).size());
+    }
+  }
+  for (const AnimationRunStats& st : stats) {
+    EXPECT_EQ(st.slices_computed, 9);
+    EXPECT_EQ(st.accessories_computed, 9);
+    EXPECT_EQ(st.frames_rendered, 9);
+  }
+  for (const char* last : {"slices 9/9", "accessories 9/9", "frames 9/9"})
+    EXPECT_EQ(std::count(progress_lines.begin(), progress_lines.end(), std::string(last)), 1) << last;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const std::string png = "frames/" + std::string(k < 10 ? "000" : "00") + std::to_string(k) + ".png";
+    EXPECT_EQ(test::readText(dir / "group" / png), test::readText(dir / "one" / png)) << png;
+  }
 }
 
 }  // namespace

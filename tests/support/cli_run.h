@@ -33,9 +33,13 @@ struct CliResult {
   std::string out, err;
 };
 
-// keylight ARGS with stdout and stderr captured in `scratch` (a folder the test owns).
-inline CliResult runCli(const std::vector<std::string>& args, const std::filesystem::path& scratch) {
-  std::string cmd = shellQuoted(cliPath().string());
+// keylight ARGS with stdout and stderr captured in `scratch` (a folder the test owns),
+// started through launcher (an MPI launcher and its options) when one is given.
+inline CliResult runCli(const std::vector<std::string>& args, const std::filesystem::path& scratch,
+                        const std::vector<std::string>& launcher = {}) {
+  std::string cmd;
+  for (const auto& a : launcher) cmd.append(shellQuoted(a)).append(" ");
+  cmd.append(shellQuoted(cliPath().string()));
   // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on " " + std::string&&.
   for (const auto& a : args) cmd.append(" ").append(shellQuoted(a));
   const std::filesystem::path out = scratch / "cli-stdout.txt", err = scratch / "cli-stderr.txt";

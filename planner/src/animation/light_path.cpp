@@ -89,14 +89,6 @@ PlannedLight plannedFromJson(const nlohmann::json& j, const std::string& source)
   return p;
 }
 
-void writeText(const fs::path& file, const std::string& text) {
-  writeFileAtomically(file, [&](const fs::path& tmp) {
-    std::ofstream out(tmp, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error(file.string() + ": cannot write");
-  });
-}
-
 }  // namespace
 
 void writeSearchVolume(const fs::path& prefix, const SearchVolume& volume) {
@@ -120,7 +112,7 @@ void writeSearchVolume(const fs::path& prefix, const SearchVolume& volume) {
                             {"first_frame", volume.first_frame},
                             {"frame_count", volume.frame_count},
                             {"grid", gridToJson(volume.grid)}};
-  writeText(header, j.dump(1) + "\n");
+  writeTextFileAtomically(header, j.dump(1) + "\n");
 }
 
 SearchVolume readSearchVolume(const fs::path& header_file) {
@@ -261,7 +253,7 @@ LightPath lightPathFromJson(const nlohmann::json& j, const std::string& source) 
 }
 
 void writeLightPath(const fs::path& file, const LightPath& path) {
-  writeText(file, lightPathToJson(path).dump(1) + "\n");
+  writeTextFileAtomically(file, lightPathToJson(path).dump(1) + "\n");
 }
 
 LightPath readLightPath(const fs::path& file) {

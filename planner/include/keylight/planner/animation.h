@@ -11,7 +11,11 @@
 //
 // planAnimation runs the planning stages with an on-disk cache so that a killed run
 // started again, or a re-run with other smoothness settings, reuses finished work and
-// produces the same output.
+// produces the same output. The per-frame stages (slices, accessory lights, frames) hand
+// their frames out through a WorkGroup (work_group.h), so one job runs in one process,
+// across the ranks of an MPI job, or as separate batch stages over the shared cache
+// folder (computeKeySlices, solveKeyLightPath with keyPathText, fitPathAccessories and
+// renderAnimationFrames over a FrameRange), always with the same output.
 
 #include <keylight/camera_paths/camera_path.h>
 #include <keylight/dp/path_problem.h>
@@ -20,6 +24,7 @@
 #include <keylight/planner/light_path.h>
 #include <keylight/planner/spherical_grid.h>
 #include <keylight/planner/view_plan.h>
+#include <keylight/planner/work_group.h>
 #include <keylight/render/classified_volume.h>
 #include <keylight/render/light_volume.h>
 #include <keylight/render/memory_budget.h>
@@ -157,30 +162,92 @@ AccessoryResult fitAccessoryLights(const SceneData& data, const Camera& camera, 
                                    const AnimationSettings& settings);
 
 struct AnimationProgress {
-  // stage: "slices", "accessories" or "frames"; called from the planning thread.
+  // stage: "slices", "accessories" or "frames"; done and reused count the whole group's
+  // items. Called on rank 0 only, from one thread at a time.
   std::function<void(const std::string& stage, int done, int total, int reused)> report;
 };
 
+// The counts are the whole group's; the times are this process's walls of each stage
+// (on rank 0, the stage's wall for the group), and busy_s its time inside the shared
+// stages' items (its share of the work; the rest of a stage's wall it waited).
 struct AnimationRunStats {
   int slices_computed = 0, slices_reused = 0, slices_interpolated = 0;
   int accessories_computed = 0, accessories_reused = 0;
   int frames_rendered = 0, frames_reused = 0;
   double slices_s = 0.0, dp_s = 0.0, accessories_s = 0.0, frames_s = 0.0;
+  double busy_s = 0.0;
 };
 
-// The planning stages. cache_dir (may be empty: no cache) keeps per-frame slices and
-// accessory fits keyed by the scene fingerprint, the camera and the settings. The search
-// volume is returned in *volume_out when given.
+// The frames (animation frame numbers, inclusive; last -1: to the end) one batch stage
+// works on, out of the job's frames.
+struct FrameRange {
+  int first = 0;
+  int last = -1;
+  bool contains(int frame) const { return frame >= first && (last < 0 || frame <= last); }
+};
+
+// The planning stages. cache_dir (may be empty: no cache, one process only) keeps
+// per-frame slices and accessory fits keyed by the scene fingerprint, the camera and the
+// settings. group (default: this process alone) shares the frames of the slice and
+// accessory stages among its processes; rank 0 solves the path and sends its keys to the
+// others. On rank 0 the result is the whole light path; on the others it has each frame's
+// camera, key light and accessory lights (what rendering needs). The search volume is
+// returned in *volume_out when given, on rank 0.
 LightPath planAnimation(const SceneData& data, const std::vector<AnimationFrame>& frames,
                         const AnimationSettings& settings, const std::filesystem::path& cache_dir,
                         const AnimationProgress& progress = {}, SearchVolume* volume_out = nullptr,
-                        AnimationRunStats* stats = nullptr);
+                        AnimationRunStats* stats = nullptr, WorkGroup* group = nullptr);
 
-// Renders every frame of the path to out_dir/frames/NNNN.png (and .exr when asked), each
-// written atomically; a frame whose image exists with a stamp matching its camera, rig
-// and render settings is kept. Sets LightPathFrame::image.
+// The batch stages, which a job queue runs as separate processes over one cache folder
+// (`keylight animate --stage ...`, docs/animation.md "Distributed runs"); each can also
+// be shared by a group.
+//
+// Stage 1: the exact key-light slices of the keyframes (sliceKeyframes) among the frames
+// in range, computed into cache_dir/slices or found there.
+void computeKeySlices(const SceneData& data, const std::vector<AnimationFrame>& frames,
+                      const AnimationSettings& settings, const std::filesystem::path& cache_dir, WorkGroup& group,
+                      FrameRange range, const AnimationProgress& progress = {}, AnimationRunStats* stats = nullptr);
+
+// The search volume from cache_dir/slices alone, the non-keyframes interpolated; sets
+// slice_exact per frame. Throws MissingKeySlices when a keyframe's slice is not there.
+struct MissingKeySlices : std::runtime_error {
+  MissingKeySlices(const std::filesystem::path& cache_dir, std::vector<int> frames);
+  std::vector<int> frames;  // the keyframes (frame numbers) without a slice
+};
+SearchVolume searchVolumeFromCache(const SceneData& data, const std::vector<AnimationFrame>& frames,
+                                   const AnimationSettings& settings, const std::filesystem::path& cache_dir,
+                                   std::vector<bool>& slice_exact, AnimationRunStats* stats = nullptr);
+
+// Stages 2 and 3: the key-light path by dynamic programming over the search volume,
+// smoothed; every frame's key, its value and the per-frame optimum (no accessory lights).
+LightPath solveKeyLightPath(const SceneData& data, const std::vector<AnimationFrame>& frames,
+                            const AnimationSettings& settings, const SearchVolume& volume,
+                            const std::vector<bool>& slice_exact, AnimationRunStats* stats = nullptr);
+
+// A path's key lights as text, exactly (the file cache_dir/key_path.json, and what rank 0
+// sends the others), tagged with the job it belongs to: the scene, the plan, the path
+// settings and every frame's camera.
+std::string keyPathText(const SceneData& data, const std::vector<AnimationFrame>& frames,
+                        const AnimationSettings& settings, const LightPath& path);
+// The light path keyPathText describes (each frame's camera and key light). Throws
+// std::runtime_error "SOURCE: ..." for text that does not parse or belongs to another job.
+LightPath keyPathFromText(const SceneData& data, const std::vector<AnimationFrame>& frames,
+                          const AnimationSettings& settings, const std::string& text, const std::string& source);
+
+// Stage 4: fill and detail lights for the frames of path in range, given each frame's
+// key light (section 4.4: only the key light is constrained), fitted or found in
+// cache_dir/accessories. In a group of several processes every frame in range ends with
+// its fit on every process (read back from the cache).
+void fitPathAccessories(const SceneData& data, const AnimationSettings& settings,
+                        const std::filesystem::path& cache_dir, WorkGroup& group, FrameRange range, LightPath& path,
+                        const AnimationProgress& progress = {}, AnimationRunStats* stats = nullptr);
+
+// Stage 5: renders the frames of path in range to out_dir/frames/NNNN.png (and .exr when
+// asked), each written atomically; a frame whose image exists with a stamp matching its
+// camera, rig and render settings is kept. Sets LightPathFrame::image of every frame.
 void renderAnimationFrames(const SceneData& data, LightPath& path, const std::filesystem::path& out_dir, bool write_exr,
-                           const AnimationProgress& progress = {}, AnimationRunStats* stats = nullptr);
+                           const AnimationProgress& progress = {}, AnimationRunStats* stats = nullptr,
+                           WorkGroup* group = nullptr, FrameRange range = {});
 
 // The lights of one frame of a path as a rig (key, fills, details).
 std::vector<Light> frameRig(const LightPathFrame& frame);
