@@ -394,6 +394,7 @@ int runFrameStage(const AnimateJob& job, const AnimateOptions& opt, WorkGroup& g
   if (job.settings.plan.accessories)
     fitPathAccessories(*job.data, job.settings, job.out_dir / "cache", group, job.share, path, progress, &st);
   st.accessories_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  job.data->releasePlanner();
   if (!opt.no_render) renderAnimationFrames(*job.data, path, job.out_dir, opt.exr, progress, &st, &group, job.share);
   if (group.rank() == 0)
     std::printf("frames %s: accessory lights %.1f s (%d, %d reused), frames %.1f s (%d rendered, %d reused)\n",
@@ -416,6 +417,7 @@ int runWholeJob(const AnimateJob& job, const AnimateOptions& opt, WorkGroup& gro
     throw std::runtime_error(std::string("--max-speed: ") + e.what() +
                              "; raise --max-speed, use --bound-frame eye, or pass --relax");
   }
+  job.data->releasePlanner();
   if (!opt.no_render) renderAnimationFrames(*job.data, path, out_dir, opt.exr, progress, &stats, &group);
   const double work_s = std::chrono::duration<double>(Clock::now() - t_work).count();
   if (group.size() > 1) printBalance(group, stats, work_s);

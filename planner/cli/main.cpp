@@ -118,7 +118,7 @@ int runRender(const RenderOptions& opt) {
   std::vector<glm::dvec3> to_lights;
   for (const Light& light : scene.lights) to_lights.push_back(worldLightDirection(camera, light.direction));
   const SweepAxes axes = sweepAxesOf(to_lights);
-  checkMemory(opt.scene, frameMemoryEstimate(volume, scene, distinctLightDirections(scene.lights), axes),
+  checkMemory(opt.scene, frameMemoryEstimate(volume, scene, lightVolumeCount(scene.lights), axes),
               "lower the scene's light_volume.resolution or image size");
   const auto t_read = Clock::now();
   ClassifiedVolume classified;

@@ -2,14 +2,84 @@
 
 #include <keylight/planner/slice_engine.h>
 
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <iterator>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <string_view>
+#include <vector>
+
+extern char** environ;
 
 namespace keylight::cli {
+namespace {
+
+// `--device auto` without loading OpenCL here: `keylight info --devices` in a child
+// process applies the same rule (firstOpenClGpu) and prints "--device auto: cpu" or
+// "... opencl:N". Loading the OpenCL runtime only to find no GPU would keep its
+// libraries resident for the whole run (PoCL's: about 60 MB, a third of an animation of
+// a 256-class volume); only a GPU found is then opened in this process. The child sees
+// no MPI launcher (it is not a rank). Anything unexpected falls back to asking here.
+SliceDevice resolveAutoDevice() {
+  if (!builtWithOpenCl()) return {SliceDevice::Kind::Cpu, -1};
+  const auto askHere = [] {
+    const int gpu = firstOpenClGpu(openClDevices());
+    return gpu >= 0 ? SliceDevice{SliceDevice::Kind::OpenCl, gpu} : SliceDevice{SliceDevice::Kind::Cpu, -1};
+  };
+  int out[2];
+  if (::pipe(out) != 0) return askHere();
+  std::vector<std::string> env_text;
+  for (char** e = environ; *e; ++e) {
+    const std::string_view v(*e);
+    if (v.starts_with("OMPI_") || v.starts_with("PMI_") || v.starts_with("PMIX_")) continue;
+    env_text.emplace_back(v);
+  }
+  std::vector<char*> env;
+  for (std::string& v : env_text) env.push_back(v.data());
+  env.push_back(nullptr);
+  char arg0[] = "keylight", arg1[] = "info", arg2[] = "--devices";
+  char* argv[] = {arg0, arg1, arg2, nullptr};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, out[1], 1);
+  posix_spawn_file_actions_addclose(&actions, out[0]);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t child = -1;
+  const int spawned = posix_spawn(&child, "/proc/self/exe", &actions, nullptr, argv, env.data());
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(out[1]);
+  std::string text;
+  char buffer[4096];
+  for (ssize_t n; spawned == 0 && (n = ::read(out[0], buffer, sizeof buffer)) != 0;) {
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) break;
+    text.append(buffer, static_cast<std::size_t>(n));
+  }
+  ::close(out[0]);
+  int status = 0;
+  if (spawned != 0 || ::waitpid(child, &status, 0) != child || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    return askHere();
+  const std::string key = "--device auto: ";
+  const auto at = text.find(key);
+  if (at == std::string::npos) return askHere();
+  const std::string answer = text.substr(at + key.size(), text.find('\n', at) - at - key.size());
+  try {
+    const SliceDevice d = parseSliceDevice(answer);
+    return d.kind == SliceDevice::Kind::Auto ? askHere() : d;
+  } catch (const std::invalid_argument&) {
+    return askHere();
+  }
+}
+
+}  // namespace
 
 PlanSettings PlanFlags::toSettings() const {
   PlanSettings s = settings;
@@ -18,7 +88,11 @@ PlanSettings PlanFlags::toSettings() const {
   s.basis_aperture = basis_aperture_deg * std::numbers::pi / 180.0;
   s.check_separation = check_separation_deg < 0.0 ? -1.0 : check_separation_deg * std::numbers::pi / 180.0;
   // The accurate planner renders every candidate and has no key slice to hand over.
-  if (s.mode == SearchMode::Simplified) s.slice_engine = makeSliceEngine(parseSliceDevice(device));
+  if (s.mode == SearchMode::Simplified) {
+    SliceDevice d = parseSliceDevice(device);
+    if (d.kind == SliceDevice::Kind::Auto) d = resolveAutoDevice();
+    s.slice_engine = makeSliceEngine(d);
+  }
   return s;
 }
 

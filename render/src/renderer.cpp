@@ -14,6 +14,12 @@ RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& e
   std::vector<std::unique_ptr<LightVolume>> volumes;
   std::vector<LitLight> lit;
   for (const Light& light : lights) {
+    // A detail light adds only its diffuse ratio (section 3: local effects only) and reads
+    // no illuminance, so it needs no light volume.
+    if (light.role == LightRole::Detail) {
+      lit.push_back({light, nullptr});
+      continue;
+    }
     const glm::dvec3 dir = worldLightDirection(camera, light.direction);
     const LightVolume* shared = nullptr;
     for (const auto& lv : volumes) {
@@ -49,9 +55,10 @@ MemoryEstimate frameMemoryEstimate(const Volume& volume, const Scene& scene, int
   return estimate;
 }
 
-int distinctLightDirections(const std::vector<Light>& lights) {
+int lightVolumeCount(const std::vector<Light>& lights) {
   std::vector<LonLat> seen;
   for (const Light& light : lights) {
+    if (light.role == LightRole::Detail) continue;
     bool known = false;
     for (const LonLat& d : seen) known = known || (d.lon == light.direction.lon && d.lat == light.direction.lat);
     if (!known) seen.push_back(light.direction);

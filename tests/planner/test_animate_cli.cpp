@@ -183,6 +183,33 @@ TEST_F(AnimateCli, InfoListsTheOpenClDevicesAndWhatAutoTakes) {
   EXPECT_NE(neither.err.find("--devices"), std::string::npos) << neither.err;
 }
 
+// `--device auto` asks a child process (`keylight info --devices`) whether there is a
+// GPU, so that a run that takes the CPU never loads an OpenCL driver (PoCL's libraries
+// would stay resident for the whole run). The dynamic loader's log of each process
+// (LD_DEBUG=files, one file per pid) shows which loaded the driver.
+TEST_F(AnimateCli, AutoDeviceThatTakesTheCpuLoadsNoOpenClDriver) {
+  if (!builtWithOpenCl()) GTEST_SKIP() << "built without OpenCL";
+  const CliResult info = run({"info", "--devices"});
+  if (info.out.find("--device auto: cpu") == std::string::npos) GTEST_SKIP() << "auto takes a GPU here";
+  const fs::path log = dir / "ld", pid_file = dir / "pid";
+  const std::string cmd = "LD_DEBUG=files LD_DEBUG_OUTPUT=" + test::shellQuoted(log.string()) + " sh -c 'echo $$ > " +
+                          pid_file.string() + "; exec \"$0\" \"$@\"' " + test::shellQuoted(test::cliPath().string()) +
+                          " plan " + test::shellQuoted((dir / "scene.json").string()) + " -o " +
+                          test::shellQuoted((dir / "rig.json").string()) +
+                          " --key-n 4 --accessory-n 3 --view-size 24 -q > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string pid = readText(pid_file).substr(0, readText(pid_file).find('\n'));
+  const std::string own = readText(fs::path(log.string() + "." + pid));
+  ASSERT_NE(own.find("libOpenCL"), std::string::npos) << "not the log of keylight plan";
+  EXPECT_EQ(own.find("libpocl"), std::string::npos) << "the planning process loaded PoCL";
+  // The child did look (when PoCL is installed, its log shows it loaded).
+  bool child_looked = false;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().rfind("ld.", 0) == 0 && e.path().filename().string() != "ld." + pid)
+      child_looked = child_looked || readText(e.path()).find("libOpenCL") != std::string::npos;
+  EXPECT_TRUE(child_looked);
+}
+
 TEST_F(AnimateCli, AnUnusableDeviceIsOneLineAndNothingIsWritten) {
   expectCleanFailure(run(animateArgs({"--device", "opencl:99"})), "opencl:99");
   EXPECT_FALSE(fs::exists(out));

@@ -100,6 +100,35 @@ TEST(RayCaster, OutputIsIdenticalWithOneAndTwoThreads) {
   }
 }
 
+// A detail light adds only its diffuse ratio (local effects only), so it reads no light
+// volume: whatever volume it is given, the image is the same, and renderFrame builds none
+// for it (one per direction of the key and fill lights).
+TEST(RayCaster, DetailLightsReadNoLightVolume) {
+  const SphereFixture f;
+  RayCastSettings rs;
+  rs.width = 64;
+  rs.height = 56;
+  const std::vector<Light> rig = {
+      {{2.0, 0.8}, 1.0, LightRole::Key}, {{-1.0, 0.5}, 0.4, LightRole::Fill}, {{0.5, 1.2}, 0.3, LightRole::Detail}};
+  EXPECT_EQ(lightVolumeCount(rig), 2);
+  EXPECT_EQ(lightVolumeCount({rig[0], Light{rig[0].direction, 0.5, LightRole::Fill}, rig[2]}), 1);
+  const auto volumeToward = [&](const Light& light) {
+    return buildLightVolume(f.grid, worldLightDirection(f.camera, light.direction), LightingSettings{}.cone_aperture);
+  };
+  const LightVolume key = volumeToward(rig[0]), fill = volumeToward(rig[1]);
+  const RenderResult without = renderVolume(
+      f.classified, f.camera, {{rig[0], &key}, {rig[1], &fill}, {rig[2], nullptr}}, rs, LightingSettings{});
+  // The key's volume given to the detail light: another direction's shadows entirely.
+  const RenderResult misgiven =
+      renderVolume(f.classified, f.camera, {{rig[0], &key}, {rig[1], &fill}, {rig[2], &key}}, rs, LightingSettings{});
+  const RenderResult framed = renderFrame(f.classified, f.grid, f.camera, rig, rs, LightingSettings{});
+  ASSERT_EQ(without.rgba.size(), misgiven.rgba.size());
+  for (std::size_t i = 0; i < without.rgba.size(); ++i) {
+    ASSERT_EQ(without.rgba[i], misgiven.rgba[i]) << "pixel " << i;
+    ASSERT_EQ(without.rgba[i], framed.rgba[i]) << "pixel " << i;
+  }
+}
+
 TEST(RayCaster, ViewSamplesComposeToThePixel) {
   // Eq. 1: the visibilities of a pixel's samples are its compositing weights, so they sum
   // to the accumulated opacity, and the depth lies among the samples' depths.

@@ -89,6 +89,13 @@ struct SceneData {
   const ClassifiedVolume& plannerVolume() const { return planner_level ? *planner_level : classified; }
   // The planner's inputs; valid while this SceneData lives where it is.
   PlannerScene planner() const;
+  // Frees the planner's level and grids once every frame is planned: the frames are
+  // rendered from the volume itself, so an animation's peak memory is then the larger of
+  // its planning's and its frames', not their sum. planner() is not to be used after.
+  void releasePlanner() {
+    planner_level.reset();
+    planner_grids = PlannerScene::makeGridCache();
+  }
 };
 // view_size: the planner's view (PlanSettings::view_size), which sets its level.
 // render_frames: false when no frame will be rendered, so that the volume itself is

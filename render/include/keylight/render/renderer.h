@@ -16,7 +16,8 @@ struct FrameTimings {
   double ray_cast_s = 0.0;
 };
 
-// Builds one light volume per light (lights sharing a direction share one) and renders.
+// Builds one light volume per key or fill light (lights sharing a direction share one;
+// detail lights, which cast no shadow, need none) and renders.
 RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& extinction, const Camera& camera,
                          const std::vector<Light>& lights, const RayCastSettings& settings,
                          const LightingSettings& lighting, FrameTimings* timings = nullptr);
@@ -28,7 +29,8 @@ RenderResult renderFrame(const ClassifiedVolume& volume, const ExtinctionGrid& e
 MemoryEstimate frameMemoryEstimate(const Volume& volume, const Scene& scene, int light_volumes,
                                    SweepAxes axes = kAllSweepAxes);
 
-// The number of light volumes renderFrame builds for these lights (one per direction).
-int distinctLightDirections(const std::vector<Light>& lights);
+// The number of light volumes renderFrame builds for these lights (one per direction of
+// the key and fill lights).
+int lightVolumeCount(const std::vector<Light>& lights);
 
 }  // namespace keylight
