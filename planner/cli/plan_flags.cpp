@@ -34,8 +34,8 @@ SliceDevice resolveAutoDevice() {
     const int gpu = firstOpenClGpu(openClDevices());
     return gpu >= 0 ? SliceDevice{SliceDevice::Kind::OpenCl, gpu} : SliceDevice{SliceDevice::Kind::Cpu, -1};
   };
-  int out[2];
-  if (::pipe(out) != 0) return askHere();
+  int out[2];  // close-on-exec: only the child's stdout (dup2 clears it) outlives the spawn
+  if (::pipe2(out, O_CLOEXEC) != 0) return askHere();
   std::vector<std::string> env_text;
   for (char** e = environ; *e; ++e) {
     const std::string_view v(*e);
@@ -50,7 +50,6 @@ SliceDevice resolveAutoDevice() {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, out[1], 1);
-  posix_spawn_file_actions_addclose(&actions, out[0]);
   posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
   pid_t child = -1;
   const int spawned = posix_spawn(&child, "/proc/self/exe", &actions, nullptr, argv, env.data());
@@ -65,8 +64,10 @@ SliceDevice resolveAutoDevice() {
   }
   ::close(out[0]);
   int status = 0;
-  if (spawned != 0 || ::waitpid(child, &status, 0) != child || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    return askHere();
+  pid_t waited = -1;
+  while (spawned == 0 && (waited = ::waitpid(child, &status, 0)) < 0 && errno == EINTR) {
+  }
+  if (spawned != 0 || waited != child || !WIFEXITED(status) || WEXITSTATUS(status) != 0) return askHere();
   const std::string key = "--device auto: ";
   const auto at = text.find(key);
   if (at == std::string::npos) return askHere();
