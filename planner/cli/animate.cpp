@@ -292,6 +292,12 @@ std::unique_ptr<AnimateJob> agreeOnSetup(WorkGroup& group, const AnimateOptions&
   throw JobSetupError("rank " + std::to_string(group.rank()) + ": " + problem, true);
 }
 
+// An infeasible --max-speed, with the options that lift it.
+std::runtime_error speedBoundError(const InfeasibleSpeedBound& e) {
+  return std::runtime_error(std::string("--max-speed: ") + e.what() +
+                            "; raise --max-speed, use --bound-frame eye, or pass --relax");
+}
+
 fs::path keyPathFile(const AnimateJob& job) { return job.out_dir / "cache" / "key_path.json"; }
 
 std::string rangeText(const std::vector<AnimationFrame>& frames, FrameRange share) {
@@ -363,8 +369,7 @@ int runPathStage(const AnimateJob& job, WorkGroup& group, const std::string& com
   try {
     path = solveKeyLightPath(*job.data, job.frames, job.settings, volume, slice_exact, &st);
   } catch (const InfeasibleSpeedBound& e) {
-    throw std::runtime_error(std::string("--max-speed: ") + e.what() +
-                             "; raise --max-speed, use --bound-frame eye, or pass --relax");
+    throw speedBoundError(e);
   }
   writeTextFileAtomically(keyPathFile(job), keyPathText(*job.data, job.frames, job.settings, path));
   printPathSummary(job, path);
@@ -414,8 +419,7 @@ int runWholeJob(const AnimateJob& job, const AnimateOptions& opt, WorkGroup& gro
   try {
     path = planAnimation(*job.data, job.frames, job.settings, out_dir / "cache", progress, &volume, &stats, &group);
   } catch (const InfeasibleSpeedBound& e) {
-    throw std::runtime_error(std::string("--max-speed: ") + e.what() +
-                             "; raise --max-speed, use --bound-frame eye, or pass --relax");
+    throw speedBoundError(e);
   }
   job.data->releasePlanner();
   if (!opt.no_render) renderAnimationFrames(*job.data, path, out_dir, opt.exr, progress, &stats, &group);
