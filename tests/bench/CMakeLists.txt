@@ -53,3 +53,7 @@ target_link_libraries(keylight_bench_animation_model PRIVATE keylight::plot keyl
 # The slice engine's backends side by side (docs/benchmarks.md, "The slice engine").
 add_executable(keylight_bench_slice_engine bench_slice_engine.cpp)
 target_link_libraries(keylight_bench_slice_engine PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
+
+# The planner's level of a large volume beside the full plan's own noise (docs/speed-accuracy.md).
+add_executable(keylight_bench_plan_level_noise bench_plan_level_noise.cpp)
+target_link_libraries(keylight_bench_plan_level_noise PRIVATE keylight::planner keylight::render CLI11::CLI11 TBB::tbb nlohmann_json::nlohmann_json)
