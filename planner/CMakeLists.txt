@@ -44,14 +44,15 @@ set_source_files_properties(src/perception/key_objective.cpp src/slice_engine/sl
 # the OpenCL loader and the C++ bindings are installed (Debian: ocl-icd-opencl-dev,
 # opencl-clhpp-headers), else the engine has the CPU backend only and `--device opencl`
 # says so in one line. The program's source (the objective's shared math, the argument
-# layout and the kernel) is embedded in the binary; editing any of the three re-runs
-# this step.
+# layout and the key-slice kernel; the light volume's shared math and the light-sweep
+# kernels) is embedded in the binary; editing any of them re-runs this step.
 option(KEYLIGHT_WITH_OPENCL "Build the slice engine's OpenCL backend when OpenCL is found" ON)
 find_package(OpenCL QUIET)
 find_path(KEYLIGHT_OPENCL_HPP_DIR CL/opencl.hpp HINTS ${OpenCL_INCLUDE_DIRS})
 if(KEYLIGHT_WITH_OPENCL AND OpenCL_FOUND AND KEYLIGHT_OPENCL_HPP_DIR)
   set(program_parts include/keylight/planner/objective_math.h src/slice_engine/key_slice_layout.h
-                    src/slice_engine/key_slice.cl)
+                    src/slice_engine/key_slice.cl ../render/include/keylight/render/light_sweep_math.h
+                    src/slice_engine/light_sweep.cl)
   set(program_text "")
   foreach(part IN LISTS program_parts)
     file(READ ${CMAKE_CURRENT_SOURCE_DIR}/${part} part_text)

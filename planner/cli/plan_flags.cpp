@@ -181,8 +181,9 @@ void addPlanFlags(CLI::App& cmd, PlanFlags& f) {
                  "aliases on the planner's pixels; docs/stability.md section 4); about M^2 times the key's cost")
       ->check(CLI::Range(1, 8));
   cmd.add_option("--device", f.device,
-                 "where the key slices are computed: cpu, opencl[:N] (N from keylight info --devices) or auto (an "
-                 "OpenCL GPU when there is one, else cpu); the slices are the same to rounding")
+                 "where the key slices and the planner's light volumes are computed: cpu, opencl[:N] (N from keylight "
+                 "info --devices) or auto (an OpenCL GPU when there is one, else cpu); the results are the same to "
+                 "rounding")
       ->check(CLI::Validator(
           [](std::string& text) -> std::string {
             try {

@@ -7,6 +7,8 @@
 
 #include "cone_sweep_row.h"
 
+#include <keylight/render/light_sweep_math.h>
+
 #include <algorithm>
 #include <cstring>
 
@@ -15,18 +17,18 @@ namespace keylight::detail {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-// exp(x) for x <= 0 to a relative error below 2e-7, as plain arithmetic (std::exp does not
-// vectorise): x = n ln 2 + r, |r| <= ln 2 / 2, a degree-6 polynomial for e^r, and 2^n
-// through the exponent bits. Underflows to 0 below -87. Rounding to nearest for x <= 0
-// takes one truncating conversion.
+// light_sweep_math.h's kl_exp_non_positive in vector lanes, operation for operation (the
+// same constants, the same order, no fused multiply-add), so that every instruction set
+// and the OpenCL light sweep give the same floats: x = n ln 2 + r, a degree-6 polynomial
+// for e^r, 2^n through the exponent bits; rounding to nearest for x <= 0 takes one
+// truncating conversion.
 template <class D, class V>
 HWY_INLINE V ExpNonPositive(D d, V x) {
   const hn::RebindToSigned<D> di;
-  x = hn::Max(x, hn::Set(d, -87.0f));
-  const auto truncated = hn::ConvertTo(di, hn::Sub(hn::Set(d, 0.5f), hn::Mul(x, hn::Set(d, 1.44269504088896341f))));
+  x = hn::Max(x, hn::Set(d, KL_EXP_FLOOR));
+  const auto truncated = hn::ConvertTo(di, hn::Sub(hn::Set(d, 0.5f), hn::Mul(x, hn::Set(d, KL_EXP_LOG2E))));
   const V n = hn::Neg(hn::ConvertTo(d, truncated));
-  const V r = hn::Sub(hn::Sub(x, hn::Mul(n, hn::Set(d, 0.693145751953125f))),
-                      hn::Mul(n, hn::Set(d, 1.42860682030941723212e-6f)));
+  const V r = hn::Sub(hn::Sub(x, hn::Mul(n, hn::Set(d, KL_EXP_LN2_HI))), hn::Mul(n, hn::Set(d, KL_EXP_LN2_LO)));
   V p = hn::Set(d, 1.0f / 720.0f);
   for (const float c : {1.0f / 120.0f, 1.0f / 24.0f, 1.0f / 6.0f, 0.5f, 1.0f, 1.0f})
     p = hn::Add(hn::Mul(p, r), hn::Set(d, c));

@@ -1,3 +1,4 @@
+#include <keylight/render/cone_sweep.h>
 #include <keylight/render/light_volume.h>
 
 #include "cone_sweep_row.h"
@@ -24,9 +25,9 @@ namespace {
 
 // A weighted gather from integer offsets of the previous slice.
 struct SliceKernel {
-  std::vector<std::pair<int, int>> offsets;  // (db, dc) in nodes
-  std::vector<float> weights;                // sums to 1
-  int reach = 0;                             // max |offset| component
+  std::vector<glm::ivec2> offsets;  // (db, dc) in nodes
+  std::vector<float> weights;       // sums to 1
+  int reach = 0;                    // max |offset| component
 };
 
 // Bilinear splat of points (in slice grid units) into integer-offset weights.
@@ -45,7 +46,7 @@ SliceKernel kernelFromPoints(const std::vector<glm::dvec2>& points) {
   SliceKernel k;
   for (const auto& [offset, weight] : w) {
     if (weight <= 1e-9) continue;
-    k.offsets.push_back(offset);
+    k.offsets.push_back(glm::ivec2(offset.first, offset.second));
     k.weights.push_back(static_cast<float>(weight));
     k.reach = std::max({k.reach, std::abs(offset.first), std::abs(offset.second)});
   }
@@ -120,31 +121,15 @@ float LightVolume::illuminanceAt(const glm::dvec3& world) const {
   return sampleLightVolume(view(), glm::vec3(g));
 }
 
-namespace {
-
-// Everything one cone sweep needs, derived from the grid and the light (see
-// buildLightVolume's comment in the header for the scheme).
-struct ConeSweep {
-  glm::dvec3 l{0.0};  // unit vector toward the light
-  int a = 0, b = 1, c = 2;
-  int na = 0, nb = 0, nc = 0;
-  int first = 0, step = 1;  // the face slice that sees the light, and the direction of travel
-  double ds = 0.0;          // path length between slices
-  glm::dvec2 shift{0.0};    // in-slice shift of the upstream point per slice (grid units)
-  SliceKernel spread;
-  int pad = 0, pb = 0, pc = 0;          // padded slice buffers
-  std::vector<glm::vec2> slice_offset;  // per slice (LightVolumeView)
-};
-
-ConeSweep planConeSweep(const ExtinctionGrid& extinction, const glm::dvec3& to_light_in, double aperture) {
+ConeSweepPlan planConeSweep(const ExtinctionGrid& extinction, const glm::dvec3& to_light_in, double aperture) {
   const double length = glm::length(to_light_in);
   if (!(length > 0.0) || !std::isfinite(length))
     throw std::invalid_argument("light direction must be a non-zero vector");
   if (!(aperture >= 0.0) || aperture >= std::numbers::pi)
     throw std::invalid_argument("cone aperture must lie in [0, pi)");
-  ConeSweep w;
-  w.l = to_light_in / length;
-  const glm::dvec3& l = w.l;
+  ConeSweepPlan w;
+  w.to_light = to_light_in / length;
+  const glm::dvec3& l = w.to_light;
   const glm::dvec3& spacing = extinction.spacing;
 
   // Sweep along the axis most aligned with the light, from the face that sees it.
@@ -183,12 +168,10 @@ ConeSweep planConeSweep(const ExtinctionGrid& extinction, const glm::dvec3& to_l
       cone_points.push_back(glm::dvec2((o[b] + l[b] * t) / spacing[b], (o[c] + l[c] * t) / spacing[c]));
     }
   }
-  w.spread = kernelFromPoints(cone_points);
-
-  const int max_step_b = static_cast<int>(std::ceil(std::abs(w.shift.x))) + 1;
-  const int max_step_c = static_cast<int>(std::ceil(std::abs(w.shift.y))) + 1;
-  w.pad = w.spread.reach + std::max(max_step_b, max_step_c) + 2;
-  w.pb = w.nb + 2 * w.pad, w.pc = w.nc + 2 * w.pad;
+  const SliceKernel spread = kernelFromPoints(cone_points);
+  w.spread_offsets = spread.offsets;
+  w.spread_weights = spread.weights;
+  w.spread_reach = spread.reach;
 
   // The chain of rounded reads from node p at step k is the exact light ray through
   // p + eps_k, eps_k = round(k shift) - k shift, as long as extinction is read on that
@@ -203,67 +186,89 @@ ConeSweep planConeSweep(const ExtinctionGrid& extinction, const glm::dvec3& to_l
   return w;
 }
 
+ConeSweepStep coneSweepStep(const ConeSweepPlan& w, int k) {
+  ConeSweepStep step;
+  step.slice = w.first + k * w.step;
+  step.upstream = glm::ivec2(static_cast<int>(std::lround(k * w.shift.x) - std::lround((k - 1) * w.shift.x)),
+                             static_cast<int>(std::lround(k * w.shift.y) - std::lround((k - 1) * w.shift.y)));
+  // The exact light ray passes this slice at p + eps_k and the previous one at p + eps_k +
+  // shift (eps_k = round(k shift) - k shift, planConeSweep's slice offset).
+  auto taps = [](glm::dvec2 o) {
+    const double fb = std::floor(o.x), fc = std::floor(o.y);
+    const float tb = static_cast<float>(o.x - fb), tc = static_cast<float>(o.y - fc);
+    SliceTaps t;
+    t.b0 = static_cast<int>(fb), t.c0 = static_cast<int>(fc);
+    t.w[0] = (1 - tb) * (1 - tc), t.w[1] = tb * (1 - tc), t.w[2] = (1 - tb) * tc, t.w[3] = tb * tc;
+    return t;
+  };
+  const glm::dvec2 eps(std::lround(k * w.shift.x) - k * w.shift.x, std::lround(k * w.shift.y) - k * w.shift.y);
+  step.here = taps(eps);
+  step.there = taps(eps + w.shift);
+  return step;
+}
+
+namespace {
+
 using detail::BilinearTaps;
 using detail::coneSweepRow;
 constexpr int kRowBlock = detail::kConeRowOverrun;
 
+// The CPU sweep's padded slice buffers: `pad` nodes of empty space (Ill = 1, tau = 0)
+// around each slice, enough for every tap of the plan, so that the row kernel needs no
+// bounds checks; node (ib, ic) of a slice is at (ic + pad) * pb + ib + pad.
+struct PaddedSlices {
+  int pad = 0, pb = 0, pc = 0;
+  explicit PaddedSlices(const ConeSweepPlan& w) {
+    const int max_step_b = static_cast<int>(std::ceil(std::abs(w.shift.x))) + 1;
+    const int max_step_c = static_cast<int>(std::ceil(std::abs(w.shift.y))) + 1;
+    pad = w.spread_reach + std::max(max_step_b, max_step_c) + 2;
+    pb = w.nb + 2 * pad, pc = w.nc + 2 * pad;
+  }
+  std::size_t at(int ib, int ic) const { return static_cast<std::size_t>(ic + pad) * pb + (ib + pad); }
+};
+
 // Runs the sweep. After each slice s but the face slice, on_slice(s, cur, prev) gets the
-// padded buffers of slice s and of the slice before it in travel (s - step); node (ib, ic)
-// of a slice is at (ic + pad) * pb + ib + pad. The face slice receives Ill = 1.
+// padded buffers (PaddedSlices) of slice s and of the slice before it in travel (s -
+// step). The face slice receives Ill = 1.
 // `steps`: how many slices after the face slice to sweep (at most na - 1, the default);
 // light travels one way, so a slice never depends on those after it and a shorter sweep
 // gives the same values up to where it stops.
 template <class OnSlice>
-void runConeSweep(const ExtinctionGrid& extinction, const ConeSweep& w, OnSlice&& on_slice, int steps = -1) {
+void runConeSweep(const ExtinctionGrid& extinction, const ConeSweepPlan& w, const PaddedSlices& padded,
+                  OnSlice&& on_slice, int steps = -1) {
   if (steps < 0 || steps > w.na - 1) steps = w.na - 1;
   if (steps == 0) return;
-  const int nb = w.nb, nc = w.nc, pb = w.pb, pad = w.pad;
-  // Padded slice buffers: outside the grid Ill = 1 and tau = 0 (empty space), so the
-  // inner loop needs no bounds checks; kRowBlock more at the end for the row kernel's
-  // overrun.
-  const std::size_t buffer = static_cast<std::size_t>(pb) * w.pc + kRowBlock;
+  const int nb = w.nb, nc = w.nc, pb = padded.pb;
+  // kRowBlock more at the end for the row kernel's overrun.
+  const std::size_t buffer = static_cast<std::size_t>(pb) * padded.pc + kRowBlock;
   std::vector<float> prev_ill(buffer, 1.0f), cur_ill = prev_ill;
   std::vector<float> prev_tau(buffer, 0.0f), cur_tau = prev_tau;
-  auto padded = [&](int ib, int ic) { return static_cast<std::size_t>(ic + pad) * pb + (ib + pad); };
   const std::vector<float>& tau_sweep = extinction.tau_by_axis[w.a];
   auto gatherTau = [&](int s, std::vector<float>& out) {
     for (int ic = 0; ic < nc; ++ic)
-      std::memcpy(&out[padded(0, ic)], &tau_sweep[(static_cast<std::size_t>(s) * nc + ic) * nb], sizeof(float) * nb);
+      std::memcpy(&out[padded.at(0, ic)], &tau_sweep[(static_cast<std::size_t>(s) * nc + ic) * nb], sizeof(float) * nb);
   };
-  auto bilinearTaps = [&](glm::dvec2 o) {
-    const double fb = std::floor(o.x), fc = std::floor(o.y);
-    const float tb = static_cast<float>(o.x - fb), tc = static_cast<float>(o.y - fc);
-    const std::ptrdiff_t base = static_cast<std::ptrdiff_t>(fc) * pb + static_cast<std::ptrdiff_t>(fb);
-    return BilinearTaps{{base, base + 1, base + pb, base + pb + 1},
-                        {(1 - tb) * (1 - tc), tb * (1 - tc), (1 - tb) * tc, tb * tc}};
+  auto bilinearTaps = [&](const SliceTaps& t) {
+    const std::ptrdiff_t base = static_cast<std::ptrdiff_t>(t.c0) * pb + t.b0;
+    return BilinearTaps{{base, base + 1, base + pb, base + pb + 1}, {t.w[0], t.w[1], t.w[2], t.w[3]}};
   };
 
   gatherTau(w.first, prev_tau);
   const float half_ds = static_cast<float>(0.5 * w.ds);
-  const SliceKernel& spread = w.spread;
-  std::vector<std::ptrdiff_t> offsets(spread.offsets.size());
-  int k = 1;
-  for (int s = w.first + w.step; k <= steps; s += w.step, ++k) {
-    // The upstream point is followed Bresenham-style: slice k reads the node at the
-    // rounded accumulated shift, so illuminance is never resampled between slices and a
-    // hard shadow (aperture 0) is not blurred by repeated bilinear interpolation
-    // (numerical diffusion).
-    const int db = static_cast<int>(std::lround(k * w.shift.x) - std::lround((k - 1) * w.shift.x));
-    const int dc = static_cast<int>(std::lround(k * w.shift.y) - std::lround((k - 1) * w.shift.y));
-    const std::ptrdiff_t upstream = static_cast<std::ptrdiff_t>(dc) * pb + db;
+  std::vector<std::ptrdiff_t> offsets(w.spread_offsets.size());
+  for (int k = 1; k <= steps; ++k) {
+    const ConeSweepStep step = coneSweepStep(w, k);
+    const std::ptrdiff_t upstream = static_cast<std::ptrdiff_t>(step.upstream.y) * pb + step.upstream.x;
     for (std::size_t t = 0; t < offsets.size(); ++t)
-      offsets[t] = upstream + static_cast<std::ptrdiff_t>(spread.offsets[t].second) * pb + spread.offsets[t].first;
-    // Extinction is read on the exact light ray (bilinear), which passes this slice at
-    // p + eps_k and the previous one at p + eps_k + shift.
-    const glm::dvec2 eps(std::lround(k * w.shift.x) - k * w.shift.x, std::lround(k * w.shift.y) - k * w.shift.y);
-    const BilinearTaps here = bilinearTaps(eps), there = bilinearTaps(eps + w.shift);
-    gatherTau(s, cur_tau);
+      offsets[t] = upstream + static_cast<std::ptrdiff_t>(w.spread_offsets[t].y) * pb + w.spread_offsets[t].x;
+    const BilinearTaps here = bilinearTaps(step.here), there = bilinearTaps(step.there);
+    gatherTau(step.slice, cur_tau);
     tbb::parallel_for(0, nc, [&](int ic) {
-      const std::size_t row = padded(0, ic);
-      coneSweepRow(prev_ill.data() + row, offsets.data(), spread.weights.data(), static_cast<int>(offsets.size()),
+      const std::size_t row = padded.at(0, ic);
+      coneSweepRow(prev_ill.data() + row, offsets.data(), w.spread_weights.data(), static_cast<int>(offsets.size()),
                    cur_tau.data() + row, prev_tau.data() + row, here, there, half_ds, cur_ill.data() + row, nb);
     });
-    on_slice(s, static_cast<const float*>(cur_ill.data()), static_cast<const float*>(prev_ill.data()));
+    on_slice(step.slice, static_cast<const float*>(cur_ill.data()), static_cast<const float*>(prev_ill.data()));
     std::swap(prev_ill, cur_ill);
     std::swap(prev_tau, cur_tau);
   }
@@ -288,29 +293,31 @@ void* allocateLightVolumeBytes(std::size_t bytes) {
 }
 
 LightVolume buildLightVolume(const ExtinctionGrid& extinction, const glm::dvec3& to_light, double aperture) {
-  const ConeSweep w = planConeSweep(extinction, to_light, aperture);
+  const ConeSweepPlan w = planConeSweep(extinction, to_light, aperture);
+  const PaddedSlices padded(w);
   LightVolume lv;
   lv.dims = extinction.dims;
   lv.origin = extinction.origin;
   lv.spacing = extinction.spacing;
-  lv.to_light = w.l;
+  lv.to_light = w.to_light;
   lv.aperture = aperture;
   lv.axis = w.a;
   lv.slice_offset = w.slice_offset;
   lv.ill.resize(extinction.nodeCount());
   const std::size_t slice_size = static_cast<std::size_t>(w.nb) * w.nc;
   std::fill_n(lv.ill.begin() + static_cast<std::ptrdiff_t>(w.first * slice_size), slice_size, 1.0f);
-  runConeSweep(extinction, w, [&](int s, const float* cur, const float*) {
+  runConeSweep(extinction, w, padded, [&](int s, const float* cur, const float*) {
     for (int ic = 0; ic < w.nc; ++ic)
-      std::memcpy(lv.ill.data() + (static_cast<std::size_t>(s) * w.nc + ic) * w.nb,
-                  cur + static_cast<std::size_t>(ic + w.pad) * w.pb + w.pad, sizeof(float) * w.nb);
+      std::memcpy(lv.ill.data() + (static_cast<std::size_t>(s) * w.nc + ic) * w.nb, cur + padded.at(0, ic),
+                  sizeof(float) * w.nb);
   });
   return lv;
 }
 
 std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, const glm::dvec3& to_light,
                                            double aperture, double offset_cells, std::span<const ViewSample> samples) {
-  const ConeSweep w = planConeSweep(extinction, to_light, aperture);
+  const ConeSweepPlan w = planConeSweep(extinction, to_light, aperture);
+  const PaddedSlices padded(w);
   std::vector<float> ill(samples.size(), 1.0f);
   const int a = w.a, b = w.b, c = w.c, na = w.na, nb = w.nb, nc = w.nc;
   if (na < 2 || nb < 2 || nc < 2) {  // no slab to sweep through: the stored volume's lookup
@@ -325,7 +332,7 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
   // samples are bucketed by k0 so that each is read while its two slices are in the
   // sweep's buffers. Samples outside the grid keep Ill = 1.
   const double cell = std::max({extinction.spacing.x, extinction.spacing.y, extinction.spacing.z});
-  const glm::dvec3 toward = offset_cells * cell * w.l;
+  const glm::dvec3 toward = offset_cells * cell * w.to_light;
   std::vector<glm::vec3> g(samples.size());
   std::vector<int> slab(samples.size(), -1);
   tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t i) {
@@ -348,8 +355,8 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
   }
   // sampleLightVolume's lookup, reading slice k from its padded sweep buffer.
   auto readSlice = [&](const float* buffer, int k, const glm::vec3& p) {
-    return sampleLightSlice(buffer + static_cast<std::size_t>(w.pad) * w.pb + w.pad, static_cast<std::size_t>(w.pb), nb,
-                            nc, p[b] - w.slice_offset[k].x, p[c] - w.slice_offset[k].y);
+    return sampleLightSlice(buffer + padded.at(0, 0), static_cast<std::size_t>(padded.pb), nb, nc,
+                            p[b] - w.slice_offset[k].x, p[c] - w.slice_offset[k].y);
   };
   auto readSlab = [&](int k0, const float* lower, const float* upper) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(begin[k0], begin[k0 + 1], 512), [&](const auto& r) {
@@ -372,7 +379,7 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
   for (int k0 = 0; k0 < na - 1; ++k0)
     if (begin[k0 + 1] > begin[k0]) steps = std::max(steps, w.step > 0 ? k0 + 1 : w.first - k0);
   runConeSweep(
-      extinction, w,
+      extinction, w, padded,
       [&](int s, const float* cur, const float* prev) {
         // cur is slice s, prev slice s - step: the slab between them is k0 = min(s, s - step).
         if (w.step < 0)

@@ -2,8 +2,9 @@
 // each shared volume, the planner's view and basis as `keylight plan` builds them, then
 // the whole simplified key slice (every node of the key grid) on the CPU backend and on an
 // OpenCL device, the two alternating round by round; the per-round ratio and the largest
-// relative difference of C_key between them. It prints the devices it ran on, so that it
-// runs unchanged on a machine with a GPU.
+// relative difference of C_key between them; and the planner's light sweeps on both (the 13
+// basis light volumes, one accurate-check light volume) with their largest difference.
+// It prints the devices it ran on, so that it runs unchanged on a machine with a GPU.
 //
 //   keylight_bench_slice_engine [--volumes a,b] [--repeats R] [--threads T] [--device opencl[:N]]
 
@@ -100,6 +101,43 @@ int main(int argc, char** argv) {
       other_s.push_back(since(t));
       ratio.push_back(other_s.back() / cpu_s.back());
     }
+    // The planner's light sweeps on both backends (SliceEngine::shadingIlluminance): the 13
+    // basis volumes at the basis resolution, and one accurate-check volume at the scene's
+    // check resolution, alternating round by round as the slices do.
+    const int check_resolution = checkLightVolumeResolution(scene.lighting.light_volume_resolution);
+    const ExtinctionGrid& check_grid = planner.extinction(check_resolution);
+    std::vector<glm::dvec3> basis_lights;
+    for (const auto& d : basisDirections(BasisLayout::TwoRings))
+      basis_lights.push_back(worldFromEye(view.frame, eyeVectorFromLonLat(d.front())));
+    const glm::dvec3 check_light = worldFromEye(view.frame, eyeVectorFromLonLat(grid.node(grid.size() / 3)));
+    const auto& samples = view.samples.samples;
+    std::vector<double> basis_cpu_s, basis_other_s, basis_ratio, check_cpu_s, check_other_s, check_ratio;
+    double sweep_max_diff = 0.0;
+    for (int r = 0; r < repeats; ++r) {
+      auto t = Clock::now();
+      const auto basis_cpu = cpu.shadingIlluminance(*model.extinction, basis_lights, model.basis_aperture,
+                                                    model.lookup_offset_cells, samples);
+      basis_cpu_s.push_back(since(t));
+      t = Clock::now();
+      const auto basis_other = other->shadingIlluminance(*model.extinction, basis_lights, model.basis_aperture,
+                                                         model.lookup_offset_cells, samples);
+      basis_other_s.push_back(since(t));
+      basis_ratio.push_back(basis_other_s.back() / basis_cpu_s.back());
+      t = Clock::now();
+      const auto check_cpu = cpu.shadingIlluminance(check_grid, {&check_light, 1}, model.cone_aperture,
+                                                    model.lookup_offset_cells, samples);
+      check_cpu_s.push_back(since(t));
+      t = Clock::now();
+      const auto check_other = other->shadingIlluminance(check_grid, {&check_light, 1}, model.cone_aperture,
+                                                         model.lookup_offset_cells, samples);
+      check_other_s.push_back(since(t));
+      check_ratio.push_back(check_other_s.back() / check_cpu_s.back());
+      for (std::size_t d = 0; d < basis_cpu.size(); ++d)
+        for (std::size_t i = 0; i < samples.size(); ++i)
+          sweep_max_diff = std::max(sweep_max_diff, static_cast<double>(std::abs(basis_cpu[d][i] - basis_other[d][i])));
+      for (std::size_t i = 0; i < samples.size(); ++i)
+        sweep_max_diff = std::max(sweep_max_diff, static_cast<double>(std::abs(check_cpu[0][i] - check_other[0][i])));
+    }
     double max_rel = 0.0;
     int pairs_differ = 0;
     for (std::size_t i = 0; i < a.size(); ++i) {
@@ -123,7 +161,15 @@ int main(int argc, char** argv) {
                                 {"other_rounds_s", other_s},
                                 {"other_over_cpu", median(ratio)},
                                 {"max_rel_key", max_rel},
-                                {"nodes_pairs_differ", pairs_differ}};
+                                {"nodes_pairs_differ", pairs_differ},
+                                {"check_light_volume", check_resolution},
+                                {"basis_cpu_s", median(basis_cpu_s)},
+                                {"basis_other_s", median(basis_other_s)},
+                                {"basis_other_over_cpu", median(basis_ratio)},
+                                {"check_cpu_s", median(check_cpu_s)},
+                                {"check_other_s", median(check_other_s)},
+                                {"check_other_over_cpu", median(check_ratio)},
+                                {"sweep_max_abs_diff", sweep_max_diff}};
     std::cout << row.dump() << std::endl;
   }
   return 0;

@@ -163,5 +163,85 @@ TEST(SliceEngine, OpenClSlicesEqualTheCpuSlicesOnTheEngineCt) {
   expectSameSlice(gpu, cpu);
 }
 
+// The light sweeps on the device (SliceEngine::shadingIlluminance) against the CPU's
+// sweepShadingIlluminance at every sample of the view: every sweep axis in both
+// directions, oblique and near-axis lights, a hard shadow (aperture 0), the render cone
+// and the basis cone, on the grid of the volume's own size and on a coarser, anisotropic
+// one. The device runs the same float operations in the same order, so the values are
+// the same floats (all of them on PoCL); the bounds leave room for a device that flushes
+// denormal floats to zero: 1e-6 of Ill (a four-thousandth of an 8-bit level) at most, and
+// 99.9 % of the samples bit for bit.
+TEST(SliceEngine, OpenClLightSweepsEqualTheCpuSweeps) {
+  const auto engine = openClEngineForTests();
+  if (!engine) return;
+  const std::vector<glm::dvec3> lights = {{1.0, 0.3, 0.2}, {-1.0, 0.2, -0.4}, {0.2, 1.0, 0.4}, {0.3, -1.0, 0.1},
+                                          {0.3, 0.1, 1.0}, {-0.2, 0.4, -1.0}, {1.0, 1.0, 1.0}, {-0.7, 0.5, -0.5},
+                                          {0.0, 0.0, 1.0}, {1.0, 0.0, 0.0}};
+  for (const double opacity : {0.95, 0.3}) {
+    const SliceScene scene(opacity);
+    const ExtinctionGrid coarse = buildExtinctionGrid(scene.classified, 40);
+    for (const ExtinctionGrid* grid : {&scene.grid, &coarse})
+      for (const double aperture : {0.0, std::numbers::pi / 3, std::numbers::pi / 2}) {
+        const auto device = engine->shadingIlluminance(*grid, lights, aperture, 2.0, scene.view.samples.samples);
+        ASSERT_EQ(device.size(), lights.size());
+        for (std::size_t d = 0; d < lights.size(); ++d) {
+          const std::vector<float> cpu =
+              sweepShadingIlluminance(*grid, lights[d], aperture, 2.0, scene.view.samples.samples);
+          ASSERT_EQ(device[d].size(), cpu.size());
+          double largest = 0.0, shadowed = 0.0;
+          std::size_t equal = 0;
+          for (std::size_t i = 0; i < cpu.size(); ++i) {
+            largest = std::max(largest, static_cast<double>(std::abs(device[d][i] - cpu[i])));
+            equal += device[d][i] == cpu[i];
+            shadowed = std::max(shadowed, 1.0 - cpu[i]);
+          }
+          SCOPED_TRACE("opacity " + std::to_string(opacity) + ", grid " + std::to_string(grid->dims.x) + ", aperture " +
+                       std::to_string(aperture) + ", light " + std::to_string(d));
+          EXPECT_LE(largest, 1e-6);
+          EXPECT_GE(static_cast<double>(equal), 0.999 * static_cast<double>(cpu.size()));  // the same floats
+          EXPECT_GT(shadowed, 0.1);  // the light is attenuated somewhere: the sweep is exercised
+        }
+      }
+  }
+}
+
+// The accurate planner, whose every candidate is a light volume, and the simplified one's
+// basis and accurate check, with their light sweeps on the device: the same slices as on
+// the CPU, node for node, and the same key.
+TEST(SliceEngine, PlannersWithTheirLightSweepsOnOpenClMatchTheCpu) {
+  const auto engine = openClEngineForTests();
+  if (!engine) return;
+  const SliceScene scene(0.95);
+  const LightingModel cpu_model{&scene.grid, std::numbers::pi / 3, 2.0};
+  LightingModel device_model = cpu_model;
+  device_model.engine = engine.get();
+  const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
+  const SphericalGrid grid = keyLightGrid(4);
+  const KeySearchSettings exhaustive;
+  const KeySlice cpu = searchKeyLight(scene.view, cpu_model, grid, options, SearchMode::Accurate, exhaustive);
+  const KeySlice device = searchKeyLight(scene.view, device_model, grid, options, SearchMode::Accurate, exhaustive);
+  expectSameSlice(device, cpu);
+
+  const BasisIlluminance cpu_basis = basisIlluminance(scene.view, cpu_model);
+  const BasisIlluminance device_basis = basisIlluminance(scene.view, device_model);
+  for (int k = 0; k < cpu_basis.count(); ++k) {
+    ASSERT_EQ(device_basis.ill[k].size(), cpu_basis.ill[k].size());
+    for (std::size_t i = 0; i < cpu_basis.ill[k].size(); ++i)
+      ASSERT_NEAR(device_basis.ill[k][i], cpu_basis.ill[k][i], 1e-6) << "basis " << k << ", sample " << i;
+  }
+  KeySearchSettings checked;
+  checked.accurate_check = 6;
+  const KeySlice cpu_checked =
+      searchKeyLight(scene.view, cpu_model, keyLightGrid(5), options, SearchMode::Simplified, checked, {}, &cpu_basis);
+  const KeySlice device_checked = searchKeyLight(scene.view, device_model, keyLightGrid(5), options,
+                                                 SearchMode::Simplified, checked, {}, &device_basis);
+  expectSameSlice(device_checked, cpu_checked);
+  ASSERT_EQ(device_checked.accurate_checked.size(), cpu_checked.accurate_checked.size());
+  for (std::size_t i = 0; i < cpu_checked.accurate_checked.size(); ++i) {
+    EXPECT_EQ(device_checked.accurate_checked[i].first, cpu_checked.accurate_checked[i].first);
+    expectClose(device_checked.accurate_checked[i].second.key, cpu_checked.accurate_checked[i].second.key, "check");
+  }
+}
+
 }  // namespace
 }  // namespace keylight

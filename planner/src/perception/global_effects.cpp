@@ -1,5 +1,6 @@
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/objectives.h>
+#include <keylight/planner/slice_engine.h>
 #include <keylight/planner/view_phases.h>
 
 #include <tbb/parallel_for.h>
@@ -13,18 +14,19 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-std::vector<float> basisVolumeIlluminance(const ViewContext& view, const LightingModel& model, LonLat direction) {
-  return sweepShadingIlluminance(*model.extinction, worldFromEye(view.frame, eyeVectorFromLonLat(direction)),
-                                 model.basis_aperture, model.lookup_offset_cells, view.samples.samples);
+// Every light sweep of the planner: on the model's backend (the CPU when it names none).
+std::vector<std::vector<float>> sweeps(const LightingModel& model, std::span<const glm::dvec3> to_lights,
+                                       double aperture, std::span<const ViewSample> samples) {
+  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
+  const SliceEngine& engine = model.engine ? *model.engine : cpuSliceEngine();
+  return engine.shadingIlluminance(*model.extinction, to_lights, aperture, model.lookup_offset_cells, samples);
 }
 
 }  // namespace
 
 std::vector<float> accurateIlluminance(const ViewContext& view, const LightingModel& model,
                                        const glm::dvec3& to_light) {
-  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  return sweepShadingIlluminance(*model.extinction, to_light, model.cone_aperture, model.lookup_offset_cells,
-                                 view.samples.samples);
+  return std::move(sweeps(model, {&to_light, 1}, model.cone_aperture, view.samples.samples).front());
 }
 
 int basisCount(BasisLayout layout) { return layout == BasisLayout::TwoRings ? 13 : 8; }
@@ -67,22 +69,18 @@ BasisIlluminance basisFromRings(std::vector<std::vector<float>> ill, BasisLayout
 }
 
 // The 13 light volumes, the same for both layouts: the two-ring layout's directions (pole,
-// six at pi/6, six at pi/3), one each.
-std::vector<LonLat> ringDirections() {
-  std::vector<LonLat> directions;
-  for (const auto& d : basisDirections(BasisLayout::TwoRings)) directions.push_back(d.front());
-  return directions;
+// six at pi/6, six at pi/3), one each, in world coordinates.
+std::vector<glm::dvec3> ringLights(const EyeFrame& frame) {
+  std::vector<glm::dvec3> lights;
+  for (const auto& d : basisDirections(BasisLayout::TwoRings))
+    lights.push_back(worldFromEye(frame, eyeVectorFromLonLat(d.front())));
+  return lights;
 }
 
 }  // namespace
 
 BasisIlluminance basisIlluminance(const ViewContext& view, const LightingModel& model, BasisLayout layout) {
-  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  const std::vector<LonLat> directions = ringDirections();
-  std::vector<std::vector<float>> ill(directions.size());
-  tbb::parallel_for(std::size_t{0}, directions.size(),
-                    [&](std::size_t i) { ill[i] = basisVolumeIlluminance(view, model, directions[i]); });
-  return basisFromRings(std::move(ill), layout);
+  return basisFromRings(sweeps(model, ringLights(view.frame), model.basis_aperture, view.samples.samples), layout);
 }
 
 StackedSamples stackSamples(std::span<const ViewContext> views) {
@@ -97,9 +95,7 @@ StackedSamples stackSamples(std::span<const ViewContext> views) {
 
 std::vector<float> accurateIlluminance(const StackedSamples& samples, const LightingModel& model,
                                        const glm::dvec3& to_light) {
-  if (!model.extinction) throw std::invalid_argument("LightingModel needs an extinction grid");
-  return sweepShadingIlluminance(*model.extinction, to_light, model.cone_aperture, model.lookup_offset_cells,
-                                 samples.samples);
+  return std::move(sweeps(model, {&to_light, 1}, model.cone_aperture, samples.samples).front());
 }
 
 std::vector<BasisIlluminance> basisIlluminance(std::span<const ViewContext> views, const LightingModel& model,
@@ -108,17 +104,12 @@ std::vector<BasisIlluminance> basisIlluminance(std::span<const ViewContext> view
   if (views.size() == 1) return {basisIlluminance(views[0], model, layout)};
   if (!shareEyeFrame(views)) throw std::invalid_argument("basisIlluminance: the views must share an eye frame");
   const StackedSamples stacked = stackSamples(views);
-  const std::vector<LonLat> directions = ringDirections();
-  std::vector<std::vector<float>> ill(directions.size());
-  tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
-    ill[i] =
-        sweepShadingIlluminance(*model.extinction, worldFromEye(views[0].frame, eyeVectorFromLonLat(directions[i])),
-                                model.basis_aperture, model.lookup_offset_cells, stacked.samples);
-  });
+  const std::vector<std::vector<float>> ill =
+      sweeps(model, ringLights(views[0].frame), model.basis_aperture, stacked.samples);
   std::vector<BasisIlluminance> bases;
   for (std::size_t v = 0; v < views.size(); ++v) {
-    std::vector<std::vector<float>> part(directions.size());
-    for (std::size_t i = 0; i < directions.size(); ++i)
+    std::vector<std::vector<float>> part(ill.size());
+    for (std::size_t i = 0; i < ill.size(); ++i)
       part[i].assign(ill[i].begin() + static_cast<std::ptrdiff_t>(stacked.first[v]),
                      ill[i].begin() + static_cast<std::ptrdiff_t>(stacked.first[v + 1]));
     bases.push_back(basisFromRings(std::move(part), layout));

@@ -1,6 +1,8 @@
-// The OpenCL backend of the slice engine: the key-slice program (objective_math.h,
-// key_slice_layout.h and key_slice.cl, embedded at build time) built once per device per
-// process, its binary cached on disk; one work-item per direction. The host calls only
+// The OpenCL backend of the slice engine: the program (objective_math.h,
+// key_slice_layout.h and key_slice.cl: the key slice, one work-item per direction;
+// render's light_sweep_math.h and light_sweep.cl: the light sweeps, one work-item per
+// node of a slice, then per sample), embedded at build time, built once per device per
+// process, its binary cached on disk. The host calls only
 // the OpenCL 1.2 API, which is OpenCL 3.0's core (everything newer is optional there), so
 // that it runs on every 3.0 runtime and on the 1.2 ones still in use.
 #define CL_HPP_TARGET_OPENCL_VERSION 120
@@ -10,6 +12,7 @@
 
 #include <keylight/planner/simplified_evaluator.h>
 #include <keylight/render/atomic_file.h>
+#include <keylight/render/cone_sweep.h>
 
 #include "slice_engine/key_slice_layout.h"
 #include "slice_engine/key_slice_source.h"
@@ -17,6 +20,7 @@
 #include "slice_engine/slice_tables.h"
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -194,9 +198,26 @@ class OpenClSliceEngine final : public SliceEngine {
       throw std::runtime_error(clFailure(e));
     }
   }
+  std::vector<std::vector<float>> shadingIlluminance(const ExtinctionGrid& extinction,
+                                                     std::span<const glm::dvec3> to_lights, double aperture,
+                                                     double offset_cells,
+                                                     std::span<const ViewSample> samples) const override {
+    try {
+      return sweepOnDevice(extinction, to_lights, aperture, offset_cells, samples);
+    } catch (const cl::Error& e) {
+      throw std::runtime_error(clFailure(e));
+    }
+  }
 
   const cl::Context& context() const { return context_; }
   const cl::Program& program() const { return program_; }
+
+ private:
+  std::vector<std::vector<float>> sweepOnDevice(const ExtinctionGrid& extinction, std::span<const glm::dvec3> to_lights,
+                                                double aperture, double offset_cells,
+                                                std::span<const ViewSample> samples) const;
+
+ public:
   cl::CommandQueue& queue() const { return queue_; }
   std::mutex& mutex() const { return mutex_; }
 
@@ -270,6 +291,122 @@ void OpenClPreparedSlice::evaluate(std::span<const LonLat> directions, std::span
   } catch (const cl::Error& e) {
     throw std::runtime_error(clFailure(e));
   }
+}
+
+// The arguments of cone_sweep_slices for a group of lights that share a sweep axis (and
+// so the slices' size): per light and step 8 integers (slice, previous slice, upstream b
+// and c, here b0 and c0, there b0 and c0) and 8 weights (here's, there's); per light its
+// cone taps padded with zero weights to the group's most, and half its slice step.
+struct SweepGroupTables {
+  std::vector<cl_int> step_i, spread_offset;
+  std::vector<cl_float> step_f, spread_weight, half_ds;
+  std::size_t max_taps = 1;
+  static SweepGroupTables of(const std::vector<ConeSweepPlan>& plans, const std::vector<std::size_t>& group) {
+    SweepGroupTables t;
+    for (const std::size_t d : group) t.max_taps = std::max(t.max_taps, plans[d].spread_weights.size());
+    for (const std::size_t d : group) {
+      const ConeSweepPlan& w = plans[d];
+      for (int k = 1; k < w.na; ++k) {
+        const ConeSweepStep st = coneSweepStep(w, k);
+        for (const int v : {st.slice, st.slice - w.step, st.upstream.x, st.upstream.y, st.here.b0, st.here.c0,
+                            st.there.b0, st.there.c0})
+          t.step_i.push_back(v);
+        for (const float v : st.here.w) t.step_f.push_back(v);
+        for (const float v : st.there.w) t.step_f.push_back(v);
+      }
+      for (std::size_t k = 0; k < t.max_taps; ++k) {
+        const bool tap = k < w.spread_weights.size();
+        t.spread_offset.push_back(tap ? w.spread_offsets[k].x : 0);
+        t.spread_offset.push_back(tap ? w.spread_offsets[k].y : 0);
+        t.spread_weight.push_back(tap ? w.spread_weights[k] : 0.0f);
+      }
+      t.half_ds.push_back(static_cast<cl_float>(0.5 * w.ds));
+    }
+    return t;
+  }
+};
+
+// The light volumes are swept on the device, the lights that share a sweep axis together
+// (one launch per slice for all of them, light_sweep.cl), and read at the samples there;
+// only the samples' Ill comes back. The extinction of each sweep axis used and the
+// samples' positions are uploaded once per call.
+std::vector<std::vector<float>> OpenClSliceEngine::sweepOnDevice(const ExtinctionGrid& extinction,
+                                                                 std::span<const glm::dvec3> to_lights, double aperture,
+                                                                 double offset_cells,
+                                                                 std::span<const ViewSample> samples) const {
+  std::vector<std::vector<float>> out(to_lights.size());
+  if (samples.empty() || to_lights.empty()) return out;
+  std::vector<ConeSweepPlan> plans;
+  for (const glm::dvec3& l : to_lights) plans.push_back(planConeSweep(extinction, l, aperture));
+  std::vector<float> position(3 * samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    for (int j = 0; j < 3; ++j) position[3 * i + j] = samples[i].position[j];
+  const double cell = std::max({extinction.spacing.x, extinction.spacing.y, extinction.spacing.z});
+  const std::size_t nodes = extinction.nodeCount();
+
+  std::lock_guard<std::mutex> lock(mutex_);
+  const cl::Buffer position_d = tableBuffer(context_, position);
+  const cl::Buffer ill_d(context_, CL_MEM_WRITE_ONLY, samples.size() * sizeof(float));
+  cl::Kernel sweep(program_, "cone_sweep_slices"), lookup(program_, "shading_lookup");
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<std::size_t> group;  // the lights that sweep along this axis
+    for (std::size_t d = 0; d < plans.size(); ++d)
+      if (plans[d].a == axis) group.push_back(d);
+    if (group.empty()) continue;
+    const ConeSweepPlan& shape = plans[group.front()];
+    const int na = shape.na, nb = shape.nb, nc = shape.nc;
+    if (na < 2 || nb < 2 || nc < 2) {  // a grid one node thin: no slab to sweep; the CPU's lookup
+      for (const std::size_t d : group)
+        out[d] = sweepShadingIlluminance(extinction, to_lights[d], aperture, offset_cells, samples);
+      continue;
+    }
+    const SweepGroupTables t = SweepGroupTables::of(plans, group);
+    const cl::Buffer tau_d = tableBuffer(context_, extinction.tau_by_axis[axis]);
+    const cl::Buffer volumes_d(context_, CL_MEM_READ_WRITE, group.size() * nodes * sizeof(float));
+    const std::size_t slice = static_cast<std::size_t>(nb) * nc;
+    for (std::size_t g = 0; g < group.size(); ++g)  // each face slice sees the light: Ill = 1
+      queue_.enqueueFillBuffer(volumes_d, 1.0f, (g * nodes + plans[group[g]].first * slice) * sizeof(float),
+                               slice * sizeof(float));
+    const cl::Buffer step_i_d = tableBuffer(context_, t.step_i), step_f_d = tableBuffer(context_, t.step_f);
+    const cl::Buffer offset_d = tableBuffer(context_, t.spread_offset);
+    const cl::Buffer weight_d = tableBuffer(context_, t.spread_weight), half_ds_d = tableBuffer(context_, t.half_ds);
+    cl_uint arg = 0;
+    sweep.setArg(arg++, volumes_d);
+    sweep.setArg(arg++, static_cast<cl_long>(nodes));
+    sweep.setArg(arg++, tau_d);
+    for (const int v : {nb, nc, na}) sweep.setArg(arg++, static_cast<cl_int>(v));
+    const cl_uint k_arg = arg++;
+    for (const cl::Buffer* b : {&step_i_d, &step_f_d, &offset_d, &weight_d}) sweep.setArg(arg++, *b);
+    sweep.setArg(arg++, static_cast<cl_int>(t.max_taps));
+    sweep.setArg(arg++, half_ds_d);
+    for (int k = 1; k < na; ++k) {
+      sweep.setArg(k_arg, static_cast<cl_int>(k));
+      queue_.enqueueNDRangeKernel(sweep, cl::NullRange, cl::NDRange(nb, nc, group.size()), cl::NullRange);
+    }
+    for (std::size_t g = 0; g < group.size(); ++g) {
+      const ConeSweepPlan& w = plans[group[g]];
+      std::vector<float> slice_offset;
+      for (const glm::vec2& o : w.slice_offset) slice_offset.push_back(o.x), slice_offset.push_back(o.y);
+      const cl::Buffer slice_offset_d = tableBuffer(context_, slice_offset);
+      const glm::dvec3 toward = offset_cells * cell * w.to_light;  // as LightVolume::shadingIlluminanceAt
+      arg = 0;
+      lookup.setArg(arg++, volumes_d);
+      lookup.setArg(arg++, static_cast<cl_long>(g * nodes));
+      lookup.setArg(arg++, slice_offset_d);
+      for (const int v : {w.a, w.na, w.nb, w.nc}) lookup.setArg(arg++, static_cast<cl_int>(v));
+      lookup.setArg(arg++, position_d);
+      lookup.setArg(arg++, static_cast<cl_int>(samples.size()));
+      for (const glm::dvec3* v : {&extinction.origin, &extinction.spacing, &toward})
+        for (int j = 0; j < 3; ++j) lookup.setArg(arg++, static_cast<cl_double>((*v)[j]));
+      for (int j = 0; j < 3; ++j) lookup.setArg(arg++, static_cast<cl_int>(extinction.dims[j]));
+      lookup.setArg(arg++, ill_d);
+      queue_.enqueueNDRangeKernel(lookup, cl::NullRange, cl::NDRange(samples.size()), cl::NullRange);
+      std::vector<float>& ill = out[group[g]];
+      ill.resize(samples.size());
+      queue_.enqueueReadBuffer(ill_d, CL_TRUE, 0, samples.size() * sizeof(float), ill.data());
+    }
+  }
+  return out;
 }
 
 }  // namespace

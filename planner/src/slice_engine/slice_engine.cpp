@@ -43,6 +43,17 @@ class CpuSliceEngine final : public SliceEngine {
 
 }  // namespace
 
+std::vector<std::vector<float>> SliceEngine::shadingIlluminance(const ExtinctionGrid& extinction,
+                                                                std::span<const glm::dvec3> to_lights, double aperture,
+                                                                double offset_cells,
+                                                                std::span<const ViewSample> samples) const {
+  std::vector<std::vector<float>> ill(to_lights.size());
+  tbb::parallel_for(std::size_t{0}, to_lights.size(), [&](std::size_t d) {
+    ill[d] = sweepShadingIlluminance(extinction, to_lights[d], aperture, offset_cells, samples);
+  });
+  return ill;
+}
+
 SliceDevice parseSliceDevice(std::string_view text) {
   if (text == "auto") return {SliceDevice::Kind::Auto, -1};
   if (text == "cpu") return {SliceDevice::Kind::Cpu, -1};

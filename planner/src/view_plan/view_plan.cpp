@@ -33,7 +33,7 @@ SearchMode accessoryModeOf(const PlanSettings& s) { return s.accessory_mode.valu
 LightingModel lightingModel(const PlannerScene& scene, const PlanSettings& s, int resolution) {
   const Scene& sc = scene.scene();
   return LightingModel{&scene.extinction(resolution), sc.lighting.cone_aperture, sc.lighting.lookup_offset_cells,
-                       s.basis_aperture};
+                       s.basis_aperture, s.slice_engine.get()};
 }
 
 AccessoryOptions accessoryOptions(const PlanSettings& s) {

@@ -14,6 +14,8 @@
 
 namespace keylight {
 
+class SliceEngine;
+
 // The cone aperture of the simplified planner's 13 basis light volumes: 90 deg, wider
 // than the renderer's 60 (docs/speed-accuracy.md, "Basis cone aperture"): without the
 // accurate check it ranks near-tied peaks better than the render cone (lower median
@@ -34,6 +36,9 @@ struct LightingModel {
   double cone_aperture = kDefaultConeAperture;             // full cone angle, radians
   double lookup_offset_cells = kDefaultLookupOffsetCells;  // light-grid cells toward the light
   double basis_aperture = kDefaultBasisAperture;
+  // The backend that sweeps the light volumes (SliceEngine::shadingIlluminance, the same
+  // values on every backend); null: the CPU.
+  const SliceEngine* engine = nullptr;
 };
 
 // Accurate: Ill of one world direction at every sample (one light volume).

@@ -16,6 +16,9 @@
 
 #include <keylight/camera_paths/camera.h>
 #include <keylight/planner/key_objective.h>
+#include <keylight/render/light_volume.h>
+
+#include <glm/glm.hpp>
 
 #include <functional>
 #include <memory>
@@ -75,6 +78,18 @@ class SliceEngine {
   virtual std::string description() const = 0;
   // The evaluator must outlive the prepared slice.
   virtual std::unique_ptr<PreparedSlice> prepare(const SimplifiedEvaluator& view) const = 0;
+  // The light sweeps of the planner (its basis light volumes, the accurate check's and the
+  // accurate planner's): out[d] = sweepShadingIlluminance(extinction, to_lights[d],
+  // aperture, offset_cells, samples) (render/light_volume.h). The CPU backend computes
+  // exactly that, the directions side by side on the thread pool; the OpenCL backend
+  // sweeps each light volume on the device with the same arithmetic
+  // (render/light_sweep_math.h, render/cone_sweep.h), its values equal to the CPU's but
+  // for the last bit of a float where the device's compiler rounds a constant or a
+  // division differently (tests/planner/test_slice_engine.cpp).
+  virtual std::vector<std::vector<float>> shadingIlluminance(const ExtinctionGrid& extinction,
+                                                             std::span<const glm::dvec3> to_lights, double aperture,
+                                                             double offset_cells,
+                                                             std::span<const ViewSample> samples) const;
 };
 
 // The CPU backend (stateless; one instance serves every search).

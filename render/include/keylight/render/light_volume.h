@@ -4,6 +4,7 @@
 // propagated slice by slice along the light through a cone of given aperture.
 
 #include <keylight/render/classified_volume.h>
+#include <keylight/render/light_sweep_math.h>
 #include <keylight/render/sampling.h>
 #include <keylight/render/view_samples.h>
 
@@ -77,33 +78,19 @@ struct LightVolumeView {
 };
 
 // Bilinear illuminance in one slice of n_b x n_c nodes (rows row_stride floats apart) at
-// in-slice grid position (u_b, u_c), clamped to the slice.
+// in-slice grid position (u_b, u_c), clamped to the slice (light_sweep_math.h).
 inline float sampleLightSlice(const float* slice, std::size_t row_stride, int nb, int nc, float ub, float uc) {
-  ub = std::clamp(ub, 0.0f, static_cast<float>(nb - 1));
-  uc = std::clamp(uc, 0.0f, static_cast<float>(nc - 1));
-  const int ib = std::min(static_cast<int>(ub), nb - 2), ic = std::min(static_cast<int>(uc), nc - 2);
-  const float fb = ub - static_cast<float>(ib), fc = uc - static_cast<float>(ic);
-  const float* p = slice + ib + ic * row_stride;
-  const float r0 = p[0] + (p[1] - p[0]) * fb;
-  const float r1 = p[row_stride] + (p[row_stride + 1] - p[row_stride]) * fb;
-  return r0 + (r1 - r0) * fc;
+  return light_sweep_math::kl_sample_light_slice(slice, static_cast<long>(row_stride), nb, nc, ub, uc);
 }
 
 // Trilinear illuminance at light-grid coordinate g (inside [0, dims - 1]), honouring the
-// per-slice offsets: bilinear in the two slices around g, then linear between them.
+// per-slice offsets: bilinear in the two slices around g, then linear between them
+// (light_sweep_math.h).
 inline float sampleLightVolume(const LightVolumeView& v, const glm::vec3& g) {
   const int a = v.axis, b = (a + 1) % 3, c = (a + 2) % 3;
-  const int na = v.dims[a], nb = v.dims[b], nc = v.dims[c];
-  const std::size_t stride_a = static_cast<std::size_t>(nb) * static_cast<std::size_t>(nc);
-  const float ga = std::clamp(g[a], 0.0f, static_cast<float>(na - 1));
-  const int k0 = std::min(static_cast<int>(ga), na - 2 < 0 ? 0 : na - 2);
-  const float fa = ga - static_cast<float>(k0);
-  auto slice = [&](int k) {
-    return sampleLightSlice(v.ill + k * stride_a, static_cast<std::size_t>(nb), nb, nc, g[b] - v.slice_offset[k].x,
-                            g[c] - v.slice_offset[k].y);
-  };
-  const float s0 = slice(k0);
-  return na > 1 ? s0 + (slice(k0 + 1) - s0) * fa : s0;
+  static_assert(sizeof(glm::vec2) == 2 * sizeof(float), "slice offsets are read as pairs of floats");
+  return light_sweep_math::kl_sample_light_volume(v.ill, reinterpret_cast<const float*>(v.slice_offset), v.dims[a],
+                                                  v.dims[b], v.dims[c], g[a], g[b], g[c]);
 }
 
 // Storage for a light volume's nodes: every node is written by the sweep, so the
