@@ -207,6 +207,22 @@ ConeSweepStep coneSweepStep(const ConeSweepPlan& w, int k) {
   return step;
 }
 
+glm::dvec3 shadingLookupOffset(const ExtinctionGrid& extinction, const ConeSweepPlan& plan, double offset_cells) {
+  const double cell = std::max({extinction.spacing.x, extinction.spacing.y, extinction.spacing.z});
+  return offset_cells * cell * plan.to_light;
+}
+
+bool shadingLookupSlab(const ExtinctionGrid& extinction, const ConeSweepPlan& plan, const glm::dvec3& offset,
+                       const glm::vec3& position, glm::vec3* grid_coordinate, int* slab) {
+  const glm::dvec3 gd = (glm::dvec3(position) + offset - extinction.origin) / extinction.spacing;
+  if (glm::any(glm::lessThan(gd, glm::dvec3(0.0))) || glm::any(glm::greaterThan(gd, glm::dvec3(extinction.dims - 1))))
+    return false;
+  *grid_coordinate = glm::vec3(gd);
+  const float ga = std::clamp((*grid_coordinate)[plan.a], 0.0f, static_cast<float>(plan.na - 1));
+  *slab = std::min(static_cast<int>(ga), plan.na - 2);
+  return true;
+}
+
 namespace {
 
 using detail::BilinearTaps;
@@ -327,21 +343,14 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
     });
     return ill;
   }
-  // Each sample's light-grid coordinate, as LightVolume::shadingIlluminanceAt computes
-  // it (in double, then to float), and the lower slice k0 of its trilinear lookup; the
-  // samples are bucketed by k0 so that each is read while its two slices are in the
-  // sweep's buffers. Samples outside the grid keep Ill = 1.
-  const double cell = std::max({extinction.spacing.x, extinction.spacing.y, extinction.spacing.z});
-  const glm::dvec3 toward = offset_cells * cell * w.to_light;
+  // Each sample's light-grid coordinate and the slab of its trilinear lookup
+  // (shadingLookupSlab); the samples are bucketed by slab so that each is read while its
+  // two slices are in the sweep's buffers. Samples outside the grid keep Ill = 1.
+  const glm::dvec3 toward = shadingLookupOffset(extinction, w, offset_cells);
   std::vector<glm::vec3> g(samples.size());
   std::vector<int> slab(samples.size(), -1);
   tbb::parallel_for(std::size_t{0}, samples.size(), [&](std::size_t i) {
-    const glm::dvec3 gd = (glm::dvec3(samples[i].position) + toward - extinction.origin) / extinction.spacing;
-    if (glm::any(glm::lessThan(gd, glm::dvec3(0.0))) || glm::any(glm::greaterThan(gd, glm::dvec3(extinction.dims - 1))))
-      return;
-    g[i] = glm::vec3(gd);
-    const float ga = std::clamp(g[i][a], 0.0f, static_cast<float>(na - 1));
-    slab[i] = std::min(static_cast<int>(ga), na - 2);
+    shadingLookupSlab(extinction, w, toward, samples[i].position, &g[i], &slab[i]);
   });
   std::vector<std::size_t> begin(na + 1, 0);
   for (const int k0 : slab)
@@ -377,7 +386,7 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
   // k0 + 1 (travelling up) or k0 (travelling down).
   int steps = 0;
   for (int k0 = 0; k0 < na - 1; ++k0)
-    if (begin[k0 + 1] > begin[k0]) steps = std::max(steps, w.step > 0 ? k0 + 1 : w.first - k0);
+    if (begin[k0 + 1] > begin[k0]) steps = std::max(steps, sweepStepsThroughSlab(w, k0));
   runConeSweep(
       extinction, w, padded,
       [&](int s, const float* cur, const float* prev) {

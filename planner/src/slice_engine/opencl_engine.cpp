@@ -341,7 +341,6 @@ std::vector<std::vector<float>> OpenClSliceEngine::sweepOnDevice(const Extinctio
   std::vector<float> position(3 * samples.size());
   for (std::size_t i = 0; i < samples.size(); ++i)
     for (int j = 0; j < 3; ++j) position[3 * i + j] = samples[i].position[j];
-  const double cell = std::max({extinction.spacing.x, extinction.spacing.y, extinction.spacing.z});
   const std::size_t nodes = extinction.nodeCount();
 
   std::lock_guard<std::mutex> lock(mutex_);
@@ -379,7 +378,18 @@ std::vector<std::vector<float>> OpenClSliceEngine::sweepOnDevice(const Extinctio
     for (const cl::Buffer* b : {&step_i_d, &step_f_d, &offset_d, &weight_d}) sweep.setArg(arg++, *b);
     sweep.setArg(arg++, static_cast<cl_int>(t.max_taps));
     sweep.setArg(arg++, half_ds_d);
-    for (int k = 1; k < na; ++k) {
+    // As the CPU's sweep, the group's stops after the last slab that holds a sample of any
+    // of its lights (render/cone_sweep.h); the slices after it are never read.
+    int steps = 0;
+    for (const std::size_t d : group) {
+      const glm::dvec3 toward = shadingLookupOffset(extinction, plans[d], offset_cells);
+      glm::vec3 g;
+      int slab = 0;
+      for (const ViewSample& sample : samples)
+        if (shadingLookupSlab(extinction, plans[d], toward, sample.position, &g, &slab))
+          steps = std::max(steps, sweepStepsThroughSlab(plans[d], slab));
+    }
+    for (int k = 1; k <= steps; ++k) {
       sweep.setArg(k_arg, static_cast<cl_int>(k));
       queue_.enqueueNDRangeKernel(sweep, cl::NullRange, cl::NDRange(nb, nc, group.size()), cl::NullRange);
     }
@@ -388,7 +398,7 @@ std::vector<std::vector<float>> OpenClSliceEngine::sweepOnDevice(const Extinctio
       std::vector<float> slice_offset;
       for (const glm::vec2& o : w.slice_offset) slice_offset.push_back(o.x), slice_offset.push_back(o.y);
       const cl::Buffer slice_offset_d = tableBuffer(context_, slice_offset);
-      const glm::dvec3 toward = offset_cells * cell * w.to_light;  // as LightVolume::shadingIlluminanceAt
+      const glm::dvec3 toward = shadingLookupOffset(extinction, w, offset_cells);
       arg = 0;
       lookup.setArg(arg++, volumes_d);
       lookup.setArg(arg++, static_cast<cl_long>(g * nodes));

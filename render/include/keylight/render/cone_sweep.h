@@ -55,4 +55,19 @@ struct ConeSweepStep {
 };
 ConeSweepStep coneSweepStep(const ConeSweepPlan& plan, int k);
 
+// Where LightVolume::shadingIlluminanceAt reads a sample: `offset_cells` light-grid cells
+// (the largest node spacing) toward the light from its position (world units).
+glm::dvec3 shadingLookupOffset(const ExtinctionGrid& extinction, const ConeSweepPlan& plan, double offset_cells);
+// A sample's light-grid coordinate as shadingIlluminanceAt computes it (in double, then
+// float) and the slab k0 its trilinear lookup reads (slices k0 and k0 + 1); false for a
+// sample outside the grid, whose Ill is 1.
+bool shadingLookupSlab(const ExtinctionGrid& extinction, const ConeSweepPlan& plan, const glm::dvec3& offset,
+                       const glm::vec3& position, glm::vec3* grid_coordinate, int* slab);
+// The sweep steps after the face slice that compute both slices of slab k0: light
+// travels one way, so a sweep that stops there gives every sample of the slabs before it
+// what the whole sweep gives.
+inline int sweepStepsThroughSlab(const ConeSweepPlan& plan, int slab) {
+  return plan.step > 0 ? slab + 1 : plan.first - slab;
+}
+
 }  // namespace keylight
