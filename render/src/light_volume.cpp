@@ -212,17 +212,6 @@ glm::dvec3 shadingLookupOffset(const ExtinctionGrid& extinction, const ConeSweep
   return offset_cells * cell * plan.to_light;
 }
 
-bool shadingLookupSlab(const ExtinctionGrid& extinction, const ConeSweepPlan& plan, const glm::dvec3& offset,
-                       const glm::vec3& position, glm::vec3* grid_coordinate, int* slab) {
-  const glm::dvec3 gd = (glm::dvec3(position) + offset - extinction.origin) / extinction.spacing;
-  if (glm::any(glm::lessThan(gd, glm::dvec3(0.0))) || glm::any(glm::greaterThan(gd, glm::dvec3(extinction.dims - 1))))
-    return false;
-  *grid_coordinate = glm::vec3(gd);
-  const float ga = std::clamp((*grid_coordinate)[plan.a], 0.0f, static_cast<float>(plan.na - 1));
-  *slab = std::min(static_cast<int>(ga), plan.na - 2);
-  return true;
-}
-
 namespace {
 
 using detail::BilinearTaps;

@@ -135,6 +135,27 @@ TEST_F(AnimateCli, OnOpenClThePathLightsAndFramesAreTheCpus) {
   EXPECT_NE(gpu.out.find("on opencl: "), std::string::npos) << gpu.out;
 }
 
+// `keylight plan` with its light volumes and key slices on OpenCL writes the rig the CPU
+// writes, byte for byte: the simplified planner (basis, slices, accurate check on the
+// device) and the accurate one (a light volume per candidate on the device).
+TEST_F(AnimateCli, PlanOnOpenClWritesTheCpusRig) {
+  if (!builtWithOpenCl()) GTEST_SKIP() << "built without OpenCL";
+  for (const std::vector<std::string>& mode : {std::vector<std::string>{}, std::vector<std::string>{"--accurate"}}) {
+    std::vector<std::string> rigs;
+    for (const char* device : {"cpu", "opencl"}) {
+      const fs::path rig = dir / (std::string("rig-") + device + ".json");
+      std::vector<std::string> args = {"plan", (dir / "scene.json").string(), "-o", rig.string(), "--device", device,
+                                       "-q"};
+      args.insert(args.end(), mode.begin(), mode.end());
+      const CliResult r = run(args);
+      ASSERT_EQ(r.status, 0) << r.err;
+      rigs.push_back(readText(rig));
+    }
+    EXPECT_EQ(rigs[1], rigs[0]) << (mode.empty() ? "simplified" : "accurate");
+    EXPECT_NE(rigs[0].find("\"key\""), std::string::npos) << rigs[0];
+  }
+}
+
 // The OpenCL program's binary is cached on disk: written by the first run, read by the
 // next, and a damaged cache file is rebuilt from source, not an error.
 TEST_F(AnimateCli, TheOpenClProgramCacheIsWrittenReusedAndRepaired) {

@@ -10,6 +10,8 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
+
 #include <vector>
 
 namespace keylight {
@@ -61,8 +63,17 @@ glm::dvec3 shadingLookupOffset(const ExtinctionGrid& extinction, const ConeSweep
 // A sample's light-grid coordinate as shadingIlluminanceAt computes it (in double, then
 // float) and the slab k0 its trilinear lookup reads (slices k0 and k0 + 1); false for a
 // sample outside the grid, whose Ill is 1.
-bool shadingLookupSlab(const ExtinctionGrid& extinction, const ConeSweepPlan& plan, const glm::dvec3& offset,
-                       const glm::vec3& position, glm::vec3* grid_coordinate, int* slab);
+// (Inline: it runs once per sample and sweep.)
+inline bool shadingLookupSlab(const ExtinctionGrid& extinction, const ConeSweepPlan& plan, const glm::dvec3& offset,
+                              const glm::vec3& position, glm::vec3* grid_coordinate, int* slab) {
+  const glm::dvec3 gd = (glm::dvec3(position) + offset - extinction.origin) / extinction.spacing;
+  if (glm::any(glm::lessThan(gd, glm::dvec3(0.0))) || glm::any(glm::greaterThan(gd, glm::dvec3(extinction.dims - 1))))
+    return false;
+  *grid_coordinate = glm::vec3(gd);
+  const float ga = std::clamp((*grid_coordinate)[plan.a], 0.0f, static_cast<float>(plan.na - 1));
+  *slab = std::min(static_cast<int>(ga), plan.na - 2);
+  return true;
+}
 // The sweep steps after the face slice that compute both slices of slab k0: light
 // travels one way, so a sweep that stops there gives every sample of the slabs before it
 // what the whole sweep gives.
