@@ -11,7 +11,6 @@
 #include <glm/glm.hpp>
 
 #include <algorithm>
-
 #include <vector>
 
 namespace keylight {

@@ -8,8 +8,10 @@
 //
 // Rules of the subset (as planner/objective_math.h): scalars only, min, max and clamp as
 // the comparisons std::min, std::max and std::clamp make, float where the C++ code
-// computes in float, and no multiply-add contraction in any translation unit that
-// includes it (-ffp-contract=off; FP_CONTRACT OFF in the OpenCL program).
+// computes in float. The code whose floats a device must match (the planner's sweeps:
+// light_volume.cpp, cone_sweep_row.cpp) is compiled without multiply-add contraction
+// (-ffp-contract=off, render/CMakeLists.txt), as is the OpenCL program (FP_CONTRACT OFF);
+// the ray caster's lookups through light_volume.h need no such match.
 
 #ifdef __OPENCL_C_VERSION__
 #pragma OPENCL FP_CONTRACT OFF
