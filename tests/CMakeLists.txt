@@ -64,6 +64,8 @@ endif()
 
 if(KEYLIGHT_BUILD_BENCHMARKS)
   add_subdirectory(bench)
-  # keylight_bench_plan_speed --check compares the simplified key slice with the reference.
+  # keylight_bench_plan_speed --check compares the simplified key slice with the reference;
+  # keylight_bench_slice_engine --march-census counts the reference's march steps.
   target_link_libraries(keylight_bench_plan_speed PRIVATE keylight_reference_planner)
+  target_link_libraries(keylight_bench_slice_engine PRIVATE keylight_reference_planner)
 endif()

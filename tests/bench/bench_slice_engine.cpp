@@ -19,8 +19,10 @@
 #include <keylight/render/volume_io.h>
 
 #include "bench_support.h"
+#include "reference_planner.h"
 
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -46,6 +48,7 @@ int main(int argc, char** argv) {
                                     "chest_ct_lidc", "mrbrain",  "neghip",        "mri_head_ch2"};
   int repeats = 3, threads = 2, key_n = PlanSettings::defaults().key_n, view_size = PlanSettings::defaults().view_size;
   std::string device = "opencl";
+  bool census = false;
   app.add_option("--data", data_dir);
   app.add_option("--volumes", names)->delimiter(',');
   app.add_option("--repeats", repeats, "rounds; each times both backends once");
@@ -53,6 +56,9 @@ int main(int argc, char** argv) {
   app.add_option("--key-n", key_n);
   app.add_option("--view-size", view_size);
   app.add_option("--device", device, "the OpenCL device (opencl or opencl:N; cpu: the CPU backend alone)");
+  app.add_flag("--march-census", census,
+               "also count the shadow marches' steps at every node: with the early stop, without, and with an "
+               "oracle's stop (the bound on any exact early stop; tests/support/reference_planner.h)");
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
@@ -138,6 +144,18 @@ int main(int argc, char** argv) {
       for (std::size_t i = 0; i < samples.size(); ++i)
         sweep_max_diff = std::max(sweep_max_diff, static_cast<double>(std::abs(check_cpu[0][i] - check_other[0][i])));
     }
+    MarchCensus march;
+    if (census) {
+      std::vector<MarchCensus> per_node(directions.size());
+      tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) {
+        per_node[i] = SimplifiedEvaluatorReference::marchCensus(evaluator, directions[i]);
+      });
+      for (const MarchCensus& c : per_node) {
+        march.rays += c.rays, march.hits += c.hits;
+        march.steps_early_stop += c.steps_early_stop, march.steps_no_stop += c.steps_no_stop;
+        march.steps_oracle += c.steps_oracle;
+      }
+    }
     double max_rel = 0.0;
     int pairs_differ = 0;
     for (std::size_t i = 0; i < a.size(); ++i) {
@@ -170,7 +188,16 @@ int main(int argc, char** argv) {
                                 {"check_other_s", median(check_other_s)},
                                 {"check_other_over_cpu", median(check_ratio)},
                                 {"sweep_max_abs_diff", sweep_max_diff}};
-    std::cout << row.dump() << std::endl;
+    nlohmann::json out = row;
+    if (census) {
+      const double nodes = static_cast<double>(directions.size());
+      out["march_per_direction"] = {{"rays", march.rays / nodes},
+                                    {"hits", march.hits / nodes},
+                                    {"steps_early_stop", march.steps_early_stop / nodes},
+                                    {"steps_no_stop", march.steps_no_stop / nodes},
+                                    {"steps_oracle", march.steps_oracle / nodes}};
+    }
+    std::cout << out.dump() << std::endl;
   }
   return 0;
 }

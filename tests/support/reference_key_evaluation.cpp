@@ -116,6 +116,64 @@ double SimplifiedEvaluatorReference::shadowTerm(const SimplifiedEvaluator& e, co
   return shadowTermOfPairs(ds, dv, ws, static_cast<int>(e.fg_pixel_.size()), options);
 }
 
+MarchCensus SimplifiedEvaluatorReference::marchCensus(const SimplifiedEvaluator& e, LonLat direction) {
+  const ViewContext& view = *e.view_;
+  const KeyObjectiveOptions& options = e.options_;
+  const SimplifiedEvaluator::DirectionInputs in = e.directionInputs(direction);
+  const int W = view.width, H = view.height, pixels = e.pixels_;
+  std::vector<float> grad_x(pixels, 0.0f), grad_y(pixels, 0.0f);
+  for (int j = 0; j < in.n_used; ++j) {
+    const float w = in.beta.w[in.used[j]];
+    for (int p = 0; p < pixels; ++p) {
+      grad_x[p] += w * e.grad_x_[in.used[j]][p];
+      grad_y[p] += w * e.grad_y_[in.used[j]][p];
+    }
+  }
+  const double voxel = view.volume->minSpacing();
+  const kernels::ShadowMarchFrame f = kernels::shadowMarchFrame(view, in.to_light, options);
+  const float* depth = e.depth_buffer_.data();
+  MarchCensus census;
+  for (int p = 0; p < pixels; ++p) {
+    if (view.surface_sample[p] < 0) continue;
+    const double gx = grad_x[p], gy = grad_y[p];
+    if (gx * gx + gy * gy < options.contour_min_contrast * options.contour_min_contrast) continue;
+    const double step = kernels::shadowMarchStep(voxel, e.depth_buffer_[p], view.tan_half, H);
+    const kernels::ShadowRay ray =
+        kernels::shadowRay(f, glm::dvec3(e.surface_eye_[p]), glm::dvec3(e.surface_world_[p]), step);
+    const int octant = kernels::marchOctant(ray.e, f.l_eye, f.sx, f.sy, W, H);
+    const float* wedge =
+        ray.de.z < 0.0 ? e.wedge_min_depth_.data() + static_cast<std::size_t>(octant) * pixels : nullptr;
+    // kl_shadow_march's steps, counted three ways.
+    glm::dvec3 q = ray.e;
+    bool left = false, stopped = false;
+    long long k = 0, early = -1, last_possible = -1;
+    for (; k < ray.steps; ++k, q += ray.de) {
+      if (q.z <= 1e-9) break;
+      const double inv = 1.0 / q.z;
+      const double qx = (q.x * inv * f.sx + 1.0) * 0.5 * W, qy = (1.0 - q.y * inv * f.sy) * 0.5 * H;
+      if (qx < 0.0 || qy < 0.0 || qx >= W || qy >= H) break;
+      const int qi = static_cast<int>(qy) * W + static_cast<int>(qx);
+      if (wedge && !stopped && q.z < static_cast<double>(wedge[qi]) - f.tolerance) stopped = true, early = k + 1;
+      const double seen = depth[qi];
+      if (!left) {
+        left = q.z < seen - f.tolerance;
+        last_possible = k;
+        continue;
+      }
+      if (q.z >= seen - f.tolerance) last_possible = k;
+      if (q.z >= seen - f.tolerance && q.z <= seen + f.thickness) break;
+    }
+    const bool hit = k < ray.steps && left && last_possible == k;
+    const long long taken = hit ? k + 1 : k;
+    ++census.rays;
+    census.hits += hit;
+    census.steps_no_stop += taken;
+    census.steps_early_stop += early >= 0 && !hit ? early : taken;
+    census.steps_oracle += hit ? taken : last_possible + 1;
+  }
+  return census;
+}
+
 double SimplifiedEvaluatorReference::aerialTerm(const SimplifiedEvaluator& e, const BasisWeights& beta, const int* used,
                                                 int n_used, const glm::dvec3& l, int* pixels) {
   // C_aerial (Eq. 10) has no fast variant: the reference takes the evaluator's own.

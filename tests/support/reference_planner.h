@@ -21,9 +21,21 @@ namespace keylight {
 // SimplifiedEvaluator::evaluate() by the straightforward evaluation of the same tables:
 // every pixel of the image in scan order, the shadow march over the whole depth buffer
 // without the early stop, one basis at a time.
+// How many steps the shadow marches of one direction take (every contour pixel's, as the
+// evaluator marches them): with the evaluator's early stop (the wedge maps), without any
+// stop, and with an oracle's stop, one step after the last at which a caster could still
+// be met (the ray within the caster window's front bound, ez >= seen - tolerance, after it
+// left its surface); no exact stop rule can stop a ray earlier than the oracle, so the
+// oracle's count bounds what any exact early stop can save.
+struct MarchCensus {
+  long long rays = 0, hits = 0;
+  long long steps_early_stop = 0, steps_no_stop = 0, steps_oracle = 0;
+};
+
 class SimplifiedEvaluatorReference {
  public:
   static KeyLightTerms evaluate(const SimplifiedEvaluator& evaluator, LonLat direction);
+  static MarchCensus marchCensus(const SimplifiedEvaluator& evaluator, LonLat direction);
 
  private:
   // The terms (Eqs. 7, 8-9, 10) from the evaluator's tables, for the basis weights beta
