@@ -1,5 +1,6 @@
 // Is the planner's level of a large volume inside the noise of the plan it replaces?
-// (docs/speed-accuracy.md, "The planner's volume level", the 512-class volumes.)
+// (docs/speed-accuracy.md, "The level of a 512-class volume, against the plan's own
+// noise".)
 //
 // `keylight plan` reads a level of the volume with no axis longer than twice its view
 // (plannerVolumeLevel). On a volume larger than that, the level's key light differs from
@@ -23,6 +24,7 @@
 // whether the level is inside the noise (the rule is at the end of main).
 //
 //   build/tests/bench/keylight_bench_plan_level_noise --scenes bench-out/large/engine_512x512x440_uint8.json,...
+//       [--azimuths 0,45,...] [--level halve|cap] [--plan-voxels N] [--threads T]
 
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
