@@ -16,6 +16,7 @@ HWY_BEFORE_NAMESPACE();
 namespace keylight::detail {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
+namespace lsm = keylight::light_sweep_math;
 
 // light_sweep_math.h's kl_exp_non_positive in vector lanes, operation for operation (the
 // same constants, the same order, no fused multiply-add), so that every instruction set
@@ -25,10 +26,11 @@ namespace hn = hwy::HWY_NAMESPACE;
 template <class D, class V>
 HWY_INLINE V ExpNonPositive(D d, V x) {
   const hn::RebindToSigned<D> di;
-  x = hn::Max(x, hn::Set(d, KL_EXP_FLOOR));
-  const auto truncated = hn::ConvertTo(di, hn::Sub(hn::Set(d, 0.5f), hn::Mul(x, hn::Set(d, KL_EXP_LOG2E))));
+  x = hn::Max(x, hn::Set(d, lsm::kl_exp_floor));
+  const auto truncated = hn::ConvertTo(di, hn::Sub(hn::Set(d, 0.5f), hn::Mul(x, hn::Set(d, lsm::kl_exp_log2e))));
   const V n = hn::Neg(hn::ConvertTo(d, truncated));
-  const V r = hn::Sub(hn::Sub(x, hn::Mul(n, hn::Set(d, KL_EXP_LN2_HI))), hn::Mul(n, hn::Set(d, KL_EXP_LN2_LO)));
+  const V r =
+      hn::Sub(hn::Sub(x, hn::Mul(n, hn::Set(d, lsm::kl_exp_ln2_hi))), hn::Mul(n, hn::Set(d, lsm::kl_exp_ln2_lo)));
   V p = hn::Set(d, 1.0f / 720.0f);
   for (const float c : {1.0f / 120.0f, 1.0f / 24.0f, 1.0f / 6.0f, 0.5f, 1.0f, 1.0f})
     p = hn::Add(hn::Mul(p, r), hn::Set(d, c));

@@ -69,7 +69,7 @@ TEST(ImageIo, PngRoundTripsThroughBothReaders) {
   for (int channels : {3, 4}) {
     const int w = 37, h = 21;
     const std::vector<std::uint8_t> px = pattern(w, h, channels);
-    const fs::path file = dir.path / ("p" + std::to_string(channels) + ".png");
+    const fs::path file = dir.path / (channels == 3 ? "rgb.png" : "rgba.png");
     writeImage8(file, w, h, channels, px);
     for (const ImageData& img : {readImage(file), readWithOiio(file)}) {
       ASSERT_EQ(img.width, w);

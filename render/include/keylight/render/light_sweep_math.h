@@ -17,10 +17,12 @@
 #pragma OPENCL FP_CONTRACT OFF
 #define KL_SWEEP_FN static inline
 #define KL_SWEEP_GLOBAL __global
+#define KL_SWEEP_CONSTANT __constant
 #else
 #include <cstring>
 #define KL_SWEEP_FN inline
 #define KL_SWEEP_GLOBAL
+#define KL_SWEEP_CONSTANT inline constexpr
 namespace keylight::light_sweep_math {
 #endif
 
@@ -30,15 +32,16 @@ KL_SWEEP_FN float kl_sweep_clampf(float x, float lo, float hi) { return x < lo ?
 // |r| <= ln 2 / 2, a degree-6 polynomial for e^r, and 2^n through the exponent bits.
 // Underflows to 0 below -87. The cone sweep's attenuation exp(-ds tau) (Beer-Lambert over
 // one slice step); cone_sweep_row.cpp evaluates the same operations in vector lanes.
-#define KL_EXP_FLOOR (-87.0f)
-#define KL_EXP_LOG2E 1.44269504088896341f
-#define KL_EXP_LN2_HI 0.693145751953125f
-#define KL_EXP_LN2_LO 1.42860682030941723212e-6f
+KL_SWEEP_CONSTANT float kl_exp_floor = -87.0f;
+KL_SWEEP_CONSTANT float kl_exp_log2e = 1.44269504088896341f;
+// ln 2 in two parts: the high part has few enough mantissa bits that n x hi is exact.
+KL_SWEEP_CONSTANT float kl_exp_ln2_hi = 0.693145751953125f;
+KL_SWEEP_CONSTANT float kl_exp_ln2_lo = 1.42860682030941723212e-6f;
 KL_SWEEP_FN float kl_exp_non_positive(float x) {
-  x = x < KL_EXP_FLOOR ? KL_EXP_FLOOR : x;
-  const int truncated = (int)(0.5f - x * KL_EXP_LOG2E);  // rounds x log2(e) to nearest for x <= 0
+  x = x < kl_exp_floor ? kl_exp_floor : x;
+  const int truncated = (int)(0.5f - x * kl_exp_log2e);  // rounds x log2(e) to nearest for x <= 0
   const float n = -(float)truncated;
-  const float r = (x - n * KL_EXP_LN2_HI) - n * KL_EXP_LN2_LO;
+  const float r = (x - n * kl_exp_ln2_hi) - n * kl_exp_ln2_lo;
   float p = 1.0f / 720.0f;
   p = p * r + 1.0f / 120.0f;
   p = p * r + 1.0f / 24.0f;
@@ -97,4 +100,5 @@ KL_SWEEP_FN float kl_sample_light_volume(KL_SWEEP_GLOBAL const float* ill, KL_SW
 #endif
 #undef KL_SWEEP_FN
 #undef KL_SWEEP_GLOBAL
+#undef KL_SWEEP_CONSTANT
 #endif
