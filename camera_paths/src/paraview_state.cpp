@@ -18,6 +18,9 @@ namespace {
 namespace fs = std::filesystem;
 using detail::formatNumber;
 
+// The largest view side a state may give, in pixels (a render view is a window).
+constexpr int kMaxViewSize = 1 << 16;
+
 [[noreturn]] void fail(const fs::path& file, const std::string& problem) {
   throw std::runtime_error(file.string() + ": " + problem);
 }
@@ -116,6 +119,21 @@ class StateXml {
     return numbers(proxy, name, 1, std::vector<double>{fallback})[0];
   }
 
+  // `value` of proxy.name as a whole number in [lo, hi] (an enumeration's index, a size):
+  // anything else is an error, not a conversion that overflows.
+  int wholeNumber(pugi::xml_node proxy, const char* name, double value, int lo, int hi) const {
+    if (!(value >= lo && value <= hi) || value != std::floor(value)) {
+      fail(file_, this->name(proxy) + "." + name + ": expected a whole number from " + std::to_string(lo) + " to " +
+                      std::to_string(hi) + ", got " + formatNumber(value));
+    }
+    return static_cast<int>(value);
+  }
+  // An enumeration's index, or `fallback` when the property is absent.
+  int enumIndex(pugi::xml_node proxy, const char* name, int fallback) const {
+    return wholeNumber(proxy, name, number(proxy, name, fallback), 0, kMaxEnumIndex);
+  }
+  static constexpr int kMaxEnumIndex = 1 << 16;
+
   glm::dvec3 vec3(pugi::xml_node proxy, const char* name) const {
     const std::vector<double> v = numbers(proxy, name, 3);
     return {v[0], v[1], v[2]};
@@ -167,14 +185,14 @@ Camera viewCamera(const StateXml& xml, pugi::xml_node view) {
 // The keyframes of an "Interpolate Camera" cue, as fractions of the whole animation.
 ParaViewCameraAnimation readCameraCue(const StateXml& xml, pugi::xml_node scene, pugi::xml_node cue) {
   const std::string cue_name = xml.name(cue);
-  const int mode = static_cast<int>(xml.number(cue, "Mode", 0.0));
+  const int mode = xml.enumIndex(cue, "Mode", 0);
   if (mode != 0) {
     fail(xml.file(), cue_name + " is in ParaView's \"" + xml.enumText(cue, "Mode", mode) +
                          "\" mode; Keylight reads camera cues in \"Interpolate Camera\" mode (set the camera "
                          "track's mode in ParaView's Animation View, or give the path with --path)");
   }
   ParaViewCameraAnimation animation;
-  const int interpolation = static_cast<int>(xml.number(cue, "Interpolation", 1.0));
+  const int interpolation = xml.enumIndex(cue, "Interpolation", 1);
   if (interpolation != 0 && interpolation != 1) {
     fail(xml.file(), cue_name + ".Interpolation: unknown value " + std::to_string(interpolation));
   }
@@ -226,7 +244,7 @@ ParaViewCameraAnimation readCameraCue(const StateXml& xml, pugi::xml_node scene,
     }
   }
 
-  const int play_mode = static_cast<int>(xml.number(scene, "PlayMode", 0.0));
+  const int play_mode = xml.enumIndex(scene, "PlayMode", 0);
   if (play_mode == 0) {
     animation.play_mode = ParaViewCameraAnimation::PlayMode::Sequence;
     const double frames = xml.number(scene, "NumberOfFrames", 10.0);
@@ -299,7 +317,7 @@ std::optional<ParaViewVolume> readVolume(const StateXml& xml, pugi::xml_node vie
       fail(xml.file(), xml.name(representation) + " has no colour or opacity transfer function");
     }
     volume.rgb_points = xml.numbers(lut.front(), "RGBPoints");
-    const int color_space = static_cast<int>(xml.number(lut.front(), "ColorSpace", 0.0));
+    const int color_space = xml.enumIndex(lut.front(), "ColorSpace", 0);
     volume.color_space = xml.enumText(lut.front(), "ColorSpace", color_space);
     volume.opacity_points = xml.numbers(opacity.front(), "Points");
     volume.scalar_opacity_unit_distance = xml.number(representation, "ScalarOpacityUnitDistance", 1.0);
@@ -352,8 +370,8 @@ ParaViewState readParaViewState(const fs::path& file) {
   }
   state.view_camera = viewCamera(xml, view);
   const std::vector<double> size = xml.numbers(view, "ViewSize", 2, std::vector<double>{0.0, 0.0});
-  state.view_width = static_cast<int>(size[0]);
-  state.view_height = static_cast<int>(size[1]);
+  state.view_width = xml.wholeNumber(view, "ViewSize", size[0], 0, kMaxViewSize);
+  state.view_height = xml.wholeNumber(view, "ViewSize", size[1], 0, kMaxViewSize);
   // The background: the view's own, which ParaView keeps equal to the palette's when
   // UseColorPaletteForBackground is on (the palette proxy's is used when present).
   std::vector<double> background = xml.numbers(view, "Background", 3, std::vector<double>{0.0, 0.0, 0.0});

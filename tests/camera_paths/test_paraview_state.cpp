@@ -322,6 +322,30 @@ TEST(ParaViewState, EachRefusalIsOneLineNamingTheFileAndWhatIsWrong) {
     EXPECT_NE(e.find(c.expected), std::string::npos) << c.what << ": " << e;
     EXPECT_EQ(e.find('\n'), std::string::npos) << c.what << ": " << e;
   }
+  // Numbers that must be whole and in range: refused by name, not converted with overflow.
+  struct Edit {
+    std::string what, from, to, expected;
+  };
+  StateSpec odd = threeKeyState(v);
+  odd.view_width = 777, odd.interpolation = 0;
+  for (const Edit& e : {Edit{"huge view", "value=\"777\"", "value=\"6.5e65\"",
+                             "ViewSize: expected a whole number from 0 to 65536, got 6.5e+65"},
+                        Edit{"fractional view", "value=\"777\"", "value=\"77.5\"", "ViewSize: expected a whole number"},
+                        Edit{"huge enumeration",
+                             "<Element index=\"0\" value=\"0\"/>\n        <Domain name=\"enum\" id=\"d\">\n          "
+                             "<Entry value=\"0\" text=\"Linear\"/>",
+                             "<Element index=\"0\" value=\"1e300\"/>\n        <Domain name=\"enum\" id=\"d\">\n        "
+                             "  <Entry value=\"0\" text=\"Linear\"/>",
+                             "Interpolation: expected a whole number from 0 to 65536, got 1e+300"}}) {
+    std::string xml = test::stateXml(odd);
+    const std::size_t at = xml.find(e.from);
+    ASSERT_NE(at, std::string::npos) << e.what;
+    xml.replace(at, e.from.size(), e.to);
+    std::ofstream(files.state) << xml;
+    const std::string error = readError(files.state);
+    EXPECT_EQ(error.rfind(files.state.string() + ": ", 0), 0u) << e.what << ": " << error;
+    EXPECT_NE(error.find(e.expected), std::string::npos) << e.what << ": " << error;
+  }
   std::ofstream(files.state) << "<GenericParaViewApplication><Other/></GenericParaViewApplication>";
   EXPECT_NE(readError(files.state).find("not a ParaView state"), std::string::npos);
   std::ofstream(files.state) << "<GenericParaViewApplication><ServerManagerState>";
