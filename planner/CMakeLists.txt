@@ -11,6 +11,7 @@ add_library(keylight_planner
   src/perception/key_objective.cpp
   src/perception/global_effects.cpp
   src/perception/simplified_evaluator.cpp
+  src/perception/shadow_march_lanes.cpp
   src/key_search/spherical_grid.cpp
   src/key_search/key_search.cpp
   src/slice_engine/slice_engine.cpp
@@ -37,8 +38,10 @@ set_source_files_properties(src/accessories/accessory_lights.cpp src/accessories
 # The kernels of the key objective (src/kernels/) are compiled in both evaluators and in
 # tests/support's reference; none of them contracts (simplified_evaluator.cpp has it as a
 # pragma), so each copy of a formula rounds the same way.
+# The shadow march's lanes (shadow_march_lanes.cpp, Highway code compiled for every
+# target) round step for step as the scalar march does.
 set_source_files_properties(src/perception/key_objective.cpp src/slice_engine/slice_tables.cpp
-                            PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+                            src/perception/shadow_march_lanes.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 # The slice engine's OpenCL backend (docs/architecture.md, "The slice engine"): on when
 # the OpenCL loader and the C++ bindings are installed (Debian: ocl-icd-opencl-dev,

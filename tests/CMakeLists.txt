@@ -42,8 +42,9 @@ function(keylight_module_tests module)
 endfunction()
 
 keylight_module_tests(camera_paths keylight::camera_paths nlohmann_json::nlohmann_json)
-keylight_module_tests(render keylight::render keylight::camera_paths OpenImageIO::OpenImageIO)
-keylight_module_tests(planner keylight::planner keylight::render keylight::camera_paths keylight_reference_planner)
+keylight_module_tests(render keylight::render keylight::camera_paths OpenImageIO::OpenImageIO hwy::hwy)
+keylight_module_tests(planner keylight::planner keylight::render keylight::camera_paths keylight_reference_planner
+                      hwy::hwy)
 keylight_module_tests(dp keylight::dp)
 keylight_module_tests(plot keylight::plot keylight::planner keylight::render keylight::camera_paths)
 

@@ -5,8 +5,12 @@
 // relative difference of C_key between them; and the planner's light sweeps on both (the 13
 // basis light volumes, one accurate-check light volume) with their largest difference.
 // It prints the devices it ran on, so that it runs unchanged on a machine with a GPU.
+// --march-targets also times the CPU slice with its shadow march in the vector lanes of
+// every instruction set this machine runs (Highway's targets) and ray by ray, round by
+// round, as a machine with only that instruction set would run it.
 //
 //   keylight_bench_slice_engine [--volumes a,b] [--repeats R] [--threads T] [--device opencl[:N]]
+//                               [--march-census] [--march-targets]
 
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/scene_budget.h>
@@ -21,6 +25,7 @@
 #include "bench_support.h"
 #include "reference_planner.h"
 
+#include <hwy/targets.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <CLI/CLI.hpp>
@@ -48,7 +53,7 @@ int main(int argc, char** argv) {
                                     "chest_ct_lidc", "mrbrain",  "neghip",        "mri_head_ch2"};
   int repeats = 3, threads = 2, key_n = PlanSettings::defaults().key_n, view_size = PlanSettings::defaults().view_size;
   std::string device = "opencl";
-  bool census = false;
+  bool census = false, march_targets = false;
   app.add_option("--data", data_dir);
   app.add_option("--volumes", names)->delimiter(',');
   app.add_option("--repeats", repeats, "rounds; each times both backends once");
@@ -59,6 +64,8 @@ int main(int argc, char** argv) {
   app.add_flag("--march-census", census,
                "also count the shadow marches' steps at every node: with the early stop, without, and with an "
                "oracle's stop (the bound on any exact early stop; tests/support/reference_planner.h)");
+  app.add_flag("--march-targets", march_targets,
+               "also time the CPU slice with the shadow march in each instruction set's lanes and ray by ray");
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 
@@ -90,7 +97,7 @@ int main(int argc, char** argv) {
       const SimplifiedEvaluator timed(view, basis, settings.objectiveOptions());
       prepare_rounds_s.push_back(since(tp));
     }
-    const SimplifiedEvaluator evaluator(view, basis, settings.objectiveOptions());
+    SimplifiedEvaluator evaluator(view, basis, settings.objectiveOptions());
     const double prepare_s = median(prepare_rounds_s);
     const auto tu = Clock::now();
     const std::unique_ptr<PreparedSlice> on_other = other->prepare(evaluator);
@@ -156,6 +163,36 @@ int main(int argc, char** argv) {
         march.steps_oracle += c.steps_oracle;
       }
     }
+    // The CPU slice per march: each Highway target's lanes, then ray by ray, round by round;
+    // each round's ratio of ray by ray to the lanes.
+    nlohmann::json per_march;
+    if (march_targets) {
+      const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
+      std::vector<std::vector<double>> lanes_s(targets.size()), speed_up(targets.size());
+      std::vector<double> rays_s;
+      std::vector<KeyLightTerms> c(directions.size());
+      for (int r = 0; r < repeats; ++r) {
+        std::vector<double> round(targets.size());
+        for (std::size_t t = 0; t < targets.size(); ++t) {
+          hwy::SetSupportedTargetsForTest(targets[t]);
+          const auto t0 = Clock::now();
+          on_cpu->evaluate(directions, c);
+          round[t] = since(t0);
+          lanes_s[t].push_back(round[t]);
+        }
+        hwy::SetSupportedTargetsForTest(0);
+        evaluator.setVectorMarch(false);
+        const auto t0 = Clock::now();
+        on_cpu->evaluate(directions, c);
+        rays_s.push_back(since(t0));
+        evaluator.setVectorMarch(true);
+        for (std::size_t t = 0; t < targets.size(); ++t) speed_up[t].push_back(rays_s.back() / round[t]);
+      }
+      per_march["rays_s"] = median(rays_s);
+      for (std::size_t t = 0; t < targets.size(); ++t)
+        per_march[hwy::TargetName(targets[t])] = {{"slice_s", median(lanes_s[t])},
+                                                  {"rays_over_lanes", median(speed_up[t])}};
+    }
     double max_rel = 0.0;
     int pairs_differ = 0;
     for (std::size_t i = 0; i < a.size(); ++i) {
@@ -189,6 +226,7 @@ int main(int argc, char** argv) {
                                 {"check_other_over_cpu", median(check_ratio)},
                                 {"sweep_max_abs_diff", sweep_max_diff}};
     nlohmann::json out = row;
+    if (march_targets) out["march_targets"] = per_march;
     if (census) {
       const double nodes = static_cast<double>(directions.size());
       out["march_per_direction"] = {{"rays", march.rays / nodes},

@@ -7,9 +7,12 @@
 #include <keylight/render/classified_volume.h>
 
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 #include <tbb/global_control.h>
 
+#include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include "analytic_scenes.h"
 #include "reference_planner.h"
@@ -215,25 +218,33 @@ TEST(AccessoryLights, FastSearchEqualsTheReferenceEvaluation) {
   AccessoryOptions shadowed = loose;  // P_fill over Eq. 12's scope: the lane loop's other index set
   shadowed.shadow_threshold = 0.5;
   shadowed.fill_perceptibility_scope = FillPerceptibilityScope::Shadowed;
+  // The lane loops on every instruction set this machine runs (Highway's targets), each
+  // against the one reference.
+  const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
   std::size_t placed = 0;
   for (AccessoryOptions options : {AccessoryOptions{}, five, loose, shadowed}) {
     for (bool accurate : {false, true}) {
       const SphericalGrid grid = accessoryLightGrid(3);
-      const AccessoryResult fast =
-          accurate ? planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options)
-                   : planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, options);
       const AccessoryResult ref =
           accurate ? planAccessoryLightsReference(scene.view, scene.key, key_ill, scene.source(), grid, options)
                    : planAccessoryLightsSimplifiedReference(scene.view, basis, scene.key, grid, options);
-      ASSERT_EQ(fast.fills.size(), ref.fills.size());
-      ASSERT_EQ(fast.details.size(), ref.details.size());
-      placed += fast.fills.size() + fast.details.size();
-      for (std::size_t i = 0; i < fast.fills.size(); ++i) expectSameStep(fast.fills[i], ref.fills[i], "fill");
-      for (std::size_t i = 0; i < fast.details.size(); ++i) expectSameStep(fast.details[i], ref.details[i], "detail");
-      EXPECT_EQ(fast.fill_stop, ref.fill_stop);
-      expectSameStep(fast.fill_rejected, ref.fill_rejected, "rejected fill");
-      EXPECT_EQ(fast.fill_without.value, ref.fill_without.value);
-      EXPECT_EQ(fast.detail_without.value, ref.detail_without.value);
+      for (const std::int64_t target : targets) {
+        SCOPED_TRACE(hwy::TargetName(target));
+        hwy::SetSupportedTargetsForTest(target);
+        const AccessoryResult fast =
+            accurate ? planAccessoryLights(scene.view, scene.key, key_ill, scene.source(), grid, options)
+                     : planAccessoryLightsSimplified(scene.view, basis, scene.key, grid, options);
+        hwy::SetSupportedTargetsForTest(0);
+        ASSERT_EQ(fast.fills.size(), ref.fills.size());
+        ASSERT_EQ(fast.details.size(), ref.details.size());
+        placed += fast.fills.size() + fast.details.size();
+        for (std::size_t i = 0; i < fast.fills.size(); ++i) expectSameStep(fast.fills[i], ref.fills[i], "fill");
+        for (std::size_t i = 0; i < fast.details.size(); ++i) expectSameStep(fast.details[i], ref.details[i], "detail");
+        EXPECT_EQ(fast.fill_stop, ref.fill_stop);
+        expectSameStep(fast.fill_rejected, ref.fill_rejected, "rejected fill");
+        EXPECT_EQ(fast.fill_without.value, ref.fill_without.value);
+        EXPECT_EQ(fast.detail_without.value, ref.detail_without.value);
+      }
     }
   }
   EXPECT_GT(placed, 6u);

@@ -276,33 +276,46 @@ TEST(KeySearch, SimplifiedAgreesWithAccurateOnAnAnalyticScene) {
 
 #include <keylight/planner/simplified_evaluator.h>
 
+#include <hwy/targets.h>
+
 namespace keylight {
 namespace {
 
 TEST(KeySearch, FastSimplifiedEvaluationEqualsTheReferenceBitForBit) {
-  // The speed-ups of the simplified key search (early-stopping shadow march, the
-  // eight-lane march where the CPU has AVX-512, one evaluation per distinct node) must
-  // not change a single value: they are checked against the straightforward evaluation.
+  // The speed-ups of the simplified key search (early-stopping shadow march, the march in
+  // vector lanes, one evaluation per distinct node) must not change a single value: they
+  // are checked against the straightforward evaluation, the lanes on every instruction
+  // set this machine runs (AVX-512, AVX2, SSE4, ..., Highway's scalar target).
   const ShadowScene scene;
   const LightingModel model{&scene.grid, kPi / 3, 2.0};
   const KeyObjectiveOptions options = KeyObjectiveOptions::defaults();
   const SphericalGrid grid = keyLightGrid(4);
   SimplifiedEvaluator evaluator(scene.view, model, options);
-  for (bool vector : {false, true}) {
-    evaluator.setVectorMarch(vector);
+  std::vector<KeyLightTerms> ref(grid.size());
+  for (int i = 0; i < grid.size(); ++i) ref[i] = evaluateSimplifiedReference(evaluator, grid.node(i));
+  auto expectReference = [&](const std::string& march) {
     int with_pairs = 0;
     for (int i = 0; i < grid.size(); ++i) {
       const KeyLightTerms fast = evaluator.evaluate(grid.node(i));
-      const KeyLightTerms ref = evaluateSimplifiedReference(evaluator, grid.node(i));
-      ASSERT_EQ(fast.key, ref.key) << "node " << i << " vector " << vector;
-      ASSERT_EQ(fast.shadow, ref.shadow) << "node " << i;
-      ASSERT_EQ(fast.aerial, ref.aerial) << "node " << i;
-      ASSERT_EQ(fast.local, ref.local) << "node " << i;
-      ASSERT_EQ(fast.shadow_pairs, ref.shadow_pairs) << "node " << i;
+      ASSERT_EQ(fast.key, ref[i].key) << "node " << i << ", march " << march;
+      ASSERT_EQ(fast.shadow, ref[i].shadow) << "node " << i << ", march " << march;
+      ASSERT_EQ(fast.aerial, ref[i].aerial) << "node " << i;
+      ASSERT_EQ(fast.local, ref[i].local) << "node " << i;
+      ASSERT_EQ(fast.shadow_pairs, ref[i].shadow_pairs) << "node " << i << ", march " << march;
       with_pairs += fast.shadow_pairs > 0;
     }
     EXPECT_GT(with_pairs, grid.size() / 4);  // the comparison exercised the shadow march
+  };
+  evaluator.setVectorMarch(false);
+  expectReference("ray by ray");
+  evaluator.setVectorMarch(true);
+  const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
+  EXPECT_GE(targets.size(), 2u);  // at least a vector target and the scalar one
+  for (const std::int64_t target : targets) {
+    hwy::SetSupportedTargetsForTest(target);
+    expectReference(hwy::TargetName(target));
   }
+  hwy::SetSupportedTargetsForTest(0);
   // The search's slice is the evaluator's, node by node (copies of the pole row included).
   const KeySlice slice = searchKeyLight(scene.view, model, grid, options, SearchMode::Simplified);
   evaluator.setVectorMarch(true);

@@ -4,9 +4,12 @@
 #include <keylight/render/light_volume.h>
 
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include <cmath>
+#include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include "analytic_scenes.h"
 
@@ -202,6 +205,41 @@ TEST(LightVolume, TheSweptLookupEqualsTheStoredVolumesBitForBit) {
         shadowed += stored < 0.5f;
       }
       EXPECT_GT(shadowed, 100) << "the comparison must include shadowed samples";
+    }
+}
+
+TEST(LightVolume, EveryInstructionSetSweepsTheScalarTargetsFloats) {
+  // The cone sweep's rows are Highway code dispatched at run time; every target this
+  // machine runs (AVX-512, AVX2, SSE4, ...) must give Highway's scalar target's floats, so
+  // that a plan does not depend on the processor it ran on.
+  const Volume v = test::makeVolume({37, 29, 33}, glm::dvec3(1.0, 1.25, 0.8), [](const glm::dvec3& p) {
+    return glm::length(p - glm::dvec3(17.0, 15.0, 13.0)) < 8.0 ? 1.0f : 0.15f;
+  });
+  const ExtinctionGrid grid = buildExtinctionGrid(classifyVolume(v, test::stepTransferFunction(0.3)), 64);
+  std::vector<ViewSample> samples;
+  for (int i = 0; i < 2000; ++i) {
+    ViewSample s{};
+    const glm::dvec3 u((i * 37 % 101) / 100.0, (i * 59 % 103) / 102.0, (i * 83 % 107) / 106.0);
+    s.position = glm::vec3(glm::mix(v.boundsMin(), v.boundsMax(), u));
+    samples.push_back(s);
+  }
+  const std::vector<std::int64_t> targets = hwy::SupportedAndGeneratedTargets();
+  ASSERT_EQ(targets.back(), HWY_SCALAR);  // the list runs from the best target to the scalar one
+  EXPECT_GE(targets.size(), 2u);
+  for (const glm::dvec3& l : {glm::dvec3(0.4, -0.3, 1.0), glm::dvec3(-0.7, 0.5, 0.2), glm::dvec3(0.0, 1.0, 0.0)})
+    for (double aperture : {0.0, kPi / 3}) {
+      hwy::SetSupportedTargetsForTest(HWY_SCALAR);
+      const std::vector<float> scalar = sweepShadingIlluminance(grid, l, aperture, 2.0, samples);
+      int shadowed = 0;
+      for (const float ill : scalar) shadowed += ill < 0.5f;
+      EXPECT_GT(shadowed, 50) << "the comparison must include shadowed samples";
+      for (const std::int64_t target : targets) {
+        hwy::SetSupportedTargetsForTest(target);
+        const std::vector<float> swept = sweepShadingIlluminance(grid, l, aperture, 2.0, samples);
+        for (std::size_t i = 0; i < samples.size(); ++i)
+          ASSERT_EQ(swept[i], scalar[i]) << hwy::TargetName(target) << ", sample " << i << ", aperture " << aperture;
+      }
+      hwy::SetSupportedTargetsForTest(0);
     }
 }
 

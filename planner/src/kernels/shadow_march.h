@@ -2,7 +2,7 @@
 // Eq. 8's caster pair on the depth buffer (CasterSearch::DepthBuffer): the one definition
 // of the march toward the light and of the pair (d_s, d_v, w_shadow) it yields, used by
 // the accurate evaluator (key_objective.cpp), the simplified one (simplified_evaluator.cpp,
-// ray by ray and, in AVX-512 lanes, step for step the same) and the reference of
+// ray by ray and, in vector lanes (perception/shadow_march_lanes.h), step for step the same) and the reference of
 // tests/support. Internal to the planner (not under include/).
 //
 // The glm wrappers of objective_math.h's march and pair, which the OpenCL slice kernels

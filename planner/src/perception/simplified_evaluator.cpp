@@ -1,5 +1,5 @@
-// No contraction of a * b + c into fused multiply-adds where a target allows them (the
-// AVX-512 march below): every path must round as the scalar code does.
+// No contraction of a * b + c into fused multiply-adds where a target allows them: the
+// evaluator rounds as the reference of tests/support does.
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC optimize("fp-contract=off")
 #elif defined(__clang__)
@@ -12,6 +12,7 @@
 
 #include "kernels/key_terms.h"
 #include "kernels/shadow_march.h"
+#include "perception/shadow_march_lanes.h"
 
 #include <tbb/parallel_for.h>
 
@@ -19,152 +20,10 @@
 #include <limits>
 #include <numbers>
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define KEYLIGHT_MARCH_AVX512 1
-#include <immintrin.h>
-#endif
-
 namespace keylight {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-
-#if KEYLIGHT_MARCH_AVX512
-#pragma GCC diagnostic push
-#if !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12's AVX-512 headers
-#endif
-// kernels::shadowMarch for many rays at once: eight rays in the eight lanes of an
-// AVX-512 register, one step of each per iteration, a finished lane taking the next ray.
-// Each lane does what the scalar march does, step for step (the running sum e += de,
-// IEEE add, multiply, divide, compare, truncate), so every ray's outcome is the same bit
-// for bit. Four such groups of lanes, each over its own quarter of the rays, run side by
-// side, so that the processor overlaps their dependency chains (division, gathers).
-// tests/planner/test_objectives.cpp compares this with the scalar march.
-struct MarchLanes {
-  __m512d ex, ey, ez, dx, dy, dz, k, steps, wedge_offset, id;
-  __mmask8 active = 0, left_surface = 0, done = 0xff;
-  int next = 0, end = 0;
-};
-
-struct MarchConstants {
-  __m512d one, half, zero, vw, vh, vsx, vsy, near, vtol, vthick;
-  __m256i vW;
-};
-
-// One iteration of one group: refill its finished lanes, then one step of each. False
-// when the group has no ray left.
-__attribute__((target("avx512f,avx2,bmi2"), always_inline)) inline bool marchLanesStep(
-    MarchLanes& g, const MarchConstants& c, const kernels::MarchRays& rays, const float* depth_buffer,
-    const float* wedge_min, kernels::MarchHits* hits) {
-  unsigned fill = g.done;
-  const int remaining = g.end - g.next;
-  if (std::popcount(fill) > remaining) fill = _pdep_u32((1u << remaining) - 1u, fill);
-  const __mmask8 m = static_cast<__mmask8>(fill);
-  g.active = static_cast<__mmask8>((g.active & ~g.done) | m);
-  if (g.active == 0) return false;
-  const std::size_t at = static_cast<std::size_t>(g.next);  // the arrays are padded (MarchRays::kPadding)
-  g.ex = _mm512_mask_expand_pd(g.ex, m, _mm512_loadu_pd(rays.ex.data() + at));
-  g.ey = _mm512_mask_expand_pd(g.ey, m, _mm512_loadu_pd(rays.ey.data() + at));
-  g.ez = _mm512_mask_expand_pd(g.ez, m, _mm512_loadu_pd(rays.ez.data() + at));
-  g.dx = _mm512_mask_expand_pd(g.dx, m, _mm512_loadu_pd(rays.dx.data() + at));
-  g.dy = _mm512_mask_expand_pd(g.dy, m, _mm512_loadu_pd(rays.dy.data() + at));
-  g.dz = _mm512_mask_expand_pd(g.dz, m, _mm512_loadu_pd(rays.dz.data() + at));
-  g.steps = _mm512_mask_expand_pd(g.steps, m, _mm512_loadu_pd(rays.steps.data() + at));
-  g.wedge_offset = _mm512_mask_expand_pd(g.wedge_offset, m, _mm512_loadu_pd(rays.wedge_offset.data() + at));
-  g.id = _mm512_mask_expand_pd(g.id, m, _mm512_loadu_pd(rays.id.data() + at));
-  g.k = _mm512_mask_mov_pd(g.k, m, c.zero);
-  g.left_surface = static_cast<__mmask8>(g.left_surface & ~m);
-  g.next += std::popcount(fill);
-
-  // kernels::shadowMarch's loop body, in every active lane.
-  const __m512d inv = _mm512_div_pd(c.one, g.ez);
-  // (e.x * inv * sx + 1.0) * 0.5 * W and (1.0 - e.y * inv * sy) * 0.5 * H
-  const __m512d qx =
-      _mm512_mul_pd(_mm512_mul_pd(_mm512_add_pd(_mm512_mul_pd(_mm512_mul_pd(g.ex, inv), c.vsx), c.one), c.half), c.vw);
-  const __m512d qy =
-      _mm512_mul_pd(_mm512_mul_pd(_mm512_sub_pd(c.one, _mm512_mul_pd(_mm512_mul_pd(g.ey, inv), c.vsy)), c.half), c.vh);
-  const __mmask8 valid = g.active & _mm512_cmp_pd_mask(g.k, g.steps, _CMP_LT_OQ) &
-                         _mm512_cmp_pd_mask(g.ez, c.near, _CMP_GT_OQ) & _mm512_cmp_pd_mask(qx, c.zero, _CMP_GE_OQ) &
-                         _mm512_cmp_pd_mask(qy, c.zero, _CMP_GE_OQ) & _mm512_cmp_pd_mask(qx, c.vw, _CMP_LT_OQ) &
-                         _mm512_cmp_pd_mask(qy, c.vh, _CMP_LT_OQ);
-  // Pixel index (0 in the other lanes, whose positions may be anything).
-  const __m256i ix = _mm512_cvttpd_epi32(_mm512_maskz_mov_pd(valid, qx));
-  const __m256i iy = _mm512_cvttpd_epi32(_mm512_maskz_mov_pd(valid, qy));
-  const __m256i qi = _mm256_add_epi32(_mm256_mullo_epi32(iy, c.vW), ix);
-  const __m512d seen = _mm512_cvtps_pd(_mm256_i32gather_ps(depth_buffer, qi, 4));
-  const __m512d seen_front = _mm512_sub_pd(seen, c.vtol);
-  __mmask8 stop = 0;
-  if (wedge_min) {
-    const __m256i wi = _mm256_add_epi32(_mm512_cvttpd_epi32(_mm512_maskz_mov_pd(valid, g.wedge_offset)), qi);
-    const __m512d wedge = _mm512_cvtps_pd(_mm256_i32gather_ps(wedge_min, wi, 4));
-    stop = valid & _mm512_cmp_pd_mask(g.ez, _mm512_sub_pd(wedge, c.vtol), _CMP_LT_OQ);
-  }
-  const __mmask8 go_on = valid & ~stop;
-  const __mmask8 leave = go_on & ~g.left_surface & _mm512_cmp_pd_mask(g.ez, seen_front, _CMP_LT_OQ);
-  const __mmask8 hit = go_on & g.left_surface & _mm512_cmp_pd_mask(g.ez, seen_front, _CMP_GE_OQ) &
-                       _mm512_cmp_pd_mask(g.ez, _mm512_add_pd(seen, c.vthick), _CMP_LE_OQ);
-  if (hit) {
-    alignas(64) double qxa[8], qya[8], seena[8], ida[8];
-    _mm512_store_pd(qxa, qx);
-    _mm512_store_pd(qya, qy);
-    _mm512_store_pd(seena, seen);
-    _mm512_store_pd(ida, g.id);
-    for (unsigned b = hit; b != 0u; b &= b - 1u) {
-      const int j = std::countr_zero(b);
-      const std::size_t r = static_cast<std::size_t>(ida[j]);
-      hits->found[r] = 1;
-      hits->q[r] = {qxa[j], qya[j], seena[j]};
-    }
-  }
-  g.done = static_cast<__mmask8>(g.active & ~(go_on & ~hit));
-  g.left_surface = static_cast<__mmask8>(g.left_surface | leave);
-  g.ex = _mm512_add_pd(g.ex, g.dx);
-  g.ey = _mm512_add_pd(g.ey, g.dy);
-  g.ez = _mm512_add_pd(g.ez, g.dz);
-  g.k = _mm512_add_pd(g.k, c.one);
-  return true;
-}
-
-__attribute__((target("avx512f,avx2,bmi2"))) void shadowMarchRaysAvx512(const kernels::MarchRays& rays,
-                                                                        const float* depth_buffer,
-                                                                        const float* wedge_min, int W, int H, double sx,
-                                                                        double sy, double tolerance, double thickness,
-                                                                        kernels::MarchHits* hits) {
-  MarchConstants c;
-  c.one = _mm512_set1_pd(1.0), c.half = _mm512_set1_pd(0.5), c.zero = _mm512_setzero_pd();
-  c.vw = _mm512_set1_pd(static_cast<double>(W)), c.vh = _mm512_set1_pd(static_cast<double>(H));
-  c.vsx = _mm512_set1_pd(sx), c.vsy = _mm512_set1_pd(sy);
-  c.near = _mm512_set1_pd(1e-9), c.vtol = _mm512_set1_pd(tolerance), c.vthick = _mm512_set1_pd(thickness);
-  c.vW = _mm256_set1_epi32(W);
-  constexpr int G = 4;
-  const int n = static_cast<int>(rays.size());
-  MarchLanes g[G];
-  for (int i = 0; i < G; ++i) {
-    g[i].ex = g[i].ey = g[i].ez = g[i].dx = g[i].dy = g[i].dz = g[i].k = g[i].steps = g[i].wedge_offset = g[i].id =
-        c.zero;
-    g[i].next = static_cast<int>(static_cast<long>(n) * i / G);
-    g[i].end = static_cast<int>(static_cast<long>(n) * (i + 1) / G);
-  }
-  for (;;) {
-    bool any = false;
-    for (int i = 0; i < G; ++i) any |= marchLanesStep(g[i], c, rays, depth_buffer, wedge_min, hits);
-    if (!any) break;
-  }
-}
-#pragma GCC diagnostic pop
-
-#endif
-
-bool haveAvx512() {
-#if KEYLIGHT_MARCH_AVX512
-  static const bool have =
-      __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2");
-  return have;
-#else
-  return false;
-#endif
-}
 
 }  // namespace
 
@@ -408,10 +267,9 @@ void SimplifiedEvaluator::prepareShadow() {
   tbb::parallel_for(0, 8, [&](int o) {
     kernels::wedgeMinDepth(dilated.data(), W, H, o, wedge_min_depth_.data() + static_cast<std::size_t>(o) * pixels_);
   });
-  vector_march_ = haveAvx512();
 }
 
-void SimplifiedEvaluator::setVectorMarch(bool on) { vector_march_ = on && haveAvx512(); }
+void SimplifiedEvaluator::setVectorMarch(bool on) { vector_march_ = on; }
 
 double SimplifiedEvaluator::localTerm(const BasisWeights& beta, const int* used, int n_used,
                                       const glm::dvec3& le) const {
@@ -563,11 +421,9 @@ double SimplifiedEvaluator::shadowTerm(const BasisWeights& beta, const int* used
   hits.q.resize(rays.size());
   // The early stop needs a falling depth along the ray (de.z < 0, the same sign for all).
   const float* wedge = frame.l_eye.z < 0.0 ? wedge_min_depth_.data() : nullptr;
-#if KEYLIGHT_MARCH_AVX512
   if (vector_march_)
-    shadowMarchRaysAvx512(rays, depth_buffer_.data(), wedge, W, H, sx, sy, tolerance, thickness, &hits);
+    kernels::shadowMarchRaysInLanes(rays, depth_buffer_.data(), wedge, W, H, sx, sy, tolerance, thickness, &hits);
   else
-#endif
     kernels::shadowMarchRays(rays, depth_buffer_.data(), wedge, W, H, sx, sy, tolerance, thickness, &hits);
   for (std::size_t r = 0; r < rays.size(); ++r) {
     if (!hits.found[r]) continue;

@@ -65,8 +65,8 @@ class SimplifiedEvaluator {
   };
   DirectionInputs directionInputs(LonLat direction) const;
 
-  // Whether evaluate() marches eight rays at once in AVX-512 lanes (else ray by ray; the
-  // same outcome). Settable for tests and benchmarks.
+  // Whether evaluate() marches the contour rays in vector lanes (the default; else ray by
+  // ray; the same outcome bit for bit). Settable for tests and benchmarks.
   bool vectorMarch() const { return vector_march_; }
   void setVectorMarch(bool on);
 
@@ -126,7 +126,7 @@ class SimplifiedEvaluator {
   // least depth over the 45-degree wedge of pixels ahead of each pixel, of the depth
   // buffer dilated by one pixel (see kernels::shadowMarch). Once the ray, whose depth only falls,
   // is in front of that by the tolerance, no later step can meet a caster.
-  bool vector_march_ = false;
+  bool vector_march_ = true;
   std::vector<float> wedge_min_depth_;  // the 8 octants' maps one after the other
 };
 

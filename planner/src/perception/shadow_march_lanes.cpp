@@ -1,0 +1,184 @@
+// Highway's run-time dispatch: this file is compiled once per target by foreach_target.h.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "perception/shadow_march_lanes.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+
+#include <hwy/highway.h>
+
+#include "perception/shadow_march_lanes.h"
+
+#include <array>
+#include <bit>
+#include <cstdint>
+
+#ifndef KEYLIGHT_SHADOW_MARCH_LANES_TABLE
+#define KEYLIGHT_SHADOW_MARCH_LANES_TABLE
+namespace keylight::kernels::detail {
+// Refilling the lanes of a finished group: lane j of fill mask f takes the ray that is
+// popcount(f & ((1 << j) - 1)) after the group's next one, so the refills read the rays in
+// order. Per mask of up to eight lanes, each lane's offset; a table lookup of the eight
+// rays loaded from `next` puts them there (an expanding load, which Highway 1.0 lacks).
+constexpr std::array<std::array<std::int64_t, 8>, 256> makeRefillOffsets() {
+  std::array<std::array<std::int64_t, 8>, 256> t{};
+  for (unsigned f = 0; f < 256; ++f)
+    for (unsigned j = 0; j < 8; ++j) t[f][j] = std::popcount(f & ((1u << j) - 1u));
+  return t;
+}
+alignas(64) inline constexpr std::array<std::array<std::int64_t, 8>, 256> kRefillOffsets = makeRefillOffsets();
+}  // namespace keylight::kernels::detail
+#endif
+
+HWY_BEFORE_NAMESPACE();
+namespace keylight::kernels {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// Up to eight rays per vector (the refill table's width): eight on AVX-512, four on AVX2,
+// two on SSE4, one on the scalar target.
+using D = hn::CappedTag<double, 8>;
+using DI = hn::Rebind<std::int32_t, D>;
+using DF = hn::Rebind<float, D>;
+using V = hn::Vec<D>;
+using M = hn::Mask<D>;
+
+// One group of lanes: each lane one ray's state (position, step, steps taken, step count,
+// wedge-map offset, id), the group's rays [next, end) still to start.
+struct MarchLanes {
+  V ex, ey, ez, dx, dy, dz, k, steps, wedge_offset, id;
+  M active, left_surface, done;
+  int next = 0, end = 0;
+};
+
+struct MarchConstants {
+  V one, half, zero, w, h, sx, sy, near, tolerance, thickness;
+  hn::Vec<DI> row;
+};
+
+HWY_INLINE unsigned bitsOf(D d, M m) {
+  std::uint8_t bits[8] = {};
+  hn::StoreMaskBits(d, m, bits);
+  return bits[0];
+}
+
+HWY_INLINE M maskOf(D d, unsigned b) {
+  const std::uint8_t bits[8] = {static_cast<std::uint8_t>(b)};
+  return hn::LoadMaskBits(d, bits);
+}
+
+// One iteration of one group: refill its finished lanes, then one step of each (the loop
+// body of kl_shadow_march). False when the group has no ray left.
+HWY_INLINE bool MarchLanesStep(MarchLanes& g, const MarchConstants& c, const MarchRays& rays, const float* depth_buffer,
+                               const float* wedge_min, MarchHits* hits) {
+  const D d;
+  const DI di;
+  const DF df;
+  unsigned fill = bitsOf(d, g.done);
+  const int remaining = g.end - g.next;
+  if (std::popcount(fill) > remaining) {  // the lowest `remaining` lanes of fill
+    unsigned keep = 0;
+    for (int taken = 0; taken < remaining; ++taken) keep |= fill & (0u - fill), fill &= fill - 1u;
+    fill = keep;
+  }
+  const M m = maskOf(d, fill);
+  g.active = hn::Or(hn::AndNot(g.done, g.active), m);
+  if (hn::AllFalse(d, g.active)) return false;
+  // The refill runs whether or not a lane finished (with an empty mask it changes
+  // nothing): a lane finishes at about every other step, so a branch on it would be
+  // mispredicted about as often.
+  const auto offsets = hn::SetTableIndices(d, detail::kRefillOffsets[fill].data());
+  const std::size_t at = static_cast<std::size_t>(g.next);  // the arrays are padded (MarchRays::kPadding)
+  const auto refill = [&](V& lane, const std::vector<double>& from) HWY_ATTR {
+    lane = hn::IfThenElse(m, hn::TableLookupLanes(hn::LoadU(d, from.data() + at), offsets), lane);
+  };
+  refill(g.ex, rays.ex), refill(g.ey, rays.ey), refill(g.ez, rays.ez);
+  refill(g.dx, rays.dx), refill(g.dy, rays.dy), refill(g.dz, rays.dz);
+  refill(g.steps, rays.steps), refill(g.wedge_offset, rays.wedge_offset), refill(g.id, rays.id);
+  g.k = hn::IfThenElse(m, c.zero, g.k);
+  g.left_surface = hn::AndNot(m, g.left_surface);
+  g.next += std::popcount(fill);
+
+  const V inv = hn::Div(c.one, g.ez);
+  // (e.x * inv * sx + 1.0) * 0.5 * W and (1.0 - e.y * inv * sy) * 0.5 * H
+  const V qx = hn::Mul(hn::Mul(hn::Add(hn::Mul(hn::Mul(g.ex, inv), c.sx), c.one), c.half), c.w);
+  const V qy = hn::Mul(hn::Mul(hn::Sub(c.one, hn::Mul(hn::Mul(g.ey, inv), c.sy)), c.half), c.h);
+  M valid = hn::And(g.active, hn::And(g.k<g.steps, g.ez> c.near));
+  valid = hn::And(valid, hn::And(hn::And(qx >= c.zero, qy >= c.zero), hn::And(qx < c.w, qy < c.h)));
+  // The pixel (0 in the other lanes, whose positions may be anything).
+  const hn::Vec<DI> ix = hn::DemoteTo(di, hn::IfThenElseZero(valid, qx));
+  const hn::Vec<DI> iy = hn::DemoteTo(di, hn::IfThenElseZero(valid, qy));
+  const hn::Vec<DI> qi = hn::Add(hn::Mul(iy, c.row), ix);
+  const V seen = hn::PromoteTo(d, hn::GatherIndex(df, depth_buffer, qi));
+  const V seen_front = hn::Sub(seen, c.tolerance);
+  M go_on = valid;
+  if (wedge_min) {
+    const hn::Vec<DI> wi = hn::Add(hn::DemoteTo(di, hn::IfThenElseZero(valid, g.wedge_offset)), qi);
+    const V wedge = hn::PromoteTo(d, hn::GatherIndex(df, wedge_min, wi));
+    go_on = hn::AndNot(g.ez < hn::Sub(wedge, c.tolerance), valid);
+  }
+  const M leave = hn::And(hn::AndNot(g.left_surface, go_on), g.ez < seen_front);
+  const M hit =
+      hn::And(hn::And(go_on, g.left_surface), hn::And(g.ez >= seen_front, g.ez <= hn::Add(seen, c.thickness)));
+  if (!hn::AllFalse(d, hit)) {
+    alignas(64) double qxa[8], qya[8], seena[8], ida[8];
+    hn::Store(qx, d, qxa), hn::Store(qy, d, qya), hn::Store(seen, d, seena), hn::Store(g.id, d, ida);
+    for (unsigned b = bitsOf(d, hit); b != 0u; b &= b - 1u) {
+      const int j = std::countr_zero(b);
+      const std::size_t r = static_cast<std::size_t>(ida[j]);
+      hits->found[r] = 1;
+      hits->q[r] = {qxa[j], qya[j], seena[j]};
+    }
+  }
+  g.done = hn::AndNot(hn::AndNot(hit, go_on), g.active);  // stopped, left or hit
+  g.left_surface = hn::Or(g.left_surface, leave);
+  g.ex = hn::Add(g.ex, g.dx);
+  g.ey = hn::Add(g.ey, g.dy);
+  g.ez = hn::Add(g.ez, g.dz);
+  g.k = hn::Add(g.k, c.one);
+  return true;
+}
+
+// Four groups of lanes, each over its own quarter of the rays, run side by side, so that
+// the processor overlaps their dependency chains (division, gathers).
+void ShadowMarchRaysInLanesImpl(const MarchRays& rays, const float* depth_buffer, const float* wedge_maps, int W, int H,
+                                double sx, double sy, double tolerance, double thickness, MarchHits* hits) {
+  const D d;
+  MarchConstants c;
+  c.one = hn::Set(d, 1.0), c.half = hn::Set(d, 0.5), c.zero = hn::Zero(d);
+  c.w = hn::Set(d, static_cast<double>(W)), c.h = hn::Set(d, static_cast<double>(H));
+  c.sx = hn::Set(d, sx), c.sy = hn::Set(d, sy);
+  c.near = hn::Set(d, 1e-9), c.tolerance = hn::Set(d, tolerance), c.thickness = hn::Set(d, thickness);
+  c.row = hn::Set(DI(), W);
+  constexpr int kGroups = 4;
+  const int n = static_cast<int>(rays.size());
+  MarchLanes g[kGroups];
+  for (int i = 0; i < kGroups; ++i) {
+    g[i].ex = g[i].ey = g[i].ez = g[i].dx = g[i].dy = g[i].dz = c.zero;
+    g[i].k = g[i].steps = g[i].wedge_offset = g[i].id = c.zero;
+    g[i].active = g[i].left_surface = hn::FirstN(d, 0);
+    g[i].done = hn::FirstN(d, hn::Lanes(d));
+    g[i].next = static_cast<int>(static_cast<long>(n) * i / kGroups);
+    g[i].end = static_cast<int>(static_cast<long>(n) * (i + 1) / kGroups);
+  }
+  for (;;) {
+    bool any = false;
+#pragma GCC unroll 4
+    for (int i = 0; i < kGroups; ++i) any |= MarchLanesStep(g[i], c, rays, depth_buffer, wedge_maps, hits);
+    if (!any) break;
+  }
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace keylight::kernels
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace keylight::kernels {
+HWY_EXPORT(ShadowMarchRaysInLanesImpl);
+
+void shadowMarchRaysInLanes(const MarchRays& rays, const float* depth_buffer, const float* wedge_maps, int W, int H,
+                            double sx, double sy, double tolerance, double thickness, MarchHits* hits) {
+  HWY_DYNAMIC_DISPATCH(ShadowMarchRaysInLanesImpl)
+  (rays, depth_buffer, wedge_maps, W, H, sx, sy, tolerance, thickness, hits);
+}
+}  // namespace keylight::kernels
+#endif  // HWY_ONCE
