@@ -142,6 +142,12 @@ HWY_INLINE bool MarchLanesStep(MarchLanes& g, const MarchConstants& c, const Mar
 void ShadowMarchRaysInLanesImpl(const MarchRays& rays, const float* depth_buffer, const float* wedge_maps, int W, int H,
                                 double sx, double sy, double tolerance, double thickness, MarchHits* hits) {
   const D d;
+  // Fewer than four lanes (SSE4 and narrower) cost more than the scalar march's loop
+  // (docs/benchmarks.md, "The shadow march's lanes"): march ray by ray there.
+  if (hn::Lanes(d) < 4) {
+    shadowMarchRays(rays, depth_buffer, wedge_maps, W, H, sx, sy, tolerance, thickness, hits);
+    return;
+  }
   MarchConstants c;
   c.one = hn::Set(d, 1.0), c.half = hn::Set(d, 0.5), c.zero = hn::Zero(d);
   c.w = hn::Set(d, static_cast<double>(W)), c.h = hn::Set(d, static_cast<double>(H));

@@ -7,7 +7,8 @@
 
 namespace keylight::kernels {
 
-// kernels::shadowMarchRays for many rays at once: one ray per lane, one step of every lane
+// kernels::shadowMarchRays for many rays at once where the machine has vectors of four
+// doubles or more (AVX2, AVX-512; ray by ray elsewhere): one ray per lane, one step of every lane
 // per iteration, a finished lane taking the next ray. Each lane does what the scalar march
 // (objective_math.h's kl_shadow_march) does, step for step: the running sum e += de, IEEE
 // add, multiply, divide, compare and truncate, no multiply-add (the file builds with
