@@ -33,8 +33,8 @@ namespace keylight::kernels {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-// Up to eight rays per vector (the refill table's width): eight on AVX-512, four on AVX2,
-// two on SSE4, one on the scalar target.
+// Up to eight rays per vector (the refill table's width): eight on AVX-512, four on AVX2;
+// narrower targets march ray by ray (ShadowMarchRaysInLanesImpl).
 using D = hn::CappedTag<double, 8>;
 using DI = hn::Rebind<std::int32_t, D>;
 using DF = hn::Rebind<float, D>;
@@ -101,8 +101,9 @@ HWY_INLINE bool MarchLanesStep(MarchLanes& g, const MarchConstants& c, const Mar
   // (e.x * inv * sx + 1.0) * 0.5 * W and (1.0 - e.y * inv * sy) * 0.5 * H
   const V qx = hn::Mul(hn::Mul(hn::Add(hn::Mul(hn::Mul(g.ex, inv), c.sx), c.one), c.half), c.w);
   const V qy = hn::Mul(hn::Mul(hn::Sub(c.one, hn::Mul(hn::Mul(g.ey, inv), c.sy)), c.half), c.h);
-  M valid = hn::And(g.active, hn::And(g.k<g.steps, g.ez> c.near));
-  valid = hn::And(valid, hn::And(hn::And(qx >= c.zero, qy >= c.zero), hn::And(qx < c.w, qy < c.h)));
+  M valid = hn::And(g.active, hn::And(hn::Lt(g.k, g.steps), hn::Gt(g.ez, c.near)));
+  valid = hn::And(valid,
+                  hn::And(hn::And(hn::Ge(qx, c.zero), hn::Ge(qy, c.zero)), hn::And(hn::Lt(qx, c.w), hn::Lt(qy, c.h))));
   // The pixel (0 in the other lanes, whose positions may be anything).
   const hn::Vec<DI> ix = hn::DemoteTo(di, hn::IfThenElseZero(valid, qx));
   const hn::Vec<DI> iy = hn::DemoteTo(di, hn::IfThenElseZero(valid, qy));
@@ -113,11 +114,11 @@ HWY_INLINE bool MarchLanesStep(MarchLanes& g, const MarchConstants& c, const Mar
   if (wedge_min) {
     const hn::Vec<DI> wi = hn::Add(hn::DemoteTo(di, hn::IfThenElseZero(valid, g.wedge_offset)), qi);
     const V wedge = hn::PromoteTo(d, hn::GatherIndex(df, wedge_min, wi));
-    go_on = hn::AndNot(g.ez < hn::Sub(wedge, c.tolerance), valid);
+    go_on = hn::AndNot(hn::Lt(g.ez, hn::Sub(wedge, c.tolerance)), valid);
   }
-  const M leave = hn::And(hn::AndNot(g.left_surface, go_on), g.ez < seen_front);
-  const M hit =
-      hn::And(hn::And(go_on, g.left_surface), hn::And(g.ez >= seen_front, g.ez <= hn::Add(seen, c.thickness)));
+  const M leave = hn::And(hn::AndNot(g.left_surface, go_on), hn::Lt(g.ez, seen_front));
+  const M hit = hn::And(hn::And(go_on, g.left_surface),
+                        hn::And(hn::Ge(g.ez, seen_front), hn::Le(g.ez, hn::Add(seen, c.thickness))));
   if (!hn::AllFalse(d, hit)) {
     alignas(64) double qxa[8], qya[8], seena[8], ida[8];
     hn::Store(qx, d, qxa), hn::Store(qy, d, qya), hn::Store(seen, d, seena), hn::Store(g.id, d, ida);
