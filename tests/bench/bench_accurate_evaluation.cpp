@@ -46,7 +46,7 @@ double timeMs(int repeats, F&& f) {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Keylight: the parts of one accurate key-light evaluation"};
   std::string data_dir = bench::dataDir();
   std::vector<std::string> names = {"engine",        "aneurism", "boston_teapot", "cthead",
@@ -139,3 +139,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

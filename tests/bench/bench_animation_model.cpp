@@ -121,7 +121,7 @@ ModelRun runModel(const SceneData& data, const std::vector<AnimationFrame>& fram
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"the animation's per-frame model: plan's defaults against section 5's unchecked slice"};
   std::string bundled = "scenes/engine-orbit.json", volumes_csv, out_dir = "bench-out/animation-model", json_out;
   double fps = 3.0;
@@ -190,3 +190,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

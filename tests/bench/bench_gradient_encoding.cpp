@@ -118,7 +118,7 @@ glm::vec3 quantisedGradientAt(const QuantisedGradients& q, const glm::ivec3& d, 
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Gradients at the sample against stored quantised normals"};
   std::string data_dir = bench::dataDir();
   std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain"};
@@ -203,3 +203,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

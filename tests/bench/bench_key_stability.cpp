@@ -322,7 +322,7 @@ int supersampleStudy(const std::string& data_dir, const std::vector<std::string>
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Keylight: the key light under changes of the view buffer and light-volume resolution"};
   std::string data_dir = bench::dataDir();
   std::vector<std::string> names = {"neghip",   "engine",        "cthead",  "boston_teapot",
@@ -473,3 +473,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

@@ -202,7 +202,7 @@ nlohmann::json maximaJson(const SphericalGrid& grid, const std::vector<float>& v
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Fig. 10: exhaustive key-light search against multi-start gradient ascent (docs/stability.md)"};
   std::string data_dir = defaultDataDir();
   std::vector<std::string> names = {"neghip", "mrbrain"};
@@ -659,3 +659,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

@@ -133,7 +133,7 @@ nlohmann::json layerReport(const ViewContext& view, const ClassifiedVolume& cv, 
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Fig. 17: the key light against the opacity of the outer translucent layer (docs/stability.md)"};
   std::string data_dir = defaultDataDir();
   std::string name = "cthead";
@@ -548,3 +548,5 @@ int main(int argc, char** argv) {
   if (tie_like > 0 && tie_like != largest) drawPair(tie_like, "_tie");
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

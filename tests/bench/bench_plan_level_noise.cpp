@@ -83,7 +83,7 @@ double signTestP(int worse, int better) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Keylight: the planner's volume level against the full-resolution plan's own noise"};
   std::vector<std::string> scene_files;
   std::vector<double> azimuths = {30.0, 120.0, 210.0, 300.0};
@@ -244,3 +244,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

@@ -78,9 +78,9 @@ nlohmann::json checkSlice(const ViewContext& view, const BasisIlluminance& basis
 }
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Keylight planning speed (Table 1)"};
-  std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
+  std::string data_dir = keylight::bench::dataDir();
   std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain"};
   int repeats = 3, threads = 2, key_n = PlanSettings::defaults().key_n,
       accessory_n = PlanSettings::defaults().accessory_n, view_size = PlanSettings::defaults().view_size, image = 512;
@@ -218,3 +218,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

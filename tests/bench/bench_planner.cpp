@@ -749,11 +749,4 @@ int run(int argc, char** argv) {
   return 0;
 }
 
-int main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "keylight_bench_planner: error: %s\n", e.what());
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, run); }

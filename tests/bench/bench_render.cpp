@@ -40,9 +40,9 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Keylight renderer benchmark"};
-  std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
+  std::string data_dir = keylight::bench::dataDir();
   std::vector<std::string> names = {"engine", "aneurism", "boston_teapot", "cthead", "chest_ct_lidc", "mrbrain"};
   int size = 512, repeats = 7, threads = 2, resolution = 128;
   double step = 1.0, aperture_deg = 60.0;
@@ -125,3 +125,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

@@ -46,9 +46,9 @@ namespace {
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Keylight slice engine: the whole key slice on the CPU and on OpenCL"};
-  std::string data_dir = std::getenv("KEYLIGHT_DATA_DIR") ? std::getenv("KEYLIGHT_DATA_DIR") : "../shared/data";
+  std::string data_dir = keylight::bench::dataDir();
   std::vector<std::string> names = {"engine",        "aneurism", "boston_teapot", "cthead",
                                     "chest_ct_lidc", "mrbrain",  "neghip",        "mri_head_ch2"};
   int repeats = 3, threads = 2, key_n = PlanSettings::defaults().key_n, view_size = PlanSettings::defaults().view_size;
@@ -239,3 +239,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

@@ -873,7 +873,7 @@ int interpolationCheck(const std::string& data_dir, const std::vector<std::strin
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Planner speed against accuracy: simplification settings and shortcuts vs the accurate planner"};
   std::string data_dir = dataDir();
   std::vector<std::string> names = {"neghip",   "engine",        "cthead",  "boston_teapot",
@@ -1037,3 +1037,5 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "done in %.0f s\n", since(start));
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

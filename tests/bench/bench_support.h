@@ -36,10 +36,35 @@ inline std::string dataDir() {
 }
 
 // The shared volume NAME_*.nrrd in data_dir (README of the shared data); empty if none.
+// Throws std::runtime_error, naming the folder, when data_dir cannot be listed.
 inline fs::path findSharedVolume(const std::string& data_dir, const std::string& name) {
-  for (const auto& e : fs::directory_iterator(data_dir))
+  std::error_code ec;
+  fs::directory_iterator it(data_dir, ec);
+  if (ec)
+    throw std::runtime_error("cannot read the data folder '" + data_dir + "' (" + ec.message() +
+                             "); give it with --data or KEYLIGHT_DATA_DIR");
+  for (const auto& e : it)
     if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) return e.path();
   return {};
+}
+
+// The shared volume NAME_*.nrrd in data_dir; throws std::runtime_error when it is missing.
+inline fs::path sharedVolume(const std::string& data_dir, const std::string& name) {
+  const fs::path volume = findSharedVolume(data_dir, name);
+  if (volume.empty()) throw std::runtime_error("no shared volume " + name + " in " + data_dir);
+  return volume;
+}
+
+// A benchmark's main: run(argc, argv), with an error that escapes it reported in one line
+// (the program's name and the error) and exit status 1, instead of std::terminate.
+template <class Run>
+int guardedMain(int argc, char** argv, Run&& run) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", fs::path(argc > 0 ? argv[0] : "benchmark").filename().c_str(), e.what());
+    return 1;
+  }
 }
 
 // The benchmarks' scene of a shared volume, read by the scene loader so that every
@@ -49,8 +74,7 @@ inline fs::path findSharedVolume(const std::string& data_dir, const std::string&
 // light volumes (as scenes/engine.json). Throws std::runtime_error when the volume is missing.
 inline Scene sharedScene(const std::string& data_dir, const std::string& name, double azimuth_deg,
                          double elevation_deg = 25.0, int light_volume = 128) {
-  const fs::path volume = findSharedVolume(data_dir, name);
-  if (volume.empty()) throw std::runtime_error("no shared volume " + name + " in " + data_dir);
+  const fs::path volume = sharedVolume(data_dir, name);
   const nlohmann::json j = {
       {"volume", fs::absolute(volume).string()},
       {"transfer_function", fs::absolute(fs::path(data_dir) / "tf" / (name + ".json")).string()},

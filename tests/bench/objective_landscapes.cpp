@@ -158,7 +158,7 @@ nlohmann::json proxies(const RenderResult& r, const Camera& camera) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int runBenchmark(int argc, char** argv) {
   CLI::App app{"Key-light objective landscapes, literal vs default readings"};
   std::string data_dir = bench::dataDir();
   std::vector<std::string> names = {"neghip",   "engine",        "cthead",  "boston_teapot",
@@ -336,3 +336,5 @@ int main(int argc, char** argv) {
   }
   return 0;
 }
+
+int main(int argc, char** argv) { return keylight::bench::guardedMain(argc, argv, runBenchmark); }

@@ -4,6 +4,8 @@
 // maxima, discrete basins), and the figures' drawing calls on plot's chart kit (a landscape
 // heat map with axes and colour bar, line plots).
 
+#include "bench_support.h"
+
 #include <keylight/planner/global_effects.h>
 #include <keylight/planner/key_objective.h>
 #include <keylight/planner/key_search.h>
@@ -52,9 +54,7 @@ inline std::string defaultDataDir() {
 }
 
 inline fs::path volumeFile(const fs::path& data_dir, const std::string& name) {
-  for (const auto& e : fs::directory_iterator(data_dir))
-    if (e.path().extension() == ".nrrd" && e.path().filename().string().rfind(name + "_", 0) == 0) return e.path();
-  throw std::runtime_error("no volume " + name + " in " + data_dir.string());
+  return keylight::bench::sharedVolume(data_dir.string(), name);
 }
 
 // Great-circle angle between two eye-frame directions (radians).
