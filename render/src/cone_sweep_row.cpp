@@ -62,6 +62,46 @@ void ConeSweepRowImpl(const float* prev_ill, const std::ptrdiff_t* offsets, cons
   }
 }
 
+// One slice's bilinear read in lanes: light_sweep_math.h's kl_sample_light_slice, operation
+// for operation (clamp, truncate, the last cell's index, two lerps along b, one along c),
+// the four taps gathered from the padded slice (node (0, 0) at `slice`).
+template <class D, class V>
+HWY_INLINE V SampleSliceLanes(D d, const float* slice, int row_stride, int nb, int nc, V ub, V uc) {
+  const hn::RebindToSigned<D> di;
+  ub = hn::Min(hn::Max(ub, hn::Zero(d)), hn::Set(d, static_cast<float>(nb - 1)));
+  uc = hn::Min(hn::Max(uc, hn::Zero(d)), hn::Set(d, static_cast<float>(nc - 1)));
+  const auto ib = hn::Min(hn::ConvertTo(di, ub), hn::Set(di, nb - 2));
+  const auto ic = hn::Min(hn::ConvertTo(di, uc), hn::Set(di, nc - 2));
+  const V fb = hn::Sub(ub, hn::ConvertTo(d, ib)), fc = hn::Sub(uc, hn::ConvertTo(d, ic));
+  const auto at = hn::Add(ib, hn::Mul(ic, hn::Set(di, row_stride)));
+  const V p00 = hn::GatherIndex(d, slice, at), p01 = hn::GatherIndex(d, slice + 1, at);
+  const V p10 = hn::GatherIndex(d, slice + row_stride, at), p11 = hn::GatherIndex(d, slice + row_stride + 1, at);
+  const V r0 = hn::Add(p00, hn::Mul(hn::Sub(p01, p00), fb));
+  const V r1 = hn::Add(p10, hn::Mul(hn::Sub(p11, p10), fb));
+  return hn::Add(r0, hn::Mul(hn::Sub(r1, r0), fc));
+}
+
+void SweptSlabLookupImpl(const float* ga, const float* gb, const float* gc, int n, const SweptSlab& slab, float* out) {
+  const hn::ScalableTag<float> d;
+  const int lanes = static_cast<int>(hn::Lanes(d));
+  const auto k0 = hn::Set(d, static_cast<float>(slab.k0)), top = hn::Set(d, static_cast<float>(slab.na - 1));
+  for (int j = 0; j < n; j += lanes) {
+    const auto a = hn::Min(hn::Max(hn::LoadU(d, ga + j), hn::Zero(d)), top);
+    const auto b = hn::LoadU(d, gb + j), c = hn::LoadU(d, gc + j);
+    const auto s0 =
+        SampleSliceLanes(d, slab.lower, slab.row_stride, slab.nb, slab.nc, hn::Sub(b, hn::Set(d, slab.lower_offset[0])),
+                         hn::Sub(c, hn::Set(d, slab.lower_offset[1])));
+    const auto s1 =
+        SampleSliceLanes(d, slab.upper, slab.row_stride, slab.nb, slab.nc, hn::Sub(b, hn::Set(d, slab.upper_offset[0])),
+                         hn::Sub(c, hn::Set(d, slab.upper_offset[1])));
+    const auto ill = hn::Add(s0, hn::Mul(hn::Sub(s1, s0), hn::Sub(a, k0)));
+    if (j + lanes <= n)
+      hn::StoreU(ill, d, out + j);
+    else
+      hn::BlendedStore(ill, hn::FirstN(d, static_cast<std::size_t>(n - j)), d, out + j);
+  }
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace keylight::detail
 HWY_AFTER_NAMESPACE();
@@ -69,12 +109,17 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace keylight::detail {
 HWY_EXPORT(ConeSweepRowImpl);
+HWY_EXPORT(SweptSlabLookupImpl);
 
 void coneSweepRow(const float* prev_ill, const std::ptrdiff_t* offsets, const float* weights, int taps,
                   const float* cur_tau, const float* prev_tau, const BilinearTaps& here, const BilinearTaps& there,
                   float half_ds, float* out, int n) {
   HWY_DYNAMIC_DISPATCH(ConeSweepRowImpl)
   (prev_ill, offsets, weights, taps, cur_tau, prev_tau, here, there, half_ds, out, n);
+}
+
+void sweptSlabLookup(const float* ga, const float* gb, const float* gc, int n, const SweptSlab& slab, float* out) {
+  HWY_DYNAMIC_DISPATCH(SweptSlabLookupImpl)(ga, gb, gc, n, slab, out);
 }
 }  // namespace keylight::detail
 #endif  // HWY_ONCE

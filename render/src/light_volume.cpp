@@ -345,27 +345,33 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
   for (const int k0 : slab)
     if (k0 >= 0) ++begin[k0 + 1];
   for (int k = 0; k < na; ++k) begin[k + 1] += begin[k];
-  std::vector<std::uint32_t> order(begin[na]);
+  // The samples in slab order, each slab's coordinates contiguous (along a, b, c), so
+  // that the lookups run in vector lanes over them; padded by a vector of zeros, which
+  // detail::sweptSlabLookup may read.
+  const std::size_t in_grid = begin[na];
+  std::vector<std::uint32_t> order(in_grid);
+  std::vector<float> ga(in_grid + kRowBlock, 0.0f), gb(in_grid + kRowBlock, 0.0f), gc(in_grid + kRowBlock, 0.0f);
   {
     std::vector<std::size_t> next(begin.begin(), begin.end() - 1);
-    for (std::size_t i = 0; i < samples.size(); ++i)
-      if (slab[i] >= 0) order[next[slab[i]]++] = static_cast<std::uint32_t>(i);
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (slab[i] < 0) continue;
+      const std::size_t at = next[slab[i]]++;
+      order[at] = static_cast<std::uint32_t>(i);
+      ga[at] = g[i][a], gb[at] = g[i][b], gc[at] = g[i][c];
+    }
   }
-  // sampleLightVolume's lookup, reading slice k from its padded sweep buffer.
-  auto readSlice = [&](const float* buffer, int k, const glm::vec3& p) {
-    return sampleLightSlice(buffer + padded.at(0, 0), static_cast<std::size_t>(padded.pb), nb, nc,
-                            p[b] - w.slice_offset[k].x, p[c] - w.slice_offset[k].y);
-  };
+  std::vector<float> ill_in_order(in_grid, 1.0f);
+  // sampleLightVolume's lookup of slab k0's samples, slices k0 and k0 + 1 read from their
+  // padded sweep buffers.
   auto readSlab = [&](int k0, const float* lower, const float* upper) {
+    detail::SweptSlab s;
+    s.lower = lower + padded.at(0, 0), s.upper = upper + padded.at(0, 0);
+    s.row_stride = padded.pb, s.k0 = k0, s.na = na, s.nb = nb, s.nc = nc;
+    s.lower_offset[0] = w.slice_offset[k0].x, s.lower_offset[1] = w.slice_offset[k0].y;
+    s.upper_offset[0] = w.slice_offset[k0 + 1].x, s.upper_offset[1] = w.slice_offset[k0 + 1].y;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(begin[k0], begin[k0 + 1], 512), [&](const auto& r) {
-      for (std::size_t j = r.begin(); j < r.end(); ++j) {
-        const std::uint32_t i = order[j];
-        const glm::vec3& p = g[i];
-        const float ga = std::clamp(p[a], 0.0f, static_cast<float>(na - 1));
-        const float fa = ga - static_cast<float>(k0);
-        const float s0 = readSlice(lower, k0, p);
-        ill[i] = s0 + (readSlice(upper, k0 + 1, p) - s0) * fa;
-      }
+      detail::sweptSlabLookup(ga.data() + r.begin(), gb.data() + r.begin(), gc.data() + r.begin(),
+                              static_cast<int>(r.size()), s, ill_in_order.data() + r.begin());
     });
   };
   // The sweep stops at the last slab that holds a sample (in travel order). A planner
@@ -386,6 +392,7 @@ std::vector<float> sweepShadingIlluminance(const ExtinctionGrid& extinction, con
           readSlab(s - 1, prev, cur);
       },
       steps);
+  tbb::parallel_for(std::size_t{0}, in_grid, [&](std::size_t j) { ill[order[j]] = ill_in_order[j]; });
   return ill;
 }
 

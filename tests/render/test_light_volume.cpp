@@ -209,9 +209,10 @@ TEST(LightVolume, TheSweptLookupEqualsTheStoredVolumesBitForBit) {
 }
 
 TEST(LightVolume, EveryInstructionSetSweepsTheScalarTargetsFloats) {
-  // The cone sweep's rows are Highway code dispatched at run time; every target this
-  // machine runs (AVX-512, AVX2, SSE4, ...) must give Highway's scalar target's floats, so
-  // that a plan does not depend on the processor it ran on.
+  // The cone sweep's rows and the swept lookups of each slab are Highway code dispatched
+  // at run time; every target this machine runs (AVX-512, AVX2, SSE4, ...) must give
+  // Highway's scalar target's floats, and those the stored volume's lookup, so that a plan
+  // does not depend on the processor it ran on.
   const Volume v = test::makeVolume({37, 29, 33}, glm::dvec3(1.0, 1.25, 0.8), [](const glm::dvec3& p) {
     return glm::length(p - glm::dvec3(17.0, 15.0, 13.0)) < 8.0 ? 1.0f : 0.15f;
   });
@@ -230,6 +231,9 @@ TEST(LightVolume, EveryInstructionSetSweepsTheScalarTargetsFloats) {
     for (double aperture : {0.0, kPi / 3}) {
       hwy::SetSupportedTargetsForTest(HWY_SCALAR);
       const std::vector<float> scalar = sweepShadingIlluminance(grid, l, aperture, 2.0, samples);
+      const LightVolume stored = buildLightVolume(grid, l, aperture);
+      for (std::size_t i = 0; i < samples.size(); ++i)
+        ASSERT_EQ(scalar[i], stored.shadingIlluminanceAt(glm::dvec3(samples[i].position), 2.0)) << "sample " << i;
       int shadowed = 0;
       for (const float ill : scalar) shadowed += ill < 0.5f;
       EXPECT_GT(shadowed, 50) << "the comparison must include shadowed samples";

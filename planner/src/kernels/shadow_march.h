@@ -18,6 +18,7 @@
 #include <glm/glm.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -185,12 +186,44 @@ inline void shadowMarchRays(const MarchRays& rays, const float* depth_buffer, co
   }
 }
 
+// The foreground pixels of a view as the simplified evaluator's contour pass reads them
+// (structure of arrays, scan order): each pixel's surface in eye coordinates (right, up,
+// depth) and in world coordinates, and its march step (shadowMarchStep). Every array
+// holds MarchRays::kPadding entries more than `count`, so that vector lanes can load past
+// the last pixel.
+struct ForegroundPixels {
+  const double *eye[3] = {}, *world[3] = {}, *step = nullptr;
+  std::size_t count = 0;
+  glm::dvec3 eyeAt(std::size_t i) const { return {eye[0][i], eye[1][i], eye[2][i]}; }
+  glm::dvec3 worldAt(std::size_t i) const { return {world[0][i], world[1][i], world[2][i]}; }
+};
+
 // The octant (0-7) of the image-space direction in which the projection of the ray e + t
 // l_eye moves (constant along the ray: the projection of a line is a line, traversed
 // monotonically while the depth stays positive). bit 0: x falls; bit 1: y (pixel rows,
 // downward) falls; bit 2: y is the major axis.
 inline int marchOctant(const glm::dvec3& e, const glm::dvec3& l_eye, double sx, double sy, int W, int H) {
   return objective_math::kl_march_octant(e.x, e.y, e.z, l_eye.x, l_eye.y, l_eye.z, sx, sy, W, H);
+}
+
+// Eq. 8's receivers for one light direction: the foreground pixels whose image gradient
+// of Ill (grad_x, grad_y: the direction's, per foreground pixel) reaches the contour
+// contrast (|grad Ill|^2 >= min_contrast2), and for each the march toward the light
+// (shadowRay) with its octant's wedge map (marchOctant; `pixels` per map), appended to
+// `rays` in scan order. ray_pixel[r]: the foreground index of ray r (room for fg.count
+// + MarchRays::kPadding). The ray-by-ray form; shadowContourRaysInLanes
+// (perception/shadow_march_lanes.h) gives the same rays bit for bit.
+inline void shadowContourRays(const ForegroundPixels& fg, const float* grad_x, const float* grad_y,
+                              double min_contrast2, const ShadowMarchFrame& f, int pixels, MarchRays* rays,
+                              double* ray_pixel) {
+  for (std::size_t i = 0; i < fg.count; ++i) {
+    const double gx = grad_x[i], gy = grad_y[i];
+    if (gx * gx + gy * gy < min_contrast2) continue;
+    const ShadowRay ray = shadowRay(f, fg.eyeAt(i), fg.worldAt(i), fg.step[i]);
+    const int octant = marchOctant(ray.e, f.l_eye, f.sx, f.sy, f.W, f.H);
+    ray_pixel[rays->size()] = static_cast<double>(i);
+    rays->push(ray.e, ray.de, ray.steps, octant * pixels);
+  }
 }
 
 // Per pixel q, the least depth of `dilated` over q's wedge for one octant: the pixels

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 
 #ifndef KEYLIGHT_SHADOW_MARCH_LANES_TABLE
@@ -174,6 +175,88 @@ void ShadowMarchRaysInLanesImpl(const MarchRays& rays, const float* depth_buffer
   }
 }
 
+// shadowContourRays in lanes: a foreground pixel per lane, the contour test and the ray's
+// set-up (shadowRay, stepsInsideBox, marchOctant) with the same IEEE operations in the
+// same order, and the contour pixels' rays packed into `rays` in scan order (compressed
+// stores), without the scalar loop's branch per pixel. The box's exit distance is taken
+// over the axes along which the light moves (the same for every ray of the direction),
+// and the step count is kept in double: trunc(t / step) + 1, clamped at 0, which is the
+// scalar int arithmetic wherever t / step is below 2^31.
+void ShadowContourRaysInLanesImpl(const ForegroundPixels& fg, const float* grad_x, const float* grad_y,
+                                  double min_contrast2, const ShadowMarchFrame& f, int pixels, MarchRays* rays,
+                                  double* ray_pixel) {
+  const D d;
+  const DF df;
+  const std::size_t N = hn::Lanes(d);
+  // Narrower than eight doubles (AVX2 and below, whose compressed stores Highway emulates)
+  // the lanes cost more than the scalar pass (docs/benchmarks.md, "The contour pass in
+  // lanes"): the scalar pass there.
+  if (N < 8) {
+    shadowContourRays(fg, grad_x, grad_y, min_contrast2, f, pixels, rays, ray_pixel);
+    return;
+  }
+  const V zero = hn::Zero(d), one = hn::Set(d, 1.0), inf = hn::Set(d, HUGE_VAL);
+  const V min_c2 = hn::Set(d, min_contrast2);
+  const V eye_off[3] = {hn::Set(d, f.eye_offset.x), hn::Set(d, f.eye_offset.y), hn::Set(d, f.eye_offset.z)};
+  const V world_off[3] = {hn::Set(d, f.world_offset.x), hn::Set(d, f.world_offset.y), hn::Set(d, f.world_offset.z)};
+  const V lx = hn::Set(d, f.l_eye.x), ly = hn::Set(d, f.l_eye.y), lz = hn::Set(d, f.l_eye.z);
+  const V sxW = hn::Set(d, f.sx), syH = hn::Set(d, f.sy);
+  const V w = hn::Set(d, static_cast<double>(f.W)), h = hn::Set(d, static_cast<double>(f.H));
+  const V map_size = hn::Set(d, static_cast<double>(pixels));
+  const V two = hn::Set(d, 2.0), four = hn::Set(d, 4.0);
+  // The axes along which the ray leaves the box (kl_steps_inside_box): the bound it
+  // meets, and the light's component, per axis; the others never bound it.
+  int exit_axes = 0;
+  int axis[3];
+  V bound[3], dir[3];
+  for (int a = 0; a < 3; ++a) {
+    const double da = f.to_light[a];
+    if (!(da > 1e-12) && !(da < -1e-12)) continue;
+    axis[exit_axes] = a;
+    bound[exit_axes] = hn::Set(d, da > 1e-12 ? f.box_hi[a] : f.box_lo[a]);
+    dir[exit_axes] = hn::Set(d, da);
+    ++exit_axes;
+  }
+  std::size_t out = rays->count;
+  for (std::size_t i = 0; i < fg.count; i += N) {
+    const V gx = hn::PromoteTo(d, hn::LoadU(df, grad_x + i));
+    const V gy = hn::PromoteTo(d, hn::LoadU(df, grad_y + i));
+    const M contour =
+        hn::AndNot(hn::Lt(hn::Add(hn::Mul(gx, gx), hn::Mul(gy, gy)), min_c2), hn::FirstN(d, fg.count - i));
+    if (hn::AllFalse(d, contour)) continue;
+    const V step = hn::LoadU(d, fg.step + i);
+    const V ex = hn::Add(hn::LoadU(d, fg.eye[0] + i), eye_off[0]);
+    const V ey = hn::Add(hn::LoadU(d, fg.eye[1] + i), eye_off[1]);
+    const V ez = hn::Add(hn::LoadU(d, fg.eye[2] + i), eye_off[2]);
+    V t_exit = inf;
+    for (int j = 0; j < exit_axes; ++j) {
+      const V s = hn::Add(hn::LoadU(d, fg.world[axis[j]] + i), world_off[axis[j]]);
+      const V t = hn::Div(hn::Sub(bound[j], s), dir[j]);
+      t_exit = hn::IfThenElse(hn::Lt(t, t_exit), t, t_exit);
+    }
+    V steps = hn::Add(hn::Trunc(hn::Div(t_exit, step)), one);
+    steps = hn::IfThenElseZero(hn::And(hn::Lt(t_exit, inf), hn::Gt(steps, zero)), steps);
+    // kl_march_octant: (lx ez - ex lz) sx W and -(ly ez - ey lz) sy H.
+    const V mx = hn::Mul(hn::Mul(hn::Sub(hn::Mul(lx, ez), hn::Mul(ex, lz)), sxW), w);
+    const V my = hn::Mul(hn::Mul(hn::Neg(hn::Sub(hn::Mul(ly, ez), hn::Mul(ey, lz))), syH), h);
+    V octant = hn::IfThenElseZero(hn::Lt(mx, zero), one);
+    octant = hn::Add(octant, hn::IfThenElseZero(hn::Lt(my, zero), two));
+    octant = hn::Add(octant, hn::IfThenElseZero(hn::Gt(hn::Abs(my), hn::Abs(mx)), four));
+    hn::CompressBlendedStore(ex, contour, d, rays->ex.data() + out);
+    hn::CompressBlendedStore(ey, contour, d, rays->ey.data() + out);
+    hn::CompressBlendedStore(ez, contour, d, rays->ez.data() + out);
+    hn::CompressBlendedStore(hn::Mul(step, lx), contour, d, rays->dx.data() + out);
+    hn::CompressBlendedStore(hn::Mul(step, ly), contour, d, rays->dy.data() + out);
+    hn::CompressBlendedStore(hn::Mul(step, lz), contour, d, rays->dz.data() + out);
+    hn::CompressBlendedStore(steps, contour, d, rays->steps.data() + out);
+    hn::CompressBlendedStore(hn::Mul(octant, map_size), contour, d, rays->wedge_offset.data() + out);
+    const V index = hn::Iota(d, static_cast<double>(i));
+    out += hn::CompressBlendedStore(index, contour, d, ray_pixel + out);
+  }
+  for (std::size_t r = rays->count; r < out; ++r) rays->id[r] = static_cast<double>(r);
+  rays->count = out;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace keylight::kernels
 HWY_AFTER_NAMESPACE();
@@ -181,11 +264,18 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace keylight::kernels {
 HWY_EXPORT(ShadowMarchRaysInLanesImpl);
+HWY_EXPORT(ShadowContourRaysInLanesImpl);
 
 void shadowMarchRaysInLanes(const MarchRays& rays, const float* depth_buffer, const float* wedge_maps, int W, int H,
                             double sx, double sy, double tolerance, double thickness, MarchHits* hits) {
   HWY_DYNAMIC_DISPATCH(ShadowMarchRaysInLanesImpl)
   (rays, depth_buffer, wedge_maps, W, H, sx, sy, tolerance, thickness, hits);
+}
+
+void shadowContourRaysInLanes(const ForegroundPixels& fg, const float* grad_x, const float* grad_y,
+                              double min_contrast2, const ShadowMarchFrame& f, int pixels, MarchRays* rays,
+                              double* ray_pixel) {
+  HWY_DYNAMIC_DISPATCH(ShadowContourRaysInLanesImpl)(fg, grad_x, grad_y, min_contrast2, f, pixels, rays, ray_pixel);
 }
 }  // namespace keylight::kernels
 #endif  // HWY_ONCE

@@ -18,4 +18,11 @@ namespace keylight::kernels {
 void shadowMarchRaysInLanes(const MarchRays& rays, const float* depth_buffer, const float* wedge_maps, int W, int H,
                             double sx, double sy, double tolerance, double thickness, MarchHits* hits);
 
+// kernels::shadowContourRays (the contour pass and the rays' set-up of one light direction)
+// a foreground pixel per lane, on every instruction set; the same rays, in the same
+// order, bit for bit. grad_x and grad_y hold MarchRays::kPadding entries past fg.count.
+void shadowContourRaysInLanes(const ForegroundPixels& fg, const float* grad_x, const float* grad_y,
+                              double min_contrast2, const ShadowMarchFrame& f, int pixels, MarchRays* rays,
+                              double* ray_pixel);
+
 }  // namespace keylight::kernels

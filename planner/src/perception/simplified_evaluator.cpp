@@ -251,9 +251,15 @@ void SimplifiedEvaluator::prepareShadow() {
     }
     const double depth_p = depth_buffer_[p];
     fg_step_.push_back(kernels::shadowMarchStep(voxel, depth_p, view.tan_half, H));
-    fg_eye_.push_back(glm::dvec3(surface_eye_[p]));
-    fg_world_.push_back(glm::dvec3(surface_world_[p]));
+    for (int a = 0; a < 3; ++a) {
+      fg_eye_[a].push_back(static_cast<double>(surface_eye_[p][a]));
+      fg_world_[a].push_back(static_cast<double>(surface_world_[p][a]));
+    }
   }
+  // Room for the vector lanes' loads past the last pixel (kernels::ForegroundPixels).
+  const std::size_t padded = fg_pixel_.size() + kernels::MarchRays::kPadding;
+  fg_step_.resize(padded, 0.0);
+  for (int a = 0; a < 3; ++a) fg_eye_[a].resize(padded, 0.0), fg_world_[a].resize(padded, 0.0);
   std::vector<float> dilated(pixels_, std::numeric_limits<float>::infinity());
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {
@@ -387,7 +393,7 @@ double SimplifiedEvaluator::shadowTerm(const BasisWeights& beta, const int* used
   // gradients (the derivative is linear), precomputed per basis in prepare(); summed in
   // the same order and precision as the reference.
   thread_local std::vector<float> grad_x, grad_y;  // the thread's, reused from direction to direction
-  grad_x.assign(F, 0.0f), grad_y.assign(F, 0.0f);
+  grad_x.assign(F + kernels::MarchRays::kPadding, 0.0f), grad_y.assign(F + kernels::MarchRays::kPadding, 0.0f);
   for (int j = 0; j < n_used; ++j) {
     const float w = beta.w[used[j]];
     const float* gxk = fg_grad_x_[used[j]].data();
@@ -406,17 +412,18 @@ double SimplifiedEvaluator::shadowTerm(const BasisWeights& beta, const int* used
   // coordinates (right, up, depth), one pixel's footprint at a time.
   thread_local kernels::MarchRays rays;
   thread_local kernels::MarchHits hits;
-  thread_local std::vector<std::uint32_t> ray_pixel;
+  thread_local std::vector<double> ray_pixel;
   rays.reset(F);
-  ray_pixel.resize(F);
-  for (std::size_t i = 0; i < F; ++i) {
-    const double gx = grad_x[i], gy = grad_y[i];
-    if (gx * gx + gy * gy < min_contrast2) continue;
-    const kernels::ShadowRay ray = kernels::shadowRay(frame, fg_eye_[i], fg_world_[i], fg_step_[i]);
-    const int octant = kernels::marchOctant(ray.e, frame.l_eye, sx, sy, W, H);
-    ray_pixel[rays.size()] = static_cast<std::uint32_t>(i);
-    rays.push(ray.e, ray.de, ray.steps, octant * pixels_);
-  }
+  ray_pixel.resize(F + kernels::MarchRays::kPadding);
+  kernels::ForegroundPixels fg;
+  for (int a = 0; a < 3; ++a) fg.eye[a] = fg_eye_[a].data(), fg.world[a] = fg_world_[a].data();
+  fg.step = fg_step_.data(), fg.count = F;
+  if (vector_march_)
+    kernels::shadowContourRaysInLanes(fg, grad_x.data(), grad_y.data(), min_contrast2, frame, pixels_, &rays,
+                                      ray_pixel.data());
+  else
+    kernels::shadowContourRays(fg, grad_x.data(), grad_y.data(), min_contrast2, frame, pixels_, &rays,
+                               ray_pixel.data());
   hits.found.assign(rays.size(), 0);
   hits.q.resize(rays.size());
   // The early stop needs a falling depth along the ray (de.z < 0, the same sign for all).
@@ -427,7 +434,7 @@ double SimplifiedEvaluator::shadowTerm(const BasisWeights& beta, const int* used
     kernels::shadowMarchRays(rays, depth_buffer_.data(), wedge, W, H, sx, sy, tolerance, thickness, &hits);
   for (std::size_t r = 0; r < rays.size(); ++r) {
     if (!hits.found[r]) continue;
-    const std::size_t i = ray_pixel[r];
+    const std::size_t i = static_cast<std::size_t>(ray_pixel[r]);
     const int p = fg_pixel_[i];
     kernels::ShadowPair pair;
     if (!kernels::shadowPairAt(hits.q[r], p % W, p / W, depth_buffer_[p], options_.min_shadow_length_px, &pair))

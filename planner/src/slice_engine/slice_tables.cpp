@@ -49,14 +49,14 @@ SliceTables SliceTables::of(const SimplifiedEvaluator& e) {
     t.fg_grad_y.insert(t.fg_grad_y.end(), e.fg_grad_y_[k].begin(), e.fg_grad_y_[k].end());
     t.fg_lum.insert(t.fg_lum.end(), e.fg_luminance_[k].begin(), e.fg_luminance_[k].end());
   }
-  t.fg_step = e.fg_step_;
+  t.fg_step.assign(e.fg_step_.begin(), e.fg_step_.begin() + F);
   t.fg_eye.resize(3 * static_cast<std::size_t>(F));
   t.fg_world.resize(3 * static_cast<std::size_t>(F));
   for (int i = 0; i < F; ++i) {
     const int p = e.fg_pixel_[i];
     t.fg_t.push_back(view.surface_transmittance[p]);
     t.fg_depth.push_back(e.depth_buffer_[p]);
-    for (int a = 0; a < 3; ++a) t.fg_eye[a * F + i] = e.fg_eye_[i][a], t.fg_world[a * F + i] = e.fg_world_[i][a];
+    for (int a = 0; a < 3; ++a) t.fg_eye[a * F + i] = e.fg_eye_[a][i], t.fg_world[a * F + i] = e.fg_world_[a][i];
   }
   t.depth_buffer = e.depth_buffer_;
   t.wedge_maps = e.wedge_min_depth_;

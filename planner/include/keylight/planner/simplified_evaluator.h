@@ -65,8 +65,9 @@ class SimplifiedEvaluator {
   };
   DirectionInputs directionInputs(LonLat direction) const;
 
-  // Whether evaluate() marches the contour rays in vector lanes (the default; else ray by
-  // ray; the same outcome bit for bit). Settable for tests and benchmarks.
+  // Whether evaluate() sets up and marches the contour rays in vector lanes (the default;
+  // else pixel by pixel and ray by ray; the same outcome bit for bit). Settable for tests
+  // and benchmarks.
   bool vectorMarch() const { return vector_march_; }
   void setVectorMarch(bool on);
 
@@ -120,8 +121,11 @@ class SimplifiedEvaluator {
   // the march needs per pixel gathered contiguously (structure of arrays).
   std::vector<int> fg_pixel_;
   std::array<std::vector<float>, kMaxBasisCount> fg_grad_x_, fg_grad_y_, fg_luminance_;
-  std::vector<double> fg_step_;  // march step, world units
-  std::vector<glm::dvec3> fg_eye_, fg_world_;
+  // The surface in eye coordinates (right, up, depth) and in world coordinates, one
+  // array per axis, and the march step (world units); padded for vector loads (kernels::
+  // ForegroundPixels).
+  std::array<std::vector<double>, 3> fg_eye_, fg_world_;
+  std::vector<double> fg_step_;
   // Early stop of the march (exact): per octant of the march's image-space direction, the
   // least depth over the 45-degree wedge of pixels ahead of each pixel, of the depth
   // buffer dilated by one pixel (see kernels::shadowMarch). Once the ray, whose depth only falls,
