@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Two builds' whole CPU key slice and light sweeps on the eight shared volumes, on one
-# pinned core: the builds take turns, RUNS runs each of 5 rounds per volume (each round
-# times the CPU backend twice: keylight_bench_slice_engine --device cpu). Prints, per
+# pinned core: RUNS runs of each build, 5 rounds per volume (each round times the CPU
+# backend twice: keylight_bench_slice_engine --device cpu), in the order old, new, new,
+# old, old, new, ... (the build that runs second in a pair can gain from it; the
+# alternation cancels that). Prints, per
 # volume and for the slice, the 13 basis sweeps and the accurate check's sweep, the
 # fastest round of each build (the steadiest figure on a shared machine), their ratio,
 # and the median over the runs of the ratio of the runs' medians; the raw lines go to OUT.
@@ -17,7 +19,8 @@ shift $(($# < 4 ? $# : 4))
 mkdir -p "$(dirname "$out")"
 : > "$out"
 for run in $(seq "$runs"); do
-  for side in old new; do
+  order="old new"; (( run % 2 == 0 )) && order="new old"
+  for side in $order; do
     bin=$old; [[ $side == new ]] && bin=$new
     taskset -c 1 "$bin" --device cpu --repeats 5 --threads 1 "$@" 2> /dev/null |
       sed "s/^{/{\"build\":\"$side\",\"run\":$run,/" >> "$out"

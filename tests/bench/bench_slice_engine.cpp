@@ -5,9 +5,9 @@
 // relative difference of C_key between them; and the planner's light sweeps on both (the 13
 // basis light volumes, one accurate-check light volume) with their largest difference.
 // It prints the devices it ran on, so that it runs unchanged on a machine with a GPU.
-// --march-targets also times the CPU slice with its shadow march in the vector lanes of
-// every instruction set this machine runs (Highway's targets) and ray by ray, round by
-// round, as a machine with only that instruction set would run it.
+// --march-targets also times the CPU slice with its shadow path (contour pass and march)
+// in the vector lanes of every instruction set this machine runs (Highway's targets) and
+// ray by ray, round by round, as a machine with only that instruction set would run it.
 //
 //   keylight_bench_slice_engine [--volumes a,b] [--repeats R] [--threads T] [--device opencl[:N]]
 //                               [--march-census] [--march-targets]
@@ -65,7 +65,8 @@ int runBenchmark(int argc, char** argv) {
                "also count the shadow marches' steps at every node: with the early stop, without, and with an "
                "oracle's stop (the bound on any exact early stop; tests/support/reference_planner.h)");
   app.add_flag("--march-targets", march_targets,
-               "also time the CPU slice with the shadow march in each instruction set's lanes and ray by ray");
+               "also time the CPU slice with the shadow path (contour pass and march) in each instruction set's lanes "
+               "and ray by ray");
   CLI11_PARSE(app, argc, argv);
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
 

@@ -200,7 +200,7 @@ void ShadowContourRaysInLanesImpl(const ForegroundPixels& fg, const float* grad_
   const V eye_off[3] = {hn::Set(d, f.eye_offset.x), hn::Set(d, f.eye_offset.y), hn::Set(d, f.eye_offset.z)};
   const V world_off[3] = {hn::Set(d, f.world_offset.x), hn::Set(d, f.world_offset.y), hn::Set(d, f.world_offset.z)};
   const V lx = hn::Set(d, f.l_eye.x), ly = hn::Set(d, f.l_eye.y), lz = hn::Set(d, f.l_eye.z);
-  const V sxW = hn::Set(d, f.sx), syH = hn::Set(d, f.sy);
+  const V sx = hn::Set(d, f.sx), sy = hn::Set(d, f.sy);
   const V w = hn::Set(d, static_cast<double>(f.W)), h = hn::Set(d, static_cast<double>(f.H));
   const V map_size = hn::Set(d, static_cast<double>(pixels));
   const V two = hn::Set(d, 2.0), four = hn::Set(d, 4.0);
@@ -237,8 +237,8 @@ void ShadowContourRaysInLanesImpl(const ForegroundPixels& fg, const float* grad_
     V steps = hn::Add(hn::Trunc(hn::Div(t_exit, step)), one);
     steps = hn::IfThenElseZero(hn::And(hn::Lt(t_exit, inf), hn::Gt(steps, zero)), steps);
     // kl_march_octant: (lx ez - ex lz) sx W and -(ly ez - ey lz) sy H.
-    const V mx = hn::Mul(hn::Mul(hn::Sub(hn::Mul(lx, ez), hn::Mul(ex, lz)), sxW), w);
-    const V my = hn::Mul(hn::Mul(hn::Neg(hn::Sub(hn::Mul(ly, ez), hn::Mul(ey, lz))), syH), h);
+    const V mx = hn::Mul(hn::Mul(hn::Sub(hn::Mul(lx, ez), hn::Mul(ex, lz)), sx), w);
+    const V my = hn::Mul(hn::Mul(hn::Neg(hn::Sub(hn::Mul(ly, ez), hn::Mul(ey, lz))), sy), h);
     V octant = hn::IfThenElseZero(hn::Lt(mx, zero), one);
     octant = hn::Add(octant, hn::IfThenElseZero(hn::Lt(my, zero), two));
     octant = hn::Add(octant, hn::IfThenElseZero(hn::Gt(hn::Abs(my), hn::Abs(mx)), four));
